@@ -1,0 +1,110 @@
+"""The wire: versioned pydantic messages between a student script and a simulator.
+
+Shared by every transport (local, pipe, websocket) and implemented by ``server.sim``.
+A command carries the drone id and a per-show sequence number ``seq`` assigned by the
+ground station; outcomes come back as :class:`CommandStatus`.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+PROTOCOL_VERSION = 1
+
+LED_EFFECTS = ("solid", "blink", "pulse", "rainbow")
+
+
+class _Message(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class Takeoff(_Message):
+    type: Literal["takeoff"] = "takeoff"
+    drone: int
+    altitude_m: float
+
+
+class Goto(_Message):
+    type: Literal["goto"] = "goto"
+    drone: int
+    x_m: float
+    y_m: float
+    z_m: float
+    speed_mps: float
+
+
+class Land(_Message):
+    type: Literal["land"] = "land"
+    drone: int
+
+
+class SetLed(_Message):
+    type: Literal["set_led"] = "set_led"
+    drone: int
+    r: int
+    g: int
+    b: int
+    effect: str = "solid"
+    period_s: float = 1.0
+
+
+Command = Annotated[Takeoff | Goto | Land | SetLed, Field(discriminator="type")]
+
+#: Commands that move the drone (they block by default); set_led is instant once delivered.
+MOVEMENT_COMMANDS = ("takeoff", "goto", "land")
+
+
+class Phase(StrEnum):
+    """Where a command is: queued at the ground station, on the drone, finished or failed."""
+
+    QUEUED = "queued"
+    DELIVERED = "delivered"
+    DONE = "done"
+    FAILED = "failed"
+
+
+class ErrorCode(StrEnum):
+    """Machine-readable reasons a command is refused or fails; each maps to a DroneError."""
+
+    BAD_DRONE_ID = "bad_drone_id"
+    NOT_FLYING = "not_flying"
+    ALREADY_FLYING = "already_flying"
+    INVALID_VALUE = "invalid_value"
+    GEOFENCE = "geofence"
+    SPEED_LIMIT = "speed_limit"
+    CRASHED = "crashed"
+    LINK_LOST = "link_lost"
+    TIME_LIMIT = "time_limit"
+    FAILSAFE = "failsafe"
+
+
+class CommandError(_Message):
+    code: ErrorCode
+    message: str
+
+
+class CommandStatus(_Message):
+    seq: int
+    drone: int
+    phase: Phase
+    error: CommandError | None = None
+    delivered_at_s: float | None = None
+    done_at_s: float | None = None
+
+
+class Telemetry(_Message):
+    """What the ground station last heard from one drone over the link.
+
+    ``age_s`` is how old that report is in show time: as stale as the TDMA frame makes it.
+    """
+
+    drone: int
+    position_m: tuple[float, float, float]
+    velocity_mps: tuple[float, float, float]
+    battery_pct: float
+    state: str
+    sampled_at_s: float
+    age_s: float

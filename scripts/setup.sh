@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Create (or reuse) .venv with Python 3.11+ and install Showlab with its pinned dependencies.
+# Usage: source scripts/setup.sh [extra]   (extra: "dev" for the test tools)
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+python="${PYTHON:-python3}"
+if [ ! -x "$root/.venv/bin/python" ]; then
+    "$python" -m venv "$root/.venv"
+fi
+stamp="$root/.venv/.installed-${1:-base}"
+if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
+    "$root/.venv/bin/python" -m pip install --quiet --upgrade pip
+    spec="$root"
+    [ -n "${1:-}" ] && spec="$root[$1]"
+    "$root/.venv/bin/python" -m pip install --quiet -e "$spec"
+    touch "$stamp"
+fi
