@@ -1,0 +1,233 @@
+"""The show a script flies: which simulator it talks to, its clock, and the command handles.
+
+A :class:`Show` is chosen once — explicitly (``Show.local(...)``) or from the environment
+(``SHOWLAB_SERVER`` unset means the embedded simulator) — and every :class:`~client_api.drone.Drone`
+of the script talks through it. Show time advances only while the script waits.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Any
+
+from client_api.errors import CommandTimeoutError, DroneIdError, TransportError, error_from_wire
+from client_api.protocol import MOVEMENT_COMMANDS, Command, CommandStatus, Phase
+from client_api.transports.base import Transport
+
+if TYPE_CHECKING:
+    from client_api.drone import Drone
+
+
+class CommandHandle:
+    """One command in flight. ``done()`` polls it; ``wait()`` blocks in show time."""
+
+    def __init__(self, show: Show, status: CommandStatus, kind: str) -> None:
+        self.show = show
+        self.seq = status.seq
+        self.drone = status.drone
+        self.kind = kind
+        self._final: CommandStatus | None = None
+
+    def __repr__(self) -> str:
+        return f"<CommandHandle {self.kind} drone={self.drone} seq={self.seq} {self.status.phase}>"
+
+    @property
+    def status(self) -> CommandStatus:
+        """The command's current :class:`~client_api.protocol.CommandStatus`."""
+        if self._final is not None:
+            return self._final
+        status = self.show.transport.status(self.seq)
+        if status.phase in (Phase.DONE, Phase.FAILED):
+            self._final = status
+        return status
+
+    def done(self) -> bool:
+        """True once the command has finished; raises its error if it failed."""
+        status = self.status
+        if status.phase is Phase.FAILED:
+            self.show._observed(self)
+            raise error_from_wire(status.error)
+        return status.phase is Phase.DONE
+
+    def wait(self, timeout: float | None = None) -> CommandHandle:
+        """Block until the command finished (``timeout`` in simulated seconds).
+
+        Raises the command's :class:`~client_api.errors.DroneError` if it failed, and
+        :class:`~client_api.errors.CommandTimeoutError` if ``timeout`` ran out first.
+        """
+        if not self.show.transport.wait_finished([self.seq], timeout):
+            raise CommandTimeoutError(
+                f"drone {self.drone}: {self.kind} (command {self.seq}) was not finished after "
+                f"{timeout:g} s of show time; wait longer or check the drone's telemetry")
+        self.done()
+        self.show._observed(self)
+        return self
+
+
+class Show:
+    """A running show and its clock. Use :meth:`local` or :func:`current_show` to get one."""
+
+    def __init__(self, transport: Transport) -> None:
+        self.transport = transport
+        self._drones: dict[int, Drone] = {}
+        self._unobserved: dict[int, CommandHandle] = {}
+        self._parallel_depth = 0
+        self._parallel_handles: list[CommandHandle] = []
+        self._finished = None
+
+    # --------------------------------------------------------------- creation
+    @classmethod
+    def local(cls, n_drones: int = 1, seed: int = 0, fidelity: str = "dynamic",
+              link: Any = None, **settings: Any) -> Show:
+        """A show on the embedded simulator in this process.
+
+        ``link`` is a ``server.sim.config.LinkConfig`` or a dict of its fields (``loss``,
+        ``latency_s``, ...); ``settings`` are further ``EngineConfig`` fields (``time_limit_s``,
+        ``record_rate_hz``, ``realtime_factor``, ...).
+        """
+        from server.sim.config import EngineConfig  # lazy: the simulator is server-side
+
+        if link is not None:
+            settings["link"] = link
+        config = EngineConfig(n_drones=n_drones, seed=seed, fidelity=fidelity, **settings)
+        return cls.from_config(config)
+
+    @classmethod
+    def from_config(cls, config: Any) -> Show:
+        """A show on the embedded simulator with a ready ``EngineConfig``."""
+        from client_api.transports.local import LocalTransport
+
+        return cls(LocalTransport(config))
+
+    @classmethod
+    def from_env(cls, environ: dict[str, str] | None = None) -> Show:
+        """The show the environment names: ``SHOWLAB_SERVER`` for a course server, else the
+        embedded simulator configured by ``SHOWLAB_DRONES``, ``SHOWLAB_SEED``,
+        ``SHOWLAB_FIDELITY``, ``SHOWLAB_LOSS``, ``SHOWLAB_LATENCY_MS``, ``SHOWLAB_TIME_LIMIT``."""
+        environ = dict(os.environ if environ is None else environ)
+        if environ.get("SHOWLAB_SERVER"):
+            raise TransportError(
+                f"SHOWLAB_SERVER is set to {environ['SHOWLAB_SERVER']!r}, but this Showlab has "
+                "no course-server transport yet; unset SHOWLAB_SERVER to fly on the embedded "
+                "simulator")
+        from server.sim.config import EngineConfig
+
+        return cls.from_config(EngineConfig.from_env(environ))
+
+    # ------------------------------------------------------------------ drones
+    @property
+    def n_drones(self) -> int:
+        return self.transport.n_drones
+
+    @property
+    def time_s(self) -> float:
+        """Show time in seconds; it advances only while the script waits."""
+        return self.transport.time_s
+
+    @property
+    def home_positions(self):
+        """(N, 3) metres: where each drone starts, landed on the ground grid."""
+        return self.transport.home_positions
+
+    def connect(self, drone_id: int) -> Drone:
+        """The handle of drone ``drone_id`` (0 <= id < n_drones); the same object each time."""
+        from client_api.drone import Drone
+
+        if isinstance(drone_id, bool) or not isinstance(drone_id, int):
+            raise DroneIdError(f"drone id must be an int, got {drone_id!r}")
+        if not 0 <= drone_id < self.n_drones:
+            raise DroneIdError(
+                f"there is no drone {drone_id} in this show: valid ids are 0 to "
+                f"{self.n_drones - 1} ({self.n_drones} drones; ask for more with --drones)")
+        if drone_id not in self._drones:
+            self._drones[drone_id] = Drone(self, drone_id)
+        return self._drones[drone_id]
+
+    # ------------------------------------------------------------------- time
+    def sleep(self, seconds: float) -> None:
+        """Let ``seconds`` of show time pass (drones keep flying their queued commands)."""
+        if not seconds >= 0:
+            raise ValueError(f"sleep needs a duration >= 0 seconds, got {seconds!r}")
+        self.transport.sleep(float(seconds))
+        self._raise_deferred()
+
+    def wait(self, *drones: Drone) -> None:
+        """Block until every queued command of these drones (all drones if none) is done."""
+        handles = [h for h in self._unobserved.values()
+                   if not drones or any(h.drone == d.id for d in drones)]
+        self._wait_all(handles)
+
+    @contextlib.contextmanager
+    def parallel(self) -> Iterator[None]:
+        """Inside the block every movement call returns at once; leaving it waits for all."""
+        self._parallel_depth += 1
+        try:
+            yield
+        finally:
+            self._parallel_depth -= 1
+        if self._parallel_depth == 0:
+            handles, self._parallel_handles = self._parallel_handles, []
+            self._wait_all(handles)
+
+    def finish(self):
+        """Run the show until every drone is idle or the time limit; return its Recording."""
+        if self._finished is None:
+            self._finished = self.transport.finish()
+        return self._finished
+
+    # ------------------------------------------------------- command plumbing
+    def _send(self, command: Command, wait: bool) -> CommandHandle:
+        """Submit one command; raise at once if refused, block if asked (and not parallel)."""
+        status = self.transport.submit(command)
+        if status.phase is Phase.FAILED:
+            raise error_from_wire(status.error)
+        handle = CommandHandle(self, status, command.type)
+        self._unobserved[handle.seq] = handle
+        if self._parallel_depth and command.type in MOVEMENT_COMMANDS:
+            self._parallel_handles.append(handle)
+        elif wait and not self._parallel_depth:
+            handle.wait()
+            self._raise_deferred()
+        return handle
+
+    def _wait_all(self, handles: list[CommandHandle]) -> None:
+        if handles:
+            self.transport.wait_finished([h.seq for h in handles], None)
+        for h in handles:
+            h.done()
+            self._observed(h)
+        self._raise_deferred()
+
+    def _observed(self, handle: CommandHandle) -> None:
+        self._unobserved.pop(handle.seq, None)
+
+    def _raise_deferred(self) -> None:
+        """Raise the error of a command that failed while nobody was waiting for it.
+
+        A non-blocking command (``wait=False``, ``set_led``) that fails — link lost, drone
+        crashed — is reported at the script's next blocking call, never silently dropped.
+        """
+        for handle in list(self._unobserved.values()):
+            if handle.status.phase is Phase.DONE:
+                self._observed(handle)
+            elif handle.status.phase is Phase.FAILED:
+                handle.done()
+
+
+_current: Show | None = None
+
+
+def current_show() -> Show:
+    """The show module-level calls use: set by :func:`use_show`, else made from the environment."""
+    global _current
+    if _current is None:
+        _current = Show.from_env()
+    return _current
+
+
+def use_show(show: Show | None) -> None:
+    """Make ``show`` the one ``connect()``, ``sleep()``, ``wait()`` and ``parallel()`` use."""
+    global _current
+    _current = show

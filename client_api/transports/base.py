@@ -1,0 +1,62 @@
+"""The one interface every transport implements (local engine, grader pipe, course server).
+
+A transport moves wire messages (:mod:`client_api.protocol`) and, in the local and pipe modes,
+drives the simulated clock: a blocking call steps the simulator until its condition holds, so
+runs are deterministic and need no background thread.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+
+import numpy as np
+
+from client_api.protocol import Command, CommandStatus, Telemetry
+
+
+class Transport(ABC):
+    """A connection to one show's simulator."""
+
+    #: Number of drones in the show; valid ids are ``range(n_drones)``.
+    n_drones: int
+
+    @property
+    @abstractmethod
+    def time_s(self) -> float:
+        """Current show time, seconds since the show started."""
+
+    @property
+    @abstractmethod
+    def home_positions(self) -> np.ndarray:
+        """(N, 3) float64 metres: where each drone started, landed."""
+
+    @abstractmethod
+    def submit(self, command: Command) -> CommandStatus:
+        """Hand a command to the ground station. A refused command comes back FAILED."""
+
+    @abstractmethod
+    def status(self, seq: int) -> CommandStatus:
+        """Where command ``seq`` is now."""
+
+    @abstractmethod
+    def wait_finished(self, seqs: Sequence[int], timeout_s: float | None) -> bool:
+        """Advance show time until every command in ``seqs`` is DONE or FAILED.
+
+        Returns False if ``timeout_s`` (simulated seconds) passed first. Raises
+        :class:`~client_api.errors.ShowTimeLimitError` when the show's time limit is reached.
+        """
+
+    @abstractmethod
+    def sleep(self, seconds: float) -> None:
+        """Let ``seconds`` of show time pass."""
+
+    @abstractmethod
+    def telemetry(self, drone: int) -> Telemetry:
+        """The last report the ground station heard from ``drone``."""
+
+    @abstractmethod
+    def finish(self):
+        """End the script's part: run until every drone is idle or the time limit, and return
+        the show's :class:`~planner.recording.Recording` (None where the recording stays on
+        the server)."""

@@ -1,0 +1,72 @@
+"""The embedded simulator: a :class:`server.sim.engine.Engine` in this process.
+
+Imported only when a script runs without a course server, so ``import client_api`` never
+loads the simulator.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+
+import numpy as np
+
+from client_api.errors import ShowTimeLimitError
+from client_api.protocol import Command, CommandStatus, Phase, Telemetry
+from client_api.transports.base import Transport
+
+
+class LocalTransport(Transport):
+    """Drives an in-process engine; every blocking call steps it in simulated time."""
+
+    def __init__(self, config) -> None:
+        from server.sim.engine import Engine  # lazy: the simulator is heavy and server-side
+
+        self.engine = Engine(config)
+        self.n_drones = self.engine.n_drones
+
+    @property
+    def time_s(self) -> float:
+        return self.engine.time_s
+
+    @property
+    def home_positions(self) -> np.ndarray:
+        return self.engine.home_positions
+
+    def submit(self, command: Command) -> CommandStatus:
+        return self.engine.submit(command)
+
+    def status(self, seq: int) -> CommandStatus:
+        return self.engine.status(seq)
+
+    def wait_finished(self, seqs: Sequence[int], timeout_s: float | None) -> bool:
+        pending = deque(seqs)
+
+        def all_finished() -> bool:
+            # Commands finish roughly in submission order: drop finished ones from the front
+            # so each step costs O(1) however many commands a parallel block queued.
+            while pending and self.engine.status(pending[0]).phase in (Phase.DONE, Phase.FAILED):
+                pending.popleft()
+            return not pending
+
+        finished = self.engine.run_until(all_finished, timeout_s=timeout_s)
+        if not finished:
+            self._raise_if_time_limit()
+        return finished
+
+    def sleep(self, seconds: float) -> None:
+        self.engine.advance(seconds)
+        self._raise_if_time_limit()
+
+    def telemetry(self, drone: int) -> Telemetry:
+        return self.engine.telemetry(drone)
+
+    def finish(self):
+        return self.engine.finish()
+
+    def _raise_if_time_limit(self) -> None:
+        if self.engine.time_limit_reached:
+            limit = self.engine.config.time_limit_s
+            raise ShowTimeLimitError(
+                f"the show reached its time limit of {limit:g} s of simulated time; the script "
+                "was cut off here (raise the limit with --time-limit, or end the script sooner)")

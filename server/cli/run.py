@@ -1,0 +1,104 @@
+"""``showlab run SCRIPT``: fly a student script on the embedded simulator and score it.
+
+Writes ``OUT/recording.npz`` and ``OUT/report.json`` and prints a short summary. Exit status
+0 when the script ran (even if drones crashed), 1 when the script itself failed (its traceback,
+limited to the student's lines, is printed), 2 for bad options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from client_api.show import Show, use_show
+from server.cli.script_runner import run_student_script
+
+EXIT_SCRIPT_FAILED = 1
+EXIT_BAD_USAGE = 2
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="fly a script on the embedded simulator and score it",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("script", type=Path, help="the student's Python script")
+    p.add_argument("--drones", type=int, help="number of drones (default: SHOWLAB_DRONES or 1)")
+    p.add_argument("--seed", type=int, help="random seed (same seed, same recording)")
+    p.add_argument("--fidelity", choices=("dynamic", "kinematic"),
+                   help="dynamic: rigid-body quadrotors (default); kinematic: for huge shows")
+    p.add_argument("--loss", type=float, help="radio packet loss probability, 0..1")
+    p.add_argument("--latency-ms", type=float, help="radio latency, milliseconds")
+    p.add_argument("--time-limit", type=float, help="show time limit, seconds")
+    p.add_argument("--out", type=Path, help="output folder (default: runs/SCRIPT_NAME)")
+    p.add_argument("--view", action="store_true",
+                   help="watch the show live in the browser, then keep it for playback")
+    p.add_argument("--port", type=int, default=8080, help="viewer port with --view")
+    p.set_defaults(func=run)
+
+
+def _config_from_args(args: argparse.Namespace):
+    """EngineConfig from the environment, with command-line options taking precedence."""
+    from server.sim.config import EngineConfig
+
+    env = dict(os.environ)
+    for option, var in (("drones", "SHOWLAB_DRONES"), ("seed", "SHOWLAB_SEED"),
+                        ("fidelity", "SHOWLAB_FIDELITY"), ("loss", "SHOWLAB_LOSS"),
+                        ("latency_ms", "SHOWLAB_LATENCY_MS"), ("time_limit", "SHOWLAB_TIME_LIMIT")):
+        value = getattr(args, option)
+        if value is not None:
+            env[var] = str(value)
+    config = EngineConfig.from_env(env)
+    if args.view:
+        config = config.model_copy(update={"realtime_factor": 1.0})
+    return config
+
+
+def run(args: argparse.Namespace) -> int:
+    script: Path = args.script
+    if not script.is_file():
+        print(f"showlab run: no such script: {script}", file=sys.stderr)
+        return EXIT_BAD_USAGE
+    try:
+        config = _config_from_args(args)
+    except ValueError as exc:
+        print(f"showlab run: {exc}", file=sys.stderr)
+        return EXIT_BAD_USAGE
+    out_dir: Path = args.out or Path("runs") / script.stem
+
+    show = Show.from_config(config)
+    live = _start_live_view(show, args.port) if args.view else None
+    use_show(show)
+    try:
+        outcome = run_student_script(script)
+    finally:
+        use_show(None)
+    if not outcome.ok:
+        print(f"\nYour script stopped with an error:\n\n{outcome.traceback_text}", file=sys.stderr)
+    recording = show.finish()
+    recording.meta["script"] = script.name
+    recording.meta["script_outcome"] = (
+        "ok" if outcome.ok else f"{outcome.error_type}: {outcome.message}")
+
+    from planner.report import build_report
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    recording.save(out_dir / "recording.npz")
+    report = build_report(recording)
+    report.write(out_dir / "report.json")
+    print("\n".join(report.summary_lines()))
+    print(f"wrote {out_dir / 'recording.npz'} and {out_dir / 'report.json'}")
+    if live is not None:
+        live.switch_to_playback(recording, report)
+        print(f"viewer: http://localhost:{args.port} (Ctrl+C to quit)")
+        live.serve_forever()
+    return 0 if outcome.ok else EXIT_SCRIPT_FAILED
+
+
+def _start_live_view(show: Show, port: int):
+    from server.viewer.live import LiveView
+
+    live = LiveView(show.n_drones, port=port)
+    show.transport.engine.add_frame_listener(live.on_frame)
+    print(f"viewer: http://localhost:{port}")
+    return live
