@@ -1,0 +1,89 @@
+"""Each drone's current setpoint segment: a straight line flown with a trapezoidal profile.
+
+A command (takeoff, goto, land) becomes one segment from where the drone's setpoint is to its
+goal, timed by :mod:`planner.profiles` so that speed and acceleration stay within
+:class:`~planner.limits.DroneLimits`. The path speed is capped per axis (horizontal, up, down);
+the path acceleration is ``max_accel_mps2``. Everything is stored as arrays of shape (N, ...).
+
+Invariants: between ``t0`` and ``t0 + duration`` the setpoint moves from ``start`` to ``goal``
+along the straight line; before ``t0`` it rests at ``start``, after the end at ``goal``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.limits import DroneLimits
+from planner.profiles import Trapezoid, axis_limited_speed
+
+
+class SetpointTracks:
+    """The current segment of each of ``n`` drones; all drones start holding at the origin."""
+
+    def __init__(self, n: int, limits: DroneLimits | None = None) -> None:
+        if n < 0:
+            raise ValueError(f"number of drones must be >= 0, got {n}")
+        self.n = n
+        self.limits = limits or DroneLimits()
+        self.start = np.zeros((n, 3))
+        self.goal = np.zeros((n, 3))
+        self.direction = np.zeros((n, 3))
+        self.t0_s = np.zeros(n)
+        accel = np.full(n, self.limits.max_accel_mps2)
+        self._profile = Trapezoid.of(np.zeros(n), np.ones(n), accel)
+
+    @property
+    def duration_s(self) -> np.ndarray:
+        """(N,) seconds each current segment lasts (0 for a hold)."""
+        return self._profile.duration_s
+
+    @property
+    def speed_mps(self) -> np.ndarray:
+        """(N,) peak path speed of each current segment (after axis limits)."""
+        return self._profile.peak_speed_mps
+
+    def begin(self, ids: np.ndarray, start: np.ndarray, goal: np.ndarray,
+              speed_mps: np.ndarray | float, t0_s: float) -> np.ndarray:
+        """Start a segment for drones ``ids`` from ``start`` (k,3) to ``goal`` (k,3) at ``t0_s``.
+
+        ``speed_mps`` (scalar or (k,)) is the asked path speed; it is capped so each axis
+        respects the limits (the ground station refuses faster gotos before they get here).
+        Returns the duration in seconds (k,).
+        """
+        ids = np.asarray(ids, dtype=np.intp).reshape(-1)
+        start = np.asarray(start, dtype=np.float64).reshape(-1, 3)
+        goal = np.asarray(goal, dtype=np.float64).reshape(-1, 3)
+        if start.shape[0] != ids.size or goal.shape[0] != ids.size:
+            raise ValueError(f"begin: {ids.size} ids need {ids.size} starts and goals, "
+                             f"got {start.shape[0]} and {goal.shape[0]}")
+        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
+            raise ValueError("begin: start and goal must be finite coordinates in metres")
+        delta = goal - start
+        length = np.linalg.norm(delta, axis=1)
+        direction = np.divide(delta, length[:, None], out=np.zeros_like(delta),
+                              where=length[:, None] > 0)
+        speed = np.broadcast_to(np.asarray(speed_mps, dtype=np.float64), ids.shape)
+        profile = Trapezoid.of(length, axis_limited_speed(direction, speed, self.limits),
+                               self.limits.max_accel_mps2)
+        self.start[ids] = start
+        self.goal[ids] = goal
+        self.direction[ids] = direction
+        self.t0_s[ids] = t0_s
+        for mine, new in zip(self._profile, profile, strict=True):
+            mine[ids] = new
+        return profile.duration_s.copy()
+
+    def hold(self, ids: np.ndarray, position: np.ndarray, t0_s: float) -> None:
+        """Hold drones ``ids`` still at ``position`` (k,3) from ``t0_s`` (a zero-length segment)."""
+        position = np.asarray(position, dtype=np.float64).reshape(-1, 3)
+        self.begin(ids, position, position, 1.0, t0_s)
+
+    def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s``, each (N,3)."""
+        s, s_dot, s_ddot = self._profile.sample(t_s - self.t0_s)
+        d = self.direction
+        return self.start + d * s[:, None], d * s_dot[:, None], d * s_ddot[:, None]
+
+    def finished(self, t_s: float) -> np.ndarray:
+        """(N,) True where the current segment has ended by ``t_s``."""
+        return t_s - self.t0_s >= self._profile.duration_s
