@@ -1,0 +1,285 @@
+"""Flight metrics of a recording: distances, timing, speed and acceleration against the limits,
+smoothness, energy, completion, hotspots and timelines.
+
+All functions read a :class:`~planner.recording.Recording` and work through it in time chunks
+so memory stays O(N * chunk) even for record-size shows.  Samples after a drone crashed are
+left out of speed, acceleration, jerk and energy (a falling wreck is not flying).
+
+Definitions (SI units throughout):
+
+* **path length** of a drone: sum over intervals of ``|p[k+1] - p[k]|`` (linear motion between
+  samples, as everywhere in scoring); **makespan** ``J`` is the longest path length.
+* **mission time**: from the start of the first interval in which any drone moves faster than
+  :data:`MOVING_SPEED_MPS` to the end of the last such interval.
+* **acceleration** ``(v[k+1] - v[k]) / dt`` and **jerk** (the difference of consecutive
+  accelerations over the mean interval), both from the recorded velocity.
+* **smoothness**: the squared-jerk integral ``sum |jerk|^2 dt`` per drone, m^2/s^5, averaged
+  over drones (lower is smoother; minimum-jerk trajectories minimise exactly this).
+* **energy**: see :class:`EnergyModel`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.collision import PairApproaches, min_separation_timeline
+from planner.limits import DroneLimits, ScoringParams
+from planner.recording import DroneState, Recording
+from planner.risk import log10_p_coll_gaussian, p_coll_seed
+
+#: A drone faster than this (m/s) between two samples counts as moving (for mission time).
+MOVING_SPEED_MPS = 0.1
+#: Elements (samples x drones) processed per time chunk.
+_CHUNK_ELEMENTS = 2_000_000
+STANDARD_GRAVITY_MPS2 = 9.80665
+DEFAULT_LIMITS = DroneLimits()
+
+
+@dataclass(frozen=True)
+class EnergyModel:
+    """Electrical power of a light-show quadrotor while its motors run (W):
+
+    ``P = hover_power_w + 0.5 * air_density * drag_area * |v|^3 + mass * g * max(v_z, 0) /
+    climb_efficiency``: hover power, parasitic drag power, and the extra power to gain height.
+    Induced-power savings in forward flight are ignored (a conservative estimate).  Defaults
+    are those of a ~350 g show drone hovering on about 45 W.  Energy is the integral of P over
+    the samples where the motors run (any state but LANDED and CRASHED), in watt-hours.
+    """
+
+    hover_power_w: float = 45.0
+    mass_kg: float = 0.35
+    drag_area_m2: float = 0.015
+    air_density_kgpm3: float = 1.225
+    climb_efficiency: float = 0.6
+
+    def power_w(self, vel: np.ndarray) -> np.ndarray:
+        """Power (W) at velocities vel (..., 3) m/s."""
+        speed = np.sqrt(np.einsum("...k,...k->...", vel, vel))
+        climb = np.maximum(vel[..., 2], 0.0)
+        return (self.hover_power_w + 0.5 * self.air_density_kgpm3 * self.drag_area_m2 * speed ** 3
+                + self.mass_kg * STANDARD_GRAVITY_MPS2 * climb / self.climb_efficiency)
+
+
+@dataclass(frozen=True)
+class FlightMetrics:
+    """Per-show kinematic figures (see the module docstring for definitions)."""
+
+    path_length_m: np.ndarray  # (N,)
+    makespan_m: float
+    total_distance_m: float
+    mean_distance_m: float
+    mission_time_s: float
+    max_speed_mps: float
+    max_horizontal_speed_mps: float
+    max_climb_mps: float
+    max_descent_mps: float
+    max_accel_mps2: float
+    speed_ok: bool  # horizontal, climb and descent speeds within DroneLimits
+    accel_ok: bool
+    mean_squared_jerk_integral: float  # m^2/s^5, mean over drones
+    energy_wh: np.ndarray  # (N,)
+
+
+DEFAULT_ENERGY = EnergyModel()
+
+
+def _time_chunks(n_samples: int, n_drones: int, overlap: int) -> Iterator[tuple[int, int]]:
+    """Sample ranges [k0, k1) covering 0..n_samples, consecutive ranges sharing ``overlap``."""
+    step = max(overlap + 1, _CHUNK_ELEMENTS // max(n_drones, 1))
+    k0 = 0
+    while True:
+        k1 = min(n_samples, k0 + step)
+        yield k0, k1
+        if k1 >= n_samples:
+            return
+        k0 = k1 - overlap
+
+
+def path_lengths(recording: Recording) -> np.ndarray:
+    """(N,) metres flown by each drone (sum of straight segments between samples)."""
+    total = np.zeros(recording.n_drones)
+    for k0, k1 in _time_chunks(recording.n_samples, recording.n_drones, 1):
+        step = np.diff(recording.pos[k0:k1].astype(np.float64), axis=0)
+        total += np.sqrt(np.einsum("tnk,tnk->n", step, step))
+    return total
+
+
+def mission_time_s(recording: Recording) -> float:
+    """Seconds from the first movement of any drone to the last (0 if nothing moved)."""
+    t = recording.t
+    moving = np.zeros(max(recording.n_samples - 1, 0), dtype=bool)
+    for k0, k1 in _time_chunks(recording.n_samples, recording.n_drones, 1):
+        step = np.diff(recording.pos[k0:k1].astype(np.float64), axis=0)
+        speed = np.sqrt(np.einsum("tnk,tnk->tn", step, step)) / np.diff(t[k0:k1])[:, None]
+        moving[k0:k1 - 1] |= (speed > MOVING_SPEED_MPS).any(axis=1)
+    hits = np.flatnonzero(moving)
+    return float(t[hits[-1] + 1] - t[hits[0]]) if hits.size else 0.0
+
+
+def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
+                   energy: EnergyModel = DEFAULT_ENERGY) -> FlightMetrics:
+    """Distances, timing, speed/acceleration extremes, smoothness and energy of a recording."""
+    n, t = recording.n_drones, recording.t
+    lengths = path_lengths(recording)
+    max_h = max_up = max_down = max_acc = 0.0
+    jerk_sq = np.zeros(n)
+    energy_j = np.zeros(n)
+    for k0, k1 in _time_chunks(recording.n_samples, n, 2):
+        vel = recording.vel[k0:k1].astype(np.float64)
+        state = recording.state[k0:k1]
+        alive = state != DroneState.CRASHED
+        flying = alive & (state != DroneState.LANDED)
+        v = np.where(alive[..., None], vel, 0.0)
+        max_h = max(max_h, float(np.hypot(v[..., 0], v[..., 1]).max(initial=0.0)))
+        max_up = max(max_up, float(v[..., 2].max(initial=0.0)))
+        max_down = max(max_down, float((-v[..., 2]).max(initial=0.0)))
+        dt = np.diff(t[k0:k1])
+        if dt.size == 0:
+            continue
+        # Energy: each interval's power from the velocity at its start.  Chunks share two
+        # samples, so the chunk's last interval is the next chunk's first: count it there.
+        own = dt.size if k1 == recording.n_samples else dt.size - 1
+        p = energy.power_w(vel[:own]) * flying[:own]
+        energy_j += np.einsum("tn,t->n", p, dt[:own])
+        acc = np.diff(vel, axis=0) / dt[:, None, None]
+        both = alive[1:] & alive[:-1]
+        acc = np.where(both[..., None], acc, 0.0)
+        max_acc = max(max_acc, float(np.sqrt(np.einsum("tnk,tnk->tn", acc, acc)).max()))
+        if dt.size >= 2:
+            dt_mid = 0.5 * (dt[1:] + dt[:-1])
+            jerk = np.diff(acc, axis=0) / dt_mid[:, None, None]
+            jerk = np.where((both[1:] & both[:-1])[..., None], jerk, 0.0)
+            # Chunks share two samples, so every jerk row (three samples) is counted once.
+            jerk_sq += np.einsum("tnk,tnk,t->n", jerk, jerk, dt_mid)
+    speed_ok = (max_h <= limits.max_speed_horizontal_mps + 1e-6
+                and max_up <= limits.max_speed_up_mps + 1e-6
+                and max_down <= limits.max_speed_down_mps + 1e-6)
+    return FlightMetrics(
+        path_length_m=lengths,
+        makespan_m=float(lengths.max(initial=0.0)),
+        total_distance_m=float(lengths.sum()),
+        mean_distance_m=float(lengths.mean()) if n else 0.0,
+        mission_time_s=mission_time_s(recording),
+        max_speed_mps=_max_speed(recording),
+        max_horizontal_speed_mps=max_h, max_climb_mps=max_up, max_descent_mps=max_down,
+        max_accel_mps2=max_acc, speed_ok=speed_ok,
+        accel_ok=max_acc <= limits.max_accel_mps2 + 1e-6,
+        mean_squared_jerk_integral=float(jerk_sq.mean()) if n else 0.0,
+        energy_wh=energy_j / 3600.0,
+    )
+
+
+def _max_speed(recording: Recording) -> float:
+    """Largest recorded 3-D speed (m/s) of a drone that had not crashed."""
+    best = 0.0
+    for k0, k1 in _time_chunks(recording.n_samples, recording.n_drones, 0):
+        vel = recording.vel[k0:k1].astype(np.float64)
+        speed = np.sqrt(np.einsum("tnk,tnk->tn", vel, vel))
+        speed[recording.state[k0:k1] == DroneState.CRASHED] = 0.0
+        best = max(best, float(speed.max(initial=0.0)))
+    return best
+
+
+@dataclass(frozen=True)
+class Completion:
+    """Whether every drone ended within tolerance of its target; None when there are no
+    targets.  ``distance_m`` (N,) is each drone's final distance to its target."""
+
+    completed: bool | None
+    not_completed: list[int]
+    distance_m: np.ndarray | None
+
+
+def completion(recording: Recording, tolerance_m: float,
+               targets: np.ndarray | None = None) -> Completion:
+    """Compare final positions with ``targets`` (N, 3) metres (default: recording.targets).
+    A crashed drone never completes."""
+    targets = recording.targets if targets is None else np.asarray(targets, dtype=np.float64)
+    if targets is None:
+        return Completion(None, [], None)
+    if targets.shape != (recording.n_drones, 3):
+        raise ValueError(f"targets must have shape ({recording.n_drones}, 3), "
+                         f"got {targets.shape}")
+    dist = np.linalg.norm(recording.pos[-1].astype(np.float64) - targets, axis=1)
+    failed = (dist > tolerance_m) | (recording.state[-1] == DroneState.CRASHED)
+    missing = [int(i) for i in np.flatnonzero(failed)]
+    return Completion(not missing, missing, dist)
+
+
+@dataclass(frozen=True)
+class Hotspot:
+    """A pair closer than the warning distance: where and when, how close, how risky."""
+
+    i: int
+    j: int
+    t_s: float
+    place_m: tuple[float, float, float]
+    distance_m: float
+    p_coll: float
+    log10_p_coll_gaussian: float
+
+
+def hotspots(approaches: PairApproaches, params: ScoringParams,
+             limit: int | None = None) -> list[Hotspot]:
+    """Pairs with d_min below ``params.warning_distance_m``, riskiest first (seed P_coll
+    descending, ties by distance), at most ``limit`` of them."""
+    near = approaches.d_min_m < params.warning_distance_m
+    d = approaches.d_min_m[near]
+    p = p_coll_seed(d, params)
+    log_g = log10_p_coll_gaussian(d, params)
+    order = np.lexsort((d, -p))[:limit]
+    i, j, t, place = (approaches.i[near], approaches.j[near], approaches.t_s[near],
+                      approaches.place_m[near])
+    return [Hotspot(int(i[k]), int(j[k]), float(t[k]), tuple(float(x) for x in place[k]),
+                    float(d[k]), float(p[k]), float(log_g[k])) for k in order]
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """Binned series for plots: at most ``max_points`` bins, each starting at ``t_s``.
+
+    ``min_separation_m``: the smallest pair distance in the bin (continuous and exact when it
+    is below the approach cutoff, else the nearest-pair distance at the bin's first sample);
+    speeds (m/s): median and 90th percentile over alive drones at the bin's first sample, and
+    the largest speed in the bin."""
+
+    t_s: np.ndarray
+    min_separation_m: np.ndarray
+    speed_p50_mps: np.ndarray
+    speed_p90_mps: np.ndarray
+    speed_max_mps: np.ndarray
+
+
+def timeline(recording: Recording, approaches: PairApproaches,
+             max_points: int = 500) -> Timeline:
+    """Downsampled minimum-separation and speed series of a recording."""
+    n_samples = recording.n_samples
+    starts = np.unique(np.linspace(0, n_samples, min(max_points, n_samples),
+                                   endpoint=False).astype(np.intp))
+    alive = recording.state != DroneState.CRASHED
+    sep = np.full(starts.size, np.inf)
+    if approaches.interval_min_m.size == n_samples - 1 and n_samples > 1:
+        # minimum over each bin's intervals (a bin at the very last sample takes the last one)
+        first = np.minimum(starts, n_samples - 2)
+        sep = np.minimum.reduceat(approaches.interval_min_m, first)
+    unknown = ~np.isfinite(sep)
+    if unknown.any():
+        sep[unknown] = min_separation_timeline(recording.t, recording.pos, starts[unknown],
+                                               alive)
+    speed_max = np.zeros(starts.size)
+    bin_of = np.searchsorted(starts, np.arange(n_samples), side="right") - 1
+    for k0, k1 in _time_chunks(n_samples, recording.n_drones, 0):
+        vel = recording.vel[k0:k1].astype(np.float64)
+        speed = np.where(alive[k0:k1], np.sqrt(np.einsum("tnk,tnk->tn", vel, vel)), 0.0)
+        np.maximum.at(speed_max, bin_of[k0:k1], speed.max(axis=1, initial=0.0))
+    vel = recording.vel[starts].astype(np.float64)
+    speed = np.where(alive[starts], np.sqrt(np.einsum("tnk,tnk->tn", vel, vel)), np.nan)
+    with warnings.catch_warnings():  # a frame with every drone crashed has no percentile
+        warnings.simplefilter("ignore", RuntimeWarning)
+        p50, p90 = (np.nan_to_num(np.nanpercentile(speed, q, axis=1)) if speed.shape[1]
+                    else np.zeros(starts.size) for q in (50, 90))
+    return Timeline(recording.t[starts], sep, p50, p90, speed_max)

@@ -1,0 +1,235 @@
+"""``report.json``: the score of one show, as one pydantic model (:class:`Report`).
+
+``build_report(recording, params)`` runs the exact closest-approach scan, both P_coll models
+and the flight metrics; ``Report.write(path)`` writes it atomically; ``summary_lines()`` is
+the short text ``showlab run`` and ``showlab score`` print.  The JSON schema
+(``Report.model_json_schema()``) is documented in ``docs/report-schema.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from planner.collision import closest_approach
+from planner.limits import DroneLimits, ScoringParams
+from planner.metrics import completion, flight_metrics, hotspots, timeline
+from planner.recording import EventKind, Recording
+from planner.risk import (
+    SEED_CAP_NOTE,
+    log10_p_coll_gaussian,
+    max_p_coll,
+    required_separation_m,
+)
+
+REPORT_SCHEMA_VERSION = 1
+#: Hotspots listed in the report at most (the count of all of them is ``hotspots_total``).
+MAX_HOTSPOTS = 1000
+DEFAULT_PARAMS = ScoringParams()
+DEFAULT_LIMITS = DroneLimits()
+
+
+class ParamsUsed(ScoringParams):
+    """The scoring parameters this report was computed with, and how the seed model reads."""
+
+    seed_model_note: str = Field(SEED_CAP_NOTE, description="the seed model is capped at eta")
+    required_separation_m: float = Field(
+        description="distance a pair must keep for the seed P_coll to stay below epsilon, m")
+
+
+class HotspotModel(BaseModel):
+    """A pair that came closer than the warning distance."""
+
+    model_config = ConfigDict(frozen=True)
+
+    pair: tuple[int, int] = Field(description="drone ids (i < j)")
+    t_s: float = Field(description="time of the closest approach, s")
+    place_m: tuple[float, float, float] = Field(
+        description="midpoint of the pair at that time, m (x east, y north, z up)")
+    distance_m: float = Field(description="continuous minimum distance, m")
+    p_coll: float = Field(description="seed-model P_coll (capped at eta)")
+    p_coll_gaussian: float = Field(description="Gaussian position-error P_coll (0 below 1e-308)")
+    log10_p_coll_gaussian: float = Field(description="log10 of p_coll_gaussian, finite in the "
+                                         "deep tail")
+
+
+class TimelineModel(BaseModel):
+    """Binned series (at most ~500 points), one value per bin starting at ``t_s``."""
+
+    t_s: list[float] = Field(description="bin start times, s")
+    min_separation_m: list[float | None] = Field(
+        description="smallest pair distance in the bin, m (continuous and exact below the "
+                    "warning distance, else the nearest pair at the bin's first sample; null "
+                    "when fewer than two drones are alive)")
+    speed_p50_mps: list[float] = Field(description="median speed of alive drones, m/s")
+    speed_p90_mps: list[float] = Field(description="90th-percentile speed, m/s")
+    speed_max_mps: list[float] = Field(description="largest speed within the bin, m/s")
+
+
+class Report(BaseModel):
+    """The score of one show.  Distances in metres, times in seconds, energy in watt-hours."""
+
+    schema_version: int = Field(REPORT_SCHEMA_VERSION, description="report format version")
+    drones: int = Field(description="number of drones")
+    samples: int = Field(description="number of recorded samples")
+    duration_s: float = Field(description="recording length, s")
+    makespan_m: float = Field(description="J: the longest path flown by any drone, m")
+    mission_time_s: float = Field(description="first movement of any drone to the last, s")
+    total_distance_m: float = Field(description="sum of all drones' path lengths, m")
+    mean_distance_m: float = Field(description="mean path length per drone, m")
+    max_speed_mps: float = Field(description="largest 3-D speed of a flying drone, m/s")
+    max_horizontal_speed_mps: float
+    max_climb_mps: float
+    max_descent_mps: float
+    max_accel_mps2: float = Field(description="largest acceleration (from recorded velocity)")
+    speed_within_limits: bool = Field(description="horizontal/climb/descent within DroneLimits")
+    accel_within_limits: bool
+    smoothness_jerk_m2ps5: float = Field(
+        description="mean over drones of the squared-jerk integral, m^2/s^5 (lower: smoother)")
+    energy_wh_total: float = Field(description="energy estimate of all drones, Wh")
+    energy_wh_max: float = Field(description="energy estimate of the hungriest drone, Wh")
+    min_separation_m: float | None = Field(
+        description="exact continuous minimum distance over all pairs and all time "
+                    "(null with fewer than two drones)")
+    min_separation_pair: tuple[int, int] | None
+    min_separation_t_s: float | None
+    max_p_coll: float = Field(description="largest seed-model P_coll over all pairs")
+    max_p_coll_pair: tuple[int, int] | None
+    max_p_coll_gaussian: float = Field(description="largest Gaussian-model P_coll")
+    log10_max_p_coll_gaussian: float | None = Field(
+        description="log10 of max_p_coll_gaussian (finite where the value underflows)")
+    p_coll_ok: bool = Field(description="max_p_coll < epsilon")
+    collisions: int = Field(description="collision events in the recording")
+    crashed: list[int] = Field(description="drones whose last state is CRASHED")
+    completed: bool | None = Field(
+        description="every drone ended within the completion tolerance of its target "
+                    "(null when the show has no targets)")
+    not_completed: list[int] = Field(description="drones that did not reach their target")
+    hotspots: list[HotspotModel] = Field(
+        description=f"pairs closer than the warning distance, riskiest first "
+                    f"(at most {MAX_HOTSPOTS})")
+    hotspots_total: int = Field(description="number of pairs closer than the warning distance")
+    pairs_examined: int = Field(description="narrow-phase pair-intervals solved exactly")
+    timeline: TimelineModel
+    params: ParamsUsed
+    limits: DroneLimits
+    link: dict[str, float] | None = Field(
+        description="link totals over drones (latency_mean_s: mean), null without a radio link")
+
+    def write(self, path: str | Path) -> Path:
+        """Write the report as JSON atomically (temp file in the same folder, then rename)."""
+        path = Path(path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(self.model_dump_json(indent=2))
+            os.replace(tmp, path)
+        except BaseException:
+            os.unlink(tmp)
+            raise
+        return path
+
+    def summary_lines(self) -> list[str]:
+        """A short human summary: drones, duration, collisions, closest approach, P_coll
+        pass/fail, makespan, completion and link losses."""
+        lines = [f"drones: {self.drones}, duration {self.duration_s:.1f} s, "
+                 f"mission time {self.mission_time_s:.1f} s",
+                 f"collisions: {self.collisions}"
+                 + (f" (crashed drones: {_ids(self.crashed)})" if self.crashed else "")]
+        if self.min_separation_m is not None:
+            i, j = self.min_separation_pair
+            lines.append(f"closest approach: {self.min_separation_m:.3f} m "
+                         f"(drones {i} and {j} at t = {self.min_separation_t_s:.2f} s)")
+        verdict = "PASS" if self.p_coll_ok else "FAIL"
+        lines.append(f"max P_coll: {self.max_p_coll:.3g} (epsilon {self.params.epsilon:g}) "
+                     f"{verdict}; Gaussian model: {_fmt_log10(self.log10_max_p_coll_gaussian)}")
+        lines.append(f"makespan: {self.makespan_m:.1f} m, total distance "
+                     f"{self.total_distance_m:.1f} m")
+        if self.completed is not None:
+            lines.append("completion: all drones on target" if self.completed else
+                         f"completion: {len(self.not_completed)} drone(s) off target "
+                         f"({_ids(self.not_completed)})")
+        if self.link is not None:
+            lines.append(f"link: {self.link.get('lost', 0):.0f} packets lost, "
+                         f"{self.link.get('failed', 0):.0f} commands failed")
+        return lines
+
+
+def _ids(ids: list[int], show: int = 10) -> str:
+    more = f", ... ({len(ids)} in all)" if len(ids) > show else ""
+    return ", ".join(str(i) for i in ids[:show]) + more
+
+
+def _fmt_log10(value: float | None) -> str:
+    if value is None or value == -math.inf:
+        return "0"
+    return f"{10 ** value:.3g}" if value > -300 else f"1e{value:.0f}"
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def link_totals(recording: Recording) -> dict[str, float] | None:
+    """Sum of each per-drone link statistic (mean for ``latency_mean_s``); None without link."""
+    if not recording.link:
+        return None
+    return {name: float(np.mean(v) if name == "latency_mean_s" else np.sum(v))
+            for name, v in recording.link.items()}
+
+
+def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
+                 targets: np.ndarray | None = None,
+                 limits: DroneLimits = DEFAULT_LIMITS) -> Report:
+    """Score a recording.  ``targets`` (N, 3) overrides ``recording.targets`` for completion."""
+    within = max(params.warning_distance_m, params.d_safe_m)
+    approaches = closest_approach(recording, within)
+    m = flight_metrics(recording, limits)
+    done = completion(recording, params.completion_tolerance_m, targets)
+    spots = hotspots(approaches, params, MAX_HOTSPOTS)
+    risk = max_p_coll(np.array([approaches.min_separation_m]),
+                      np.array([approaches.min_pair[0]]), np.array([approaches.min_pair[1]]),
+                      params)
+    log_g = float(log10_p_coll_gaussian(risk.d_min_m, params)) if math.isfinite(
+        risk.d_min_m) else None
+    tl = timeline(recording, approaches)
+    has_pair = math.isfinite(approaches.min_separation_m)
+    return Report(
+        drones=recording.n_drones, samples=recording.n_samples, duration_s=recording.duration_s,
+        makespan_m=m.makespan_m, mission_time_s=m.mission_time_s,
+        total_distance_m=m.total_distance_m, mean_distance_m=m.mean_distance_m,
+        max_speed_mps=m.max_speed_mps, max_horizontal_speed_mps=m.max_horizontal_speed_mps,
+        max_climb_mps=m.max_climb_mps, max_descent_mps=m.max_descent_mps,
+        max_accel_mps2=m.max_accel_mps2, speed_within_limits=m.speed_ok,
+        accel_within_limits=m.accel_ok, smoothness_jerk_m2ps5=m.mean_squared_jerk_integral,
+        energy_wh_total=float(m.energy_wh.sum()), energy_wh_max=float(m.energy_wh.max(initial=0)),
+        min_separation_m=_finite(approaches.min_separation_m),
+        min_separation_pair=approaches.min_pair if has_pair else None,
+        min_separation_t_s=approaches.min_time_s if has_pair else None,
+        max_p_coll=risk.p_coll, max_p_coll_pair=risk.pair if has_pair else None,
+        max_p_coll_gaussian=risk.p_coll_gaussian, log10_max_p_coll_gaussian=log_g,
+        p_coll_ok=risk.ok,
+        collisions=len(recording.events_of(EventKind.COLLISION)),
+        crashed=recording.crashed_ids(),
+        completed=done.completed, not_completed=done.not_completed,
+        hotspots=[HotspotModel(pair=(h.i, h.j), t_s=h.t_s, place_m=h.place_m,
+                               distance_m=h.distance_m, p_coll=h.p_coll,
+                               p_coll_gaussian=10.0 ** h.log10_p_coll_gaussian,
+                               log10_p_coll_gaussian=h.log10_p_coll_gaussian) for h in spots],
+        hotspots_total=int(np.count_nonzero(approaches.d_min_m < params.warning_distance_m)),
+        pairs_examined=approaches.pairs_examined,
+        timeline=TimelineModel(t_s=tl.t_s.tolist(),
+                               min_separation_m=[_finite(d) for d in tl.min_separation_m],
+                               speed_p50_mps=tl.speed_p50_mps.tolist(),
+                               speed_p90_mps=tl.speed_p90_mps.tolist(),
+                               speed_max_mps=tl.speed_max_mps.tolist()),
+        params=ParamsUsed(**params.model_dump(), required_separation_m=required_separation_m(
+            params)),
+        limits=limits,
+        link=link_totals(recording),
+    )
