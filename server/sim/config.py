@@ -1,0 +1,183 @@
+"""Settings of one simulated show: drones, clock, flight envelope, radio link, disturbances.
+
+Every field has a working default, so ``EngineConfig()`` is a valid 16-drone show.
+:meth:`EngineConfig.from_env` reads the ``SHOWLAB_*`` variables a student's ``showlab run`` or
+a plain ``python script.py`` sets. Units are SI and named (``_s``, ``_m``, ``_hz``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from planner.limits import DroneLimits, Geofence
+
+Fidelity = Literal["dynamic", "kinematic"]
+
+#: Physics rate used when ``physics_rate_hz`` is not given, per fidelity (Hz). The rigid-body
+#: model needs 200 Hz for its motor lag and attitude loop; the kinematic model only follows a
+#: smooth setpoint, so it steps coarser.
+DEFAULT_PHYSICS_RATE_HZ: dict[str, float] = {"dynamic": 200.0, "kinematic": 50.0}
+
+
+class _Settings(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class LinkConfig(_Settings):
+    """The TDMA radio link between the ground station and the drones.
+
+    A frame is one beacon slot (the ground station's) followed by one slot per drone, so it
+    lasts ``(n_drones + 1) * slot_s``. ``loss_prob`` is the long-run probability that a packet
+    (either direction) is lost. With ``loss_model="gilbert_elliott"`` losses come in bursts:
+    each drone's channel is a two-state Markov chain, every packet of a bad channel is lost
+    and none of a good one, the mean burst is ``burst_length_packets`` and the share of time
+    in the bad state is ``loss_prob``.
+    """
+
+    slot_s: float = Field(0.001, gt=0, description="length of one TDMA slot, seconds")
+    latency_s: float = Field(0.002, ge=0, description="delivery delay after the slot, seconds")
+    loss_prob: float = Field(0.0, ge=0, le=1, description="probability a packet is lost")
+    loss_model: Literal["bernoulli", "gilbert_elliott"] = "bernoulli"
+    burst_length_packets: float = Field(5.0, ge=1, description="mean Gilbert-Elliott burst")
+    max_retries: int = Field(5, ge=0, description="resends of a lost command before it fails")
+    failsafe_timeout_s: float | None = Field(
+        None, gt=0, description="silence before a drone fails safe; None: see failsafe_timeout")
+    failsafe_hover_s: float = Field(2.0, ge=0, description="hover before a failsafe landing")
+
+    def frame_s(self, n_drones: int) -> float:
+        """Seconds one TDMA frame lasts for ``n_drones`` drones (beacon slot included)."""
+        return (n_drones + 1) * self.slot_s
+
+    def failsafe_timeout(self, n_drones: int) -> float:
+        """Seconds of silence after which a drone fails safe.
+
+        The default is ``max(3 s, 3 frames)``: a drone misses at least two whole frames (beacon
+        and its own slot) before it gives up, however large the show.
+        """
+        if self.failsafe_timeout_s is not None:
+            return self.failsafe_timeout_s
+        return max(3.0, 3.0 * self.frame_s(n_drones))
+
+
+class DisturbanceConfig(_Settings):
+    """Wind (steady plus gusts) and position-sensor noise; everything is off by default."""
+
+    wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    gust_std_mps: float = Field(0.0, ge=0, description="standard deviation of gusts, m/s")
+    gust_time_constant_s: float = Field(2.0, gt=0, description="correlation time of gusts, s")
+    sensor_noise_m: float = Field(0.0, ge=0, description="std of position noise per axis, m")
+
+    @property
+    def active(self) -> bool:
+        return any(w != 0 for w in self.wind_mps) or self.gust_std_mps > 0
+
+
+class EngineConfig(_Settings):
+    """One show's settings. ``EngineConfig()`` is a working 16-drone dynamic show."""
+
+    n_drones: int = Field(16, ge=1, le=100_000)
+    seed: int = Field(0, ge=0)
+    fidelity: Fidelity = "dynamic"
+    physics_rate_hz: float | None = Field(
+        None, gt=0, description="integration rate; None: 200 Hz dynamic, 50 Hz kinematic")
+    record_rate_hz: float = Field(25.0, gt=0)
+    time_limit_s: float = Field(600.0, gt=0)
+    limits: DroneLimits = DroneLimits()
+    geofence: Geofence = Geofence()
+    link: LinkConfig = LinkConfig()
+    disturbances: DisturbanceConfig = DisturbanceConfig()
+    collision_radius_m: float = Field(0.15, gt=0)
+    grid_spacing_m: float = Field(2.0, gt=0, description="spacing of the landed start grid")
+    ground_impact_mps: float = Field(
+        3.0, gt=0, description="touching the ground faster than this is a ground impact")
+    realtime_factor: float | None = Field(
+        None, gt=0, description="None: as fast as possible; 1.0: paced to the wall clock")
+    battery_flight_time_s: float = Field(
+        1200.0, gt=0, description="flight time on a full battery (drain is linear in it)")
+
+    @property
+    def physics_dt_s(self) -> float:
+        """Seconds per physics step."""
+        rate = self.physics_rate_hz or DEFAULT_PHYSICS_RATE_HZ[self.fidelity]
+        return 1.0 / rate
+
+    @property
+    def failsafe_timeout_s(self) -> float:
+        return self.link.failsafe_timeout(self.n_drones)
+
+    def home_positions(self) -> np.ndarray:
+        """(N,3) f64 start positions: a landed square grid centred at the origin, row-major.
+
+        Drone ``i`` sits in row ``i // cols``, column ``i % cols`` with
+        ``cols = ceil(sqrt(N))``; rows run along y, columns along x; z is 0.
+        """
+        n = self.n_drones
+        cols = math.ceil(math.sqrt(n))
+        rows = math.ceil(n / cols)
+        i = np.arange(n)
+        x = (i % cols - (cols - 1) / 2.0) * self.grid_spacing_m
+        y = (i // cols - (rows - 1) / 2.0) * self.grid_spacing_m
+        return np.stack([x, y, np.zeros(n)], axis=1)
+
+    @classmethod
+    def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: object
+                 ) -> EngineConfig:
+        """Build a config from ``SHOWLAB_*`` variables (unset ones keep their defaults).
+
+        ``SHOWLAB_DRONES`` (int), ``SHOWLAB_SEED`` (int), ``SHOWLAB_FIDELITY``
+        (dynamic|kinematic), ``SHOWLAB_LOSS`` (0..1), ``SHOWLAB_LATENCY_MS`` (ms),
+        ``SHOWLAB_TIME_LIMIT`` (s). ``overrides`` win over the environment. A bad value raises
+        ValueError naming the variable, the value and what is allowed.
+        """
+        env = os.environ if environ is None else environ
+        fields: dict[str, object] = {}
+        link: dict[str, object] = {}
+        for var, (target, key, parse, scale) in _ENV_VARS.items():
+            raw = env.get(var)
+            if raw is None or raw.strip() == "":
+                continue
+            try:
+                value = parse(raw.strip())
+            except ValueError:
+                raise ValueError(f"{var}={raw!r} is not valid: expected {_ENV_HELP[var]}") from None
+            (link if target == "link" else fields)[key] = value * scale if scale else value
+        if link:
+            fields["link"] = LinkConfig(**link) if "link" not in overrides else overrides["link"]
+        fields.update(overrides)
+        try:
+            return cls(**fields)
+        except ValidationError as exc:
+            problems = "; ".join(
+                f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors())
+            raise ValueError(f"bad simulator settings from the environment: {problems}") from None
+
+
+def _fidelity(raw: str) -> str:
+    if raw not in DEFAULT_PHYSICS_RATE_HZ:
+        raise ValueError(raw)
+    return raw
+
+
+#: variable -> (where it goes, field name, parser, unit scale or None)
+_ENV_VARS = {
+    "SHOWLAB_DRONES": ("engine", "n_drones", int, None),
+    "SHOWLAB_SEED": ("engine", "seed", int, None),
+    "SHOWLAB_FIDELITY": ("engine", "fidelity", _fidelity, None),
+    "SHOWLAB_LOSS": ("link", "loss_prob", float, None),
+    "SHOWLAB_LATENCY_MS": ("link", "latency_s", float, 1e-3),
+    "SHOWLAB_TIME_LIMIT": ("engine", "time_limit_s", float, None),
+}
+_ENV_HELP = {
+    "SHOWLAB_DRONES": "a whole number of drones, e.g. 16",
+    "SHOWLAB_SEED": "a whole number >= 0, e.g. 1",
+    "SHOWLAB_FIDELITY": "'dynamic' or 'kinematic'",
+    "SHOWLAB_LOSS": "a packet-loss probability between 0 and 1, e.g. 0.3",
+    "SHOWLAB_LATENCY_MS": "a latency in milliseconds, e.g. 5",
+    "SHOWLAB_TIME_LIMIT": "a time limit in seconds, e.g. 600",
+}

@@ -1,0 +1,427 @@
+"""The simulated show: ground station, radio link, drones and the clock, stepped together.
+
+``Engine(config)`` places the drones landed on their start grid and waits for commands.
+Time advances only inside :meth:`Engine.run_until`, :meth:`Engine.advance` and
+:meth:`Engine.finish`, one physics step of ``config.physics_dt_s`` at a time. One step, for
+every drone at once (arrays of shape (N, ...); Python touches only the sparse commands):
+
+1. drones with a received command and nothing running start it as a setpoint segment;
+2. the TDMA slots beginning in the step run (:mod:`server.sim.link`): beacons, commands,
+   telemetry; acknowledgements and completions reach the ground station;
+3. the fleet integrates towards the setpoint (sampled at the step start);
+4. the collider checks every pair's motion within the step; touching drones crash, and so
+   does a drone hitting the ground faster than ``ground_impact_mps``;
+5. command packets that have arrived are taken in by their drones; finished segments complete
+   (land disarms on the ground); silent drones fail safe;
+6. at the record rate: geofence check, a recording sample, the frame listeners; with a
+   ``realtime_factor`` the step then waits for the wall clock.
+
+Drone behaviour: ``takeoff(alt)`` climbs straight up from where the drone stands at the up
+limit; ``goto`` flies a straight segment from the current setpoint at the asked speed;
+``land`` descends straight down at the down limit and turns the motors off on the ground;
+``set_led`` takes effect when delivered. A drone that has heard nothing (no beacon, no
+command) for the failsafe timeout drops its commands, hovers ``failsafe_hover_s`` and lands.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from importlib import metadata
+
+import numpy as np
+
+from client_api.protocol import Command, CommandStatus, ErrorCode, Phase, SetLed, Telemetry
+from planner.recording import DroneState, Event, EventKind, Recording
+from server.sim.collisions import ContinuousCollider, ground_contacts
+from server.sim.commands import CommandRecord, GroundStation, OnboardQueues
+from server.sim.config import EngineConfig
+from server.sim.disturbances import PositionNoise, Wind
+from server.sim.link import CommandPacket, TdmaLink
+from server.sim.recorder import Frame, LedState, Recorder
+from server.sim.setpoints import SetpointTracks
+from server.sim.vehicles import DynamicFleet, Fleet, KinematicFleet
+
+# What each drone is running (``Engine._kind``); 0 = nothing (landed or hovering).
+_IDLE, _TAKEOFF, _GOTO, _LAND, _FS_HOVER, _FS_LAND = range(6)
+_KIND_OF = {"takeoff": _TAKEOFF, "goto": _GOTO, "land": _LAND}
+_STATE_WHILE = {_TAKEOFF: DroneState.TAKING_OFF, _GOTO: DroneState.FLYING,
+                _LAND: DroneState.LANDING}
+_STATE_NAMES = {int(s): s.name.lower() for s in DroneState}
+_FAILSAFE_CHECK_S = 0.1  # silence is checked this often (show time)
+_TIME_EPS_S = 1e-9
+
+FrameListener = Callable[[Frame], None]
+
+
+def software_version() -> str:
+    try:
+        return metadata.version("showlab")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+class _Reports:
+    """Fills telemetry rows from the live drone arrays (``link.TelemetrySource``)."""
+
+    def __init__(self, engine: Engine) -> None:
+        self._e = engine
+
+    def report(self, drones: slice, out: np.ndarray) -> None:
+        e = self._e
+        out[:, 0:3] = e.fleet.pos[drones]
+        out[:, 3:6] = e.fleet.vel[drones]
+        out[:, 6] = e.state[drones]
+        out[:, 7] = e.fleet.battery_pct[drones]
+        out[:, 8] = e.received_seq[drones]
+        out[:, 9] = e.completed_seq[drones]
+
+
+class Engine:
+    """One show. See the module docstring for a step, ``docs/simulator-engine.md`` for more."""
+
+    def __init__(self, config: EngineConfig | None = None) -> None:
+        self.config = config = config or EngineConfig()
+        n = self.n_drones = config.n_drones
+        self.dt_s = config.physics_dt_s
+        self._step_index = 0
+        self.time_s = 0.0
+        link_seed, wind_seed, noise_seed = np.random.SeedSequence(config.seed).generate_state(3)
+        self.home_positions = config.home_positions()
+        self.fleet = self._make_fleet(int(wind_seed), int(noise_seed))
+        self.fleet.place(np.arange(n), self.home_positions)
+        self.tracks = SetpointTracks(n, config.limits)
+        self.tracks.hold(np.arange(n), self.home_positions, 0.0)
+        self.collider = ContinuousCollider(config.collision_radius_m, n)
+        self.state = np.full(n, DroneState.LANDED, dtype=np.uint8)
+        self.armed = np.zeros(n, dtype=bool)
+        self.failsafe = np.zeros(n, dtype=bool)
+        self.received_seq = np.full(n, -1, dtype=np.int64)
+        self.completed_seq = np.full(n, -1, dtype=np.int64)
+        self._kind = np.zeros(n, dtype=np.uint8)
+        self._running_seq = np.full(n, -1, dtype=np.int64)
+        self._end_s = np.full(n, np.inf)
+        self._next_end_s = math.inf
+        self._outside_fence = np.zeros(n, dtype=bool)
+        self.leds = LedState(n)
+        self.events: list[Event] = []
+        self.link = TdmaLink(config.link, n, np.random.default_rng(int(link_seed)),
+                             self.home_positions, self.state)
+        self.station = GroundStation(n, self.home_positions, config.limits, config.geofence,
+                                     self.link, self.fleet.crashed, self.failsafe, self.events)
+        self.onboard = OnboardQueues(n)
+        self._reports = _Reports(self)
+        self._failsafe_timeout_s = config.failsafe_timeout_s
+        self._next_failsafe_check_s = 0.0
+        self.recorder = Recorder(n, config.record_rate_hz)
+        self._listeners: list[FrameListener] = []
+        self._wall_start: float | None = None
+        self._recording: Recording | None = None
+        self._time_limit_noted = False
+        self._sample()
+
+    def _make_fleet(self, wind_seed: int, noise_seed: int) -> Fleet:
+        cfg = self.config
+        if cfg.fidelity == "kinematic":
+            return KinematicFleet(self.n_drones, limits=cfg.limits)
+        dist = cfg.disturbances
+        wind = Wind(self.n_drones, dist.wind_mps, dist.gust_std_mps, dist.gust_time_constant_s,
+                    seed=wind_seed) if dist.active else None
+        noise = (PositionNoise(self.n_drones, dist.sensor_noise_m, seed=noise_seed)
+                 if dist.sensor_noise_m > 0 else None)
+        return DynamicFleet(self.n_drones, limits=cfg.limits, wind=wind, noise=noise)
+
+    # ------------------------------------------------------------------ the API
+    def submit(self, command: Command) -> CommandStatus:
+        """Validate and queue ``command``; FAILED at once (nothing changed) if refused."""
+        return self.station.submit(command, self.time_s)
+
+    def status(self, seq: int) -> CommandStatus:
+        return self.station.status(seq)
+
+    def telemetry(self, drone: int) -> Telemetry:
+        """The last report the ground station heard from ``drone`` (``age_s`` old)."""
+        if not (isinstance(drone, int | np.integer) and 0 <= drone < self.n_drones):
+            raise ValueError(f"drone {drone!r} does not exist: this show has {self.n_drones} "
+                             f"drones, ids 0..{self.n_drones - 1}")
+        b = self.link.board
+        p, v = b.pos[drone], b.vel[drone]
+        sampled = float(b.sampled_s[drone])
+        return Telemetry(drone=int(drone), position_m=(float(p[0]), float(p[1]), float(p[2])),
+                         velocity_mps=(float(v[0]), float(v[1]), float(v[2])),
+                         battery_pct=float(b.battery_pct[drone]),
+                         state=_STATE_NAMES[int(b.state[drone])], sampled_at_s=sampled,
+                         age_s=self.time_s - sampled)
+
+    def add_frame_listener(self, listener: FrameListener) -> None:
+        """Call ``listener(frame)`` at the record rate from now on (for a live viewer)."""
+        self._listeners.append(listener)
+
+    @property
+    def time_limit_reached(self) -> bool:
+        return self.time_s >= self.config.time_limit_s - _TIME_EPS_S
+
+    def is_idle(self) -> bool:
+        """Every drone landed, hovering with nothing queued, or crashed; no packet in the air."""
+        return (not self.station.busy() and not self.onboard and self.link.idle
+                and not self._kind.any())
+
+    def run_until(self, predicate: Callable[[], bool], timeout_s: float | None = None) -> bool:
+        """Step until ``predicate()`` holds, ``timeout_s`` passes or the time limit; its value."""
+        deadline = math.inf if timeout_s is None else self.time_s + timeout_s
+        while not predicate():
+            if self.time_limit_reached or self.time_s >= deadline - _TIME_EPS_S:
+                self._note_time_limit()
+                return bool(predicate())
+            self._step()
+        return True
+
+    def advance(self, seconds: float) -> None:
+        """Step for ``seconds`` of show time (or up to the time limit)."""
+        if not (math.isfinite(seconds) and seconds >= 0):
+            raise ValueError(f"advance needs a finite time >= 0 s, got {seconds!r}")
+        self.run_until(lambda: False, timeout_s=seconds)
+
+    def finish(self) -> Recording:
+        """Run until idle or the time limit, stop taking commands, and return the recording."""
+        if self._recording is None:
+            idle = self.run_until(self.is_idle)
+            if self.recorder.next_sample_s() - 1.0 / self.config.record_rate_hz < self.time_s:
+                self._sample()  # the final state, off the sampling grid
+            self.station.fail_everything(
+                ErrorCode.TIME_LIMIT,
+                "the show has finished; commands can no longer be sent", self.time_s)
+            self._recording = self.recorder.recording(
+                self.events, self._meta("idle" if idle else "time_limit"),
+                self.link.statistics())
+        return self._recording
+
+    # ----------------------------------------------------------------- stepping
+    def _step(self) -> None:
+        t0 = self.time_s
+        t1 = (self._step_index + 1) * self.dt_s
+        if self.onboard:
+            self._start_commands(t0)
+        self.link.exchange(t0, t1, self._reports, self.station)
+        fleet = self.fleet
+        p0 = fleet.pos.copy()
+        sp_pos, sp_vel, sp_acc = self.tracks.sample(t0)
+        fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed)
+        p1 = fleet.pos
+        self._collide(p0, p1, t0)
+        self._step_index += 1
+        self.time_s = t1
+        for packet in self.link.arrivals(t1):
+            self._arrive(packet)
+        if t1 >= self._next_end_s:
+            self._finish_segments(t1)
+        if t1 >= self._next_failsafe_check_s:
+            self._check_silence(t1)
+            self._next_failsafe_check_s = t1 + _FAILSAFE_CHECK_S
+        if t1 >= self.recorder.next_sample_s() - _TIME_EPS_S:
+            self._check_geofence(t1)
+            self._sample()
+        if self.config.realtime_factor is not None:
+            self._pace()
+
+    def _start_commands(self, t_s: float) -> None:
+        """Drones with nothing running start their next received command as a segment."""
+        ids = np.flatnonzero((self.onboard.count > 0) & (self._kind == _IDLE))
+        if not ids.size:
+            return
+        records = [self.onboard.pop(int(d)) for d in ids]
+        here = self.tracks.goal[ids]
+        goal = here.copy()
+        speed = np.empty(ids.size)
+        lim = self.config.limits
+        kinds = np.array([_KIND_OF[r.kind] for r in records], dtype=np.uint8)
+        for j, record in enumerate(records):
+            cmd = record.command
+            if record.kind == "takeoff":
+                here[j] = self.fleet.pos[ids[j]]
+                goal[j] = (here[j, 0], here[j, 1], cmd.altitude_m)
+                speed[j] = lim.max_speed_up_mps
+            elif record.kind == "goto":
+                goal[j] = (cmd.x_m, cmd.y_m, cmd.z_m)
+                speed[j] = cmd.speed_mps
+            else:
+                goal[j, 2] = 0.0
+                speed[j] = lim.max_speed_down_mps
+        self._begin(ids, here, goal, speed, kinds, t_s)
+        self._running_seq[ids] = [r.seq for r in records]
+        self.armed[ids[kinds == _TAKEOFF]] = True
+
+    def _begin(self, ids: np.ndarray, start: np.ndarray, goal: np.ndarray, speed: np.ndarray,
+               kinds: np.ndarray, t_s: float) -> None:
+        duration = self.tracks.begin(ids, start, goal, speed, t_s)
+        self._kind[ids] = kinds
+        self._end_s[ids] = t_s + duration
+        self._next_end_s = min(self._next_end_s, float(self._end_s[ids].min()))
+        commanded = kinds <= _LAND
+        self.state[ids[commanded]] = [_STATE_WHILE[int(k)] for k in kinds[commanded]]
+
+    def _finish_segments(self, t_s: float) -> None:
+        done = np.flatnonzero((self._kind != _IDLE) & (self._end_s <= t_s + _TIME_EPS_S))
+        kinds = self._kind[done]
+        commands = done[kinds <= _LAND]
+        self.completed_seq[commands] = self._running_seq[commands]
+        touched_down = done[(kinds == _LAND) | (kinds == _FS_LAND)]
+        self.armed[touched_down] = False
+        self.state[touched_down] = DroneState.LANDED
+        self.state[done[(kinds == _TAKEOFF) | (kinds == _GOTO)]] = DroneState.FLYING
+        self._kind[done] = _IDLE
+        self._end_s[done] = np.inf
+        hovered = done[kinds == _FS_HOVER]
+        if hovered.size:
+            start = self.tracks.goal[hovered]
+            goal = start.copy()
+            goal[:, 2] = 0.0
+            self._begin(hovered, start, goal, np.full(hovered.size,
+                        self.config.limits.max_speed_down_mps),
+                        np.full(hovered.size, _FS_LAND, dtype=np.uint8), t_s)
+        busy = self._kind != _IDLE
+        self._next_end_s = float(self._end_s[busy].min()) if busy.any() else math.inf
+
+    def _arrive(self, packet: CommandPacket) -> None:
+        record: CommandRecord = packet.payload
+        d = packet.drone
+        data = {"seq": packet.seq, "type": record.kind, "attempt": packet.attempt}
+        if packet.lost:
+            self.events.append(Event(EventKind.COMMAND_LOST, packet.arrive_s, (d,), data))
+            return
+        if self.fleet.crashed[d] or self.failsafe[d]:
+            return  # the drone is out of the show; its commands have already failed
+        self.link.note_heard(d, packet.arrive_s)
+        if packet.seq <= self.received_seq[d] or record.status.phase == Phase.FAILED:
+            return  # a resend of a command it already has, or one the ground gave up on
+        self.received_seq[d] = packet.seq
+        self.link.note_delivered(d, packet.arrive_s - record.submitted_s)
+        self.events.append(Event(EventKind.COMMAND_DELIVERED, packet.arrive_s, (d,), data))
+        cmd = record.command
+        if isinstance(cmd, SetLed):
+            self.leds.set(d, (cmd.r, cmd.g, cmd.b), cmd.effect, cmd.period_s, packet.arrive_s)
+        else:
+            self.onboard.push(d, record)
+
+    # ------------------------------------------------------------ misfortunes
+    def _collide(self, p0: np.ndarray, p1: np.ndarray, t0: float) -> None:
+        alive = ~self.fleet.crashed
+        pairs, frac = self.collider.check(p0, p1, alive)
+        victims: list[int] = []
+        for (i, j), f in zip(pairs.tolist(), frac.tolist(), strict=True):
+            where = 0.5 * ((p0[i] + p0[j]) + f * ((p1[i] - p0[i]) + (p1[j] - p0[j])))
+            self.events.append(Event(EventKind.COLLISION, t0 + f * self.dt_s, (i, j),
+                                     {"position_m": [float(c) for c in where]}))
+            victims += [i, j]
+        ids, frac = ground_contacts(p0, p1, np.ones(self.n_drones, dtype=bool))
+        if ids.size:
+            speed = (p0[ids, 2] - p1[ids, 2]) / self.dt_s
+            hard = speed > self.config.ground_impact_mps
+            for d, f, v in zip(ids[hard].tolist(), frac[hard].tolist(), speed[hard].tolist(),
+                               strict=True):
+                self.events.append(Event(EventKind.GROUND_IMPACT, t0 + f * self.dt_s, (d,),
+                                         {"speed_mps": v,
+                                          "position_m": [float(c) for c in p1[d]]}))
+                if alive[d]:
+                    victims.append(d)
+        if victims:
+            self._crash(np.unique(victims), t0 + self.dt_s)
+
+    def _crash(self, ids: np.ndarray, t_s: float) -> None:
+        self.fleet.crash(ids)
+        self.state[ids] = DroneState.CRASHED
+        self.armed[ids] = False
+        self._kind[ids] = _IDLE
+        self._end_s[ids] = np.inf
+        self.leds.off[ids] = True
+        pos = self.fleet.pos
+        for d in ids.tolist():
+            self.onboard.clear(d)
+            self.station.fail_drone(d, ErrorCode.CRASHED,
+                                    f"drone {d} crashed at t={t_s:.2f} s; its remaining "
+                                    "commands were dropped", t_s)
+            self.events.append(Event(EventKind.CRASH, t_s, (d,),
+                                     {"position_m": [float(c) for c in pos[d]]}))
+
+    def _check_silence(self, t_s: float) -> None:
+        airborne = (self.state != DroneState.LANDED) & (self.state != DroneState.CRASHED)
+        silent = np.flatnonzero(airborne & ~self.failsafe
+                                & (t_s - self.link.last_heard_s > self._failsafe_timeout_s))
+        if not silent.size:
+            return
+        self.failsafe[silent] = True
+        self.state[silent] = DroneState.FAILSAFE
+        here = self.fleet.pos[silent].copy()
+        self.tracks.hold(silent, here, t_s)
+        self._kind[silent] = _FS_HOVER
+        self._end_s[silent] = t_s + self.config.link.failsafe_hover_s
+        self._next_end_s = min(self._next_end_s, t_s + self.config.link.failsafe_hover_s)
+        for d, p in zip(silent.tolist(), here.tolist(), strict=True):
+            silent_s = t_s - float(self.link.last_heard_s[d])
+            self.onboard.clear(d)
+            self.station.fail_drone(d, ErrorCode.FAILSAFE,
+                                    f"drone {d} heard nothing from the ground station for "
+                                    f"{silent_s:.1f} s and went into failsafe (hover, then "
+                                    "land); its commands were dropped", t_s)
+            self.events.append(Event(EventKind.LINK_LOSS, t_s, (d,), {"silent_s": silent_s}))
+            self.events.append(Event(EventKind.FAILSAFE, t_s, (d,),
+                                     {"silent_s": silent_s, "position_m": p}))
+
+    def _check_geofence(self, t_s: float) -> None:
+        fence = self.config.geofence
+        pos = self.fleet.pos
+        outside = np.any((pos < fence.min_xyz) | (pos > fence.max_xyz), axis=1)
+        breached = np.flatnonzero(outside & ~self._outside_fence)
+        self._outside_fence = outside
+        for d in breached.tolist():
+            self.events.append(Event(EventKind.GEOFENCE_BREACH, t_s, (d,),
+                                     {"position_m": [float(c) for c in pos[d]]}))
+
+    def _note_time_limit(self) -> None:
+        if self.time_limit_reached and not self._time_limit_noted:
+            self._time_limit_noted = True
+            self.events.append(Event(EventKind.TIME_LIMIT, self.time_s, (),
+                                     {"time_limit_s": self.config.time_limit_s}))
+            self.station.fail_everything(
+                ErrorCode.TIME_LIMIT,
+                f"the show reached its time limit of {self.config.time_limit_s:g} s; "
+                "raise the limit or make the show shorter", self.time_s)
+
+    # --------------------------------------------------------------- outputs
+    def _sample(self) -> None:
+        frame = self.recorder.sample(self.time_s, self.fleet.pos, self.fleet.vel,
+                                     self.leds.shown(self.time_s), self.state)
+        for listener in self._listeners:
+            listener(frame)
+
+    def _pace(self) -> None:
+        now = time.perf_counter()
+        if self._wall_start is None:
+            self._wall_start = now - self.time_s / self.config.realtime_factor
+        ahead = self._wall_start + self.time_s / self.config.realtime_factor - now
+        if ahead > 0.002:
+            time.sleep(ahead)
+
+    def _meta(self, stopped_by: str) -> dict:
+        cfg = self.config
+        return {
+            "simulator": "showlab.server.sim",
+            "software_version": software_version(),
+            "seed": cfg.seed,
+            "fidelity": cfg.fidelity,
+            "n_drones": cfg.n_drones,
+            "physics_rate_hz": 1.0 / self.dt_s,
+            "record_rate_hz": cfg.record_rate_hz,
+            "time_limit_s": cfg.time_limit_s,
+            "stopped_by": stopped_by,
+            "duration_s": self.time_s,
+            "collision_radius_m": cfg.collision_radius_m,
+            "ground_impact_mps": cfg.ground_impact_mps,
+            "limits": cfg.limits.model_dump(),
+            "geofence": cfg.geofence.model_dump(),
+            "link": {**cfg.link.model_dump(), "frame_s": self.link.frame_s,
+                     "failsafe_timeout_s": self._failsafe_timeout_s},
+            "disturbances": cfg.disturbances.model_dump(),
+            "home_positions_m": self.home_positions.tolist() if cfg.n_drones <= 1000 else None,
+        }

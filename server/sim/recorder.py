@@ -1,0 +1,137 @@
+"""Sampling a running show into a :class:`~planner.recording.Recording`, and the LED effects.
+
+:class:`LedState` holds what each drone was told to show (colour, effect, period, since when)
+and computes the colour it *actually* shows at a time, vectorized over drones:
+
+* ``solid``: the colour.
+* ``blink``: the colour for the first half of each period, off for the second half.
+* ``pulse``: the colour scaled by ``0.5 + 0.5 cos(2 pi phase)`` (bright at the start).
+* ``rainbow``: the hue cycles once per period at the colour's brightness (its largest channel).
+
+Phases run from the moment the command took effect on the drone. A crashed drone's lights are
+off.
+
+:class:`Recorder` keeps samples in preallocated chunks (no per-frame list of arrays) and
+assembles the recording at the end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from client_api.protocol import LED_EFFECTS
+from planner.recording import Event, Recording
+
+_EFFECT_CODE = {name: code for code, name in enumerate(LED_EFFECTS)}
+_SOLID, _BLINK, _PULSE, _RAINBOW = (_EFFECT_CODE[e] for e in ("solid", "blink", "pulse",
+                                                                   "rainbow"))
+
+
+class LedState:
+    """Per-drone LED commands: rgb (N,3) u8, effect code (N,), period (N,) s, start (N,) s."""
+
+    def __init__(self, n: int) -> None:
+        self.rgb = np.zeros((n, 3), dtype=np.uint8)
+        self.effect = np.zeros(n, dtype=np.uint8)
+        self.period_s = np.ones(n)
+        self.since_s = np.zeros(n)
+        self.off = np.zeros(n, dtype=bool)
+
+    def set(self, drone: int, rgb: tuple[int, int, int], effect: str, period_s: float,
+            t_s: float) -> None:
+        """Drone ``drone`` shows ``rgb`` with ``effect`` from ``t_s`` (values already checked)."""
+        self.rgb[drone] = rgb
+        self.effect[drone] = _EFFECT_CODE[effect]
+        self.period_s[drone] = period_s
+        self.since_s[drone] = t_s
+
+    def shown(self, t_s: float) -> np.ndarray:
+        """(N,3) uint8: the colour each drone shows at ``t_s``."""
+        out = self.rgb.copy()
+        animated = np.flatnonzero(self.effect != _SOLID)
+        if animated.size:
+            out[animated] = self._animate(animated, t_s)
+        out[self.off] = 0
+        return out
+
+    def _animate(self, ids: np.ndarray, t_s: float) -> np.ndarray:
+        phase = np.mod((t_s - self.since_s[ids]) / self.period_s[ids], 1.0)
+        rgb = self.rgb[ids].astype(np.float64)
+        effect = self.effect[ids]
+        scale = np.ones(ids.size)
+        scale[effect == _BLINK] = (phase[effect == _BLINK] < 0.5).astype(np.float64)
+        pulse = effect == _PULSE
+        scale[pulse] = 0.5 + 0.5 * np.cos(2.0 * np.pi * phase[pulse])
+        rgb *= scale[:, None]
+        rainbow = effect == _RAINBOW
+        if rainbow.any():
+            rgb[rainbow] = hue_to_rgb(phase[rainbow]) * rgb[rainbow].max(axis=1, keepdims=True)
+        return np.clip(np.rint(rgb), 0, 255).astype(np.uint8)
+
+
+def hue_to_rgb(hue: np.ndarray) -> np.ndarray:
+    """(k,3) float in [0, 1]: fully saturated colours of ``hue`` (k,) in [0, 1) (0 = red)."""
+    k = np.mod(np.array([5.0, 3.0, 1.0]) + hue[:, None] * 6.0, 6.0)
+    return 1.0 - np.clip(np.minimum(k, 4.0 - k), 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One recorded sample handed to live listeners. Do not modify the arrays."""
+
+    t_s: float
+    pos: np.ndarray  # (N,3) float32 m
+    led: np.ndarray  # (N,3) uint8, as shown
+    state: np.ndarray  # (N,) uint8 DroneState
+
+
+class Recorder:
+    """Samples t, pos, vel, led, state into chunks of ``chunk`` frames."""
+
+    def __init__(self, n: int, rate_hz: float, chunk: int = 256) -> None:
+        self.n = n
+        self.rate_hz = rate_hz
+        self._chunk = chunk
+        self._chunks: list[dict[str, np.ndarray]] = []
+        self._used = chunk  # rows used in the last chunk; == chunk means "allocate one"
+        self.n_samples = 0
+
+    def next_sample_s(self) -> float:
+        """Show time of the next sample on the fixed grid ``k / rate_hz``."""
+        return self.n_samples / self.rate_hz
+
+    def _new_chunk(self) -> None:
+        c, n = self._chunk, self.n
+        self._chunks.append({
+            "t": np.empty(c), "pos": np.empty((c, n, 3), np.float32),
+            "vel": np.empty((c, n, 3), np.float32), "led": np.empty((c, n, 3), np.uint8),
+            "state": np.empty((c, n), np.uint8)})
+        self._used = 0
+
+    def sample(self, t_s: float, pos: np.ndarray, vel: np.ndarray, led: np.ndarray,
+               state: np.ndarray) -> Frame:
+        """Store one sample (copied, cast to the recording's dtypes); returns it as a Frame."""
+        if self._used == self._chunk:
+            self._new_chunk()
+        rows, i = self._chunks[-1], self._used
+        rows["t"][i] = t_s
+        rows["pos"][i] = pos
+        rows["vel"][i] = vel
+        rows["led"][i] = led
+        rows["state"][i] = state
+        self._used += 1
+        self.n_samples += 1
+        return Frame(t_s, rows["pos"][i], rows["led"][i], rows["state"][i])
+
+    def recording(self, events: list[Event], meta: dict, link: dict[str, np.ndarray],
+                  targets: np.ndarray | None = None) -> Recording:
+        """All samples so far as a Recording (``meta['sample_rate_hz']`` is set)."""
+        fields = {}
+        for name in ("t", "pos", "vel", "led", "state"):
+            parts = [c[name] for c in self._chunks[:-1]] + [self._chunks[-1][name][:self._used]]
+            fields[name] = np.concatenate(parts)
+        meta = {**meta, "sample_rate_hz": self.rate_hz}
+        return Recording(**fields, events=sorted(events, key=lambda e: e.t_s), meta=meta,
+                         link=link, targets=targets)
