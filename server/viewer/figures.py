@@ -3,18 +3,19 @@
 :class:`ShowFigures` is the viewer's read-only digest of a :mod:`planner.report` report: the
 hotspot list (closest approach of each risky pair), the minimum-separation timeline, max P_coll
 and makespan, plus the candidate pairs for proximity lines (every pair whose continuous closest
-approach comes within the warning distance, from :mod:`planner.collision`).
+approach comes within the warning distance).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
+from planner.collision import closest_approach
 from planner.limits import ScoringParams
 from planner.recording import Recording
+from planner.report import Report, build_report
 
 
 @dataclass(frozen=True)
@@ -51,32 +52,34 @@ class ShowFigures:
         return float(self.timeline_min_separation_m[min(max(k, 0), self.timeline_t_s.size - 1)])
 
 
-def _hotspot(h: Any) -> Hotspot:
-    return Hotspot(int(h.i), int(h.j), float(h.t_s),
-                   tuple(float(v) for v in np.asarray(h.place_m, dtype=np.float64)),
-                   float(h.d_min_m))
+def figures_from_report(recording: Recording, report: Report,
+                        params: ScoringParams) -> ShowFigures:
+    """Digest a :class:`planner.report.Report` of ``recording`` (scored with ``params``).
 
-
-def figures_from_report(recording: Recording, report: Any, params: ScoringParams) -> ShowFigures:
-    """Digest a :class:`planner.report.Report` for ``recording`` (scored with ``params``)."""
-    from planner.collision import pairwise_closest_approach
-
-    approaches = pairwise_closest_approach(recording.t, recording.pos,
-                                           within_m=params.warning_distance_m)
-    pairs = np.stack([np.asarray(approaches.i), np.asarray(approaches.j)], axis=1)
-    timeline = report.timeline
+    The proximity-line candidates are the report's hotspot pairs when the report lists all of
+    them; otherwise (a show with more than ``MAX_HOTSPOTS`` close pairs) the continuous closest
+    approach is run once more to find every pair that comes within the warning distance.
+    """
+    hotspots = tuple(sorted((Hotspot(h.pair[0], h.pair[1], h.t_s, h.place_m, h.distance_m)
+                             for h in report.hotspots), key=lambda h: h.t_s))
+    if report.hotspots_total <= len(report.hotspots):
+        pairs = np.array([(h.i, h.j) for h in hotspots], dtype=np.int64).reshape(-1, 2)
+    else:
+        close = closest_approach(recording, params.warning_distance_m)
+        near = close.d_min_m < params.warning_distance_m
+        pairs = np.stack([close.i[near], close.j[near]], axis=1).astype(np.int64)
+    sep = np.array([np.inf if d is None else d for d in report.timeline.min_separation_m],
+                   dtype=np.float64)
     return ShowFigures(
-        hotspots=tuple(sorted((_hotspot(h) for h in report.hotspots), key=lambda h: h.t_s)),
-        timeline_t_s=np.asarray(timeline.t_s, dtype=np.float64),
-        timeline_min_separation_m=np.asarray(timeline.min_separation_m, dtype=np.float64),
+        hotspots=hotspots,
+        timeline_t_s=np.asarray(report.timeline.t_s, dtype=np.float64),
+        timeline_min_separation_m=sep,
         max_p_coll=float(report.max_p_coll),
         makespan_m=float(report.makespan_m),
-        candidate_pairs=pairs.astype(np.int64).reshape(-1, 2),
+        candidate_pairs=pairs,
     )
 
 
 def score(recording: Recording, params: ScoringParams) -> ShowFigures:
-    """Score ``recording`` with the planner's report and digest it for the viewer."""
-    from planner.report import build_report
-
+    """Score ``recording`` with :func:`planner.report.build_report` and digest it."""
     return figures_from_report(recording, build_report(recording, params), params)

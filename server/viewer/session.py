@@ -74,6 +74,7 @@ class ViewerSession:
         self._panel_period_s = 1.0 / panel_hz
         self._last_panel = 0.0
         self._stop = threading.Event()
+        self._closed = False
         self.last_bytes = 0
         self._set_initial_camera(bounds)
         server.scene.on_click()(self._on_click)
@@ -83,9 +84,19 @@ class ViewerSession:
         self._thread.start()
 
     # --------------------------------------------------------------- lifecycle
+    def wait(self) -> None:
+        """Block until :meth:`close` (Ctrl+C raises KeyboardInterrupt out of here)."""
+        while not self._stop.wait(0.5):
+            pass
+
     def close(self) -> None:
+        """Stop the update loop and the server (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
         self._stop.set()
-        self._thread.join(timeout=2.0)
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout=2.0)
         self.server.stop()
 
     def play_recording(self, recording: Recording, figures: ShowFigures | None) -> None:

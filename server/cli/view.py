@@ -1,0 +1,70 @@
+"""``showlab view SHOW``: look at a recording, plan or formation in the browser.
+
+SHOW is a recording (.npz), a plan (.json) or a formation (.json); the kind is told by the
+file's content. ``--export DIR`` writes a static replay (plain files, no Python needed to watch)
+instead of serving. Exit status 0 on success, 2 when SHOW cannot be read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from planner.recording import Recording
+
+EXIT_BAD_INPUT = 2
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("view", help="open a recording, plan or formation in the 3D viewer",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("show", type=Path, help="RECORDING.npz, PLAN.json or FORMATION.json")
+    p.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="interface to listen on (default: this machine only)")
+    p.add_argument("--export", type=Path, metavar="DIR",
+                   help="write a static replay into DIR instead of serving")
+    p.add_argument("--fps", type=float, default=None,
+                   help="frames per second kept in an export (default 10)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from server.viewer.loading import load_show
+
+    try:
+        recording = load_show(args.show)
+    except ValueError as exc:
+        print(f"showlab view: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.export is not None:
+        return _export(recording, args)
+    from server.viewer.playback import open_playback
+
+    session = open_playback(recording, host=args.host, port=args.port)
+    print(f"viewer: http://localhost:{session.server.get_port()} "
+          f"({recording.n_drones} drones, {recording.duration_s:.1f} s; Ctrl+C to quit)")
+    try:
+        session.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        session.close()
+    return 0
+
+
+def _export(recording: Recording, args: argparse.Namespace) -> int:
+    from server.viewer.export import DEFAULT_EXPORT_FPS, export_show
+
+    result = export_show(recording, args.export, fps=args.fps or DEFAULT_EXPORT_FPS)
+    per_dm = result.bytes_per_drone_minute(recording.n_drones, recording.duration_s)
+    print(f"wrote {result.index_html} ({result.frames} frames, {result.scene_bytes / 1e6:.2f} MB "
+          f"scene, {per_dm / 1e3:.1f} kB per drone-minute)")
+    if result.html_file is not None:
+        print(f"single-file replay: {result.html_file}")
+    print(f"watch it: serve {args.export} over HTTP (e.g. any static web server) and open "
+          "index.html, or open show.html directly")
+    return 0
