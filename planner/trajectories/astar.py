@@ -1,0 +1,260 @@
+"""Prioritized planning on a space-time grid (cooperative A*, Silver 2005).
+
+Space is cut into cubic cells of ``cell_m``; time into steps. In one step a drone stays or moves
+to one of its 6 (faces) or 26 (faces, edges, corners) neighbouring cells. Drones are planned
+one after another (longest flights first); each one's path goes into a reservation table that
+the later drones must respect:
+
+* **clearance**: at every step, two drones are at least ``separation_cells`` cells apart along
+  some axis (Chebyshev distance). A drone reserves the cube of cells around it, so this
+  single rule also forbids vertex conflicts (same cell) and edge/swap conflicts (two drones
+  trading cells), which need neighbouring cells;
+* **continuous clearance**: between steps every drone moves on a straight line with the same
+  time scaling, so the relative motion of a pair is a straight line too; with moves of at most
+  one cell per axis the closest approach during a step is then at least
+  ``(separation_cells - 1) * sqrt(2) * cell_m`` (the defaults, ``cell_m = d_safe / sqrt(2)``
+  and 2 cells, give exactly ``d_safe``);
+* a drone that has arrived holds its goal for good: nobody may come near it afterwards, and it
+  may only stop at its goal once nobody passes there later.
+
+Starts and goals are snapped to the nearest cell centres (a first and a last segment, flown by
+all drones together, bridge the difference); snapped starts, and snapped goals, must be
+``separation_cells`` apart or a ValueError names the pair. If a drone finds no path, it is
+moved to the front of the priority order and planning starts again (up to ``max_restarts``).
+
+The path is then time-scaled: each step becomes one plan segment as short as the drone limits
+allow, and consecutive steps in which every drone makes exactly the same move are merged into
+one (the relative motion of every pair is then the same straight line, so this keeps the
+clearance). ``heuristic_weight`` > 1 gives weighted A* (faster, paths may be longer).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+
+import numpy as np
+
+from planner.collision import pairwise_closest_approach
+from planner.limits import DroneLimits, ScoringParams
+from planner.trajectories.goals import assign_goals
+from planner.trajectories.plan import Plan, from_moves
+
+#: Lowest altitude (m) the grid reaches, unless a start or goal is lower.
+MIN_ALTITUDE_M = 0.5
+
+
+class _Grid:
+    """The voxel grid: integer cell keys ``x + X * (y + Y * z)`` with a one-cell invalid border
+    (so neighbour keys never need a bounds check)."""
+
+    def __init__(self, points: np.ndarray, cell_m: float, margin_cells: int) -> None:
+        lo = points.min(axis=0) - margin_cells * cell_m
+        lo[2] = max(lo[2], min(points[:, 2].min(), MIN_ALTITUDE_M))
+        self.origin = lo - cell_m  # the border
+        self.cell_m = cell_m
+        hi = points.max(axis=0) + margin_cells * cell_m
+        self.shape = (np.ceil((hi - self.origin) / cell_m).astype(int) + 2).tolist()
+        nx, ny, nz = self.shape
+        self.strides = (1, nx, nx * ny)
+        inside = np.zeros(self.shape[::-1], dtype=bool)
+        inside[1:-1, 1:-1, 1:-1] = True
+        self.valid = inside.reshape(-1).tolist()
+        idx = np.arange(nx * ny * nz)
+        self.coords = list(zip((idx % nx).tolist(), ((idx // nx) % ny).tolist(),
+                               (idx // (nx * ny)).tolist(), strict=True))
+
+    def cells_of(self, points: np.ndarray) -> np.ndarray:
+        """(n, 3) integer cell coordinates nearest to ``points``."""
+        return np.rint((points - self.origin) / self.cell_m).astype(np.int64)
+
+    def key(self, cells: np.ndarray) -> np.ndarray:
+        return cells @ np.array(self.strides)
+
+    def centre(self, keys: np.ndarray) -> np.ndarray:
+        c = np.array([self.coords[k] for k in keys.tolist()], dtype=np.float64).reshape(-1, 3)
+        return self.origin + c * self.cell_m
+
+    def offsets(self, cells: int) -> list[int]:
+        """Key offsets of the cube of half-width ``cells`` around a cell (itself included)."""
+        r = range(-cells, cells + 1)
+        sx, sy, sz = self.strides
+        return [dx * sx + dy * sy + dz * sz for dx, dy, dz in itertools.product(r, r, r)]
+
+    def moves(self, connectivity: int) -> list[int]:
+        """Key offsets of one step: wait first, then the 6 or 26 neighbours."""
+        if connectivity not in (6, 26):
+            raise ValueError(f"connectivity must be 6 or 26, got {connectivity}")
+        sx, sy, sz = self.strides
+        if connectivity == 6:
+            return [0, sx, -sx, sy, -sy, sz, -sz]
+        return sorted(self.offsets(1), key=abs)
+
+
+class _Reservations:
+    """Which cells are taken at which step, for the drones planned so far."""
+
+    def __init__(self, cube: list[int]) -> None:
+        self.cube = cube
+        self.taken: set[tuple[int, int]] = set()
+        self.forever: dict[int, int] = {}  # cell -> first step from which it is taken for good
+        self.last_busy: dict[int, int] = {}  # cell -> last step at which it is taken
+
+    def free(self, t: int, key: int) -> bool:
+        return (t, key) not in self.taken and self.forever.get(key, 1 << 60) > t
+
+    def can_stay(self, t: int, key: int) -> bool:
+        """True when nobody needs ``key`` at step ``t`` or later."""
+        return self.last_busy.get(key, -1) < t
+
+    def add_path(self, keys: list[int]) -> None:
+        for t, k in enumerate(keys):
+            for off in self.cube:
+                c = k + off
+                self.taken.add((t, c))
+                if self.last_busy.get(c, -1) < t:
+                    self.last_busy[c] = t
+        t_end = len(keys) - 1
+        for off in self.cube:
+            c = keys[-1] + off
+            self.forever[c] = min(self.forever.get(c, 1 << 60), t_end)
+
+
+def _heuristic(grid: _Grid, goal: int, connectivity: int):
+    gx, gy, gz = grid.coords[goal]
+    coords = grid.coords
+    if connectivity == 26:
+        return lambda k: max(abs(coords[k][0] - gx), abs(coords[k][1] - gy),
+                             abs(coords[k][2] - gz))
+    return lambda k: abs(coords[k][0] - gx) + abs(coords[k][1] - gy) + abs(coords[k][2] - gz)
+
+
+def _search(grid: _Grid, moves: list[int], res: _Reservations, start: int, goal: int,
+            connectivity: int, weight: float, horizon: int, max_expansions: int
+            ) -> list[int] | None:
+    """Earliest-arrival path (cell key per step) from ``start`` to ``goal``, or None."""
+    h = _heuristic(grid, goal, connectivity)
+    valid = grid.valid
+    heap = [(weight * h(start), 0, start)]
+    parent: dict[tuple[int, int], tuple[int, int] | None] = {(0, start): None}
+    expansions = 0
+    while heap and expansions < max_expansions:
+        _, t, k = heapq.heappop(heap)
+        expansions += 1
+        if k == goal and res.can_stay(t, k):
+            path, node = [], (t, k)
+            while node is not None:
+                path.append(node[1])
+                node = parent[node]
+            return path[::-1]
+        if t >= horizon:
+            continue
+        t1 = t + 1
+        for off in moves:
+            k1 = k + off
+            if not valid[k1] or (t1, k1) in parent or not res.free(t1, k1):
+                continue
+            parent[(t1, k1)] = (t, k)
+            heapq.heappush(heap, (t1 + weight * h(k1), t1, k1))
+    return None
+
+
+def _check_separated(name: str, cells: np.ndarray, separation_cells: int) -> None:
+    """ValueError naming two snapped points closer than ``separation_cells`` (Chebyshev)."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(cells).query_pairs(separation_cells - 0.5, p=np.inf, output_type="ndarray")
+    if len(pairs):
+        i, j = pairs[0].tolist()
+        raise ValueError(f"space_time_astar: {name} {i} and {j} fall into grid cells closer than "
+                         f"{separation_cells} cells; use a smaller cell_m (and more "
+                         "separation_cells) or spread the formation")
+
+
+def _merge_uniform_steps(positions: np.ndarray) -> np.ndarray:
+    """Drop waypoints where every drone continues with exactly the same move."""
+    delta = np.diff(positions, axis=1)
+    same = np.all(np.abs(delta[:, 1:] - delta[:, :-1]) < 1e-9, axis=(0, 2))
+    keep = np.concatenate([[True], ~same, [True]])
+    return positions[:, keep]
+
+
+def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = None,
+                     *, d_safe_m: float | None = None, cell_m: float | None = None,
+                     separation_cells: int = 2, connectivity: int = 26,
+                     heuristic_weight: float = 1.0, assignment: str = "min_sum_squares",
+                     margin_cells: int = 3, max_steps: int | None = None,
+                     max_expansions: int = 200_000, max_restarts: int | None = None,
+                     scaling: str = "min_jerk") -> Plan:
+    """Plan a transition from ``starts`` (N, 3) to ``goals`` (M, 3) (module docstring).
+
+    ``cell_m`` defaults to ``d_safe_m / ((separation_cells - 1) * sqrt(2))`` so that the
+    continuous clearance is ``d_safe_m`` (default ``ScoringParams().d_safe_m``). ``max_steps``
+    bounds a path's length in steps (default: 3x the longest heuristic distance + 50).
+    Raises ValueError when no plan is found within ``max_restarts`` restarts (default N).
+    """
+    if separation_cells < 2:
+        raise ValueError(f"separation_cells must be >= 2, got {separation_cells}")
+    if heuristic_weight < 1.0:
+        raise ValueError(f"heuristic_weight must be >= 1, got {heuristic_weight}")
+    limits = limits or DroneLimits()
+    d = ScoringParams().d_safe_m if d_safe_m is None else float(d_safe_m)
+    cell = cell_m or d / ((separation_cells - 1) * np.sqrt(2.0))
+    goal_of, targets = assign_goals(starts, goals, assignment)
+    starts = np.asarray(starts, dtype=np.float64)
+    n = len(starts)
+    grid = _Grid(np.concatenate([starts, targets]), cell, margin_cells)
+    start_cells, goal_cells = grid.cells_of(starts), grid.cells_of(targets)
+    _check_separated("starts", start_cells, separation_cells)
+    _check_separated("goals", goal_cells, separation_cells)
+    start_keys, goal_keys = grid.key(start_cells).tolist(), grid.key(goal_cells).tolist()
+    steps_needed = np.abs(goal_cells - start_cells)
+    h_max = int((steps_needed.max(axis=1) if connectivity == 26 else steps_needed.sum(axis=1))
+                .max(initial=0))
+    horizon = max_steps or 3 * h_max + 50
+    moves, cube = grid.moves(connectivity), grid.offsets(separation_cells - 1)
+    order = list(np.argsort(-np.linalg.norm(targets - starts, axis=1), kind="stable").tolist())
+    restarts = 0
+    limit = n if max_restarts is None else max_restarts
+    while True:
+        paths, failed = _plan_in_order(grid, moves, cube, order, start_keys, goal_keys,
+                                       connectivity, heuristic_weight, horizon, max_expansions)
+        if failed is None:
+            break
+        restarts += 1
+        if restarts > limit:
+            raise ValueError(f"space_time_astar: no path for drone {failed} after {limit} "
+                             "restarts; try a larger max_steps or margin_cells, or 26-connectivity")
+        order.remove(failed)
+        order.insert(0, failed)
+    length = max(len(p) for p in paths.values())
+    keys = np.array([paths[i] + [paths[i][-1]] * (length - len(paths[i])) for i in range(n)])
+    grid_pos = grid.centre(keys.reshape(-1)).reshape(n, length, 3)
+    positions = np.concatenate([starts[:, None], grid_pos, targets[:, None]], axis=1)
+    positions = _merge_uniform_steps(positions)
+    sep = pairwise_closest_approach(np.arange(positions.shape[1], dtype=np.float64),
+                                    positions.transpose(1, 0, 2), d)
+    meta = {"goal_of": goal_of.tolist(), "assignment": assignment, "d_safe_m": d,
+            "cell_m": cell, "separation_cells": separation_cells, "connectivity": connectivity,
+            "heuristic_weight": heuristic_weight, "grid_steps": length - 1,
+            "restarts": restarts, "priority": order,
+            "min_separation_m": float(sep.min_separation_m)}
+    return from_moves(positions, limits, scaling=scaling, targets=targets, method="astar",
+                      meta=meta)
+
+
+def _plan_in_order(grid: _Grid, moves: list[int], cube: list[int], order: list[int],
+                   start_keys: list[int], goal_keys: list[int], connectivity: int,
+                   weight: float, horizon: int, max_expansions: int
+                   ) -> tuple[dict[int, list[int]], int | None]:
+    """Plan drones in ``order``; returns the paths and the first drone that failed (or None)."""
+    res = _Reservations(cube)
+    paths: dict[int, list[int]] = {}
+    for i in order:
+        path = _search(grid, moves, res, start_keys[i], goal_keys[i], connectivity, weight,
+                       horizon, max_expansions)
+        if path is None:
+            return paths, i
+        res.add_path(path)
+        paths[i] = path
+    return paths, None

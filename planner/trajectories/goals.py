@@ -1,0 +1,49 @@
+"""Choosing which goal each drone flies to, shared by every transition method."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from planner import assignment
+
+#: Assignment rules by name (see :mod:`planner.assignment`).
+ASSIGNERS: dict[str, Callable] = {
+    "min_sum_squares": assignment.min_sum_squares,
+    "bottleneck": assignment.bottleneck,
+    "greedy": assignment.greedy,
+}
+
+
+def check_points(name: str, points: np.ndarray) -> np.ndarray:
+    """``points`` as float64 (N, 3); ValueError naming ``name`` otherwise."""
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (N, 3), got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"{name} must be finite")
+    return p
+
+
+def assign_goals(starts: np.ndarray, goals: np.ndarray, rule: str = "min_sum_squares"
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """``(goal_of (N,) int, targets (N, 3))``: drone ``i`` flies to ``goals[goal_of[i]]``.
+
+    ``rule`` names an assignment of :mod:`planner.assignment`, or ``"given"`` to keep the order
+    (drone i to goal i). A drone left without a goal (fewer goals than drones) gets
+    ``goal_of = -1`` and holds at its start.
+    """
+    starts, goals = check_points("starts", starts), check_points("goals", goals)
+    if rule == "given":
+        if goals.shape[0] < starts.shape[0]:
+            raise ValueError(f"'given' assignment needs a goal per drone: {starts.shape[0]} "
+                             f"drones, {goals.shape[0]} goals")
+        goal_of = np.arange(starts.shape[0])
+    elif rule in ASSIGNERS:
+        goal_of = np.asarray(ASSIGNERS[rule](starts, goals).goal_of, dtype=np.int64)
+    else:
+        raise ValueError(f"unknown assignment {rule!r}; choose one of "
+                         f"{', '.join([*ASSIGNERS, 'given'])}")
+    targets = np.where((goal_of >= 0)[:, None], goals[np.maximum(goal_of, 0)], starts)
+    return goal_of, targets

@@ -1,0 +1,35 @@
+"""One entry point for every transition method, by name (what ``plan_show`` and the CLI call)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from planner.limits import DroneLimits
+from planner.trajectories.astar import space_time_astar
+from planner.trajectories.capt import straight_synchronized
+from planner.trajectories.genetic import genetic
+from planner.trajectories.plan import Plan
+from planner.trajectories.staged import staged
+
+#: Method names accepted by :func:`plan_transition` and ``showlab plan --method``.
+METHODS = ("capt", "staged", "astar", "genetic")
+
+
+def plan_transition(method: str, starts: np.ndarray, goals: np.ndarray,
+                    limits: DroneLimits | None = None, **options: Any) -> Plan:
+    """Plan the move from ``starts`` (N, 3) to the goal set ``goals`` (M, 3) with ``method``.
+
+    ``options`` go to the method's function (e.g. ``d_safe_m``, ``seed``). Every method records
+    the assignment as ``plan.meta["goal_of"]``.
+    """
+    if method == "capt":
+        return straight_synchronized(starts, goals, limits, **options)
+    if method == "staged":
+        return staged(starts, goals, limits, **options)
+    if method == "astar":
+        return space_time_astar(starts, goals, limits, **options)
+    if method == "genetic":
+        return genetic(starts, goals, limits, **options).plan
+    raise ValueError(f"unknown planning method {method!r}; choose one of {', '.join(METHODS)}")

@@ -1,0 +1,203 @@
+"""Whole shows: a sequence of formations with hold times and LED keyframes, planned end to end.
+
+A show file (JSON, :class:`ShowSpec`) lists steps; each step names a Formation JSON file (a path
+relative to the show file), how long to hold it and optional LED keyframes. :func:`plan_show`
+turns it into one :class:`~planner.trajectories.plan.Plan`:
+
+1. every drone takes off vertically from its place on the simulator's ground grid
+   (:func:`ground_grid`, the same grid as ``EngineConfig.home_positions``) to the climb
+   altitude (the grid spacing keeps the climbing drones apart);
+2. each formation is reached by a transition planned with the chosen method, then held;
+   on arrival the drones take the formation's colours (per assigned point);
+3. a last transition brings the drones back over the grid, and they land vertically.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from planner.formations import Formation
+from planner.limits import DroneLimits
+from planner.trajectories.capt import straight_synchronized
+from planner.trajectories.plan import LED_EFFECTS, WHITE, Plan, concatenate, from_moves
+
+GRID_SPACING_M = 2.0
+CLIMB_ALTITUDE_M = 5.0
+
+
+def ground_grid(n: int, spacing_m: float = GRID_SPACING_M) -> np.ndarray:
+    """(N, 3) landed start positions: a square grid centred at the origin, row-major.
+
+    Drone ``i`` is in row ``i // cols`` (along y), column ``i % cols`` (along x),
+    ``cols = ceil(sqrt(N))``, z = 0 — the simulator's home positions.
+    """
+    cols = math.ceil(math.sqrt(n))
+    rows = math.ceil(n / cols)
+    i = np.arange(n)
+    x = (i % cols - (cols - 1) / 2.0) * spacing_m
+    y = (i // cols - (rows - 1) / 2.0) * spacing_m
+    return np.stack([x, y, np.zeros(n)], axis=1)
+
+
+def vertical_move(starts: np.ndarray, altitudes_m: np.ndarray | float, limits: DroneLimits,
+                  method: str) -> Plan:
+    """Every drone straight up or down from ``starts`` to ``altitudes_m``, together."""
+    ends = np.array(starts, dtype=np.float64)
+    ends[:, 2] = altitudes_m
+    return from_moves(np.stack([starts, ends], axis=1), limits, method=method,
+                      meta={"goal_of": list(range(len(ends)))})
+
+
+def hold(positions: np.ndarray, duration_s: float, limits: DroneLimits) -> Plan:
+    """Every drone hovers where it is for ``duration_s`` seconds."""
+    return Plan(times=[0.0, duration_s], positions=np.stack([positions, positions], axis=1),
+                method="hold", limits=limits, meta={"goal_of": list(range(len(positions)))})
+
+
+def flight_plan(plan: Plan, *, grid_spacing_m: float = GRID_SPACING_M,
+                climb_altitude_m: float = CLIMB_ALTITUDE_M) -> Plan:
+    """``plan`` made flyable from the ground: takeoff from the ground grid to the climb
+    altitude, a CAPT move to the plan's start, the plan, a CAPT move back over the grid, and
+    a vertical landing (``targets`` become the landing places). Drones are renumbered so
+    that grid drone ``k`` flies the plan path the CAPT assignment gave it (the drones are
+    interchangeable)."""
+    limits = plan.limits
+    ground = ground_grid(plan.n_drones, grid_spacing_m)
+    takeoff = vertical_move(ground, climb_altitude_m, limits, "takeoff")
+    lead_in = straight_synchronized(takeoff.ends, plan.starts, limits)
+    flown = plan.permuted(np.asarray(lead_in.meta["goal_of"]))
+    back = straight_synchronized(flown.ends, takeoff.ends, limits)
+    landing = vertical_move(back.ends, 0.0, limits, "landing")
+    whole = concatenate([takeoff, lead_in, flown, back, landing])
+    whole.targets = landing.ends
+    whole.method = plan.method
+    begins = takeoff.duration_s + lead_in.duration_s
+    whole.meta = {"flight_of": plan.meta, "plan_starts_at_s": begins,
+                  "plan_ends_at_s": begins + plan.duration_s}
+    return whole
+
+
+class LedKeyframe(BaseModel):
+    """A colour change ``t_s`` seconds after the step's formation is reached.
+
+    ``color`` None means the formation's own colours.
+    """
+
+    model_config = ConfigDict(extra="forbid")
+
+    t_s: float = Field(0.0, ge=0)
+    color: tuple[int, int, int] | None = None
+    effect: str = "solid"
+
+    def model_post_init(self, _context: Any) -> None:
+        if self.effect not in LED_EFFECTS:
+            raise ValueError(f"unknown LED effect {self.effect!r}; choose one of "
+                             f"{', '.join(LED_EFFECTS)}")
+        if self.color is not None and not all(0 <= c <= 255 for c in self.color):
+            raise ValueError(f"LED colour {self.color} must be three values in 0..255")
+
+
+class ShowStep(BaseModel):
+    """Fly to ``formation`` (a Formation JSON path), hold it ``hold_s`` seconds."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    formation: str
+    hold_s: float = Field(2.0, ge=0)
+    leds: list[LedKeyframe] = []
+    method: str | None = None
+
+
+class ShowSpec(BaseModel):
+    """A show: formations in order, each held, between takeoff and landing."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = "show"
+    drones: int | None = Field(None, ge=1, description="default: the first formation's size")
+    steps: list[ShowStep] = Field(min_length=1)
+    method: str = "capt"
+    climb_altitude_m: float = Field(CLIMB_ALTITUDE_M, gt=0)
+    grid_spacing_m: float = Field(GRID_SPACING_M, gt=0)
+    base_dir: str = Field(".", description="folder formation paths are relative to")
+
+    @classmethod
+    def load(cls, path: str | Path) -> ShowSpec:
+        """Read a show file; ValueError with the problem if it is not a valid one."""
+        path = Path(path)
+        try:
+            raw = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValueError(f"cannot read show file {path}: {exc}") from exc
+        if not isinstance(raw, dict):
+            raise ValueError(f"{path}: a show file is a JSON object with 'steps'")
+        raw.setdefault("base_dir", str(path.parent))
+        try:
+            return cls.model_validate(raw)
+        except ValidationError as exc:
+            problems = "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}"
+                                 for e in exc.errors())
+            raise ValueError(f"{path} is not a valid show file: {problems}") from None
+
+    def formations(self) -> list[Formation]:
+        """Load every step's formation (paths relative to ``base_dir``)."""
+        from planner.io import load_formation
+
+        return [load_formation(Path(self.base_dir) / step.formation) for step in self.steps]
+
+
+def plan_show(show: ShowSpec | str | Path, method: str | None = None,
+              limits: DroneLimits | None = None, **options: Any) -> Plan:
+    """Plan a whole show (see the module docstring) and return it as one Plan.
+
+    ``method`` overrides the show's default (a step's own ``method`` wins over both);
+    ``options`` go to every transition (e.g. ``d_safe_m``). The plan's ``targets`` are the
+    landing places; ``meta["formation_times_s"]`` lists when each formation is reached.
+    """
+    from planner.trajectories.methods import plan_transition
+
+    spec = show if isinstance(show, ShowSpec) else ShowSpec.load(show)
+    limits = limits or DroneLimits()
+    formations = spec.formations()
+    n = spec.drones or len(formations[0])
+    takeoff = vertical_move(ground_grid(n, spec.grid_spacing_m), spec.climb_altitude_m, limits,
+                            "takeoff")
+    parts, t_now, here = [takeoff], takeoff.duration_s, takeoff.ends
+    colors = np.full((n, 3), WHITE, dtype=np.uint8)
+    keys: list[tuple[float, np.ndarray, str]] = [(0.0, colors, "solid")]
+    arrivals = []
+    for step, formation in zip(spec.steps, formations, strict=True):
+        move = plan_transition(step.method or method or spec.method, here, formation.points,
+                               limits, **options)
+        t_now += move.duration_s
+        arrivals.append(t_now)
+        goal_of = np.asarray(move.meta["goal_of"])
+        colors = np.where((goal_of >= 0)[:, None], formation.colors[np.maximum(goal_of, 0)],
+                          colors)
+        keys.append((t_now, colors, "solid"))
+        for key in step.leds:
+            shown = colors if key.color is None else np.broadcast_to(key.color, (n, 3))
+            keys.append((t_now + key.t_s, shown, key.effect))
+        parts.append(move)
+        if step.hold_s > 0:
+            parts.append(hold(move.ends, step.hold_s, limits))
+            t_now += step.hold_s
+        here = move.ends
+    back = plan_transition(method or spec.method, here, takeoff.ends, limits, **options)
+    landing = vertical_move(back.ends, 0.0, limits, "landing")
+    keys.append((t_now + back.duration_s, np.full((n, 3), WHITE, dtype=np.uint8), "solid"))
+    whole = concatenate([*parts, back, landing])
+    keys.sort(key=lambda k: k[0])
+    whole = whole.with_leds(np.array([k[0] for k in keys]), np.stack([k[1] for k in keys]),
+                            tuple(k[2] for k in keys))
+    whole.targets = landing.ends
+    whole.method = method or spec.method
+    whole.meta = {"show": spec.name, "formation_times_s": arrivals,
+                  "formations": [f.name for f in formations]}
+    return whole
