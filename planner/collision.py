@@ -50,8 +50,7 @@ class PairApproaches:
     pair's distance over the whole recording (linear motion between samples), reached at time
     ``t_s`` (seconds) where the pair's midpoint was ``place_m`` (metres).
     ``min_separation_m`` is ``inf`` and ``min_pair`` is ``(-1, -1)`` when fewer than two drones
-    were ever alive together.  ``interval_min_m[k]`` is the smallest distance of any pair during
-    interval ``[t[k], t[k+1]]`` when that is below ``within_m``, ``inf`` otherwise.
+    were ever alive together; ``min_time_s``/``min_place_m`` say when and where it happened.
     """
 
     i: np.ndarray
@@ -64,7 +63,6 @@ class PairApproaches:
     min_pair: tuple[int, int]
     min_time_s: float
     min_place_m: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
-    interval_min_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     within_m: float = 0.0
 
     def __len__(self) -> int:
@@ -85,27 +83,6 @@ def segment_closest_approach(
     frac = np.clip(frac, 0.0, 1.0)
     r = r0 + frac[..., None] * dr
     return np.sqrt(np.einsum("...k,...k->...", r, r)), frac
-
-
-class _Best:
-    """The smallest distance found so far, with its pair, time and place (global drone ids)."""
-
-    def __init__(self) -> None:
-        self.d = np.inf
-        self.pair = (-1, -1)
-        self.t = np.nan
-        self.place = np.full(3, np.nan)
-
-    def offer(self, d: np.ndarray, i: np.ndarray, j: np.ndarray, t: np.ndarray,
-              place: np.ndarray) -> None:
-        if d.size == 0:
-            return
-        k = int(np.argmin(d))
-        if d[k] < self.d:
-            self.d = float(d[k])
-            self.pair = (int(i[k]), int(j[k]))
-            self.t = float(t[k])
-            self.place = np.asarray(place[k], dtype=np.float64)
 
 
 def _pyramid(P: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -132,35 +109,71 @@ def _box_gap(lo: np.ndarray, hi: np.ndarray, q: np.ndarray, a: np.ndarray,
     return np.sqrt(np.einsum("ij,ij->i", g, g))
 
 
-class _WindowScan:
-    """Finds every (pair, interval) of one window closer than the cutoff and solves it exactly."""
+class _PairRecords:
+    """Each pair's closest approach so far (pairs closer than within_m only), kept sorted by
+    the pair key ``i * n + j`` so lookups and merges are vectorized binary searches."""
 
-    def __init__(self, t: np.ndarray, P: np.ndarray, alive: np.ndarray, ids: np.ndarray,
-                 best: _Best, within_m: float) -> None:
-        self.t, self.P, self.alive, self.ids = t, P, alive, ids
-        self.best, self.within = best, within_m
+    def __init__(self) -> None:
+        self.key = np.zeros(0, dtype=np.int64)
+        self.d = np.zeros(0)
+        self.t = np.zeros(0)
+        self.place = np.zeros((0, 3))
+
+    def lookup(self, key: np.ndarray) -> np.ndarray:
+        """The recorded distance of each pair key, inf for pairs not recorded yet."""
+        at = np.minimum(np.searchsorted(self.key, key), max(self.key.size - 1, 0))
+        hit = self.key[at] == key if self.key.size else np.zeros(key.size, dtype=bool)
+        return np.where(hit, self.d[at] if self.key.size else np.inf, np.inf)
+
+    def merge(self, key: np.ndarray, d: np.ndarray, t: np.ndarray, place: np.ndarray) -> None:
+        """Take rows (unique keys) that beat the record of their pair or are new pairs."""
+        at = np.searchsorted(self.key, key)
+        hit = np.zeros(key.size, dtype=bool)
+        inside = at < self.key.size
+        hit[inside] = self.key[at[inside]] == key[inside]
+        better = hit.copy()
+        better[hit] = d[hit] < self.d[at[hit]]
+        slot = at[better]
+        self.d[slot], self.t[slot], self.place[slot] = d[better], t[better], place[better]
+        new = ~hit
+        self.key = np.insert(self.key, at[new], key[new])
+        self.d = np.insert(self.d, at[new], d[new])
+        self.t = np.insert(self.t, at[new], t[new])
+        self.place = np.insert(self.place, at[new], place[new], axis=0)
+
+
+class _WindowScan:
+    """Finds every (pair, interval) of one window that could beat its pair's record below
+    within_m (or set a first one), and solves those exactly.
+
+    ``P`` (m+1, n, 3) positions of the window's drones (global ids ``ids``), ``alive``
+    (m+1, n) whether each may be scored on the interval starting at that sample."""
+
+    def __init__(self, P: np.ndarray, alive: np.ndarray, ids: np.ndarray, n_total: int,
+                 records: _PairRecords, within_m: float) -> None:
+        self.P, self.alive, self.ids, self.n_total = P, alive, ids, n_total
+        self.records, self.within = records, within_m
         self.examined = 0
 
-    def cutoff(self) -> float:
-        return max(self.within, self.best.d)
-
     def run(self) -> tuple[np.ndarray, ...]:
-        """Returns (a, b, q, d, frac) of the leaves examined (local drone and interval ids)."""
+        """Returns (a, b, q, d, frac) of the leaves solved (window-local drone and interval
+        ids); ``self.P``, ``self.ids`` and ``self.alive`` are narrowed to the drones used."""
         P = self.P
         lo_top, hi_top = P.min(axis=0), P.max(axis=0)
         ext = hi_top - lo_top
         diameter = np.sqrt(np.einsum("ij,ij->i", ext, ext)).max()
-        if diameter <= _SWEEP_PER_CUTOFF * self.cutoff() or P.shape[0] == 2:
+        if diameter <= _SWEEP_PER_CUTOFF * self.within or P.shape[0] == 2:
+            # Slow window: one broad phase for the whole window, pyramid only for candidates.
             a, b = self._broad(lo_top, hi_top)
             if a.size == 0:
                 return self._empty()
             drones = np.unique(np.concatenate([a, b]))
             remap = np.zeros(P.shape[1], dtype=np.intp)
             remap[drones] = np.arange(drones.size)
-            levels = _pyramid(P[:, drones])
-            nodes = (remap[a], remap[b], np.zeros(a.size, dtype=np.intp))
             self.ids, self.alive, self.P = self.ids[drones], self.alive[:, drones], P[:, drones]
-            return self._descend(levels, len(levels) - 1, nodes)
+            levels = _pyramid(self.P)
+            return self._descend(levels, len(levels) - 1,
+                                 (remap[a], remap[b], np.zeros(a.size, dtype=np.intp)))
         levels = _pyramid(P)
         level = self._broad_level(levels)
         lo, hi = levels[level]
@@ -176,7 +189,7 @@ class _WindowScan:
             lo, hi = levels[level]
             ext = hi - lo
             if np.sqrt(np.einsum("...k,...k->...", ext, ext)).max() <= (
-                    _SWEEP_PER_CUTOFF * self.cutoff()):
+                    _SWEEP_PER_CUTOFF * self.within):
                 return level
         return 0
 
@@ -184,16 +197,24 @@ class _WindowScan:
         """Candidate pairs (a < b) of one time box, boxes (n, 3): KD-tree on centres."""
         centre = 0.5 * (lo + hi)
         half = 0.5 * np.sqrt(np.einsum("ij,ij->i", hi - lo, hi - lo))
-        radius = self.cutoff() + 2.0 * float(half.max()) + _RADIUS_SLACK_M
+        radius = self.within + 2.0 * float(half.max()) + _RADIUS_SLACK_M
         pairs = cKDTree(centre).query_pairs(radius, output_type="ndarray")
         return pairs[:, 0].astype(np.intp), pairs[:, 1].astype(np.intp)
+
+    def _worth(self, gap: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether pair-boxes with these gaps may hold a new record of their pair below
+        within_m (the gap bounds every distance in the box from below)."""
+        keep = gap < self.within
+        if keep.any():
+            key = self.ids[a[keep]].astype(np.int64) * self.n_total + self.ids[b[keep]]
+            keep[keep] = gap[keep] < self.records.lookup(key)
+        return keep
 
     def _descend(self, levels, level, nodes) -> tuple[np.ndarray, ...]:
         a, b, q = nodes
         while True:
             lo, hi = levels[level]
-            self._tighten(a, b, q << level)
-            keep = _box_gap(lo, hi, q, a, b) < self.cutoff()
+            keep = self._worth(_box_gap(lo, hi, q, a, b), a, b)
             a, b, q = a[keep], b[keep], q[keep]
             if level == 0 or a.size == 0:
                 break
@@ -212,40 +233,31 @@ class _WindowScan:
             P[q, b].astype(np.float64), P[q + 1, b].astype(np.float64))
         return a, b, q, d, frac
 
-    def _tighten(self, a: np.ndarray, b: np.ndarray, sample: np.ndarray) -> None:
-        """Offer the pair distances at the nodes' first samples to the running best (they are
-        achieved distances, so they bound the minimum from above and sharpen the pruning)."""
-        ok = self.alive[sample, a] & self.alive[sample, b]
-        a, b, sample = a[ok], b[ok], sample[ok]
-        pa, pb = self.P[sample, a].astype(np.float64), self.P[sample, b].astype(np.float64)
-        d = np.sqrt(np.einsum("ij,ij->i", pa - pb, pa - pb))
-        self.best.offer(d, self.ids[a], self.ids[b], self.t[sample], 0.5 * (pa + pb))
-
     def _empty(self) -> tuple[np.ndarray, ...]:
         e = np.zeros(0, dtype=np.intp)
         return e, e, e, np.zeros(0), np.zeros(0)
 
 
-def _nearest_pair_at(t_s: float, p: np.ndarray, ids: np.ndarray, best: _Best) -> None:
-    """Offer the nearest pair among positions p (n, 3) at one sample to ``best``."""
-    if p.shape[0] < 2:
-        return
-    p = p.astype(np.float64)
-    d, nn = cKDTree(p).query(p, k=2)
-    k = int(np.argmin(d[:, 1]))
-    i, j = sorted((k, int(nn[k, 1])))
-    best.offer(d[k:k + 1, 1], ids[i:i + 1], ids[j:j + 1], np.array([t_s]),
-               0.5 * (p[i] + p[j])[None])
+def _sampled_min_separation(pos: np.ndarray, alive: np.ndarray, every: int) -> float:
+    """Smallest nearest-pair distance over the frames 0, every, 2*every, ... (an achieved
+    distance, so an upper bound of the continuous minimum); inf if no frame has two drones."""
+    best = np.inf
+    for k in range(0, pos.shape[0], every):
+        p = pos[k, alive[k]].astype(np.float64)
+        if p.shape[0] >= 2:
+            best = min(best, float(cKDTree(p).query(p, k=2)[0][:, 1].min()))
+    return best
 
 
-def _reduce_per_pair(key: np.ndarray, d: np.ndarray, *rest: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Keep, for every pair key, the row with the smallest distance."""
-    order = np.lexsort((d, key))
+def _first_minimum_per_pair(key: np.ndarray, d: np.ndarray, t: np.ndarray,
+                            place: np.ndarray) -> tuple[np.ndarray, ...]:
+    """For every pair key, the row with the smallest distance (the earliest on ties)."""
+    order = np.lexsort((t, d, key))
     key = key[order]
     first = np.ones(key.size, dtype=bool)
     first[1:] = key[1:] != key[:-1]
     pick = order[first]
-    return (key[first], d[pick], *(r[pick] for r in rest))
+    return key[first], d[pick], t[pick], place[pick]
 
 
 def pairwise_closest_approach(
@@ -270,49 +282,67 @@ def pairwise_closest_approach(
     if n_samples == 1:  # a single sample: one interval of zero length
         t, pos, alive = np.array([t[0], t[0]]), np.repeat(pos, 2, axis=0), np.repeat(alive, 2, 0)
         n_samples = 2
-    interval_min = np.full(n_samples - 1, np.inf)
-    best = _Best()
-    found: list[tuple[np.ndarray, ...]] = []
+    global_min = (np.inf, (-1, -1), np.nan, np.full(3, np.nan))
+    records, examined = _scan(t, pos, alive, within_m)
+    if records.key.size == 0:
+        # Nobody came within within_m: one more pass, with a cutoff just above the smallest
+        # sampled nearest-pair distance, finds the global minimum exactly.
+        bound = _sampled_min_separation(pos, alive, WINDOW_INTERVALS)
+        if np.isfinite(bound):
+            deeper, more = _scan(t, pos, alive, bound * (1 + 1e-9) + 1e-12)
+            examined += more
+            if deeper.key.size:
+                k = int(np.argmin(deeper.d))
+                global_min = (float(deeper.d[k]), divmod(int(deeper.key[k]), n),
+                              float(deeper.t[k]), deeper.place[k])
+    else:
+        k = int(np.argmin(records.d))
+        global_min = (float(records.d[k]), divmod(int(records.key[k]), n), float(records.t[k]),
+                      records.place[k])
+    order = np.argsort(records.d, kind="stable")
+    key = records.key[order]
+    d_glob, pair, t_glob, place_glob = global_min
+    return PairApproaches(
+        i=(key // n).astype(np.intp), j=(key % n).astype(np.intp), d_min_m=records.d[order],
+        t_s=records.t[order], place_m=records.place[order], pairs_examined=examined,
+        min_separation_m=d_glob, min_pair=(int(pair[0]), int(pair[1])), min_time_s=t_glob,
+        min_place_m=np.asarray(place_glob, dtype=np.float64), within_m=float(within_m))
+
+
+def _scan(t: np.ndarray, pos: np.ndarray, alive: np.ndarray,
+          within_m: float) -> tuple[_PairRecords, int]:
+    """Every pair's exact closest approach below within_m, window by window; also returns
+    the number of narrow-phase pair-intervals solved."""
+    n_samples, n = pos.shape[:2]
+    records = _PairRecords()
     examined = 0
     for k0 in range(0, n_samples - 1, WINDOW_INTERVALS):
         k1 = min(k0 + WINDOW_INTERVALS, n_samples - 1)
-        active = np.flatnonzero(alive[k0:k1].any(axis=0))
+        any_alive = alive[k0:k1].any(axis=0)
+        if any_alive.all():
+            active, P = np.arange(n), pos[k0:k1 + 1]
+        else:
+            active = np.flatnonzero(any_alive)
+            P = pos[k0:k1 + 1, active]
         if active.size < 2:
             continue
-        P = pos[k0:k1 + 1, active]
         win_alive = np.zeros((k1 + 1 - k0, active.size), dtype=bool)
         win_alive[:-1] = alive[k0:k1, active]
-        if not np.isfinite(best.d):
-            now = np.flatnonzero(win_alive[0])
-            _nearest_pair_at(t[k0], P[0, now], active[now], best)
-        scan = _WindowScan(t[k0:k1 + 1], P, win_alive, active, best, within_m)
+        scan = _WindowScan(P, win_alive, active, n, records, within_m)
         a, b, q, d, frac = scan.run()
         examined += scan.examined
-        ids, Pw = scan.ids, scan.P
-        gi, gj = ids[a], ids[b]
+        near = d < within_m
+        if not near.any():
+            continue
+        a, b, q, d, frac = a[near], b[near], q[near], d[near], frac[near]
+        Pw = scan.P
         t_hit = t[k0 + q] + frac * (t[k0 + q + 1] - t[k0 + q])
         pa = Pw[q, a] + frac[:, None] * (Pw[q + 1, a] - Pw[q, a])
         pb = Pw[q, b] + frac[:, None] * (Pw[q + 1, b] - Pw[q, b])
         place = 0.5 * (pa.astype(np.float64) + pb.astype(np.float64))
-        best.offer(d, gi, gj, t_hit, place)
-        near = d < within_m
-        if near.any():
-            np.minimum.at(interval_min, k0 + q[near], d[near])
-            found.append(_reduce_per_pair(gi[near].astype(np.int64) * n + gj[near], d[near],
-                                          t_hit[near], place[near]))
-    if found:
-        key, d_min, t_min, place_min = _reduce_per_pair(
-            *(np.concatenate([f[c] for f in found]) for c in range(4)))
-        order = np.argsort(d_min, kind="stable")
-        key, d_min, t_min, place_min = key[order], d_min[order], t_min[order], place_min[order]
-    else:
-        key, d_min, t_min, place_min = (np.zeros(0, np.int64), np.zeros(0), np.zeros(0),
-                                        np.zeros((0, 3)))
-    return PairApproaches(
-        i=(key // n).astype(np.intp), j=(key % n).astype(np.intp), d_min_m=d_min, t_s=t_min,
-        place_m=place_min, pairs_examined=examined, min_separation_m=best.d,
-        min_pair=best.pair, min_time_s=best.t, min_place_m=best.place,
-        interval_min_m=interval_min, within_m=float(within_m))
+        key = scan.ids[a].astype(np.int64) * n + scan.ids[b]
+        records.merge(*_first_minimum_per_pair(key, d, t_hit, place))
+    return records, examined
 
 
 def alive_mask(recording: Recording) -> np.ndarray:
