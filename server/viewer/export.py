@@ -63,12 +63,13 @@ class ExportResult:
 
 
 def export_frames(t: np.ndarray, fps: float) -> np.ndarray:
-    """Sample indices to export: the sample at or before each multiple of 1/fps from t[0]."""
+    """Sample indices to export: the sample at or before each multiple of 1/fps from t[0], and
+    the last sample (so the replay ends where the show does)."""
     if fps <= 0:
         raise ValueError(f"export fps must be positive, got {fps}")
     times = np.arange(t[0], t[-1] + 1e-9, 1.0 / fps)
     k = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 1)
-    return np.unique(k.astype(np.int64))
+    return np.unique(np.append(k, t.size - 1).astype(np.int64))
 
 
 def embed_html(scene_bytes: bytes) -> str:

@@ -63,7 +63,8 @@ def legend_html(params: ScoringParams, grid_cell_m: float) -> str:
 
 
 class ViewerPanel:
-    """The GUI widgets of one viewer server. Timeline widgets start disabled in live mode."""
+    """The GUI widgets of one viewer server. Timeline widgets start disabled (live mode) until
+    :meth:`enable_timeline`."""
 
     def __init__(self, server: viser.ViserServer, actions: PanelActions, params: ScoringParams,
                  n_drones: int, grid_cell_m: float) -> None:
@@ -95,7 +96,7 @@ class ViewerPanel:
             self.time = gui.add_slider("Time (s)", min=0.0, max=1.0, step=0.04,
                                        initial_value=0.0, disabled=True)
             self.step = gui.add_button_group("Step frame", ("◀ frame", "frame ▶"),
-                                             disabled=True)
+                                             visible=False)
         with gui.add_folder("Camera"):
             self.camera = gui.add_button_group("Preset", CAMERA_PRESETS)
             self.follow_id = gui.add_number("Follow drone", 0, min=0, max=n_drones - 1, step=1)
@@ -103,7 +104,7 @@ class ViewerPanel:
         with gui.add_folder("Hotspots"):
             self.hotspot_text = gui.add_markdown("No report yet.")
             self.hotspot_step = gui.add_button_group("Jump", ("◀ previous", "next ▶"),
-                                                     disabled=True)
+                                                     visible=False)
         with gui.add_folder("Drone"):
             self.drone_id = gui.add_number("Drone id", 0, min=0, max=n_drones - 1, step=1)
             self.drone_text = gui.add_markdown("Click a drone, or choose its id.")
@@ -135,8 +136,9 @@ class ViewerPanel:
         """Turn the timeline controls on for a recording spanning [t0_s, t1_s]."""
         self.time.min, self.time.max = float(t0_s), float(max(t1_s, t0_s + frame_s))
         self.time.step = float(frame_s)
-        for widget in (self.play, self.speed, self.time, self.step):
+        for widget in (self.play, self.speed, self.time):
             widget.disabled = False
+        self.step.visible = True
 
     def show_time(self, t_s: float, playing: bool) -> None:
         self.time.value = float(min(max(t_s, self.time.min), self.time.max))
@@ -179,7 +181,7 @@ class ViewerPanel:
 
     def show_hotspots(self, text: str, count: int) -> None:
         self.hotspot_text.content = text
-        self.hotspot_step.disabled = count == 0
+        self.hotspot_step.visible = count > 0
 
     def show_drone(self, drone: int | None, text: str) -> None:
         if drone is not None and int(self.drone_id.value) != drone:

@@ -24,7 +24,13 @@ import viser
 from planner.limits import Geofence
 from server.viewer.cameras import ShowBounds
 from server.viewer.figures import Hotspot
-from server.viewer.scene_state import SKY_RGB, ProximityLines, halo_colors
+from server.viewer.scene_state import (
+    SKY_RGB,
+    ProximityLines,
+    alert_levels,
+    glow_colors,
+    halo_colors,
+)
 
 _NICE_STEPS_M = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 _EMPTY_SEGMENT = np.zeros((1, 2, 3), dtype=np.float32)
@@ -38,7 +44,7 @@ class SceneStyle:
     """Look of the scene. Sizes in metres (world units) unless named ``_px``."""
 
     drone_size_m: float
-    halo_scale: float = 3.2
+    halo_scale: float = 2.6
     halo_strength: float = 0.3
     proximity_line_px: float = 3.0
     trail_px: float = 1.5
@@ -157,9 +163,12 @@ class ShowScene:
                 sent += 2 * pos32.nbytes
             if not np.array_equal(self.core.colors, colors):
                 self.core.colors = colors
-                halo = halo_colors(colors, self.style.halo_strength)
+                sent += colors.nbytes
+            halo = glow_colors(colors, alert_levels(self.n_drones, lines),
+                               self.style.halo_strength)
+            if not np.array_equal(self.halo.colors, halo):
                 self.halo.colors = halo
-                sent += colors.nbytes + halo.nbytes
+                sent += halo.nbytes
             if self.proximity_enabled:
                 sent += self._set_segments(self.proximity, lines.segments(pos32),
                                            lines.colors())

@@ -82,6 +82,25 @@ def halo_colors(core: np.ndarray, strength: float = 0.35) -> np.ndarray:
     return (sky + (core.astype(np.float32) - sky) * strength).astype(np.uint8)
 
 
+def alert_levels(n_drones: int, lines: ProximityLines) -> np.ndarray:
+    """Per drone (N,) int8: the worst :class:`Severity` of its proximity lines, -1 if none."""
+    level = np.full(n_drones, -1, dtype=np.int8)
+    for end in (0, 1):
+        np.maximum.at(level, lines.pairs[:, end], lines.severity)
+    return level
+
+
+def glow_colors(core: np.ndarray, alert: np.ndarray, strength: float = 0.3,
+                alert_strength: float = 0.65) -> np.ndarray:
+    """Halo colours (N,3) uint8: the LED glow, or a stronger glow in the severity colour for
+    drones in a proximity pair (a close pair's halos would otherwise hide the line between
+    them)."""
+    out = halo_colors(core, strength)
+    risky = alert >= 0
+    out[risky] = halo_colors(SEVERITY_RGB[alert[risky]], alert_strength)
+    return out
+
+
 def severity_of(distance_m: np.ndarray, params: ScoringParams) -> np.ndarray:
     """:class:`Severity` (as int8) for each centre distance in metres."""
     sev = np.full(np.shape(distance_m), Severity.WARNING, dtype=np.int8)

@@ -140,6 +140,12 @@ class ViewerSession:
             # Always yield a little, even when a tick overruns, so viser's thread gets the GIL.
             self._stop.wait(max(self._period_s - elapsed, 0.002))
 
+    def render_now(self) -> None:
+        """Bring scene and panel up to date at once (without advancing the clock)."""
+        with self._lock:
+            self._last_panel = 0.0
+            self.tick(0.0)
+
     def tick(self, wall_dt_s: float) -> None:
         """One update: frame, scene, camera, panel. Called by the loop (or a test) with the lock."""
         frame = self.source.current(wall_dt_s)

@@ -1,0 +1,54 @@
+"""Static export: plain files holding every (downsampled) frame, replayable without Python."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import msgspec
+import numpy as np
+import pytest
+import zstandard
+
+from server.viewer.export import SCENE_FILE, export_frames, export_show
+from server.viewer.figures import ShowFigures
+from tests.viewer.shows import ring_show
+
+
+def no_report() -> ShowFigures:
+    return ShowFigures((), np.zeros(0), np.zeros(0), None, None, np.empty((0, 2), np.int64))
+
+
+def read_viser(path: Path) -> dict:
+    """Decode a .viser file: 8-byte size, zstd( 8-byte msgpack length, msgpack, buffers )."""
+    raw = path.read_bytes()
+    inner = zstandard.ZstdDecompressor().decompress(raw[8:], max_output_size=1 << 30)
+    n = int.from_bytes(inner[:8], "little")
+    return msgspec.msgpack.decode(inner[8:8 + n])
+
+
+def test_export_frames_downsample_to_the_requested_rate():
+    t = np.arange(100) / 25.0  # 0 .. 3.96 s
+    k = export_frames(t, 10.0)
+    assert k[0] == 0 and k[-1] == 99 and len(k) == 41
+    assert np.all(np.diff(t[k][:-1]) == pytest.approx(0.1, abs=0.021))
+    assert export_frames(t, 100.0).tolist() == list(range(100))  # never invents samples
+    with pytest.raises(ValueError, match="fps"):
+        export_frames(t, 0.0)
+
+
+def test_export_writes_player_scene_and_single_file(tmp_path: Path):
+    rec = ring_show(n=8, samples=100)
+    result = export_show(rec, tmp_path / "out", fps=10.0, figures=no_report())
+    out = tmp_path / "out"
+    assert (out / "index.html").read_text().count(f"playbackPath=../{SCENE_FILE}") == 2
+    assert (out / "viser-client" / "index.html").stat().st_size > 100_000
+    assert result.html_file is not None and "__VISER_EMBED_DATA__" in result.html_file.read_text()
+    doc = read_viser(result.scene_file)
+    assert doc["durationSeconds"] == pytest.approx(rec.duration_s + 0.1, abs=0.05)
+    times = [t for t, m in doc["messages"]
+             if m.get("type") == "SceneNodeUpdateMessage" and m.get("name") == "/drones/core"
+             and "points" in m.get("updates", {})]
+    assert len(times) == result.frames == 41
+    assert times == sorted(times)
+    per_dm = result.bytes_per_drone_minute(rec.n_drones, rec.duration_s)
+    assert per_dm < 30_000  # 10 fps float32 positions, compressed

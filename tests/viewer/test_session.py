@@ -1,0 +1,122 @@
+"""The viewer session without a browser: what it pushes to viser for a given playback state."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from planner.limits import ScoringParams
+from planner.recording import DroneState
+from planner.report import build_report
+from server.viewer.figures import score
+from server.viewer.live import LiveView
+from server.viewer.playback import open_playback
+from server.viewer.scene_state import SEVERITY_RGB, Severity
+from server.viewer.session import ViewerSession
+from tests.viewer.shows import ring_show
+
+PARAMS = ScoringParams()
+
+
+@pytest.fixture
+def near_miss() -> Iterator[ViewerSession]:
+    rec = ring_show(n=10, samples=100, near_miss_m=0.6)
+    session = open_playback(rec, PARAMS, port=0)
+    session.toggle_play()  # pause
+    yield session
+    session.close()
+
+
+def test_figures_come_from_the_report():
+    rec = ring_show(n=10, samples=100, near_miss_m=0.6)
+    figs = score(rec, PARAMS)
+    report = build_report(rec, PARAMS)
+    assert [(h.i, h.j) for h in figs.hotspots] == [tuple(h.pair) for h in report.hotspots]
+    assert figs.hotspots[0].d_min_m == pytest.approx(0.6, abs=0.01)
+    assert figs.max_p_coll == report.max_p_coll and figs.makespan_m == report.makespan_m
+    assert figs.candidate_pairs.tolist() == [[0, 1]]
+
+
+def test_hotspot_line_appears_only_near_the_closest_approach(near_miss: ViewerSession):
+    rec = near_miss.source.recording
+    near_miss.seek(rec.t[50])
+    near_miss.render_now()
+    node = near_miss.scene.proximity
+    assert node.visible and node.points.shape == (1, 2, 3)
+    assert (node.colors[0] == SEVERITY_RGB[Severity.DANGER]).all()
+    np.testing.assert_allclose(node.points[0], rec.pos[50][[0, 1]], atol=1e-5)
+    near_miss.seek(rec.t[0])
+    near_miss.render_now()
+    assert not node.visible
+
+
+def test_next_hotspot_jumps_there_pauses_and_labels_it(near_miss: ViewerSession):
+    near_miss.seek(0.0)
+    near_miss.step_hotspot(1)
+    h = near_miss.figures.hotspots[0]
+    assert near_miss.source.clock.t_s == pytest.approx(h.t_s)
+    assert not near_miss.source.clock.playing
+    assert near_miss.scene.hotspot_label.visible
+    assert "drones 0 and 1" in near_miss.scene.hotspot_label.text
+    assert near_miss.selected == 0
+
+
+def test_positions_are_sent_as_float32_in_one_node(near_miss: ViewerSession):
+    near_miss.seek(1.0)
+    near_miss.render_now()
+    core = near_miss.scene.core
+    assert core.points.dtype == np.float32 and core.points.shape == (10, 3)
+    assert core.precision == "float32"
+    k = near_miss.source.clock.frame
+    np.testing.assert_array_equal(core.points, near_miss.source.recording.pos[k])
+
+
+def test_drone_inspector_shows_state_speed_led_and_link(near_miss: ViewerSession):
+    near_miss.select_drone(3)
+    near_miss.render_now()
+    text = near_miss.panel.drone_text.content
+    for part in ("drone 3", "flying", "position", "m/s", "LED (0, 255, 0)", "sent 13",
+                 "latency_mean_s 0.025"):
+        assert part in text
+    with pytest.raises(ValueError, match="drones 0 to 9"):
+        near_miss.select_drone(10)
+
+
+def test_live_view_shows_frames_then_plays_back_the_recording():
+    rec = ring_show(n=6, samples=40, near_miss_m=0.25)
+    live = LiveView(6, port=0)
+    try:
+        for k in (0, 20):
+            live.on_frame(SimpleNamespace(t_s=rec.t[k], pos=rec.pos[k], led=rec.led[k],
+                                          state=rec.state[k]))
+        live.session.render_now()
+        np.testing.assert_array_equal(live.session.scene.core.points, rec.pos[20])
+        node = live.session.scene.proximity
+        assert node.visible and (node.colors[0] == SEVERITY_RGB[Severity.COLLISION]).all()
+        assert "(live)" in live.session.panel.figures.content
+        live.switch_to_playback(rec, build_report(rec, PARAMS))
+        live.session.render_now()
+        assert not live.session.panel.time.disabled
+        np.testing.assert_array_equal(live.session.scene.core.points, rec.pos[-1])
+        assert "max P_coll:** 1" in live.session.panel.figures.content
+    finally:
+        live.close()
+
+
+def test_crashed_drone_is_drawn_grey():
+    rec = ring_show(n=4, samples=20)
+    rec.state[10:, 2] = DroneState.CRASHED
+    rec.pos[10:, 2, 2] = 0.0
+    session = open_playback(rec, PARAMS, port=0)
+    try:
+        session.toggle_play()
+        session.seek(rec.t[15])
+        session.render_now()
+        colors = session.scene.core.colors
+        assert colors[2].tolist() == [120, 120, 120] and colors[1].tolist() == [0, 255, 0]
+        assert "1 crashed" in session.panel.figures.content
+    finally:
+        session.close()
