@@ -163,9 +163,11 @@ class Engine:
         return self.time_s >= self.config.time_limit_s - _TIME_EPS_S
 
     def is_idle(self) -> bool:
-        """Every drone landed, hovering with nothing queued, or crashed; no packet in the air."""
+        """Every drone landed, hovering with nothing queued, or crashed and down; no packet in
+        the air."""
+        falling = ~self.armed & ~self.fleet.on_ground
         return (not self.station.busy() and not self.onboard and self.link.idle
-                and not self._kind.any())
+                and not self._kind.any() and not falling.any())
 
     def run_until(self, predicate: Callable[[], bool], timeout_s: float | None = None) -> bool:
         """Step until ``predicate()`` holds, ``timeout_s`` passes or the time limit; its value."""
@@ -187,7 +189,7 @@ class Engine:
         """Run until idle or the time limit, stop taking commands, and return the recording."""
         if self._recording is None:
             idle = self.run_until(self.is_idle)
-            if self.recorder.next_sample_s() - 1.0 / self.config.record_rate_hz < self.time_s:
+            if self.recorder.last_t_s < self.time_s:
                 self._sample()  # the final state, off the sampling grid
             self.station.fail_everything(
                 ErrorCode.TIME_LIMIT,
@@ -206,10 +208,11 @@ class Engine:
         self.link.exchange(t0, t1, self._reports, self.station)
         fleet = self.fleet
         p0 = fleet.pos.copy()
+        vz0 = fleet.vel[:, 2].copy()
         sp_pos, sp_vel, sp_acc = self.tracks.sample(t0)
         fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed)
         p1 = fleet.pos
-        self._collide(p0, p1, t0)
+        self._collide(p0, p1, vz0, t0)
         self._step_index += 1
         self.time_s = t1
         for packet in self.link.arrivals(t1):
@@ -305,7 +308,12 @@ class Engine:
             self.onboard.push(d, record)
 
     # ------------------------------------------------------------ misfortunes
-    def _collide(self, p0: np.ndarray, p1: np.ndarray, t0: float) -> None:
+    def _collide(self, p0: np.ndarray, p1: np.ndarray, vz0: np.ndarray, t0: float) -> None:
+        """Crash drones that touched each other, or the ground too fast, during the step.
+
+        ``p0``/``p1`` are the positions at the step's start and end, ``vz0`` the vertical
+        velocities at its start (the impact speed is the larger of the descent speed then and
+        the mean over the step)."""
         alive = ~self.fleet.crashed
         pairs, frac = self.collider.check(p0, p1, alive)
         victims: list[int] = []
@@ -316,7 +324,7 @@ class Engine:
             victims += [i, j]
         ids, frac = ground_contacts(p0, p1, np.ones(self.n_drones, dtype=bool))
         if ids.size:
-            speed = (p0[ids, 2] - p1[ids, 2]) / self.dt_s
+            speed = np.maximum(-vz0[ids], (p0[ids, 2] - p1[ids, 2]) / self.dt_s)
             hard = speed > self.config.ground_impact_mps
             for d, f, v in zip(ids[hard].tolist(), frac[hard].tolist(), speed[hard].tolist(),
                                strict=True):

@@ -97,6 +97,7 @@ class Recorder:
         self._chunks: list[dict[str, np.ndarray]] = []
         self._used = chunk  # rows used in the last chunk; == chunk means "allocate one"
         self.n_samples = 0
+        self.last_t_s = -np.inf
 
     def next_sample_s(self) -> float:
         """Show time of the next sample on the fixed grid ``k / rate_hz``."""
@@ -123,6 +124,7 @@ class Recorder:
         rows["state"][i] = state
         self._used += 1
         self.n_samples += 1
+        self.last_t_s = t_s
         return Frame(t_s, rows["pos"][i], rows["led"][i], rows["state"][i])
 
     def recording(self, events: list[Event], meta: dict, link: dict[str, np.ndarray],
