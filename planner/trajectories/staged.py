@@ -8,9 +8,9 @@ Strategy (every drone flies straight lines with the shared smooth scaling; ``d``
    passes within ``d`` of drone ``j``'s start, ``j`` must go first; within ``d`` of ``j``'s goal,
    ``i`` must go first. These constraints form a directed graph.
 2. **Parking.** Drones on a cycle of that graph (they block each other in every order) climb
-   vertically to parking levels above everything (``2d`` above the highest start or goal, one
-   level per parked drone, ``d`` apart, lower goals on lower levels), cross over on their
-   levels and descend onto their goals after everybody else has arrived.
+   vertically to parking levels above everything (``2d`` above the highest start or goal,
+   ``d`` apart; parked drones whose crossings would interfere get different levels), cross on
+   their levels and descend onto their goals after everybody else has arrived.
 3. **Groups.** The others are taken in topological order; each goes into the earliest group
    after all its predecessors in which no member's synchronized straight move comes within
    ``d`` of its own (a greedy colouring of the conflict graph).
@@ -183,15 +183,34 @@ def _parking_altitudes(starts: np.ndarray, targets: np.ndarray, parked: np.ndarr
                        d_safe_m: float) -> np.ndarray:
     """(N,) parking altitude of each drone (metres; only parked ones are used).
 
-    Parked drones get one level each, ``d_safe_m`` apart, starting ``2 * d_safe_m`` above every
-    start and goal; lower goals get lower levels, so the descents (lowest goals first) never
-    pass a drone still parked.
+    Levels are ``d_safe_m`` apart, the lowest ``2 * d_safe_m`` above every start and goal.
+    Parked drones whose crossings (at one altitude) would come within ``d_safe_m`` of each
+    other or of each other's hover points get different levels: a greedy colouring of that
+    conflict graph, lowest goals first.
     """
     base = max(starts[:, 2].max(), targets[:, 2].max()) + 2.0 * d_safe_m
     ids = np.flatnonzero(parked)
-    rank = np.zeros(len(starts))
-    rank[ids[np.argsort(targets[ids, 2], kind="stable")]] = np.arange(ids.size)
-    return base + d_safe_m * rank
+    level = np.zeros(len(starts))
+    if ids.size == 0:
+        return level + base
+    flat0 = np.c_[starts[ids, :2], np.full(ids.size, base)]
+    flat1 = np.c_[targets[ids, :2], np.full(ids.size, base)]
+    ci, cj = move_conflicts(flat0, flat1, d_safe_m)
+    at_start, near_start = segment_point_pairs(flat0, flat1, flat0, d_safe_m)
+    at_goal, near_goal = segment_point_pairs(flat0, flat1, flat1, d_safe_m)
+    ci, cj = np.concatenate([ci, at_start, at_goal]), np.concatenate([cj, near_start, near_goal])
+    neighbours: list[set[int]] = [set() for _ in ids]
+    for a, b in zip(ci.tolist(), cj.tolist(), strict=True):
+        if a == b:
+            continue
+        neighbours[a].add(b)
+        neighbours[b].add(a)
+    colour = np.full(ids.size, -1)
+    for a in np.argsort(targets[ids, 2], kind="stable").tolist():
+        used = {int(colour[b]) for b in neighbours[a]}
+        colour[a] = next(c for c in range(ids.size + 1) if c not in used)
+    level[ids] = colour
+    return base + d_safe_m * level
 
 
 def _check_static(p0: np.ndarray, p1: np.ndarray, fixed_points: np.ndarray, radius_m: float,

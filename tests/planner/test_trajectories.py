@@ -1,0 +1,211 @@
+"""The Plan type (sampling, limits, JSON, LEDs, script) and the staged method."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from planner.collision import pairwise_closest_approach
+from planner.limits import DroneLimits
+from planner.recording import DroneState
+from planner.trajectories import Plan, concatenate, flight_plan, ground_grid, staged
+from planner.trajectories import straight_synchronized as capt
+from planner.trajectories.script import script_text, speed_for_duration
+from planner.trajectories.staged import move_conflicts, segment_point_pairs
+
+
+def _two_segment_plan() -> Plan:
+    positions = np.array([[[0, 0, 0], [0, 0, 5], [4, 0, 5]],
+                          [[2, 0, 0], [2, 0, 5], [2, 4, 5]]], dtype=float)
+    return Plan(times=[0.0, 4.0, 8.0], positions=positions,
+                led_times=[0.0, 4.0], led_colors=[[[255, 0, 0]] * 2, [[0, 0, 255]] * 2],
+                led_effects=("solid", "pulse"), targets=positions[:, -1], method="test")
+
+
+def test_sample_hits_waypoints_exactly_and_velocity_is_the_derivative():
+    plan = _two_segment_plan()
+    rec = plan.sample(100)
+    assert rec.t[0] == 0.0 and rec.t[-1] == 8.0
+    for k, t in enumerate(plan.times):
+        i = int(np.argmin(np.abs(rec.t - t)))
+        np.testing.assert_allclose(rec.pos[i], plan.positions[:, k], atol=1e-5)
+    numeric = np.gradient(rec.pos.astype(np.float64), rec.t, axis=0)
+    np.testing.assert_allclose(rec.vel[1:-1], numeric[1:-1], atol=2e-3)
+    np.testing.assert_allclose(rec.targets, plan.targets)
+    assert rec.meta["sample_rate_hz"] == 100.0
+
+
+def test_states_and_leds_follow_the_plan():
+    plan = _two_segment_plan()
+    rec = plan.to_recording()
+    assert rec.state[0, 0] == DroneState.LANDED
+    mid_climb = np.searchsorted(rec.t, 2.0)
+    assert np.all(rec.state[mid_climb] == DroneState.TAKING_OFF)
+    assert np.all(rec.state[-1] == DroneState.FLYING)
+    assert tuple(rec.led[1, 0]) == (255, 0, 0)
+    assert tuple(rec.led[-1, 1]) == (0, 0, 255)
+
+
+def test_too_fast_a_segment_is_refused_naming_drone_and_segment():
+    positions = np.array([[[0, 0, 10], [100, 0, 10]], [[0, 5, 10], [1, 5, 10]]], dtype=float)
+    with pytest.raises(ValueError, match=r"drone 0, segment 0: horizontal speed"):
+        Plan(times=[0, 5], positions=positions)
+    climb = np.array([[[0, 0, 0], [0, 0, 30]]], dtype=float)
+    with pytest.raises(ValueError, match=r"climb speed"):
+        Plan(times=[0, 10], positions=climb)
+    slow = DroneLimits(max_accel_mps2=0.1)
+    with pytest.raises(ValueError, match=r"acceleration"):
+        Plan(times=[0, 10], positions=np.array([[[0, 0, 10], [3, 0, 10]]]), limits=slow)
+
+
+def test_bad_shapes_and_times_are_refused():
+    with pytest.raises(ValueError, match="strictly increasing"):
+        Plan(times=[0, 0], positions=np.zeros((1, 2, 3)))
+    with pytest.raises(ValueError, match="shape"):
+        Plan(times=[0, 1, 2], positions=np.zeros((1, 2, 3)))
+    with pytest.raises(ValueError, match="LED effect"):
+        Plan(times=[0, 1], positions=np.zeros((1, 2, 3)), led_times=[0],
+             led_colors=[[[1, 2, 3]]], led_effects=("sparkle",))
+
+
+def test_json_round_trip_is_lossless(tmp_path):
+    plan = _two_segment_plan()
+    plan.meta = {"note": "x"}
+    back = Plan.load(plan.save(tmp_path / "plan.json"))
+    for name in ("times", "positions", "led_times", "led_colors", "targets"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(plan, name))
+    assert back.scalings == plan.scalings and back.led_effects == plan.led_effects
+    assert back.method == "test" and back.meta == {"note": "x"} and back.limits == plan.limits
+    assert Plan.from_json_dict(json.loads(json.dumps(plan.to_json_dict()))).n_drones == 2
+    (tmp_path / "bad.json").write_text('{"format": "other"}')
+    with pytest.raises(ValueError, match="not a Showlab plan"):
+        Plan.load(tmp_path / "bad.json")
+
+
+def test_concatenate_joins_in_time_and_refuses_gaps():
+    a = capt(np.array([[0.0, 0, 10], [3, 0, 10]]), np.array([[0.0, 5, 10], [3, 5, 10]]),
+             assignment="given")
+    b = capt(a.ends, np.array([[0.0, 5, 15], [3, 5, 15]]), assignment="given")
+    both = concatenate([a, b])
+    assert both.duration_s == pytest.approx(a.duration_s + b.duration_s)
+    np.testing.assert_allclose(both.ends, b.ends)
+    with pytest.raises(ValueError, match="does not begin where"):
+        concatenate([a, a])
+
+
+def test_ground_grid_is_the_simulators_home_grid():
+    from server.sim.config import EngineConfig
+
+    for n in (1, 7, 16, 30):
+        np.testing.assert_allclose(ground_grid(n, 2.0), EngineConfig(n_drones=n).home_positions())
+
+
+def test_speed_for_duration_inverts_the_simulators_trapezoid():
+    from planner.profiles import segment_duration
+
+    lengths = np.array([0.5, 3.0, 12.0])
+    v = speed_for_duration(lengths, 6.0, 4.0)
+    np.testing.assert_allclose(segment_duration(lengths, v, 4.0), 6.0)
+    with pytest.raises(ValueError, match="cannot be flown"):
+        speed_for_duration(np.array([100.0]), 1.0, 4.0)
+
+
+def test_to_script_wraps_an_airborne_plan_and_compiles(tmp_path):
+    starts = ground_grid(4, 2.0) + [0, 0, 10]
+    plan = capt(starts, starts[::-1] + [0, 3, 2])
+    path = plan.to_script(tmp_path / "show.py")
+    text = path.read_text()
+    compile(text, str(path), "exec")
+    assert text.count(".takeoff(") == 4 and text.count(".land()") == 4
+    assert "from client_api import connect, parallel, sleep" in text
+    flight = flight_plan(plan)
+    assert np.all(flight.starts[:, 2] == 0) and np.all(flight.ends[:, 2] == 0)
+    # Each goto's speed makes the simulator's trapezoid last the planned segment time.
+    assert text.count("with parallel():") == flight.n_waypoints - 1
+    with pytest.raises(ValueError, match="takes off from the ground"):
+        script_text(plan)
+
+
+@pytest.mark.slow
+def test_a_small_plan_flown_through_client_api_ends_near_its_targets(tmp_path):
+    from client_api import Show, use_show
+    from server.cli.script_runner import run_student_script
+
+    starts = ground_grid(4, 2.0) + [0, 0, 6]
+    goals = np.array([[-3.0, 0, 8], [3, 0, 8], [0, -3, 8], [0, 3, 8]])
+    plan = capt(starts, goals)
+    flight = flight_plan(plan)
+    script = flight.to_script(tmp_path / "show.py")
+    show = Show.local(n_drones=4, fidelity="kinematic")
+    use_show(show)
+    try:
+        outcome = run_student_script(script)
+    finally:
+        use_show(None)
+    assert outcome.ok, outcome.traceback_text
+    rec = show.finish()
+    assert not rec.crashed_ids()
+    # When the plan should be at its targets (mid-flight) the flown drones are near them ...
+    at = np.searchsorted(rec.t, flight.meta["plan_ends_at_s"])
+    window = slice(max(at - 50, 0), min(at + 50, rec.n_samples))
+    gaps = np.linalg.norm(rec.pos[window] - flight.state_at(
+        np.array([flight.meta["plan_ends_at_s"]]))[0][0][None], axis=2).min(axis=0)
+    assert gaps.max() < 0.5
+    # ... and they land on the grid where the plan lands them.
+    np.testing.assert_allclose(rec.pos[-1, :, :2], flight.ends[:, :2], atol=0.3)
+
+
+# ---------------------------------------------------------------- staged
+def _crossing_case():
+    """Four drones in two crossing pairs whose straight lines meet at the same moment."""
+    starts = np.array([[-6.0, 0, 10], [0, -6, 10], [20, 0, 10], [26, 6, 10]])
+    goals = np.array([[6.0, 0, 10], [0, 6, 10], [26, 0, 10], [20, 6, 10]])
+    return starts, goals
+
+
+def test_segment_point_pairs_and_move_conflicts_are_exact():
+    p0 = np.array([[0.0, 0, 0], [0, 5, 0]])
+    p1 = np.array([[10.0, 0, 0], [0, 5, 0]])
+    seg, pt = segment_point_pairs(p0, p1, np.array([[5.0, 0.9, 0], [5.0, 1.1, 0]]), 1.0)
+    assert seg.tolist() == [0] and pt.tolist() == [0]
+    i, j = move_conflicts(np.array([[0.0, 0, 0], [10, 0.5, 0]]),
+                          np.array([[10.0, 0, 0], [0, 0.5, 0]]), 1.0)
+    assert (i.tolist(), j.tolist()) == ([0], [1])
+
+
+def test_staged_separates_crossing_drones_that_collide_on_straight_lines():
+    starts, goals = _crossing_case()
+    straight = capt(starts, goals, assignment="given")
+    assert pairwise_closest_approach(straight.times, straight.positions.transpose(1, 0, 2),
+                                     1.0).min_separation_m < 0.1
+    plan = staged(starts, goals, assignment="given", d_safe_m=1.0)
+    rec = plan.sample(200)
+    found = pairwise_closest_approach(rec.t, rec.pos, 1.0)
+    assert len(found) == 0 and found.min_separation_m >= 1.0
+    np.testing.assert_allclose(rec.pos[-1], goals, atol=1e-4)
+    assert len(set(plan.meta["group"])) >= 2
+
+
+def test_staged_parks_drones_that_block_each_other_in_every_order():
+    # Each drone's goal is on the other's line: no order of groups works on the flat.
+    starts = np.array([[0.0, 0, 10], [10, 0, 10]])
+    goals = np.array([[12.0, 0, 10], [-2, 0, 10]])
+    plan = staged(starts, goals, assignment="given", d_safe_m=1.0)
+    assert plan.meta["parked"]
+    rec = plan.sample(100)
+    assert pairwise_closest_approach(rec.t, rec.pos, 1.0).min_separation_m >= 1.0 - 1e-5
+    np.testing.assert_allclose(rec.pos[-1], goals, atol=1e-4)
+    assert rec.pos[:, :, 2].max() > 10.0 + 1.0
+
+
+def test_staged_on_random_formations_keeps_d_safe():
+    rng = np.random.default_rng(11)
+    starts = ground_grid(25, 2.5) + [0, 0, 10]
+    goals = starts[rng.permutation(25)] + rng.uniform(-0.2, 0.2, (25, 3))
+    plan = staged(starts, goals, assignment="given", d_safe_m=1.0)
+    rec = plan.sample(50)
+    assert pairwise_closest_approach(rec.t, rec.pos, 1.0).min_separation_m >= 1.0 - 1e-5
+    assert plan.meta["min_separation_m"] >= 1.0 - 1e-9
+    np.testing.assert_allclose(rec.pos[-1], goals, atol=1e-4)
