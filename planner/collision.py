@@ -357,14 +357,28 @@ def closest_approach(recording: Recording, within_m: float) -> PairApproaches:
 
 def min_separation_timeline(t: np.ndarray, pos: np.ndarray, samples: np.ndarray | None = None,
                             alive: np.ndarray | None = None) -> np.ndarray:
-    """Nearest-pair distance (metres) at each sample (or at the sample indices ``samples``),
-    by a KD-tree per frame over the alive drones; ``inf`` where fewer than two are alive."""
+    """Nearest-pair distance (metres) at each sample (or at the sample indices ``samples``)
+    among the alive drones; ``inf`` where fewer than two are alive.  ``t`` (T,) is accepted
+    for symmetry with the other functions (the value is per sample).
+
+    One KD-tree per frame, searched with ``query_pairs`` at a radius guessed from the previous
+    frame (doubled until a pair is found), which is exact and much cheaper than k-NN queries."""
     pos = np.asarray(pos)
+    if np.asarray(t).shape[0] != pos.shape[0]:
+        raise ValueError(f"t has {np.asarray(t).shape[0]} samples but pos has {pos.shape[0]}")
     idx = np.arange(pos.shape[0]) if samples is None else np.asarray(samples, dtype=np.intp)
     out = np.full(idx.size, np.inf)
+    guess = 1.0
     for row, k in enumerate(idx):
-        p = pos[k] if alive is None else pos[k, alive[k]]
-        if p.shape[0] >= 2:
-            p = p.astype(np.float64)
-            out[row] = cKDTree(p).query(p, k=2)[0][:, 1].min()
+        p = (pos[k] if alive is None else pos[k, alive[k]]).astype(np.float64)
+        if p.shape[0] < 2:
+            continue
+        tree = cKDTree(p)
+        while True:
+            pairs = tree.query_pairs(guess, output_type="ndarray")
+            if len(pairs):
+                break
+            guess *= 2.0
+        out[row] = float(np.sqrt(((p[pairs[:, 0]] - p[pairs[:, 1]]) ** 2).sum(axis=1)).min())
+        guess = max(1.25 * out[row], 1e-6)
     return out

@@ -56,12 +56,15 @@ class EnergyModel:
     air_density_kgpm3: float = 1.225
     climb_efficiency: float = 0.6
 
-    def power_w(self, vel: np.ndarray) -> np.ndarray:
-        """Power (W) at velocities vel (..., 3) m/s."""
-        speed = np.sqrt(np.einsum("...k,...k->...", vel, vel))
+    def power_w(self, vel: np.ndarray, speed: np.ndarray | None = None) -> np.ndarray:
+        """Power (W) at velocities vel (..., 3) m/s (``speed``: their norms, if known)."""
+        speed = np.sqrt(np.einsum("...k,...k->...", vel, vel)) if speed is None else speed
         climb = np.maximum(vel[..., 2], 0.0)
         return (self.hover_power_w + 0.5 * self.air_density_kgpm3 * self.drag_area_m2 * speed ** 3
                 + self.mass_kg * STANDARD_GRAVITY_MPS2 * climb / self.climb_efficiency)
+
+
+DEFAULT_ENERGY = EnergyModel()
 
 
 @dataclass(frozen=True)
@@ -82,106 +85,84 @@ class FlightMetrics:
     accel_ok: bool
     mean_squared_jerk_integral: float  # m^2/s^5, mean over drones
     energy_wh: np.ndarray  # (N,)
+    speed_max_per_sample_mps: np.ndarray  # (T,) fastest alive drone at each sample
 
 
-DEFAULT_ENERGY = EnergyModel()
-
-
-def _time_chunks(n_samples: int, n_drones: int, overlap: int) -> Iterator[tuple[int, int]]:
-    """Sample ranges [k0, k1) covering 0..n_samples, consecutive ranges sharing ``overlap``."""
-    step = max(overlap + 1, _CHUNK_ELEMENTS // max(n_drones, 1))
+def _time_chunks(n_samples: int, n_drones: int) -> Iterator[tuple[int, int]]:
+    """Sample ranges [k0, k1) covering 0..n_samples; consecutive ranges share two samples,
+    so every interval and every three-sample (jerk) stencil lies wholly inside one range."""
+    step = max(3, _CHUNK_ELEMENTS // max(n_drones, 1))
     k0 = 0
     while True:
         k1 = min(n_samples, k0 + step)
         yield k0, k1
         if k1 >= n_samples:
             return
-        k0 = k1 - overlap
+        k0 = k1 - 2
 
 
-def path_lengths(recording: Recording) -> np.ndarray:
-    """(N,) metres flown by each drone (sum of straight segments between samples)."""
-    total = np.zeros(recording.n_drones)
-    for k0, k1 in _time_chunks(recording.n_samples, recording.n_drones, 1):
-        step = np.diff(recording.pos[k0:k1].astype(np.float64), axis=0)
-        total += np.sqrt(np.einsum("tnk,tnk->n", step, step))
-    return total
-
-
-def mission_time_s(recording: Recording) -> float:
-    """Seconds from the first movement of any drone to the last (0 if nothing moved)."""
-    t = recording.t
-    moving = np.zeros(max(recording.n_samples - 1, 0), dtype=bool)
-    for k0, k1 in _time_chunks(recording.n_samples, recording.n_drones, 1):
-        step = np.diff(recording.pos[k0:k1].astype(np.float64), axis=0)
-        speed = np.sqrt(np.einsum("tnk,tnk->tn", step, step)) / np.diff(t[k0:k1])[:, None]
-        moving[k0:k1 - 1] |= (speed > MOVING_SPEED_MPS).any(axis=1)
-    hits = np.flatnonzero(moving)
-    return float(t[hits[-1] + 1] - t[hits[0]]) if hits.size else 0.0
+def _norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (size 3), float32 in, float32 out."""
+    return np.sqrt(v[..., 0] ** 2 + v[..., 1] ** 2 + v[..., 2] ** 2)
 
 
 def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
                    energy: EnergyModel = DEFAULT_ENERGY) -> FlightMetrics:
-    """Distances, timing, speed/acceleration extremes, smoothness and energy of a recording."""
-    n, t = recording.n_drones, recording.t
-    lengths = path_lengths(recording)
-    max_h = max_up = max_down = max_acc = 0.0
+    """Distances, timing, speed/acceleration extremes, smoothness and energy of a recording,
+    in one pass over it (float32 arithmetic per sample, float64 accumulation per drone)."""
+    n, n_samples, t = recording.n_drones, recording.n_samples, recording.t
+    path = np.zeros(n)
     jerk_sq = np.zeros(n)
     energy_j = np.zeros(n)
-    for k0, k1 in _time_chunks(recording.n_samples, n, 2):
-        vel = recording.vel[k0:k1].astype(np.float64)
+    moving = np.zeros(max(n_samples - 1, 0), dtype=bool)
+    speed_max = np.zeros(n_samples)
+    max_h = max_up = max_down = max_acc = 0.0
+    for k0, k1 in _time_chunks(n_samples, n):
+        pos, vel = recording.pos[k0:k1], recording.vel[k0:k1]
         state = recording.state[k0:k1]
-        alive = state != DroneState.CRASHED
-        flying = alive & (state != DroneState.LANDED)
-        v = np.where(alive[..., None], vel, 0.0)
-        max_h = max(max_h, float(np.hypot(v[..., 0], v[..., 1]).max(initial=0.0)))
-        max_up = max(max_up, float(v[..., 2].max(initial=0.0)))
-        max_down = max(max_down, float((-v[..., 2]).max(initial=0.0)))
-        dt = np.diff(t[k0:k1])
+        crashed = state == DroneState.CRASHED
+        if crashed.any():
+            vel = np.where(crashed[..., None], np.float32(0), vel)
+        speed = _norm(vel)
+        speed_max[k0:k1] = speed.max(axis=1, initial=0.0)
+        max_h = max(max_h, float(np.hypot(vel[..., 0], vel[..., 1]).max(initial=0.0)))
+        max_up = max(max_up, float(vel[..., 2].max(initial=0.0)))
+        max_down = max(max_down, float((-vel[..., 2]).max(initial=0.0)))
+        dt = np.diff(t[k0:k1]).astype(np.float32)
         if dt.size == 0:
             continue
-        # Energy: each interval's power from the velocity at its start.  Chunks share two
-        # samples, so the chunk's last interval is the next chunk's first: count it there.
-        own = dt.size if k1 == recording.n_samples else dt.size - 1
-        p = energy.power_w(vel[:own]) * flying[:own]
-        energy_j += np.einsum("tn,t->n", p, dt[:own])
+        # Intervals: the chunk's last interval is the next chunk's first; count it there.
+        own = dt.size if k1 == n_samples else dt.size - 1
+        step = _norm(pos[1:own + 1] - pos[:own])
+        path += step.sum(axis=0, dtype=np.float64)
+        moving[k0:k0 + own] = (step > MOVING_SPEED_MPS * dt[:own, None]).any(axis=1)
+        motors_on = ~crashed[:own] & (state[:own] != DroneState.LANDED)
+        power = energy.power_w(vel[:own], speed[:own]) * motors_on
+        energy_j += np.einsum("tn,t->n", power, dt[:own], dtype=np.float64)
         acc = np.diff(vel, axis=0) / dt[:, None, None]
-        both = alive[1:] & alive[:-1]
-        acc = np.where(both[..., None], acc, 0.0)
-        max_acc = max(max_acc, float(np.sqrt(np.einsum("tnk,tnk->tn", acc, acc)).max()))
+        max_acc = max(max_acc, float(_norm(acc).max(initial=0.0)))
         if dt.size >= 2:
             dt_mid = 0.5 * (dt[1:] + dt[:-1])
             jerk = np.diff(acc, axis=0) / dt_mid[:, None, None]
-            jerk = np.where((both[1:] & both[:-1])[..., None], jerk, 0.0)
-            # Chunks share two samples, so every jerk row (three samples) is counted once.
-            jerk_sq += np.einsum("tnk,tnk,t->n", jerk, jerk, dt_mid)
+            jerk_sq += np.einsum("tn,t->n", _norm(jerk) ** 2, dt_mid, dtype=np.float64)
+    hits = np.flatnonzero(moving)
     speed_ok = (max_h <= limits.max_speed_horizontal_mps + 1e-6
                 and max_up <= limits.max_speed_up_mps + 1e-6
                 and max_down <= limits.max_speed_down_mps + 1e-6)
     return FlightMetrics(
-        path_length_m=lengths,
-        makespan_m=float(lengths.max(initial=0.0)),
-        total_distance_m=float(lengths.sum()),
-        mean_distance_m=float(lengths.mean()) if n else 0.0,
-        mission_time_s=mission_time_s(recording),
-        max_speed_mps=_max_speed(recording),
+        path_length_m=path,
+        makespan_m=float(path.max(initial=0.0)),
+        total_distance_m=float(path.sum()),
+        mean_distance_m=float(path.mean()) if n else 0.0,
+        mission_time_s=float(t[hits[-1] + 1] - t[hits[0]]) if hits.size else 0.0,
+        max_speed_mps=float(speed_max.max(initial=0.0)),
         max_horizontal_speed_mps=max_h, max_climb_mps=max_up, max_descent_mps=max_down,
         max_accel_mps2=max_acc, speed_ok=speed_ok,
         accel_ok=max_acc <= limits.max_accel_mps2 + 1e-6,
         mean_squared_jerk_integral=float(jerk_sq.mean()) if n else 0.0,
         energy_wh=energy_j / 3600.0,
+        speed_max_per_sample_mps=speed_max,
     )
-
-
-def _max_speed(recording: Recording) -> float:
-    """Largest recorded 3-D speed (m/s) of a drone that had not crashed."""
-    best = 0.0
-    for k0, k1 in _time_chunks(recording.n_samples, recording.n_drones, 0):
-        vel = recording.vel[k0:k1].astype(np.float64)
-        speed = np.sqrt(np.einsum("tnk,tnk->tn", vel, vel))
-        speed[recording.state[k0:k1] == DroneState.CRASHED] = 0.0
-        best = max(best, float(speed.max(initial=0.0)))
-    return best
 
 
 @dataclass(frozen=True)
@@ -242,8 +223,9 @@ def hotspots(approaches: PairApproaches, params: ScoringParams,
 class Timeline:
     """Binned series for plots: at most ``max_points`` bins, each starting at ``t_s``.
 
-    ``min_separation_m``: the smallest pair distance in the bin (continuous and exact when it
-    is below the approach cutoff, else the nearest-pair distance at the bin's first sample);
+    ``min_separation_m``: the nearest-pair distance at the bin's first sample, lowered to the
+    continuous closest approach of any pair whose closest approach falls in the bin (so every
+    dip below the approach cutoff shows exactly where it happened; in between it is sampled);
     speeds (m/s): median and 90th percentile over alive drones at the bin's first sample, and
     the largest speed in the bin."""
 
@@ -255,29 +237,20 @@ class Timeline:
 
 
 def timeline(recording: Recording, approaches: PairApproaches,
-             max_points: int = 500) -> Timeline:
-    """Downsampled minimum-separation and speed series of a recording."""
+             metrics: FlightMetrics | None = None, max_points: int = 500) -> Timeline:
+    """Downsampled minimum-separation and speed series of a recording (``metrics``: the
+    :func:`flight_metrics` of the same recording, computed if not given)."""
+    metrics = flight_metrics(recording) if metrics is None else metrics
     n_samples = recording.n_samples
     starts = np.unique(np.linspace(0, n_samples, min(max_points, n_samples),
                                    endpoint=False).astype(np.intp))
     alive = recording.state != DroneState.CRASHED
-    sep = np.full(starts.size, np.inf)
-    if approaches.interval_min_m.size == n_samples - 1 and n_samples > 1:
-        # minimum over each bin's intervals (a bin at the very last sample takes the last one)
-        first = np.minimum(starts, n_samples - 2)
-        sep = np.minimum.reduceat(approaches.interval_min_m, first)
-    unknown = ~np.isfinite(sep)
-    if unknown.any():
-        sep[unknown] = min_separation_timeline(recording.t, recording.pos, starts[unknown],
-                                               alive)
-    speed_max = np.zeros(starts.size)
-    bin_of = np.searchsorted(starts, np.arange(n_samples), side="right") - 1
-    for k0, k1 in _time_chunks(n_samples, recording.n_drones, 0):
-        vel = recording.vel[k0:k1].astype(np.float64)
-        speed = np.where(alive[k0:k1], np.sqrt(np.einsum("tnk,tnk->tn", vel, vel)), 0.0)
-        np.maximum.at(speed_max, bin_of[k0:k1], speed.max(axis=1, initial=0.0))
-    vel = recording.vel[starts].astype(np.float64)
-    speed = np.where(alive[starts], np.sqrt(np.einsum("tnk,tnk->tn", vel, vel)), np.nan)
+    sep = min_separation_timeline(recording.t, recording.pos, starts, alive)
+    bin_of_approach = np.searchsorted(recording.t[starts], approaches.t_s, side="right") - 1
+    np.minimum.at(sep, np.maximum(bin_of_approach, 0), approaches.d_min_m)
+    speed_max = np.maximum.reduceat(metrics.speed_max_per_sample_mps, starts)
+    speed = _norm(recording.vel[starts]).astype(np.float64)
+    speed[~alive[starts]] = np.nan
     with warnings.catch_warnings():  # a frame with every drone crashed has no percentile
         warnings.simplefilter("ignore", RuntimeWarning)
         p50, p90 = (np.nan_to_num(np.nanpercentile(speed, q, axis=1)) if speed.shape[1]

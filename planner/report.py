@@ -63,9 +63,9 @@ class TimelineModel(BaseModel):
 
     t_s: list[float] = Field(description="bin start times, s")
     min_separation_m: list[float | None] = Field(
-        description="smallest pair distance in the bin, m (continuous and exact below the "
-                    "warning distance, else the nearest pair at the bin's first sample; null "
-                    "when fewer than two drones are alive)")
+        description="nearest-pair distance at the bin's first sample, m, lowered to the exact "
+                    "closest approach of any pair whose closest approach (below the warning "
+                    "distance) falls in the bin; null when fewer than two drones are alive")
     speed_p50_mps: list[float] = Field(description="median speed of alive drones, m/s")
     speed_p90_mps: list[float] = Field(description="90th-percentile speed, m/s")
     speed_max_mps: list[float] = Field(description="largest speed within the bin, m/s")
@@ -197,7 +197,7 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
                       params)
     log_g = float(log10_p_coll_gaussian(risk.d_min_m, params)) if math.isfinite(
         risk.d_min_m) else None
-    tl = timeline(recording, approaches)
+    tl = timeline(recording, approaches, m)
     has_pair = math.isfinite(approaches.min_separation_m)
     return Report(
         drones=recording.n_drones, samples=recording.n_samples, duration_s=recording.duration_s,
