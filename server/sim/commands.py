@@ -34,7 +34,6 @@ from client_api.protocol import (
     Takeoff,
 )
 from planner.limits import DroneLimits, Geofence
-from planner.profiles import max_speed_along
 from planner.recording import Event, EventKind
 from server.sim.link import CommandPacket, TdmaLink
 
@@ -228,11 +227,7 @@ class GroundStation:
         if speed <= 0:
             raise Refused(ErrorCode.SPEED_LIMIT,
                           f"drone {d}: speed {speed:g} m/s must be above 0; e.g. speed=2.0")
-        delta = target - here
-        length = float(np.linalg.norm(delta))
-        if length == 0:
-            return
-        cap = float(max_speed_along(delta / length, self.limits)[0])
+        cap = max_path_speed(target - here, self.limits)
         if speed > cap * (1 + 1e-9):
             lim = self.limits
             raise Refused(ErrorCode.SPEED_LIMIT,
@@ -346,6 +341,25 @@ class GroundStation:
     def _update(self, record: CommandRecord, **changes: object) -> None:
         record.status = record.status.model_copy(update=changes)
         self._statuses[record.seq] = record.status
+
+
+def max_path_speed(delta_m: np.ndarray, limits: DroneLimits) -> float:
+    """Highest speed (m/s) along ``delta_m`` (3,) that respects every axis limit; inf if 0.
+
+    The scalar form of :func:`planner.profiles.max_speed_along` (one command at a time,
+    without numpy's per-call overhead); a test checks that they agree.
+    """
+    dx, dy, dz = (float(c) for c in delta_m)
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if length == 0.0:
+        return math.inf
+    horizontal = math.hypot(dx, dy) / length
+    vertical = abs(dz) / length
+    cap = limits.max_speed_horizontal_mps / horizontal if horizontal > 0 else math.inf
+    if vertical > 0:
+        climb = limits.max_speed_up_mps if dz > 0 else limits.max_speed_down_mps
+        cap = min(cap, climb / vertical)
+    return cap
 
 
 def _finite(drone: int, name: str, value: float) -> None:

@@ -315,8 +315,9 @@ class Engine:
         velocities at its start (the impact speed is the larger of the descent speed then and
         the mean over the step)."""
         alive = ~self.fleet.crashed
-        pairs, frac = self.collider.check(p0, p1, alive)
         victims: list[int] = []
+        pairs, frac = (self.collider.check(p0, p1, alive) if self.n_drones > 1
+                       else (np.empty((0, 2), np.intp), np.empty(0)))
         for (i, j), f in zip(pairs.tolist(), frac.tolist(), strict=True):
             where = 0.5 * ((p0[i] + p0[j]) + f * ((p1[i] - p0[i]) + (p1[j] - p0[j])))
             self.events.append(Event(EventKind.COLLISION, t0 + f * self.dt_s, (i, j),

@@ -63,6 +63,8 @@ class LossChannel:
             raise ValueError(f"loss probability must be between 0 and 1, got {loss_prob}")
         self.loss_prob = float(loss_prob)
         p = self.loss_prob
+        if p == 0.0:
+            self._bad[:] = False  # turning the loss off clears every channel at once
         leave = 1.0 / self.burst_length_packets
         enter = 1.0 if p >= 1.0 else leave * p / (1.0 - p)
         if enter > 1.0:
@@ -72,6 +74,8 @@ class LossChannel:
     def lost(self, drones: slice) -> np.ndarray:
         """(k,) bool: which of one packet per drone in ``drones`` are lost."""
         bad = self._bad[drones]
+        if self.loss_prob == 0.0:
+            return np.zeros(bad.shape[0], dtype=bool)  # a perfect link draws nothing
         u = self._rng.random(bad.shape[0])
         if self.model == "bernoulli":
             return u < self.loss_prob
@@ -305,8 +309,9 @@ class TdmaLink:
                 rows[j, _RECEIVED] = max(rows[j, _RECEIVED], packet.seq)
             self._in_air.append(packet)
         self.counts["telemetry_sent"][sl] += 1
-        self.counts["telemetry_lost"][sl] += up_lost
-        self.counts["lost"][sl] += up_lost
+        if self.channel.loss_prob > 0.0:
+            self.counts["telemetry_lost"][sl] += up_lost
+            self.counts["lost"][sl] += up_lost
         self.board.in_air.append(_TelemetryBatch(run.first, slot_s + self.latency_s, ~up_lost,
                                                  rows))
 

@@ -308,3 +308,17 @@ def test_home_positions_are_a_centred_row_major_grid():
     cfg = EngineConfig(n_drones=5, grid_spacing_m=2.0)
     home = cfg.home_positions()
     assert home.tolist() == [[-2, -1, 0], [0, -1, 0], [2, -1, 0], [-2, 1, 0], [0, 1, 0]]
+
+
+def test_scalar_speed_cap_agrees_with_the_planners():
+    from planner.limits import DroneLimits
+    from planner.profiles import max_speed_along
+    from server.sim.commands import max_path_speed
+
+    rng = np.random.default_rng(0)
+    deltas = rng.normal(size=(200, 3)) * rng.choice([0.0, 1.0], size=(200, 3))
+    limits = DroneLimits()
+    for d in deltas:
+        length = np.linalg.norm(d)
+        expected = max_speed_along(d / length if length else d, limits)[0]
+        assert max_path_speed(d, limits) == pytest.approx(expected, rel=1e-12)

@@ -1,0 +1,138 @@
+"""Benchmark: real-time factor of the whole simulator (physics, TDMA link, recording).
+
+For each size the workload is what a show does: every drone takes off to 10 m, flies out to a
+grid 1.5 times its start grid at 12 m, and hovers; the TDMA link (default 1 ms slots, so a
+frame lasts (N + 1) ms) carries every command and telemetry report, and the recorder samples
+at 25 Hz. The real-time factor is simulated seconds per wall-clock second.
+
+Each engine line also splits the wall time between the physics (``fleet.step``), the setpoint
+sampling, the collision check, the link, the recorder and the rest of the engine, so the cost
+of the engine's own machinery is visible beside the physics.
+
+In the same run the per-drone Python-loop model of ``bench/loop_baseline.py`` is timed against
+the vectorized ``DynamicFleet`` at N = 10 and 100 (hovering, physics step only), with the
+ratio. Prints JSON lines. ``--quick`` runs short shows (under a minute in all).
+
+    .venv/bin/python bench/sim.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import importlib
+import json
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from client_api.protocol import Goto, Takeoff
+from planner.limits import Geofence
+from server.sim.config import EngineConfig
+from server.sim.engine import Engine
+from server.sim.vehicles import DynamicFleet
+
+#: (fidelity, drones, goal real-time factor or None)
+SIZES = [("dynamic", 1, None), ("dynamic", 10, None), ("dynamic", 100, None),
+         ("dynamic", 1000, 20.0), ("kinematic", 1000, None), ("kinematic", 10_000, 50.0),
+         ("kinematic", 16_000, 1.0)]
+#: seconds of show to simulate after the commands are submitted: (quick, full); long enough
+#: for the takeoff and the goto to go out over a 16 s frame in the full run
+SHOW_S = {"quick": 6.0, "full": 40.0}
+WIDE_FENCE = Geofence(min_xyz=(-1000.0, -1000.0, 0.0), max_xyz=(1000.0, 1000.0, 120.0))
+
+
+def _timed(totals: dict[str, float], name: str, fn: Callable) -> Callable:
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            totals[name] += time.perf_counter() - start
+    return wrapper
+
+
+def _instrument(engine: Engine) -> dict[str, float]:
+    """Wrap the engine's parts in timers (instance attributes shadow the methods)."""
+    totals = dict.fromkeys(("physics", "setpoints", "collisions", "link", "recorder"), 0.0)
+    engine.fleet.step = _timed(totals, "physics", engine.fleet.step)
+    engine.tracks.sample = _timed(totals, "setpoints", engine.tracks.sample)
+    engine.collider.check = _timed(totals, "collisions", engine.collider.check)
+    engine.link.exchange = _timed(totals, "link", engine.link.exchange)
+    engine._sample = _timed(totals, "recorder", engine._sample)
+    return totals
+
+
+def engine_run(fidelity: str, n: int, show_s: float, goal: float | None) -> dict:
+    config = EngineConfig(n_drones=n, seed=1, fidelity=fidelity, geofence=WIDE_FENCE,
+                          time_limit_s=10 * show_s)
+    engine = Engine(config)
+    home = engine.home_positions
+    for i in range(n):
+        engine.submit(Takeoff(drone=i, altitude_m=10.0))
+    for i in range(n):
+        x, y, _ = 1.5 * home[i]
+        engine.submit(Goto(drone=i, x_m=float(x), y_m=float(y), z_m=12.0, speed_mps=4.0))
+    totals = _instrument(engine)
+    start = time.perf_counter()
+    engine.advance(show_s)
+    wall = time.perf_counter() - start
+    parts = {k: round(v / wall, 3) for k, v in totals.items()}
+    parts["engine_rest"] = round(1.0 - sum(parts.values()), 3)
+    flying = int(np.count_nonzero(engine.fleet.pos[:, 2] > 5.0))
+    line = {"bench": "sim", "fidelity": fidelity, "n_drones": n, "sim_s": show_s,
+            "wall_s": round(wall, 3), "realtime_factor": round(show_s / wall, 2),
+            "physics_rate_hz": 1.0 / engine.dt_s, "frame_s": engine.link.frame_s,
+            "drones_airborne_at_end": flying, "wall_share": parts,
+            "engine_overhead_share": round(1.0 - parts["physics"] - parts["setpoints"], 3)}
+    if goal is not None:
+        line.update(goal_realtime_factor=goal, meets_goal=show_s / wall >= goal)
+    return line
+
+
+def loop_baseline_runs(steps: int) -> list[dict]:
+    """The per-drone Python loop against DynamicFleet, physics step only, hovering at 2 m."""
+    try:
+        baseline = importlib.import_module("bench.loop_baseline")
+    except ModuleNotFoundError:
+        return [{"bench": "loop_baseline", "skipped": "bench/loop_baseline.py is missing"}]
+    lines = []
+    dt = 1.0 / 200.0
+    for n in (10, 100):
+        fleets = {"vectorized": DynamicFleet(n), "loop": baseline.LoopFleet(n)}
+        walls = {}
+        for name, fleet in fleets.items():
+            start_pos = np.zeros((n, 3))
+            start_pos[:, 0] = 2.0 * np.arange(n)
+            fleet.place(np.arange(n), start_pos)
+            sp = start_pos + [0.0, 0.0, 2.0]
+            zeros, armed = np.zeros((n, 3)), np.ones(n, dtype=bool)
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                fleet.step(dt, sp, zeros, zeros, armed)
+            walls[name] = time.perf_counter() - t0
+        sim_s = steps * dt
+        lines.append({"bench": "loop_baseline", "fidelity": "dynamic", "n_drones": n,
+                      "sim_s": sim_s,
+                      "realtime_factor_vectorized": round(sim_s / walls["vectorized"], 2),
+                      "realtime_factor_loop": round(sim_s / walls["loop"], 2),
+                      "ratio_vectorized_over_loop": round(walls["loop"] / walls["vectorized"],
+                                                          1)})
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="short shows, under a minute")
+    args = parser.parse_args(argv)
+    show_s = SHOW_S["quick" if args.quick else "full"]
+    for fidelity, n, goal in SIZES:
+        print(json.dumps(engine_run(fidelity, n, show_s, goal)), flush=True)
+    for line in loop_baseline_runs(steps=200 if args.quick else 1000):
+        print(json.dumps(line), flush=True)
+
+
+if __name__ == "__main__":
+    main()
