@@ -83,7 +83,7 @@ class Show:
               link: Any = None, **settings: Any) -> Show:
         """A show on the embedded simulator in this process.
 
-        ``link`` is a ``server.sim.config.LinkConfig`` or a dict of its fields (``loss``,
+        ``link`` is a ``server.sim.config.LinkConfig`` or a dict of its fields (``loss_prob``,
         ``latency_s``, ...); ``settings`` are further ``EngineConfig`` fields (``time_limit_s``,
         ``record_rate_hz``, ``realtime_factor``, ...).
         """

@@ -11,9 +11,11 @@ show = current_show()
 drones = [show.connect(i) for i in range(show.n_drones)]
 home = show.home_positions
 
-# Each drone takes the ring slot at its own bearing from the centre, so no paths cross.
+# Drones take ring slots in the order of their bearing from the centre, the first slot at the
+# first drone's own bearing: everyone flies outwards and no two paths cross.
 bearings = [math.atan2(y, x) for x, y, _ in home]
 order = sorted(range(len(drones)), key=lambda i: bearings[i])
+start_angle = bearings[order[0]]
 radius = max(6.0, 2.5 * len(drones) / (2 * math.pi))  # at least 2.5 m between neighbours
 
 with parallel():
@@ -23,7 +25,7 @@ with parallel():
 
 with parallel():
     for slot, i in enumerate(order):
-        angle = 2 * math.pi * slot / len(drones)
+        angle = start_angle + 2 * math.pi * slot / len(drones)
         drones[i].goto(radius * math.cos(angle), radius * math.sin(angle), 6.0, speed=3.0)
         hue = slot / len(drones)
         drones[i].set_led(int(255 * (1 - hue)), int(255 * hue), 200, effect="pulse", period=2.0)

@@ -3,7 +3,7 @@
     showlab run examples/lossy_link.py --drones 4 --loss 0.3
 """
 
-from client_api import LinkLostError, current_show, parallel
+from client_api import LinkLostError, current_show
 
 show = current_show()
 drones = [show.connect(i) for i in range(show.n_drones)]
@@ -21,12 +21,11 @@ def send_with_retry(command, *args, attempts=5, **kwargs):
 
 for d in drones:
     send_with_retry(d.takeoff, 2.0)
-for step in range(3):
+for step in range(1, 4):  # climb one metre at a time, one drone after another
     for d in drones:
-        x, y, _ = d.get_position()
-        send_with_retry(d.goto, x + 1.0, y, 2.0 + step, speed=1.5)
+        x, y, z = d.get_position()
+        send_with_retry(d.goto, x, y, 2.0 + step, speed=1.5)
         t = d.get_telemetry()
         print(f"drone {d.id}: reported {t.position_m} ({t.age_s * 1000:.0f} ms old)")
-with parallel():
-    for d in drones:
-        d.land()
+for d in drones:
+    send_with_retry(d.land)

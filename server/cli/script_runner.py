@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import runpy
 import sys
+import sysconfig
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,10 +17,10 @@ import client_api
 import planner
 import server
 
-#: Source folders whose frames are Showlab's, not the student's.
-_SHOWLAB_ROOTS = tuple(
-    str(Path(package.__file__).resolve().parent) for package in (client_api, planner, server))
-_RUNNER_FILES = (runpy.__file__,)
+#: Source folders whose frames are not the student's: Showlab's and the standard library's.
+_NOT_STUDENT_ROOTS = tuple(
+    str(Path(package.__path__[0]).resolve()) + "/" for package in (client_api, planner, server)
+) + (str(Path(sysconfig.get_paths()["stdlib"]).resolve()) + "/",)
 
 
 @dataclass
@@ -53,9 +54,10 @@ def run_student_script(path: Path, argv: list[str] | None = None) -> ScriptOutco
 
 
 def _is_showlab_frame(filename: str) -> bool:
-    resolved = str(Path(filename).resolve()) if not filename.startswith("<") else filename
-    return (resolved.startswith(_SHOWLAB_ROOTS) or filename in _RUNNER_FILES
-            or "importlib" in filename or filename.startswith("<frozen"))
+    if filename.startswith("<frozen"):  # importlib's bootstrap
+        return True
+    return not filename.startswith("<") and str(Path(filename).resolve()).startswith(
+        _NOT_STUDENT_ROOTS)
 
 
 def student_traceback(exc: BaseException) -> str:

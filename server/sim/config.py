@@ -1,6 +1,6 @@
 """Settings of one simulated show: drones, clock, flight envelope, radio link, disturbances.
 
-Every field has a working default, so ``EngineConfig()`` is a valid 16-drone show.
+Every field has a working default, so ``EngineConfig()`` is a valid one-drone show.
 :meth:`EngineConfig.from_env` reads the ``SHOWLAB_*`` variables a student's ``showlab run`` or
 a plain ``python script.py`` sets. Units are SI and named (``_s``, ``_m``, ``_hz``).
 """
@@ -79,9 +79,9 @@ class DisturbanceConfig(_Settings):
 
 
 class EngineConfig(_Settings):
-    """One show's settings. ``EngineConfig()`` is a working 16-drone dynamic show."""
+    """One show's settings. ``EngineConfig()`` is a working one-drone dynamic show."""
 
-    n_drones: int = Field(16, ge=1, le=100_000)
+    n_drones: int = Field(1, ge=1, le=100_000)
     seed: int = Field(0, ge=0)
     fidelity: Fidelity = "dynamic"
     physics_rate_hz: float | None = Field(

@@ -51,7 +51,7 @@ def test_a_student_exception_points_at_the_students_line(tmp_path):
     assert result.returncode == 1
     assert 'mistake.py", line 4' in result.stderr
     assert "NotFlyingError" in result.stderr
-    assert "client_api" not in result.stderr.split("NotFlyingError")[0]
+    assert "client_api/" not in result.stderr and "server/" not in result.stderr  # no internals
     assert (tmp_path / "o" / "report.json").exists()  # the show is still scored
 
 
@@ -61,7 +61,7 @@ def test_a_syntax_error_is_the_students(tmp_path):
     result = showlab("run", str(script), "--out", str(tmp_path / "o"), cwd=tmp_path)
     assert result.returncode == 1
     assert "SyntaxError" in result.stderr and "broken.py" in result.stderr
-    assert "Traceback" not in result.stderr or "server/cli" not in result.stderr
+    assert "server/" not in result.stderr
 
 
 def test_a_missing_import_is_the_students(tmp_path):

@@ -111,13 +111,13 @@ def test_commands_to_a_crashed_drone(show):
 
 
 def test_a_command_the_link_cannot_deliver():
-    show = Show.local(n_drones=1, seed=1, fidelity="kinematic", link={"loss": 1.0})
+    show = Show.local(n_drones=1, seed=1, fidelity="kinematic", link={"loss_prob": 1.0})
     with pytest.raises(LinkLostError, match="tr"):
         show.connect(0).takeoff(2.0)
 
 
 def test_a_non_blocking_command_that_fails_is_reported_at_the_next_blocking_call():
-    show = Show.local(n_drones=1, seed=1, fidelity="kinematic", link={"loss": 1.0})
+    show = Show.local(n_drones=1, seed=1, fidelity="kinematic", link={"loss_prob": 1.0})
     show.connect(0).set_led(255, 0, 0)  # returns at once; the link will lose it
     with pytest.raises(LinkLostError):
         show.sleep(10.0)
