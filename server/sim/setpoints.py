@@ -25,12 +25,23 @@ class SetpointTracks:
             raise ValueError(f"number of drones must be >= 0, got {n}")
         self.n = n
         self.limits = limits or DroneLimits()
-        self.start = np.zeros((n, 3))
-        self.goal = np.zeros((n, 3))
-        self.direction = np.zeros((n, 3))
+        # Structure of arrays (3, N): the fleets read the samples row by row.
+        self._start = np.zeros((3, n))
+        self._goal = np.zeros((3, n))
+        self._direction = np.zeros((3, n))
         self.t0_s = np.zeros(n)
         accel = np.full(n, self.limits.max_accel_mps2)
         self._profile = Trapezoid.of(np.zeros(n), np.ones(n), accel)
+
+    @property
+    def start(self) -> np.ndarray:
+        """(N,3) where each current segment starts, m (a view)."""
+        return self._start.T
+
+    @property
+    def goal(self) -> np.ndarray:
+        """(N,3) where each current segment ends, m (a view)."""
+        return self._goal.T
 
     @property
     def duration_s(self) -> np.ndarray:
@@ -65,9 +76,9 @@ class SetpointTracks:
         speed = np.broadcast_to(np.asarray(speed_mps, dtype=np.float64), ids.shape)
         profile = Trapezoid.of(length, axis_limited_speed(direction, speed, self.limits),
                                self.limits.max_accel_mps2)
-        self.start[ids] = start
-        self.goal[ids] = goal
-        self.direction[ids] = direction
+        self._start[:, ids] = start.T
+        self._goal[:, ids] = goal.T
+        self._direction[:, ids] = direction.T
         self.t0_s[ids] = t0_s
         for mine, new in zip(self._profile, profile, strict=True):
             mine[ids] = new
@@ -79,10 +90,15 @@ class SetpointTracks:
         self.begin(ids, position, position, 1.0, t0_s)
 
     def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s``, each (N,3)."""
+        """Setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s``, each (N,3).
+
+        The arrays are transposed views of (3, N) arrays (``.T`` of each is contiguous).
+        """
         s, s_dot, s_ddot = self._profile.sample(t_s - self.t0_s)
-        d = self.direction
-        return self.start + d * s[:, None], d * s_dot[:, None], d * s_ddot[:, None]
+        d = self._direction
+        pos = d * s
+        pos += self._start
+        return pos.T, (d * s_dot).T, (d * s_ddot).T
 
     def finished(self, t_s: float) -> np.ndarray:
         """(N,) True where the current segment has ended by ``t_s``."""

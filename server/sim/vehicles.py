@@ -22,12 +22,26 @@ limits the flight.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from planner.limits import DroneLimits
+from server.sim.disturbances import PositionNoise, Wind
 from server.sim.quadrotor import GRAVITY_MPS2, QuadrotorParams
 
 _EXACT_TOLERANCE_M = 1e-9
+_LEVEL = np.array([[1.0], [0.0], [0.0], [0.0]])  # the identity quaternion, as a column
+
+
+def rotation_matrices(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (3,3,N) of unit quaternions ``q`` (4,N) given as ``(w, x, y, z)``."""
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
 
 
 class Fleet:
@@ -45,13 +59,35 @@ class Fleet:
         self.n = n
         self.params = params or QuadrotorParams()
         self.limits = limits or DroneLimits()
-        self.pos = np.zeros((n, 3))
-        self.vel = np.zeros((n, 3))
-        self.attitude = np.tile(np.eye(3), (n, 1, 1))
+        # Structure of arrays: one contiguous row per component, fast for elementwise maths.
+        self._p = np.zeros((3, n))
+        self._v = np.zeros((3, n))
+        self._q = np.zeros((4, n))  # attitude quaternion (w, x, y, z), body to world
+        self._q[0] = 1.0
         self.crashed = np.zeros(n, dtype=bool)
         self.on_ground = np.ones(n, dtype=bool)
         self.battery_pct = np.full(n, 100.0)
         self._pct_per_joule = 100.0 / (self.params.battery_wh * 3600.0)
+
+    @property
+    def pos(self) -> np.ndarray:
+        """(N,3) positions, metres (a view: read it, copy it to keep it)."""
+        return self._p.T
+
+    @property
+    def vel(self) -> np.ndarray:
+        """(N,3) velocities, m/s (a view)."""
+        return self._v.T
+
+    @property
+    def attitude(self) -> np.ndarray:
+        """(N,3,3) body-to-world rotation matrices (computed from the quaternions, a copy)."""
+        return np.moveaxis(rotation_matrices(self._q), 2, 0)
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """(N,4) attitude quaternions ``(w, x, y, z)``, body to world (a view)."""
+        return self._q.T
 
     def _ids(self, ids: np.ndarray) -> np.ndarray:
         ids = np.asarray(ids, dtype=np.intp).reshape(-1)
@@ -68,7 +104,7 @@ class Fleet:
         self.pos[ids] = positions
         self.pos[ids, 2] = np.maximum(positions[:, 2], 0.0)
         self.vel[ids] = 0.0
-        self.attitude[ids] = np.eye(3)
+        self._q[:, ids] = _LEVEL
         self.crashed[ids] = False
         self.on_ground[ids] = self.pos[ids, 2] <= 0.0
         self.battery_pct[ids] = 100.0
@@ -150,3 +186,266 @@ class KinematicFleet(Fleet):
         down = below & ((self.vel[:, 2] < 0) | self.crashed)
         self.vel[down] = 0.0
         self.on_ground = below
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """Gains of the cascaded geometric controller (per axis x, y, z where there are three).
+
+    Position error -> velocity correction (``pos_p_per_s``), capped at ``max_correction_mps``;
+    velocity error -> acceleration (``vel_p_per_s``); the acceleration's horizontal part is
+    capped so the drone tilts at most ``max_tilt_rad``. Attitude error ``e_R`` (Lee et al.'s
+    SE(3) error) -> angular acceleration ``-att_p_per_s2 e_R - rate_d_per_s omega``.
+
+    The attitude gains place the closed loop, with the 20 ms motor lag, at a real pole near
+    22 rad/s and a pair at 20 rad/s with damping 0.7. The translational loops are equivalent to
+    a PD law on the position that is critically damped at 4 rad/s horizontally
+    (``kp kv = 16``, ``kv = 8``) and 5 rad/s vertically, well inside the attitude loop.
+    There is no integral term: with the drag feed-forward the model has no steady error in
+    still air, and a steady wind ``w`` shifts a hovering drone by ``c w / (m kp kv)`` (about
+    0.14 m horizontally in 5 m/s of wind).
+    """
+
+    pos_p_per_s: tuple[float, float, float] = (2.0, 2.0, 2.5)
+    max_correction_mps: tuple[float, float, float] = (3.0, 3.0, 2.0)
+    vel_p_per_s: tuple[float, float, float] = (8.0, 8.0, 10.0)
+    max_tilt_rad: float = 0.8
+    att_p_per_s2: float = 176.0
+    rate_d_per_s: float = 20.3
+
+
+class DynamicFleet(Fleet):
+    """Rigid-body quadrotors with lagged motors, flown by a cascaded geometric controller.
+
+    State per drone: position, velocity (world), attitude quaternion ``q`` (body to world),
+    body rates ``omega`` and four rotor speeds. One :meth:`step` of ``dt_s`` seconds (200 Hz or
+    faster is intended):
+
+    1. Controller, from the (optionally noisy) position and the true velocity and attitude:
+       velocity command ``v_c = sp_vel + clip(Kp e)``; acceleration
+       ``a = Kv (v_c - v) + sp_acc + (c/m) sp_vel + g z`` (drag feed-forward), tilt-limited;
+       collective thrust ``f = m a . b3``; desired attitude ``q_d``: the smallest rotation
+       taking the vertical to ``a/|a|`` (so a hovering drone holds zero yaw); attitude error
+       ``e_R = 2 w_e v_e`` of ``q_e = conj(q_d) q``, which equals Lee et al.'s
+       ``vee(Rd^T R - R^T Rd) / 2 = sin(angle) axis``; torque
+       ``J (-kR e_R - kw omega) + omega x J omega`` (Lee, Leok & McClamroch 2010).
+    2. Allocation to rotor thrusts through the inverse mixer, saturated to [0, max], turned to
+       rotor speed commands; each rotor follows its command with a first-order lag (exact
+       exponential discretisation of the time constant). Motors off: command 0.
+    3. Dynamics: thrust along the body z axis ``b3``, linear drag ``-c (v - wind)`` in world
+       axes, gravity; Euler's equations with the diagonal inertia. Semi-implicit Euler for the
+       velocities and positions, the exponential map for the attitude.
+    4. Ground contact: nothing goes below ``z = 0``; a drone on the ground whose thrust cannot
+       lift it rests there level and still.
+
+    Internally the state is structure-of-arrays, (3, N) per vector and (4, N) for ``q``, and
+    per-axis constants are stored as full (3, N) arrays: numpy is several times faster on
+    equal-shaped contiguous operands than when it has to broadcast.
+    """
+
+    def __init__(self, n: int, params: QuadrotorParams | None = None,
+                 limits: DroneLimits | None = None, gains: ControllerGains | None = None,
+                 wind: Wind | None = None, noise: PositionNoise | None = None) -> None:
+        super().__init__(n, params, limits)
+        self.gains = gains or ControllerGains()
+        self.wind = wind
+        self.noise = noise
+        q, g = self.params, self.gains
+        self.rotor_speed_radps = np.zeros((4, n))
+        self.thrust_n = np.zeros(n)  # total thrust of the four rotors after the last step
+        self._omega = np.zeros((3, n))
+        self._wanted = np.zeros((4, n))  # the controller's wrench [f, tau_x, tau_y, tau_z]
+        self._wrench = np.zeros((4, n))  # the wrench the rotors make
+        self._b3 = np.zeros((3, n))
+        self._steps = 0
+
+        def full(values: np.ndarray | tuple[float, ...]) -> np.ndarray:
+            return np.repeat(np.asarray(values, dtype=np.float64).reshape(3, 1), n, axis=1)
+
+        j = np.asarray(q.inertia_kgm2)
+        self._inertia = tuple(float(v) for v in j)
+        self._inv_inertia = full(1.0 / j)
+        # omega x J omega = gyro_coeff * omega[[1,2,0]] * omega[[2,0,1]] for a diagonal J
+        self._gyro_coeff = full((j[2] - j[1], j[0] - j[2], j[1] - j[0]))
+        drag_per_kg = np.asarray(q.drag_coeff) / q.mass_kg
+        self._drag_per_kg = full(drag_per_kg)
+        self._kp = full(g.pos_p_per_s)
+        self._kv = full(g.vel_p_per_s)
+        self._kv_plus_drag = full(np.asarray(g.vel_p_per_s) + drag_per_kg)
+        self._max_correction = full(g.max_correction_mps)
+        self._min_correction = -self._max_correction
+        self._tan_tilt = float(np.tan(g.max_tilt_rad))
+
+    @property
+    def body_rates(self) -> np.ndarray:
+        """(N,3) body angular velocity, rad/s (a view)."""
+        return self._omega.T
+
+    def place(self, ids: np.ndarray, positions: np.ndarray) -> None:
+        super().place(ids, positions)
+        ids = self._ids(ids)
+        self.rotor_speed_radps[:, ids] = 0.0
+        self.thrust_n[ids] = 0.0
+        self._omega[:, ids] = 0.0
+        self._wrench[:, ids] = 0.0
+
+    def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
+             armed: np.ndarray) -> None:
+        powered = armed & ~self.crashed
+        w = self._omega
+        gyro = w[[1, 2, 0]]
+        gyro *= w[[2, 0, 1]]
+        gyro *= self._gyro_coeff  # omega x J omega, (3, N)
+        self._update_b3()
+        self._control(np.ascontiguousarray(sp_pos.T), np.ascontiguousarray(sp_vel.T),
+                      np.ascontiguousarray(sp_acc.T), gyro)
+        self._spin_rotors(dt_s, powered)
+        self._integrate(dt_s, gyro)
+        self._touch_ground()
+        self._drain_battery(dt_s, self.thrust_n)
+
+    def _update_b3(self) -> None:
+        """The body z axis in the world frame (the third column of R(q)), into ``_b3``."""
+        qw, qx, qy, qz = self._q
+        b3 = self._b3
+        b3[0] = qx * qz + qw * qy
+        b3[1] = qy * qz - qw * qx
+        b3[2] = qx * qx + qy * qy
+        b3 *= 2.0
+        np.subtract(1.0, b3[2], out=b3[2])
+
+    def _control(self, sp_p: np.ndarray, sp_v: np.ndarray, sp_a: np.ndarray,
+                 gyro: np.ndarray) -> None:
+        """Write the wrench the controller asks for, ``[f, tau_x, tau_y, tau_z]``, to _wanted."""
+        q, g, b3, out = self.params, self.gains, self._b3, self._wanted
+        seen = self._p if self.noise is None else self._p + self.noise.sample()
+        acc = sp_p - seen
+        acc *= self._kp
+        np.minimum(acc, self._max_correction, out=acc)
+        np.maximum(acc, self._min_correction, out=acc)
+        acc -= self._v
+        acc *= self._kv
+        acc += self._kv_plus_drag * sp_v
+        acc += sp_a
+        ax, ay, az = acc
+        az += GRAVITY_MPS2
+        np.maximum(az, 0.3 * GRAVITY_MPS2, out=az)
+        horizontal2 = ax * ax + ay * ay
+        cap = self._tan_tilt * az
+        shrink2 = np.minimum(1.0, cap * cap / np.maximum(horizontal2, 1e-300))
+        shrink = np.sqrt(shrink2)
+        ax *= shrink
+        ay *= shrink
+        norm = np.sqrt(horizontal2 * shrink2 + az * az)
+        np.multiply(ax, b3[0], out=out[0])
+        out[0] += ay * b3[1]
+        out[0] += az * b3[2]
+        out[0] *= q.mass_kg
+        # q_d = (|a| + a_z, -a_y, a_x, 0) / sqrt(2 |a| (|a| + a_z)): vertical -> a/|a|.
+        dw = norm + az
+        scale = 1.0 / np.sqrt(2.0 * norm * dw)
+        dw *= scale
+        dx = ay * -scale
+        dy = ax * scale
+        # q_e = conj(q_d) q and e_R = 2 w_e v_e; torque = -J (kR e_R + kw omega) + gyro.
+        qw, qx, qy, qz = self._q
+        gain = dw * qw + dx * qx + dy * qy
+        gain *= 2.0 * g.att_p_per_s2
+        err_v = (dw * qx - qw * dx - dy * qz, dw * qy - qw * dy + dx * qz,
+                 dw * qz + dy * qx - dx * qy)
+        for axis in range(3):
+            tau = out[axis + 1]
+            np.multiply(gain, err_v[axis], out=tau)
+            tau += g.rate_d_per_s * self._omega[axis]
+            tau *= -self._inertia[axis]
+            tau += gyro[axis]
+
+    def _spin_rotors(self, dt_s: float, powered: np.ndarray) -> None:
+        """Allocate, saturate and lag the rotors; leaves the wrench they make in ``_wrench``."""
+        q = self.params
+        rotor_thrust = q.allocation @ self._wanted
+        np.maximum(rotor_thrust, 0.0, out=rotor_thrust)
+        np.minimum(rotor_thrust, (q.max_rotor_thrust_n * powered)[None, :], out=rotor_thrust)
+        command = np.sqrt(rotor_thrust * (1.0 / q.thrust_coeff))
+        speed = self.rotor_speed_radps
+        command -= speed
+        command *= 1.0 - np.exp(-dt_s / q.motor_time_constant_s)
+        speed += command
+        np.multiply(speed, speed, out=command)
+        command *= q.thrust_coeff
+        np.matmul(q.mixer, command, out=self._wrench)
+        self.thrust_n = self._wrench[0]
+
+    def _integrate(self, dt_s: float, gyro: np.ndarray) -> None:
+        f, w = self._wrench, self._omega
+        air = self._v if self.wind is None else self._v - self.wind.step(dt_s)
+        acc = self._b3 * (f[0] * (dt_s / self.params.mass_kg))
+        acc -= (self._drag_per_kg * dt_s) * air
+        acc[2] -= GRAVITY_MPS2 * dt_s
+        self._v += acc
+        np.multiply(self._v, dt_s, out=acc)
+        self._p += acc
+        spin = f[1:] - gyro
+        spin *= self._inv_inertia
+        spin *= dt_s
+        w += spin
+        np.multiply(w, dt_s, out=spin)
+        self._steps += 1
+        self._q = _rotate(self._q, spin, renormalise=self._steps % 16 == 0)
+
+    def _touch_ground(self) -> None:
+        contact = self._p[2] <= 0.0
+        self.on_ground = contact
+        if not contact.any():
+            return
+        ids = np.flatnonzero(contact)
+        self._p[2, ids] = 0.0
+        lifting = self.thrust_n[ids] * self._b3[2, ids] > self.params.weight_n
+        rest = ids[~lifting]
+        self._v[:, rest] = 0.0
+        self._omega[:, rest] = 0.0
+        self._q[:, rest] = _LEVEL
+        rising = ids[lifting]
+        self._v[2, rising] = np.maximum(self._v[2, rising], 0.0)
+
+
+def _rotate(q: np.ndarray, k: np.ndarray, renormalise: bool) -> np.ndarray:
+    """``q * exp(k / 2)``: quaternions q (4,N) turned by body rotation vectors k (3,N) (rad).
+
+    ``exp(k/2) = (cos(t/2), sin(t/2) k/t)`` with ``t = |k|``. Up to ``t = 0.1`` rad per step
+    (20 rad/s at 200 Hz, more than a flying drone turns) the Taylor series to ``t^6`` is used,
+    accurate to 1e-15 and much cheaper than sin and cos; beyond, the trigonometric form. With
+    ``renormalise`` the result is scaled back to unit length (one Newton step), which bounds
+    rounding drift.
+    """
+    h2 = (k * k).sum(axis=0)
+    h2 *= 0.25  # (t/2)^2
+    if h2.max(initial=0.0) <= 0.0025:
+        c = 1.0 - h2 * (0.5 - h2 * (1.0 / 24 - h2 * (1.0 / 720)))
+        s = 0.5 - h2 * (1.0 / 12 - h2 * (1.0 / 240 - h2 * (1.0 / 10080)))
+    else:
+        half = np.sqrt(h2)
+        c = np.cos(half)
+        s = 0.5 * np.sin(half) / np.maximum(half, 1e-150)
+    x, y, z = k * s
+    qw, qx, qy, qz = q
+    out = np.empty_like(q)
+    np.multiply(qw, c, out=out[0])
+    out[0] -= qx * x
+    out[0] -= qy * y
+    out[0] -= qz * z
+    np.multiply(qw, x, out=out[1])
+    out[1] += qx * c
+    out[1] += qy * z
+    out[1] -= qz * y
+    np.multiply(qw, y, out=out[2])
+    out[2] -= qx * z
+    out[2] += qy * c
+    out[2] += qz * x
+    np.multiply(qw, z, out=out[3])
+    out[3] += qx * y
+    out[3] -= qy * x
+    out[3] += qz * c
+    if renormalise:
+        out *= 1.5 - 0.5 * (out * out).sum(axis=0)
+    return out
