@@ -83,12 +83,12 @@ class Report(BaseModel):
     total_distance_m: float = Field(description="sum of all drones' path lengths, m")
     mean_distance_m: float = Field(description="mean path length per drone, m")
     max_speed_mps: float = Field(description="largest 3-D speed of a flying drone, m/s")
-    max_horizontal_speed_mps: float
-    max_climb_mps: float
-    max_descent_mps: float
+    max_horizontal_speed_mps: float = Field(description="largest horizontal speed, m/s")
+    max_climb_mps: float = Field(description="largest upward speed, m/s")
+    max_descent_mps: float = Field(description="largest downward speed, m/s")
     max_accel_mps2: float = Field(description="largest acceleration (from recorded velocity)")
     speed_within_limits: bool = Field(description="horizontal/climb/descent within DroneLimits")
-    accel_within_limits: bool
+    accel_within_limits: bool = Field(description="max_accel_mps2 within DroneLimits")
     smoothness_jerk_m2ps5: float = Field(
         description="mean over drones of the squared-jerk integral, m^2/s^5 (lower: smoother)")
     energy_wh_total: float = Field(description="energy estimate of all drones, Wh")
@@ -96,10 +96,12 @@ class Report(BaseModel):
     min_separation_m: float | None = Field(
         description="exact continuous minimum distance over all pairs and all time "
                     "(null with fewer than two drones)")
-    min_separation_pair: tuple[int, int] | None
-    min_separation_t_s: float | None
+    min_separation_pair: tuple[int, int] | None = Field(description="the pair (i < j)")
+    min_separation_t_s: float | None = Field(description="when it happened, s")
     max_p_coll: float = Field(description="largest seed-model P_coll over all pairs")
-    max_p_coll_pair: tuple[int, int] | None
+    max_p_coll_pair: tuple[int, int] | None = Field(
+        description="the pair that sets max_p_coll (the closest pair: both models decrease "
+                    "with distance)")
     max_p_coll_gaussian: float = Field(description="largest Gaussian-model P_coll")
     log10_max_p_coll_gaussian: float | None = Field(
         description="log10 of max_p_coll_gaussian (finite where the value underflows)")
@@ -115,9 +117,9 @@ class Report(BaseModel):
                     f"(at most {MAX_HOTSPOTS})")
     hotspots_total: int = Field(description="number of pairs closer than the warning distance")
     pairs_examined: int = Field(description="narrow-phase pair-intervals solved exactly")
-    timeline: TimelineModel
-    params: ParamsUsed
-    limits: DroneLimits
+    timeline: TimelineModel = Field(description="series for plots")
+    params: ParamsUsed = Field(description="the scoring parameters used")
+    limits: DroneLimits = Field(description="the flight envelope speeds were checked against")
     link: dict[str, float] | None = Field(
         description="link totals over drones (latency_mean_s: mean), null without a radio link")
 
@@ -233,3 +235,69 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
         limits=limits,
         link=link_totals(recording),
     )
+
+
+def _type_name(schema: dict, defs: dict) -> str:
+    """A short readable type for a JSON-schema property."""
+    if "$ref" in schema:
+        return schema["$ref"].rsplit("/", 1)[-1]
+    if "anyOf" in schema:
+        return " or ".join(_type_name(s, defs) for s in schema["anyOf"])
+    kind = schema.get("type", "any")
+    if kind == "array":
+        if "prefixItems" in schema:
+            return "[" + ", ".join(_type_name(s, defs) for s in schema["prefixItems"]) + "]"
+        return f"list of {_type_name(schema.get('items', {}), defs)}"
+    if kind == "object" and "additionalProperties" in schema:
+        return f"object of {_type_name(schema['additionalProperties'], defs)}"
+    return str(kind)
+
+
+#: Descriptions of the shared ScoringParams and DroneLimits fields (defined without them).
+_SHARED_FIELD_DESCRIPTIONS = {
+    "drone_radius_m": "collision radius of one drone, m (P_gauss uses contact at 2r)",
+    "d_safe_m": "seed model: distance at or below which P_coll = eta, m",
+    "warning_distance_m": "pairs closer than this are hotspots, m",
+    "sigma_m": "seed model: width of the Gaussian fall-off beyond d_safe, m",
+    "eta": "seed model: P_coll at or below d_safe (the cap)",
+    "epsilon": "requirement: max P_coll < epsilon",
+    "sigma_pos_m": "Gaussian model: position error std per axis per drone, m",
+    "completion_tolerance_m": "a drone within this of its target at the end completed, m",
+    "max_speed_horizontal_mps": "m/s",
+    "max_speed_up_mps": "m/s",
+    "max_speed_down_mps": "m/s",
+    "max_accel_mps2": "m/s^2",
+}
+
+
+def _field_table(schema: dict, defs: dict) -> list[str]:
+    rows = ["| field | type | description |", "|---|---|---|"]
+    for name, prop in schema["properties"].items():
+        text = prop.get("description") or _SHARED_FIELD_DESCRIPTIONS.get(name, "")
+        rows.append(f"| `{name}` | {_type_name(prop, defs)} | {text.replace('|', '/')} |")
+    return rows
+
+
+def schema_markdown() -> str:
+    """``docs/report-schema.md``: field tables of :class:`Report` and its parts, then the full
+    JSON schema.  Regenerate with ``python -m planner.report > docs/report-schema.md``."""
+    import json
+
+    schema = Report.model_json_schema()
+    defs = schema.get("$defs", {})
+    lines = ["# report.json", "",
+             "Written by `showlab run` and `showlab score` through `planner.report` "
+             "(`build_report(recording, params)`, `Report.write(path)`). Units: metres, "
+             "seconds, m/s, m/s^2, watt-hours. Generated from the pydantic model: "
+             "`python -m planner.report > docs/report-schema.md` (a test keeps it in sync).",
+             "", f"## Report (schema_version {REPORT_SCHEMA_VERSION})", "",
+             schema.get("description", ""), "", *_field_table(schema, defs)]
+    for name, sub in defs.items():
+        lines += ["", f"## {name}", "", sub.get("description", "").strip(), "",
+                  *_field_table(sub, defs)]
+    lines += ["", "## JSON schema", "", "```json", json.dumps(schema, indent=2), "```", ""]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(schema_markdown(), end="")
