@@ -42,6 +42,7 @@ from planner.trajectories.plan import Plan, from_moves
 
 #: Lowest altitude (m) the grid reaches, unless a start or goal is lower.
 MIN_ALTITUDE_M = 0.5
+_NEVER = 1 << 60
 
 
 class _Grid:
@@ -92,16 +93,21 @@ class _Grid:
 
 
 class _Reservations:
-    """Which cells are taken at which step, for the drones planned so far."""
+    """Which cells are taken at which step, for the drones planned so far.
 
-    def __init__(self, cube: list[int]) -> None:
+    A (step, cell) pair is one integer ``t * n_cells + cell`` (fast to hash).
+    """
+
+    def __init__(self, cube: list[int], n_cells: int) -> None:
         self.cube = cube
-        self.taken: set[tuple[int, int]] = set()
+        self.n_cells = n_cells
+        self.taken: set[int] = set()
         self.forever: dict[int, int] = {}  # cell -> first step from which it is taken for good
         self.last_busy: dict[int, int] = {}  # cell -> last step at which it is taken
 
     def free(self, t: int, key: int) -> bool:
-        return (t, key) not in self.taken and self.forever.get(key, 1 << 60) > t
+        return (t * self.n_cells + key not in self.taken
+                and self.forever.get(key, _NEVER) > t)
 
     def can_stay(self, t: int, key: int) -> bool:
         """True when nobody needs ``key`` at step ``t`` or later."""
@@ -111,22 +117,21 @@ class _Reservations:
         for t, k in enumerate(keys):
             for off in self.cube:
                 c = k + off
-                self.taken.add((t, c))
+                self.taken.add(t * self.n_cells + c)
                 if self.last_busy.get(c, -1) < t:
                     self.last_busy[c] = t
         t_end = len(keys) - 1
         for off in self.cube:
             c = keys[-1] + off
-            self.forever[c] = min(self.forever.get(c, 1 << 60), t_end)
+            self.forever[c] = min(self.forever.get(c, _NEVER), t_end)
 
 
-def _heuristic(grid: _Grid, goal: int, connectivity: int):
-    gx, gy, gz = grid.coords[goal]
-    coords = grid.coords
-    if connectivity == 26:
-        return lambda k: max(abs(coords[k][0] - gx), abs(coords[k][1] - gy),
-                             abs(coords[k][2] - gz))
-    return lambda k: abs(coords[k][0] - gx) + abs(coords[k][1] - gy) + abs(coords[k][2] - gz)
+def _heuristic(grid: _Grid, goal: int, connectivity: int) -> list[int]:
+    """Steps from every cell to ``goal`` ignoring the others (Chebyshev for 26-connectivity,
+    Manhattan for 6), as a list indexed by cell key."""
+    c = np.array(grid.coords, dtype=np.int64)
+    d = np.abs(c - np.array(grid.coords[goal]))
+    return (d.max(axis=1) if connectivity == 26 else d.sum(axis=1)).tolist()
 
 
 def _search(grid: _Grid, moves: list[int], res: _Reservations, start: int, goal: int,
@@ -134,28 +139,36 @@ def _search(grid: _Grid, moves: list[int], res: _Reservations, start: int, goal:
             ) -> list[int] | None:
     """Earliest-arrival path (cell key per step) from ``start`` to ``goal``, or None."""
     h = _heuristic(grid, goal, connectivity)
-    valid = grid.valid
-    heap = [(weight * h(start), 0, start)]
-    parent: dict[tuple[int, int], tuple[int, int] | None] = {(0, start): None}
+    valid, taken, forever, v = grid.valid, res.taken, res.forever.get, res.n_cells
+    # No arrival before the goal is free for good: f >= that step, too (still admissible).
+    settle = res.last_busy.get(goal, -1) + 1
+    # Ties on f go to the node nearest the goal, then the deepest (largest t): far fewer
+    # expansions on grids with many equal-cost paths. A node is the integer t * v + cell.
+    heap = [(max(weight * h[start], settle), h[start], 0, start)]
+    parent: dict[int, int] = {start: -1}
     expansions = 0
     while heap and expansions < max_expansions:
-        _, t, k = heapq.heappop(heap)
+        _, _, neg_t, k = heapq.heappop(heap)
+        t = -neg_t
         expansions += 1
         if k == goal and res.can_stay(t, k):
-            path, node = [], (t, k)
-            while node is not None:
-                path.append(node[1])
+            path, node = [], t * v + k
+            while node >= 0:
+                path.append(node % v)
                 node = parent[node]
             return path[::-1]
         if t >= horizon:
             continue
         t1 = t + 1
+        base = t1 * v
+        here = t * v + k
         for off in moves:
             k1 = k + off
-            if not valid[k1] or (t1, k1) in parent or not res.free(t1, k1):
+            node = base + k1
+            if not valid[k1] or node in parent or node in taken or forever(k1, _NEVER) <= t1:
                 continue
-            parent[(t1, k1)] = (t, k)
-            heapq.heappush(heap, (t1 + weight * h(k1), t1, k1))
+            parent[node] = here
+            heapq.heappush(heap, (max(t1 + weight * h[k1], settle), h[k1], -t1, k1))
     return None
 
 
@@ -248,7 +261,7 @@ def _plan_in_order(grid: _Grid, moves: list[int], cube: list[int], order: list[i
                    weight: float, horizon: int, max_expansions: int
                    ) -> tuple[dict[int, list[int]], int | None]:
     """Plan drones in ``order``; returns the paths and the first drone that failed (or None)."""
-    res = _Reservations(cube)
+    res = _Reservations(cube, len(grid.valid))
     paths: dict[int, list[int]] = {}
     for i in order:
         path = _search(grid, moves, res, start_keys[i], goal_keys[i], connectivity, weight,

@@ -66,7 +66,7 @@ def test_grid_to_ring_is_collision_free_and_reaches_goals(connectivity):
 def test_paths_respect_the_reservation_table():
     grid = _Grid(np.array([[0.0, 0, 5], [10, 0, 5]]), 0.7, 2)
     cube = grid.offsets(1)
-    res = _Reservations(cube)
+    res = _Reservations(cube, len(grid.valid))
     a, b = grid.key(grid.cells_of(np.array([[0.0, 0, 5], [10.0, 0, 5]]))).tolist()
     moves = grid.moves(26)
     first = _search(grid, moves, res, a, b, 26, 1.0, 200, 100_000)
@@ -91,7 +91,7 @@ def test_fifty_drones_plan_in_seconds():
     starts = ground_grid(50, 2.0) + [0, 0, 5]
     goals = _ring(50, 2.0, 8.0)
     t0 = time.perf_counter()
-    plan = space_time_astar(starts, goals, heuristic_weight=1.5)
+    plan = space_time_astar(starts, goals)
     elapsed = time.perf_counter() - t0
     _check_plan(plan)
     assert elapsed < 10.0
