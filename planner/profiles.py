@@ -70,7 +70,7 @@ class Trapezoid(NamedTuple):
         a, v = self.accel_mps2, self.peak_speed_mps
         s = 0.5 * a * t_accel**2 + v * t_cruise + (v - 0.5 * a * t_brake) * t_brake
         s = np.minimum(s, self.length_m)  # rounding must not carry a drone past its goal
-        s_dot = a * (t_accel - t_brake)
+        s_dot = np.maximum(a * (t_accel - t_brake), 0.0)  # no -1e-15 at the very end
         accelerating = tau < self.ramp_s
         braking = (tau > brake_start) & (tau < self.duration_s)
         s_ddot = a * (accelerating.astype(np.float64) - braking)

@@ -9,7 +9,8 @@ drones that pass through each other within one step still collide.
 Broad phase: a KD-tree of the positions at some reference step, queried with the contact
 distance inflated by twice a slack ``s``. While every drone stays within ``s`` of its reference
 position, any pair that touches was within ``2 r + 2 s`` at the reference, so it is among the
-candidates; the tree is rebuilt as soon as some drone wanders further. The result equals the
+candidates; the tree is rebuilt as soon as some drone wanders further (with ``s`` raised for
+that tree if one drone moves further than ``s`` within the very step). The result equals the
 brute-force check over all pairs.
 """
 
@@ -54,6 +55,7 @@ class ContinuousCollider:
         self.n = n
         self.slack_m = float(slack_m)
         self.rebuilds = 0
+        self._slack_now = self.slack_m
         self._reference: np.ndarray | None = None
         self._candidates = np.empty((0, 2), dtype=np.intp)
 
@@ -62,10 +64,14 @@ class ContinuousCollider:
         """Centre distance at which two drones touch: twice the radius."""
         return 2.0 * self.radius_m
 
-    def _rebuild(self, p: np.ndarray) -> None:
-        self._reference = p.copy()
-        tree = cKDTree(p)
-        self._candidates = tree.query_pairs(self.contact_m + 2.0 * self.slack_m,
+    def _rebuild(self, p0: np.ndarray, p1: np.ndarray, alive: np.ndarray) -> None:
+        """Tree of ``p0``; the slack also covers this step's own motion, however large."""
+        step = p1[alive] - p0[alive]
+        longest = float(np.sqrt(np.max(np.sum(step * step, axis=1), initial=0.0)))
+        self._slack_now = max(self.slack_m, longest)
+        self._reference = p0.copy()
+        tree = cKDTree(p0)
+        self._candidates = tree.query_pairs(self.contact_m + 2.0 * self._slack_now,
                                             output_type="ndarray").astype(np.intp)
         self.rebuilds += 1
 
@@ -73,7 +79,8 @@ class ContinuousCollider:
         if self._reference is None:
             return True
         moved = p - self._reference
-        return bool(np.any(np.sum(moved * moved, axis=1)[alive] > self.slack_m * self.slack_m))
+        far = np.sum(moved * moved, axis=1)[alive] > self._slack_now * self._slack_now
+        return bool(np.any(far))
 
     def check(self, p0: np.ndarray, p1: np.ndarray,
               alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -86,7 +93,7 @@ class ContinuousCollider:
             raise ValueError(f"positions must have shape ({self.n}, 3), got {p0.shape}, "
                              f"{p1.shape}")
         if self._wandered(p0, alive) or self._wandered(p1, alive):
-            self._rebuild(p0)
+            self._rebuild(p0, p1, alive)
         cand = self._candidates
         if cand.size:
             cand = cand[alive[cand[:, 0]] & alive[cand[:, 1]]]

@@ -1,0 +1,103 @@
+"""Continuous collision detection: closed form, broad phase, ground contacts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from server.sim.collisions import ContinuousCollider, first_contact, ground_contacts
+
+ALL = np.ones(2, dtype=bool)
+
+
+def test_drones_passing_through_each_other_within_one_step_collide():
+    collider = ContinuousCollider(0.15, 2)
+    # they swap places within the step: at no sample are they close, yet they met
+    p0 = np.array([[0.0, 0, 10], [1.0, 0, 10]])
+    p1 = np.array([[1.0, 0, 10], [0.0, 0, 10]])
+    pairs, frac = collider.check(p0, p1, ALL)
+    assert pairs.tolist() == [[0, 1]]
+    # centres 1 m apart closing at 2 m per step touch at 0.3 m: after (1 - 0.3) / 2 of the step
+    assert frac[0] == pytest.approx(0.35)
+
+
+def test_drones_passing_one_metre_apart_do_not_collide():
+    collider = ContinuousCollider(0.15, 2)
+    p0 = np.array([[-5.0, 0, 10], [5.0, 1.0, 10]])
+    p1 = np.array([[5.0, 0, 10], [-5.0, 1.0, 10]])
+    pairs, frac = collider.check(p0, p1, ALL)
+    assert pairs.shape == (0, 2) and frac.shape == (0,)
+    # ... but 0.29 m apart (closer than twice the radius) they do, halfway through the step
+    p0[1, 1] = p1[1, 1] = 0.29
+    pairs, frac = collider.check(p0, p1, ALL)
+    assert pairs.tolist() == [[0, 1]]
+    assert 0.49 < frac[0] < 0.5
+
+
+def test_first_contact_matches_dense_sampling():
+    rng = np.random.default_rng(5)
+    d0 = rng.uniform(-1.5, 1.5, (1000, 3))
+    dd = rng.uniform(-3.0, 3.0, (1000, 3))
+    t = first_contact(d0, dd, 0.3)
+    ts = np.linspace(0.0, 1.0, 4001)
+    dist = np.linalg.norm(d0[:, None, :] + ts[None, :, None] * dd[:, None, :], axis=2)
+    touching = dist <= 0.3
+    hit = touching.any(axis=1)
+    # every pair the dense sampling sees touching is found, and vice versa except grazes
+    assert np.all(~np.isnan(t[hit]))
+    graze = ~hit & ~np.isnan(t)
+    assert np.all(dist[graze].min(axis=1) < 0.3 + 3e-3)
+    first = ts[np.argmax(touching[hit], axis=1)]
+    np.testing.assert_allclose(t[hit], first, atol=3e-4)
+
+
+def _brute_force(p0, p1, alive, radius):
+    n = p0.shape[0]
+    i, j = np.triu_indices(n, k=1)
+    keep = alive[i] & alive[j]
+    i, j = i[keep], j[keep]
+    d0 = p0[j] - p0[i]
+    t = first_contact(d0, (p1[j] - p1[i]) - d0, 2 * radius)
+    hit = ~np.isnan(t)
+    return np.stack([i[hit], j[hit]], axis=1), t[hit]
+
+
+def test_broad_phase_equals_brute_force_over_many_steps():
+    rng = np.random.default_rng(7)
+    n = 300
+    collider = ContinuousCollider(0.15, n, slack_m=0.3)
+    pos = rng.uniform(0.0, 12.0, (n, 3))
+    alive = rng.random(n) > 0.1
+    total_hits = 0
+    for step in range(60):
+        move = rng.normal(0.0, 0.05, (n, 3))
+        if step % 20 == 7:
+            move[rng.integers(n, size=5)] += rng.normal(0.0, 2.0, (5, 3))  # teleports
+        nxt = pos + move
+        pairs, frac = collider.check(pos, nxt, alive)
+        expected, t_expected = _brute_force(pos, nxt, alive, 0.15)
+        assert pairs.tolist() == expected.tolist()
+        np.testing.assert_allclose(frac, t_expected)
+        total_hits += len(pairs)
+        pos = nxt
+    assert total_hits > 10  # the data really exercises contacts
+    assert 1 < collider.rebuilds < 60  # the tree is kept between steps, and rebuilt when due
+
+
+def test_dead_drones_are_left_out_and_shapes_are_checked():
+    collider = ContinuousCollider(0.15, 3)
+    p = np.array([[0.0, 0, 5], [0.1, 0, 5], [0.2, 0, 5]])
+    pairs, _ = collider.check(p, p, np.array([True, False, True]))
+    assert pairs.tolist() == [[0, 2]]
+    with pytest.raises(ValueError, match=r"\(3, 3\)"):
+        collider.check(p[:2], p[:2], ALL)
+    with pytest.raises(ValueError, match="radius"):
+        ContinuousCollider(0.0, 3)
+
+
+def test_ground_contacts_report_who_came_down_and_when():
+    p0 = np.array([[0.0, 0, 1.0], [0, 0, 0.0], [0, 0, 2.0], [0, 0, 0.5]])
+    p1 = np.array([[0.0, 0, -1.0], [0, 0, 0.0], [0, 0, 1.0], [0, 0, 0.0]])
+    ids, frac = ground_contacts(p0, p1, np.array([True, True, True, False]))
+    assert ids.tolist() == [0]  # 1 was resting, 2 is still airborne, 3 is dead
+    assert frac.tolist() == [0.5]

@@ -1,0 +1,72 @@
+"""Setpoint segments: straight, trapezoidal, within the drone's limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner.limits import DroneLimits
+from server.sim.setpoints import SetpointTracks
+
+
+def test_segment_runs_from_start_to_goal_in_the_returned_time():
+    tracks = SetpointTracks(3)
+    start = np.array([[0.0, 0, 1], [5, 5, 1], [1, 1, 1]])
+    goal = np.array([[20.0, 0, 1], [5, 5, 1], [1, 1, 7]])
+    duration = tracks.begin([0, 1, 2], start, goal, 5.0, t0_s=10.0)
+    # 20 m at 5 m/s with 4 m/s^2 ramps; a zero-length segment; 6 m up capped at 3 m/s
+    np.testing.assert_allclose(duration, [20 / 5 + 5 / 4, 0.0, 6 / 3 + 3 / 4])
+    pos, vel, acc = tracks.sample(10.0)
+    np.testing.assert_allclose(pos, start)
+    np.testing.assert_allclose(vel, 0.0)
+    assert tracks.finished(10.0).tolist() == [False, True, False]
+    pos, vel, _ = tracks.sample(10.0 + duration.max() + 1.0)
+    np.testing.assert_allclose(pos, goal, atol=1e-12)
+    np.testing.assert_allclose(vel, 0.0, atol=1e-12)
+    assert tracks.finished(10.0 + duration.max()).all()
+    # halfway along the first segment (by time) it is at the midpoint, cruising at 5 m/s
+    pos, vel, acc = tracks.sample(10.0 + duration[0] / 2)
+    np.testing.assert_allclose(pos[0], [10.0, 0, 1])
+    np.testing.assert_allclose(vel[0], [5.0, 0, 0])
+    np.testing.assert_allclose(acc[0], 0.0)
+
+
+def test_speed_and_acceleration_limits_hold_on_every_axis():
+    limits = DroneLimits()
+    rng = np.random.default_rng(11)
+    n = 200
+    tracks = SetpointTracks(n, limits)
+    start = rng.uniform(-30, 30, (n, 3))
+    goal = rng.uniform(-30, 30, (n, 3))
+    duration = tracks.begin(np.arange(n), start, goal, rng.uniform(0.5, 12.0, n), 0.0)
+    dt = 0.01
+    times = np.arange(0.0, duration.max() + dt, dt)
+    samples = [tracks.sample(t) for t in times]
+    pos = np.array([s[0] for s in samples])
+    vel = np.array([s[1] for s in samples])
+    acc = np.array([s[2] for s in samples])
+    assert np.hypot(vel[..., 0], vel[..., 1]).max() <= limits.max_speed_horizontal_mps + 1e-9
+    assert vel[..., 2].max() <= limits.max_speed_up_mps + 1e-9
+    assert vel[..., 2].min() >= -limits.max_speed_down_mps - 1e-9
+    assert np.linalg.norm(acc, axis=2).max() <= limits.max_accel_mps2 + 1e-9
+    # the velocity is the derivative of the position (trapezoid rule over each interval)
+    np.testing.assert_allclose(np.diff(pos, axis=0), 0.5 * dt * (vel[1:] + vel[:-1]),
+                               atol=0.5 * limits.max_accel_mps2 * dt * dt)
+    # every point lies on the straight line from start to goal
+    seg = goal - start
+    offset = pos - start
+    cross = np.cross(offset, seg)
+    assert np.abs(cross).max() < 1e-9 * np.abs(seg).max() ** 2
+
+
+def test_hold_keeps_a_drone_still_and_bad_input_is_refused():
+    tracks = SetpointTracks(2)
+    tracks.hold([1], [[3.0, 4.0, 5.0]], t0_s=2.0)
+    pos, vel, acc = tracks.sample(7.0)
+    assert pos.shape == vel.shape == acc.shape == (2, 3)
+    np.testing.assert_allclose(pos[1], [3.0, 4.0, 5.0])
+    np.testing.assert_allclose(vel, 0.0)
+    with pytest.raises(ValueError, match="2 ids need 2 starts"):
+        tracks.begin([0, 1], np.zeros((1, 3)), np.zeros((2, 3)), 1.0, 0.0)
+    with pytest.raises(ValueError, match="finite"):
+        tracks.begin([0], [[0.0, 0.0, 0.0]], [[np.nan, 0.0, 0.0]], 1.0, 0.0)
