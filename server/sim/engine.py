@@ -104,6 +104,7 @@ class Engine:
         self._end_s = np.full(n, np.inf)
         self._next_end_s = math.inf
         self._outside_fence = np.zeros(n, dtype=bool)
+        self._everyone = np.ones(n, dtype=bool)
         self.leds = LedState(n)
         self.events: list[Event] = []
         self.link = TdmaLink(config.link, n, np.random.default_rng(int(link_seed)),
@@ -233,27 +234,26 @@ class Engine:
         ids = np.flatnonzero((self.onboard.count > 0) & (self._kind == _IDLE))
         if not ids.size:
             return
-        records = [self.onboard.pop(int(d)) for d in ids]
-        here = self.tracks.goal[ids]
-        goal = here.copy()
-        speed = np.empty(ids.size)
-        lim = self.config.limits
+        records = [self.onboard.pop(d) for d in ids.tolist()]
         kinds = np.array([_KIND_OF[r.kind] for r in records], dtype=np.uint8)
+        lim = self.config.limits
+        # Goto and land start from the held setpoint, takeoff from where the drone stands.
+        takeoff = kinds == _TAKEOFF
+        start = self.tracks.goal[ids]
+        start[takeoff] = self.fleet.pos[ids[takeoff]]
+        goal = start.copy()
+        speed = np.where(takeoff, lim.max_speed_up_mps, lim.max_speed_down_mps)
+        goal[kinds == _LAND, 2] = 0.0
         for j, record in enumerate(records):
             cmd = record.command
             if record.kind == "takeoff":
-                here[j] = self.fleet.pos[ids[j]]
-                goal[j] = (here[j, 0], here[j, 1], cmd.altitude_m)
-                speed[j] = lim.max_speed_up_mps
+                goal[j, 2] = cmd.altitude_m
             elif record.kind == "goto":
                 goal[j] = (cmd.x_m, cmd.y_m, cmd.z_m)
                 speed[j] = cmd.speed_mps
-            else:
-                goal[j, 2] = 0.0
-                speed[j] = lim.max_speed_down_mps
-        self._begin(ids, here, goal, speed, kinds, t_s)
+        self._begin(ids, start, goal, speed, kinds, t_s)
         self._running_seq[ids] = [r.seq for r in records]
-        self.armed[ids[kinds == _TAKEOFF]] = True
+        self.armed[ids[takeoff]] = True
 
     def _begin(self, ids: np.ndarray, start: np.ndarray, goal: np.ndarray, speed: np.ndarray,
                kinds: np.ndarray, t_s: float) -> None:
@@ -323,7 +323,7 @@ class Engine:
             self.events.append(Event(EventKind.COLLISION, t0 + f * self.dt_s, (i, j),
                                      {"position_m": [float(c) for c in where]}))
             victims += [i, j]
-        ids, frac = ground_contacts(p0, p1, np.ones(self.n_drones, dtype=bool))
+        ids, frac = ground_contacts(p0, p1, self._everyone)
         if ids.size:
             speed = np.maximum(-vz0[ids], (p0[ids, 2] - p1[ids, 2]) / self.dt_s)
             hard = speed > self.config.ground_impact_mps

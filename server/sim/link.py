@@ -185,6 +185,7 @@ class _TelemetryBatch:
     arrive_s: np.ndarray  # (k,)
     ok: np.ndarray  # (k,) bool: not lost
     rows: np.ndarray  # (k, len(REPORT_COLUMNS))
+    all_ok: bool  # none lost (the common case: slices instead of masks)
     done: int = 0  # how many of the batch have been handed over
 
 
@@ -223,10 +224,14 @@ class TelemetryBoard:
                 break
             lo = batch.done
             hi = int(np.searchsorted(batch.arrive_s, t_s, side="right"))
-            ok = batch.ok[lo:hi]
-            ids = np.arange(batch.first + lo, batch.first + hi)[ok]
-            self.rows[ids] = batch.rows[lo:hi][ok]
-            heard.append(ids)
+            if batch.all_ok:
+                self.rows[batch.first + lo:batch.first + hi] = batch.rows[lo:hi]
+                heard.append(np.arange(batch.first + lo, batch.first + hi))
+            else:
+                ok = batch.ok[lo:hi]
+                ids = np.arange(batch.first + lo, batch.first + hi)[ok]
+                self.rows[ids] = batch.rows[lo:hi][ok]
+                heard.append(ids)
             batch.done = hi
             if hi < batch.arrive_s.size:
                 break
@@ -309,11 +314,12 @@ class TdmaLink:
                 rows[j, _RECEIVED] = max(rows[j, _RECEIVED], packet.seq)
             self._in_air.append(packet)
         self.counts["telemetry_sent"][sl] += 1
-        if self.channel.loss_prob > 0.0:
+        all_ok = self.channel.loss_prob == 0.0 or not up_lost.any()
+        if not all_ok:
             self.counts["telemetry_lost"][sl] += up_lost
             self.counts["lost"][sl] += up_lost
         self.board.in_air.append(_TelemetryBatch(run.first, slot_s + self.latency_s, ~up_lost,
-                                                 rows))
+                                                 rows, all_ok))
 
     def arrivals(self, t_s: float) -> list[CommandPacket]:
         """Command packets that have reached (or been lost on the way to) drones by ``t_s``.
