@@ -51,6 +51,7 @@ _STATE_WHILE = {_TAKEOFF: DroneState.TAKING_OFF, _GOTO: DroneState.FLYING,
 _STATE_NAMES = {int(s): s.name.lower() for s in DroneState}
 _FAILSAFE_CHECK_S = 0.1  # silence is checked this often (show time)
 _TIME_EPS_S = 1e-9
+_MAX_BEHIND_S = 0.25  # realtime pacing: how far behind the wall clock before re-anchoring
 
 FrameListener = Callable[[Frame], None]
 
@@ -405,11 +406,18 @@ class Engine:
             listener(frame)
 
     def _pace(self) -> None:
+        """Sleep so show time runs ``realtime_factor`` times the wall clock.
+
+        When the show falls more than ``_MAX_BEHIND_S`` behind (the script paused, or the
+        machine is too slow) the clock is re-anchored instead of racing to catch up.
+        """
+        factor = self.config.realtime_factor
         now = time.perf_counter()
-        if self._wall_start is None:
-            self._wall_start = now - self.time_s / self.config.realtime_factor
-        ahead = self._wall_start + self.time_s / self.config.realtime_factor - now
-        if ahead > 0.002:
+        ahead = (-math.inf if self._wall_start is None
+                 else self._wall_start + self.time_s / factor - now)
+        if ahead < -_MAX_BEHIND_S:
+            self._wall_start = now - self.time_s / factor
+        elif ahead > 0.002:
             time.sleep(ahead)
 
     def _meta(self, stopped_by: str) -> dict:
@@ -432,5 +440,4 @@ class Engine:
             "link": {**cfg.link.model_dump(mode="json"), "frame_s": self.link.frame_s,
                      "failsafe_timeout_s": self._failsafe_timeout_s},
             "disturbances": cfg.disturbances.model_dump(mode="json"),
-            "home_positions_m": self.home_positions.tolist() if cfg.n_drones <= 1000 else None,
         }

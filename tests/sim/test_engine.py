@@ -322,3 +322,12 @@ def test_scalar_speed_cap_agrees_with_the_planners():
         length = np.linalg.norm(d)
         expected = max_speed_along(d / length if length else d, limits)[0]
         assert max_path_speed(d, limits) == pytest.approx(expected, rel=1e-12)
+
+
+def test_realtime_pacing_does_not_race_after_a_pause():
+    e = make(n=2, realtime_factor=2.0)
+    e.advance(0.2)
+    time.sleep(0.5)  # the script thinks for a while
+    start = time.perf_counter()
+    e.advance(0.4)
+    assert time.perf_counter() - start >= 0.4 / 2.0 - 0.02
