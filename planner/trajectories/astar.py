@@ -12,8 +12,8 @@ the later drones must respect:
 * **continuous clearance**: between steps every drone moves on a straight line with the same
   time scaling, so the relative motion of a pair is a straight line too; with moves of at most
   one cell per axis the closest approach during a step is then at least
-  ``(separation_cells - 1) * sqrt(2) * cell_m`` (the defaults, ``cell_m = d_safe / sqrt(2)``
-  and 2 cells, give exactly ``d_safe``);
+  ``(separation_cells - 1) * sqrt(2) * cell_m``; the default ``cell_m`` is chosen to make
+  that exactly ``d_safe_m``;
 * a drone that has arrived holds its goal for good: nobody may come near it afterwards, and it
   may only stop at its goal once nobody passes there later.
 
@@ -37,7 +37,7 @@ import numpy as np
 
 from planner.collision import pairwise_closest_approach
 from planner.limits import DroneLimits, ScoringParams
-from planner.trajectories.goals import assign_goals
+from planner.trajectories.goals import assign_goals, keep_apart_m
 from planner.trajectories.plan import Plan, from_moves
 
 #: Lowest altitude (m) the grid reaches, unless a start or goal is lower.
@@ -172,7 +172,8 @@ def _search(grid: _Grid, moves: list[int], res: _Reservations, start: int, goal:
     return None
 
 
-def _check_separated(name: str, cells: np.ndarray, separation_cells: int) -> None:
+def _check_separated(name: str, cells: np.ndarray, separation_cells: int, cell_m: float
+                     ) -> None:
     """ValueError naming two snapped points closer than ``separation_cells`` (Chebyshev)."""
     from scipy.spatial import cKDTree
 
@@ -180,8 +181,8 @@ def _check_separated(name: str, cells: np.ndarray, separation_cells: int) -> Non
     if len(pairs):
         i, j = pairs[0].tolist()
         raise ValueError(f"space_time_astar: {name} {i} and {j} fall into grid cells closer than "
-                         f"{separation_cells} cells; use a smaller cell_m (and more "
-                         "separation_cells) or spread the formation")
+                         f"{separation_cells} cells ({cell_m:.2f} m each); spread the "
+                         "formation, or keep a smaller distance (d_safe_m)")
 
 
 def _merge_uniform_steps(positions: np.ndarray) -> np.ndarray:
@@ -201,8 +202,14 @@ def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits 
                      scaling: str = "min_jerk") -> Plan:
     """Plan a transition from ``starts`` (N, 3) to ``goals`` (M, 3) (module docstring).
 
-    ``cell_m`` defaults to ``d_safe_m / ((separation_cells - 1) * sqrt(2))`` so that the
-    continuous clearance is ``d_safe_m`` (default ``ScoringParams().d_safe_m``). ``max_steps``
+    ``d_safe_m`` is the distance kept between every pair. Its default is the scoring's
+    ``d_safe`` (1.0 m), not the larger distance the P_coll requirement needs (1.64 m, see
+    :func:`~planner.trajectories.goals.keep_apart_m`): the grid needs formations about
+    1.4 times that distance apart, and 2 m spaced formations are common. ``cell_m``
+    defaults to ``d_safe_m / ((separation_cells - 1) * sqrt(2))`` so that the continuous
+    clearance is ``d_safe_m``; snapped starts and goals must then be at least
+    ``separation_cells * cell_m`` apart along some axis (1.41 m for 1.0 m, 2.33 m for
+    1.64 m). ``max_steps``
     bounds a path's length in steps (default: 3x the longest heuristic distance + 50).
     Raises ValueError when no plan is found within ``max_restarts`` restarts (default N).
     """
@@ -211,15 +218,15 @@ def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits 
     if heuristic_weight < 1.0:
         raise ValueError(f"heuristic_weight must be >= 1, got {heuristic_weight}")
     limits = limits or DroneLimits()
-    d = ScoringParams().d_safe_m if d_safe_m is None else float(d_safe_m)
+    d = ScoringParams().d_safe_m if d_safe_m is None else keep_apart_m(d_safe_m)
     cell = cell_m or d / ((separation_cells - 1) * np.sqrt(2.0))
     goal_of, targets = assign_goals(starts, goals, assignment)
     starts = np.asarray(starts, dtype=np.float64)
     n = len(starts)
     grid = _Grid(np.concatenate([starts, targets]), cell, margin_cells)
     start_cells, goal_cells = grid.cells_of(starts), grid.cells_of(targets)
-    _check_separated("starts", start_cells, separation_cells)
-    _check_separated("goals", goal_cells, separation_cells)
+    _check_separated("starts", start_cells, separation_cells, cell)
+    _check_separated("goals", goal_cells, separation_cells, cell)
     start_keys, goal_keys = grid.key(start_cells).tolist(), grid.key(goal_cells).tolist()
     steps_needed = np.abs(goal_cells - start_cells)
     h_max = int((steps_needed.max(axis=1) if connectivity == 26 else steps_needed.sum(axis=1))

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.collision import pairwise_closest_approach
-from planner.limits import DroneLimits, ScoringParams
-from planner.trajectories.goals import assign_goals
+from planner.limits import DroneLimits
+from planner.trajectories.goals import assign_goals, keep_apart_m
 from planner.trajectories.plan import Plan, from_moves
 
 
@@ -77,7 +77,9 @@ def genetic(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = 
             assignment: str = "min_sum_squares", scaling: str = "min_jerk") -> GeneticResult:
     """Evolve waypoints for the transition ``starts`` (N, 3) -> ``goals`` (M, 3).
 
-    ``alpha`` weighs the separation penalty (1/m); offsets are clipped to ``max_offset_m`` per
+    ``d_safe_m`` is the distance the penalty asks for (default:
+    :func:`~planner.trajectories.goals.keep_apart_m`, what the scoring needs); ``alpha``
+    weighs the separation penalty (1/m); offsets are clipped to ``max_offset_m`` per
     axis. Returns the best plan (timed as short as the limits allow), its fitness and history.
     """
     if population < 2 or generations < 0 or not 0 <= elite < population:
@@ -85,7 +87,7 @@ def genetic(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = 
     if not (0 <= mutation_rate <= 1 and 0 <= crossover_rate <= 1) or n_waypoints < 1:
         raise ValueError("mutation_rate and crossover_rate must be in [0, 1], n_waypoints >= 1")
     limits = limits or DroneLimits()
-    d = ScoringParams().d_safe_m if d_safe_m is None else float(d_safe_m)
+    d = keep_apart_m(d_safe_m)
     goal_of, targets = assign_goals(starts, goals, assignment)
     starts = np.asarray(starts, dtype=np.float64)
     n = len(starts)

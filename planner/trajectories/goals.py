@@ -7,6 +7,8 @@ from collections.abc import Callable
 import numpy as np
 
 from planner import assignment
+from planner.limits import ScoringParams
+from planner.risk import required_separation_m
 
 #: Assignment rules by name (see :mod:`planner.assignment`).
 ASSIGNERS: dict[str, Callable] = {
@@ -47,3 +49,17 @@ def assign_goals(starts: np.ndarray, goals: np.ndarray, rule: str = "min_sum_squ
                          f"{', '.join([*ASSIGNERS, 'given'])}")
     targets = np.where((goal_of >= 0)[:, None], goals[np.maximum(goal_of, 0)], starts)
     return goal_of, targets
+
+
+def keep_apart_m(d_safe_m: float | None, params: ScoringParams | None = None) -> float:
+    """The distance a method keeps between every pair of drones (metres).
+
+    ``d_safe_m`` when given; otherwise the separation the scoring needs for the seed
+    P_coll to stay below epsilon, ``required_separation_m(params)`` (about 1.64 m with the
+    default ScoringParams: d_safe 1.0 m plus the Gaussian margin).
+    """
+    if d_safe_m is not None:
+        if not d_safe_m > 0:
+            raise ValueError(f"d_safe_m must be > 0 m, got {d_safe_m}")
+        return float(d_safe_m)
+    return required_separation_m(params or ScoringParams())

@@ -22,8 +22,9 @@ def plan_transition(method: str, starts: np.ndarray, goals: np.ndarray,
                     **options: Any) -> Plan:
     """Plan the move from ``starts`` (N, 3) to the goal set ``goals`` (M, 3) with ``method``.
 
-    ``d_safe_m`` goes to the methods that plan for a safe distance (all but ``capt``, whose
-    clearance follows from the spacing of the sets); ``options`` go to the method's function
+    ``d_safe_m`` (the distance to keep; default what the scoring needs) goes to the methods
+    that plan for a safe distance (all but ``capt``, whose clearance follows from the spacing
+    of the sets); ``options`` go to the method's function
     (e.g. ``seed`` for genetic, ``cell_m`` for astar). Every method records the assignment as
     ``plan.meta["goal_of"]``.
     """

@@ -31,9 +31,12 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from planner.collision import pairwise_closest_approach
-from planner.limits import DroneLimits, ScoringParams
-from planner.trajectories.goals import assign_goals
+from planner.limits import DroneLimits
+from planner.trajectories.goals import assign_goals, keep_apart_m
 from planner.trajectories.plan import Plan, from_moves
+
+#: Parking levels are this many times d_safe apart.
+_LEVEL_SPACING = 1.01
 
 
 def segment_point_pairs(p0: np.ndarray, p1: np.ndarray, points: np.ndarray,
@@ -134,12 +137,13 @@ def staged(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = N
            scaling: str = "min_jerk") -> Plan:
     """Plan a staged transition (module docstring) from ``starts`` (N, 3) to ``goals`` (M, 3).
 
-    ``d_safe_m`` defaults to ``ScoringParams().d_safe_m``. ``meta`` records the assignment
-    (``goal_of``), the group of each drone (``group``, -1 for parked drones), the parked
-    drones and the plan's exact minimum separation.
+    ``d_safe_m`` is the distance kept between every pair (default:
+    :func:`~planner.trajectories.goals.keep_apart_m`, what the scoring needs). ``meta`` records
+    the assignment (``goal_of``), the group of each drone (``group``, -1 for parked drones),
+    the parked drones and the plan's exact minimum separation.
     """
     limits = limits or DroneLimits()
-    d = ScoringParams().d_safe_m if d_safe_m is None else float(d_safe_m)
+    d = keep_apart_m(d_safe_m)
     goal_of, targets = assign_goals(starts, goals, assignment)
     starts = np.asarray(starts, dtype=np.float64)
     n = len(starts)
@@ -183,7 +187,8 @@ def _parking_altitudes(starts: np.ndarray, targets: np.ndarray, parked: np.ndarr
                        d_safe_m: float) -> np.ndarray:
     """(N,) parking altitude of each drone (metres; only parked ones are used).
 
-    Levels are ``d_safe_m`` apart, the lowest ``2 * d_safe_m`` above every start and goal.
+    Levels are a little more than ``d_safe_m`` apart (so rounding never brings two levels
+    within it), the lowest ``2 * d_safe_m`` above every start and goal.
     Parked drones whose crossings (at one altitude) would come within ``d_safe_m`` of each
     other or of each other's hover points get different levels: a greedy colouring of that
     conflict graph, lowest goals first.
@@ -210,7 +215,7 @@ def _parking_altitudes(starts: np.ndarray, targets: np.ndarray, parked: np.ndarr
         used = {int(colour[b]) for b in neighbours[a]}
         colour[a] = next(c for c in range(ids.size + 1) if c not in used)
     level[ids] = colour
-    return base + d_safe_m * level
+    return base + _LEVEL_SPACING * d_safe_m * level
 
 
 def _check_static(p0: np.ndarray, p1: np.ndarray, fixed_points: np.ndarray, radius_m: float,

@@ -35,7 +35,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "show file's)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--d-safe", type=float, metavar="M",
-                   help="safe distance for planning and scoring, m (1.0)")
+                   help="the scoring's safe distance d_safe, m (1.0)")
+    p.add_argument("--keep", type=float, metavar="M",
+                   help="distance the plan keeps between drones, m (default: what the scoring "
+                   "needs for P_coll < epsilon, about 1.64 m; astar: d_safe)")
     p.add_argument("--assignment", choices=("min_sum_squares", "bottleneck", "greedy"),
                    help="who flies to which target (default: min_sum_squares)")
     p.add_argument("--seed", type=int, help="random seed (genetic)")
@@ -46,8 +49,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=plan)
 
 
-def _method_options(args: argparse.Namespace, method: str) -> dict[str, Any]:
-    given = {"assignment": args.assignment, "d_safe_m": args.d_safe}
+def _method_options(args: argparse.Namespace, method: str, params) -> dict[str, Any]:
+    from planner.trajectories.goals import keep_apart_m
+
+    keep = args.keep
+    if keep is None and args.d_safe is not None:
+        keep = params.d_safe_m if method == "astar" else keep_apart_m(None, params)
+    given = {"assignment": args.assignment, "d_safe_m": None if method == "capt" else keep}
     if method == "genetic":
         given |= {"seed": args.seed, "generations": args.generations,
                   "population": args.population}
@@ -56,7 +64,7 @@ def _method_options(args: argparse.Namespace, method: str) -> dict[str, Any]:
     return {k: v for k, v in given.items() if v is not None}
 
 
-def _make_plan(args: argparse.Namespace):
+def _make_plan(args: argparse.Namespace, params):
     from planner.io import load_formation
 
     from planner.trajectories import plan_show, plan_transition
@@ -65,12 +73,13 @@ def _make_plan(args: argparse.Namespace):
     if len(args.files) == 1:
         spec = ShowSpec.load(args.files[0])
         method = args.method or spec.method
-        return plan_show(spec, method=method, **_method_options(args, method))
+        return plan_show(spec, method=method, **_method_options(args, method, params))
     if len(args.files) != 2:
         raise ValueError("give START.json TARGET.json, or a single SHOW.json")
     start, target = (load_formation(f) for f in args.files)
     method = args.method or "capt"
-    plan = plan_transition(method, start.points, target.points, **_method_options(args, method))
+    plan = plan_transition(method, start.points, target.points,
+                           **_method_options(args, method, params))
     goal_of = plan.meta["goal_of"]
     colors = [start.colors, target.colors[goal_of]]
     return plan.with_leds([plan.times[0], plan.times[-1]], colors)
@@ -90,12 +99,13 @@ def plan(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     try:
         params = ScoringParams() if args.d_safe is None else ScoringParams(d_safe_m=args.d_safe)
-        made = _make_plan(args)
+        made = _make_plan(args, params)
         recording = made.sample(args.rate)
         report = build_report(recording, params)
         script = script_text(flyable(made))
     except (ValueError, TypeError) as exc:
-        print(f"showlab plan: {exc}", file=sys.stderr)
+        message = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+        print(f"showlab plan: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT if isinstance(exc, TypeError) else EXIT_NO_PLAN
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=args.out, prefix=".plan-") as tmp:
