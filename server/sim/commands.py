@@ -289,8 +289,9 @@ class GroundStation:
     def heard(self, drones: np.ndarray, t_s: float) -> None:
         """Telemetry from ``drones`` arrived at ``t_s``: acknowledge and complete commands."""
         board = self.link.board
-        for d in drones[board.received_seq[drones] >= self._head_seq[drones]]:
-            self._acknowledged(int(d), t_s)
+        for d in drones[board.received_seq[drones] >= self._head_seq[drones]].tolist():
+            if board.received_seq[d] >= self._head_seq[d]:  # ``drones`` may repeat a drone
+                self._acknowledged(d, t_s)
         for d in drones[board.completed_seq[drones] > self._done_seq[drones]]:
             self._completed(int(d), int(board.completed_seq[d]), t_s)
 

@@ -179,3 +179,17 @@ def test_same_seed_same_losses_and_a_different_seed_different_ones():
 
     assert np.array_equal(losses(5), losses(5))
     assert not np.array_equal(losses(5), losses(6))
+
+
+def test_latency_longer_than_a_frame_still_delivers_each_command_once_in_order():
+    # 1 drone: 2 ms frames, 7 ms latency: several reports are in the air at once.
+    e = engine(n=1, latency_s=0.007)
+    seqs = [e.submit(Takeoff(drone=0, altitude_m=1.0)).seq,
+            e.submit(Goto(drone=0, x_m=1.0, y_m=0.0, z_m=1.0, speed_mps=1.0)).seq,
+            e.submit(Goto(drone=0, x_m=1.0, y_m=1.0, z_m=1.0, speed_mps=1.0)).seq]
+    assert e.run_until(lambda: all(e.status(s).phase == Phase.DONE for s in seqs), timeout_s=20)
+    delivered = [ev.data["seq"] for ev in e.events if ev.kind == EventKind.COMMAND_DELIVERED]
+    assert delivered == seqs
+    assert e.fleet.pos[0] == pytest.approx([1.0, 1.0, 1.0], abs=0.05)
+    times = [e.status(s).delivered_at_s for s in seqs]
+    assert times == sorted(times)
