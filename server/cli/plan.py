@@ -19,6 +19,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 EXIT_NO_PLAN = 1
 EXIT_BAD_INPUT = 2
 OUTPUTS = ("plan.json", "recording.npz", "report.json", "show.py")
@@ -65,8 +67,7 @@ def _method_options(args: argparse.Namespace, method: str, params) -> dict[str, 
 
 
 def _make_plan(args: argparse.Namespace, params):
-    from planner.io import load_formation
-
+    from planner import io
     from planner.trajectories import plan_show, plan_transition
     from planner.trajectories.show import ShowSpec
 
@@ -76,13 +77,14 @@ def _make_plan(args: argparse.Namespace, params):
         return plan_show(spec, method=method, **_method_options(args, method, params))
     if len(args.files) != 2:
         raise ValueError("give START.json TARGET.json, or a single SHOW.json")
-    start, target = (load_formation(f) for f in args.files)
+    start, target = (io.load_formation(f) for f in args.files)
     method = args.method or "capt"
     plan = plan_transition(method, start.points, target.points,
                            **_method_options(args, method, params))
-    goal_of = plan.meta["goal_of"]
-    colors = [start.colors, target.colors[goal_of]]
-    return plan.with_leds([plan.times[0], plan.times[-1]], colors)
+    goal_of = np.asarray(plan.meta["goal_of"])
+    arrived = np.where((goal_of >= 0)[:, None], target.colors[np.maximum(goal_of, 0)],
+                       start.colors)
+    return plan.with_leds([plan.times[0], plan.times[-1]], [start.colors, arrived])
 
 
 def plan(args: argparse.Namespace) -> int:

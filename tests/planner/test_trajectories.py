@@ -138,7 +138,7 @@ def test_a_small_plan_flown_through_client_api_ends_near_its_targets(tmp_path):
     plan = capt(starts, goals)
     flight = flight_plan(plan)
     script = flight.to_script(tmp_path / "show.py")
-    show = Show.local(n_drones=4, fidelity="kinematic")
+    show = Show.local(n_drones=4, fidelity="dynamic")
     use_show(show)
     try:
         outcome = run_student_script(script)
