@@ -11,8 +11,9 @@ formations with minimum-jerk transitions -> landing, a few deliberate near misse
 * ``brute_force`` (N <= 100): every pair on every interval in closed form;
 * ``report``: the whole ``build_report`` (metrics, timeline, hotspots) for reference.
 
-Prints one JSON line per measurement and one ``ratio`` line per N.  Machines are noisy: quote
-the ratios.  ``--quick``: N = 100, 1000 and a 1-minute show; ``--record``: add N = 16 000.
+Prints one JSON line per measurement and one ``ratio`` line per N; ``seconds`` are CPU seconds
+of this process (steadier than wall time on a shared machine; all of it is single-threaded).
+Machines are noisy: quote the ratios.  ``--quick``: N = 100, 1000 and a 1-minute show; ``--record``: add N = 16 000.
 """
 
 from __future__ import annotations
@@ -174,9 +175,11 @@ def brute_force(pos: np.ndarray, within_m: float) -> tuple[float, int, int]:
 
 # ------------------------------------------------------------------------------- running
 def _timed(fn, *args):
-    start = time.perf_counter()
+    """(result, CPU seconds of this process): steadier than wall time on a shared machine
+    (everything measured here is single-threaded)."""
+    start = time.process_time()
     out = fn(*args)
-    return out, time.perf_counter() - start
+    return out, time.process_time() - start
 
 
 def _peak_mib(fn, *args) -> float:

@@ -10,17 +10,21 @@ module gets the same answer far below that:
   every drone's positions span an axis-aligned box; the boxes of the window's halves,
   quarters, ... down to single intervals form a pyramid (a bounding-volume hierarchy in time).
 * **Broad phase.**  A ``cKDTree.query_pairs`` over the box centres, radius
-  ``cutoff + 2 * (largest box half-diagonal)``, finds every pair whose boxes can be closer than
-  the cutoff.  When drones move fast the window is first split (coarser boxes would be huge).
-* **Descent.**  Pair-boxes are refined level by level; a pair-box survives only if the gap
-  between the two boxes is below the cutoff.  The gap is a lower bound of the true distance,
-  so nothing closer than the cutoff is ever pruned.
-* **Narrow phase.**  The surviving (pair, interval) leaves are solved exactly, vectorized.
+  ``within_m + 2 * (largest box half-diagonal)``, finds every pair whose boxes can be closer
+  than ``within_m``.  When drones move fast the broad phase runs on finer time boxes (coarse
+  boxes would be huge and pair up everyone).
+* **Descent.**  Pair-boxes are refined level by level.  One survives only if the gap between
+  the two boxes is below ``within_m`` *and* below the pair's closest approach found so far
+  (its record): the gap bounds every distance inside the box from below, so nothing that
+  could lower a record is ever pruned, and pairs hovering at a steady distance cost nothing
+  after their first window.
+* **Narrow phase.**  The surviving (pair, interval) leaves are solved exactly, vectorized, and
+  each pair keeps its smallest distance (the earliest on ties).
 
-The cutoff is ``max(within_m, best)`` where ``best`` is the smallest distance seen so far
-(sample distances found on the way tighten it), so the global minimum separation over *all*
-pairs is exact too, even when no pair comes within ``within_m``.  Memory is O(N * window), never
-an N x N matrix.
+The global minimum separation over *all* pairs is the smallest record when any pair came
+within ``within_m``; otherwise a second scan with a cutoff just above the smallest sampled
+nearest-pair distance (an achieved distance, so the minimum is below it) finds it, exactly.
+Memory is O(N * window + pairs found), never an N x N matrix.
 """
 
 from __future__ import annotations
@@ -33,10 +37,10 @@ from scipy.spatial import cKDTree
 from planner.recording import DroneState, Recording
 
 #: Intervals per broad-phase window (a power of two: the time pyramid halves it level by level).
-WINDOW_INTERVALS = 32
+WINDOW_INTERVALS = 64
 #: The broad phase works at the coarsest time level whose largest box diameter is at most this
 #: many cutoffs (fast drones sweep big boxes: finer time boxes then give fewer candidate pairs).
-_SWEEP_PER_CUTOFF = 1.0
+_SWEEP_PER_CUTOFF = 2.0
 #: Slack added to KD-tree radii so that float32 box centres never lose a candidate pair.
 _RADIUS_SLACK_M = 1e-3
 
@@ -100,13 +104,18 @@ def _pyramid(P: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     return levels
 
 
-def _box_gap(lo: np.ndarray, hi: np.ndarray, q: np.ndarray, a: np.ndarray,
-             b: np.ndarray) -> np.ndarray:
-    """Distance (float64, metres) between the boxes of drones a and b in time box q."""
-    lo_a, hi_a = lo[q, a].astype(np.float64), hi[q, a].astype(np.float64)
-    lo_b, hi_b = lo[q, b].astype(np.float64), hi[q, b].astype(np.float64)
-    g = np.maximum(0.0, np.maximum(lo_b - hi_a, lo_a - hi_b))
-    return np.sqrt(np.einsum("ij,ij->i", g, g))
+def _box_gap_sq(lo: np.ndarray, hi: np.ndarray, q: np.ndarray, a: np.ndarray,
+                b: np.ndarray) -> np.ndarray:
+    """Squared distance (m^2, float64) between the boxes of drones a and b in time box q.
+    Box bounds are recorded (float32) values; their differences are exact in float64."""
+    n = lo.shape[1]
+    flat_lo, flat_hi = lo.reshape(-1, 3), hi.reshape(-1, 3)
+    ia, ib = q * n + a, q * n + b
+    lo_a, hi_a = flat_lo[ia].astype(np.float64), flat_hi[ia].astype(np.float64)
+    lo_b, hi_b = flat_lo[ib].astype(np.float64), flat_hi[ib].astype(np.float64)
+    g = np.maximum(lo_b - hi_a, lo_a - hi_b)
+    np.maximum(g, 0, out=g)
+    return g[:, 0] ** 2 + g[:, 1] ** 2 + g[:, 2] ** 2
 
 
 class _PairRecords:
@@ -201,20 +210,20 @@ class _WindowScan:
         pairs = cKDTree(centre).query_pairs(radius, output_type="ndarray")
         return pairs[:, 0].astype(np.intp), pairs[:, 1].astype(np.intp)
 
-    def _worth(self, gap: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Whether pair-boxes with these gaps may hold a new record of their pair below
-        within_m (the gap bounds every distance in the box from below)."""
-        keep = gap < self.within
+    def _worth(self, gap_sq: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether pair-boxes with these squared gaps may hold a new record of their pair
+        below within_m (the gap bounds every distance in the box from below)."""
+        keep = gap_sq < self.within ** 2
         if keep.any():
             key = self.ids[a[keep]].astype(np.int64) * self.n_total + self.ids[b[keep]]
-            keep[keep] = gap[keep] < self.records.lookup(key)
+            keep[keep] = gap_sq[keep] < self.records.lookup(key) ** 2
         return keep
 
     def _descend(self, levels, level, nodes) -> tuple[np.ndarray, ...]:
         a, b, q = nodes
         while True:
             lo, hi = levels[level]
-            keep = self._worth(_box_gap(lo, hi, q, a, b), a, b)
+            keep = self._worth(_box_gap_sq(lo, hi, q, a, b), a, b)
             a, b, q = a[keep], b[keep], q[keep]
             if level == 0 or a.size == 0:
                 break
