@@ -36,6 +36,8 @@ DEFAULT_RATE_HZ = 25.0
 GROUND_Z_M = 0.05
 WHITE = (255, 255, 255)
 LED_EFFECTS = ("solid", "blink", "pulse", "rainbow")
+#: Period (s) of the blink, pulse and rainbow effects (client_api's set_led default).
+LED_PERIOD_S = 1.0
 
 
 @dataclass
@@ -186,12 +188,31 @@ class Plan:
         return t
 
     def leds_at(self, t_s: np.ndarray) -> np.ndarray:
-        """(T, N, 3) uint8 keyframe colour at each time (white when there are no keyframes)."""
+        """(T, N, 3) uint8 colour shown at each time (white when there are no keyframes).
+
+        Effects run from their keyframe with a period of :data:`LED_PERIOD_S`, as the
+        simulator shows them: ``blink`` on for the first half of each period, ``pulse`` scaled
+        by ``0.5 + 0.5 cos(2 pi phase)``, ``rainbow`` cycling the hue at the colour's
+        brightness.
+        """
         t = np.asarray(t_s, dtype=np.float64)
         if self.led_times.shape[0] == 0:
             return np.full((t.shape[0], self.n_drones, 3), WHITE, dtype=np.uint8)
         key = np.clip(np.searchsorted(self.led_times, t, side="right") - 1, 0, None)
-        return self.led_colors[key]
+        shown = self.led_colors[key].astype(np.float64)
+        effect = np.array(self.led_effects)[key]
+        phase = np.mod((t - self.led_times[key]) / LED_PERIOD_S, 1.0)
+        scale = np.ones_like(phase)
+        scale[effect == "blink"] = phase[effect == "blink"] < 0.5
+        pulse = effect == "pulse"
+        scale[pulse] = 0.5 + 0.5 * np.cos(2.0 * np.pi * phase[pulse])
+        shown *= scale[:, None, None]
+        rainbow = effect == "rainbow"
+        if rainbow.any():
+            k = np.mod(np.array([5.0, 3.0, 1.0]) + phase[rainbow, None] * 6.0, 6.0)
+            hue = 1.0 - np.clip(np.minimum(k, 4.0 - k), 0.0, 1.0)  # (k, 3)
+            shown[rainbow] = hue[:, None, :] * shown[rainbow].max(axis=2, keepdims=True)
+        return np.clip(np.rint(shown), 0, 255).astype(np.uint8)
 
     def states_at(self, t_s: np.ndarray, pos: np.ndarray) -> np.ndarray:
         """(T, N) DroneState: LANDED on the ground, TAKING_OFF / LANDING in segments that leave

@@ -48,6 +48,20 @@ def test_states_and_leds_follow_the_plan():
     assert tuple(rec.led[-1, 1]) == (0, 0, 255)
 
 
+@pytest.mark.parametrize("effect", ["solid", "blink", "pulse", "rainbow"])
+def test_led_effects_are_shown_as_the_simulator_shows_them(effect):
+    from server.sim.recorder import LedState
+
+    plan = Plan(times=[0.0, 3.0], positions=np.zeros((2, 2, 3)), led_times=[0.5],
+                led_colors=[[[200, 100, 0], [0, 50, 250]]], led_effects=(effect,))
+    sim = LedState(2)
+    for i, rgb in enumerate(([200, 100, 0], [0, 50, 250])):
+        sim.set(i, tuple(rgb), effect, 1.0, 0.5)
+    times = np.linspace(0.5, 3.0, 37)
+    expected = np.stack([sim.shown(t) for t in times])
+    np.testing.assert_array_equal(plan.leds_at(times), expected)
+
+
 def test_too_fast_a_segment_is_refused_naming_drone_and_segment():
     positions = np.array([[[0, 0, 10], [100, 0, 10]], [[0, 5, 10], [1, 5, 10]]], dtype=float)
     with pytest.raises(ValueError, match=r"drone 0, segment 0: horizontal speed"):
