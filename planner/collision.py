@@ -203,7 +203,10 @@ class _WindowScan:
         return 0
 
     def _broad(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Candidate pairs (a < b) of one time box, boxes (n, 3): KD-tree on centres."""
+        """Candidate pairs (a < b) of one time box, boxes (n, 3): a KD-tree on the centres
+        (boxes closer than within_m have centres closer than within_m + both half-diagonals).
+        A Chebyshev query with per-axis reach would be tighter, but cKDTree runs those about
+        four times slower than this Euclidean one."""
         centre = 0.5 * (lo + hi)
         half = 0.5 * np.sqrt(np.einsum("ij,ij->i", hi - lo, hi - lo))
         radius = self.within + 2.0 * float(half.max()) + _RADIUS_SLACK_M
