@@ -31,6 +31,7 @@ from server.sim.disturbances import PositionNoise, Wind
 from server.sim.quadrotor import GRAVITY_MPS2, QuadrotorParams
 
 _EXACT_TOLERANCE_M = 1e-9
+_FLUSH_EVERY = 64  # steps between flushes of vanishing state values (see _flush_tiny)
 _LEVEL = np.array([[1.0], [0.0], [0.0], [0.0]])  # the identity quaternion, as a column
 
 
@@ -130,20 +131,34 @@ class KinematicFleet(Fleet):
 
     Each step the drone moves to where the setpoint will be at the end of the step
     (``sp_pos + sp_vel dt + sp_acc dt^2 / 2``, exact within one phase of a trapezoidal
-    segment). A drone that is off its setpoint (placed elsewhere, or the setpoint jumped)
+    segment, off by at most ``a dt^2 / 2`` across a phase corner). A drone that is off its
+    setpoint (placed elsewhere, or the setpoint jumped)
     instead closes the gap no faster than the braking distance allows, with its velocity
     change limited to ``max_accel_mps2 dt`` and its speed to the axis limits.
     """
+
+    def __init__(self, n: int, params: QuadrotorParams | None = None,
+                 limits: DroneLimits | None = None) -> None:
+        super().__init__(n, params, limits)
+        self._on_track = np.zeros(n, dtype=bool)
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
         powered = armed & ~self.crashed
         err = sp_pos - self.pos
-        off = np.sum(err * err, axis=1) > _EXACT_TOLERANCE_M**2
-        exact = powered & ~off
-        new_vel = sp_vel + sp_acc * dt_s
-        self.pos[exact] += (sp_vel[exact] + new_vel[exact]) * (0.5 * dt_s)
-        self.vel[exact] = new_vel[exact]
+        # Within a step that crosses a corner of the profile the prediction is off by at most
+        # a dt^2 / 2; drones that were on their track stay on it. Others chase it until they
+        # are on it to within 1 nm.
+        gap2 = np.sum(err * err, axis=1)
+        corner = self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
+        on_track = powered & ((gap2 <= _EXACT_TOLERANCE_M**2)
+                              | (self._on_track & (gap2 <= corner * corner)))
+        self._on_track = on_track
+        off = ~on_track
+        exact = np.flatnonzero(on_track)
+        self.pos[exact] = (sp_pos[exact] + sp_vel[exact] * dt_s
+                           + sp_acc[exact] * (0.5 * dt_s * dt_s))
+        self.vel[exact] = sp_vel[exact] + sp_acc[exact] * dt_s
         chasing = np.flatnonzero(powered & off)
         if chasing.size:
             self._chase(dt_s, chasing, err[chasing], sp_vel[chasing], sp_acc[chasing])
@@ -159,19 +174,24 @@ class KinematicFleet(Fleet):
                sp_acc: np.ndarray) -> None:
         lim = self.limits
         gap = np.linalg.norm(err, axis=1)
-        # Close the gap in one step if possible, else at the speed from which it can still stop.
-        closing = np.minimum(1.0 / dt_s, np.sqrt(2.0 * lim.max_accel_mps2 / gap))
-        wanted = sp_vel + 0.5 * dt_s * sp_acc + err * closing[:, None]
+        # Approach at the highest speed from which the drone can still stop at the gap's end
+        # in whole steps of braking at the limit (the discrete-time braking curve).
+        brake = lim.max_accel_mps2 * dt_s
+        speed = brake * (np.sqrt(0.25 + 2.0 * gap / (brake * dt_s)) - 0.5)
+        closing = np.minimum(1.0 / dt_s, speed / gap)
+        wanted = sp_vel + dt_s * sp_acc + err * closing[:, None]
         change = wanted - self.vel[ids]
         max_change = lim.max_accel_mps2 * dt_s
         size = np.linalg.norm(change, axis=1)
         change *= np.minimum(1.0, max_change / np.maximum(size, 1e-300))[:, None]
         vel = self.vel[ids] + change
-        horizontal = np.hypot(vel[:, 0], vel[:, 1])
-        vel[:, :2] *= np.minimum(1.0, lim.max_speed_horizontal_mps
-                                 / np.maximum(horizontal, 1e-300))[:, None]
-        np.clip(vel[:, 2], -lim.max_speed_down_mps, lim.max_speed_up_mps, out=vel[:, 2])
-        self.pos[ids] += 0.5 * dt_s * (self.vel[ids] + vel)
+        # Scale the whole velocity (keeping its direction) until every axis is within limits.
+        vertical = np.where(vel[:, 2] > 0, lim.max_speed_up_mps, lim.max_speed_down_mps)
+        factor = np.minimum(lim.max_speed_horizontal_mps
+                            / np.maximum(np.hypot(vel[:, 0], vel[:, 1]), 1e-300),
+                            vertical / np.maximum(np.abs(vel[:, 2]), 1e-300))
+        vel *= np.minimum(1.0, factor)[:, None]
+        self.pos[ids] += vel * dt_s
         self.vel[ids] = vel
 
     def _fall(self, dt_s: float, ids: np.ndarray) -> None:
@@ -303,6 +323,14 @@ class DynamicFleet(Fleet):
         self._integrate(dt_s, gyro)
         self._touch_ground()
         self._drain_battery(dt_s, self.thrust_n)
+        if self._steps % _FLUSH_EVERY == 0:
+            self._flush_tiny()
+
+    def _flush_tiny(self) -> None:
+        """Zero state values below 1e-150 (spinning-down rotors, settled rates) before they
+        decay into subnormal numbers, on which the CPU is a hundred times slower."""
+        for arr in (self._v, self._q, self._omega, self.rotor_speed_radps, self._wrench):
+            arr[np.abs(arr) < 1e-150] = 0.0
 
     def _update_b3(self) -> None:
         """The body z axis in the world frame (the third column of R(q)), into ``_b3``."""
