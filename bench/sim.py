@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import argparse
 import functools
-import importlib
 import json
 import time
 from collections.abc import Callable
 
 import numpy as np
+from loop_baseline import LoopFleet  # bench/loop_baseline.py, beside this script
 
 from client_api.protocol import Goto, Takeoff
 from planner.limits import Geofence
@@ -94,14 +94,10 @@ def engine_run(fidelity: str, n: int, show_s: float, goal: float | None) -> dict
 
 def loop_baseline_runs(steps: int) -> list[dict]:
     """The per-drone Python loop against DynamicFleet, physics step only, hovering at 2 m."""
-    try:
-        baseline = importlib.import_module("bench.loop_baseline")
-    except ModuleNotFoundError:
-        return [{"bench": "loop_baseline", "skipped": "bench/loop_baseline.py is missing"}]
     lines = []
     dt = 1.0 / 200.0
     for n in (10, 100):
-        fleets = {"vectorized": DynamicFleet(n), "loop": baseline.LoopFleet(n)}
+        fleets = {"vectorized": DynamicFleet(n), "loop": LoopFleet(n)}
         walls = {}
         for name, fleet in fleets.items():
             start_pos = np.zeros((n, 3))

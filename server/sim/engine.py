@@ -25,6 +25,7 @@ command) for the failsafe timeout drops its commands, hovers ``failsafe_hover_s`
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
 from collections.abc import Callable
@@ -103,7 +104,7 @@ class Engine:
         self._kind = np.zeros(n, dtype=np.uint8)
         self._running_seq = np.full(n, -1, dtype=np.int64)
         self._end_s = np.full(n, np.inf)
-        self._next_end_s = math.inf
+        self._ends: list[tuple[float, int]] = []  # heap of (end time, drone); stale allowed
         self._outside_fence = np.zeros(n, dtype=bool)
         self._everyone = np.ones(n, dtype=bool)
         self.leds = LedState(n)
@@ -167,9 +168,10 @@ class Engine:
     def is_idle(self) -> bool:
         """Every drone landed, hovering with nothing queued, or crashed and down; no packet in
         the air."""
+        if self.station.busy() or self.onboard or not self.link.idle or self._kind.any():
+            return False
         falling = ~self.armed & ~self.fleet.on_ground
-        return (not self.station.busy() and not self.onboard and self.link.idle
-                and not self._kind.any() and not falling.any())
+        return not falling.any()
 
     def run_until(self, predicate: Callable[[], bool], timeout_s: float | None = None) -> bool:
         """Step until ``predicate()`` holds, ``timeout_s`` passes or the time limit; its value."""
@@ -219,7 +221,7 @@ class Engine:
         self.time_s = t1
         for packet in self.link.arrivals(t1):
             self._arrive(packet)
-        if t1 >= self._next_end_s:
+        if self._ends and self._ends[0][0] <= t1 + _TIME_EPS_S:
             self._finish_segments(t1)
         if t1 >= self._next_failsafe_check_s:
             self._check_silence(t1)
@@ -260,13 +262,23 @@ class Engine:
                kinds: np.ndarray, t_s: float) -> None:
         duration = self.tracks.begin(ids, start, goal, speed, t_s)
         self._kind[ids] = kinds
-        self._end_s[ids] = t_s + duration
-        self._next_end_s = min(self._next_end_s, float(self._end_s[ids].min()))
+        self._set_end(ids, t_s + duration)
         commanded = kinds <= _LAND
         self.state[ids[commanded]] = [_STATE_WHILE[int(k)] for k in kinds[commanded]]
 
+    def _set_end(self, ids: np.ndarray, end_s: np.ndarray) -> None:
+        """What drones ``ids`` run now ends at ``end_s`` (k,): remember it, in time order."""
+        self._end_s[ids] = end_s
+        for d, end in zip(ids.tolist(), self._end_s[ids].tolist(), strict=True):
+            heapq.heappush(self._ends, (end, d))
+
     def _finish_segments(self, t_s: float) -> None:
-        done = np.flatnonzero((self._kind != _IDLE) & (self._end_s <= t_s + _TIME_EPS_S))
+        due = []
+        while self._ends and self._ends[0][0] <= t_s + _TIME_EPS_S:
+            end, d = heapq.heappop(self._ends)
+            if self._end_s[d] == end:  # else the segment was replaced or the drone crashed
+                due.append(d)
+        done = np.unique(np.array(due, dtype=np.intp))
         kinds = self._kind[done]
         commands = done[kinds <= _LAND]
         self.completed_seq[commands] = self._running_seq[commands]
@@ -284,8 +296,6 @@ class Engine:
             self._begin(hovered, start, goal, np.full(hovered.size,
                         self.config.limits.max_speed_down_mps),
                         np.full(hovered.size, _FS_LAND, dtype=np.uint8), t_s)
-        busy = self._kind != _IDLE
-        self._next_end_s = float(self._end_s[busy].min()) if busy.any() else math.inf
 
     def _arrive(self, packet: CommandPacket) -> None:
         record: CommandRecord = packet.payload
@@ -365,8 +375,7 @@ class Engine:
         here = self.fleet.pos[silent].copy()
         self.tracks.hold(silent, here, t_s)
         self._kind[silent] = _FS_HOVER
-        self._end_s[silent] = t_s + self.config.link.failsafe_hover_s
-        self._next_end_s = min(self._next_end_s, t_s + self.config.link.failsafe_hover_s)
+        self._set_end(silent, np.full(silent.size, t_s + self.config.link.failsafe_hover_s))
         for d, p in zip(silent.tolist(), here.tolist(), strict=True):
             silent_s = t_s - float(self.link.last_heard_s[d])
             self.onboard.clear(d)
