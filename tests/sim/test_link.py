@@ -193,3 +193,12 @@ def test_latency_longer_than_a_frame_still_delivers_each_command_once_in_order()
     assert e.fleet.pos[0] == pytest.approx([1.0, 1.0, 1.0], abs=0.05)
     times = [e.status(s).delivered_at_s for s in seqs]
     assert times == sorted(times)
+
+
+def test_gilbert_elliott_reaches_high_loss_settings_with_longer_bursts():
+    cfg = LinkConfig(loss_prob=0.95, loss_model="gilbert_elliott", burst_length_packets=5)
+    channel = LossChannel(cfg, 100, np.random.default_rng(4))
+    lost = np.stack([channel.lost(slice(None)) for _ in range(4000)])
+    assert lost.mean() == pytest.approx(0.95, abs=0.01)
+    channel.set_loss_prob(0.0)  # turning the loss off clears every channel at once
+    assert not channel.lost(slice(None)).any()
