@@ -8,7 +8,7 @@ Nodes (never one per drone):
   halo drawn under the bright core gives the glow;
 * ``/trails`` (optional) and ``/proximity``: one line-segments node each;
 * ``/hotspots`` markers of the report's hotspots plus one ``/hotspots/label`` for the selected
-  one; ``/selection`` ring and label of the picked drone.
+  one; ``/selection`` pin and label of the picked drone.
 
 :meth:`ShowScene.show_frame` assigns only arrays that changed and returns the bytes it queued,
 so callers (the live view, the benchmark) can account for bandwidth.
@@ -44,7 +44,7 @@ class SceneStyle:
     """Look of the scene. Sizes in metres (world units) unless named ``_px``."""
 
     drone_size_m: float
-    halo_scale: float = 2.6
+    halo_scale: float = 2.2
     halo_strength: float = 0.3
     proximity_line_px: float = 3.0
     trail_px: float = 1.5
@@ -52,7 +52,7 @@ class SceneStyle:
     @classmethod
     def for_bounds(cls, bounds: ShowBounds) -> SceneStyle:
         """Drones big enough to see from where the camera presets stand."""
-        return cls(drone_size_m=float(np.clip(0.012 * bounds.extent_m + 0.25, 0.3, 2.0)))
+        return cls(drone_size_m=float(np.clip(0.01 * bounds.extent_m + 0.2, 0.25, 2.0)))
 
 
 def grid_cell_m(extent_m: float) -> float:
@@ -125,10 +125,9 @@ class ShowScene:
         self.hotspot_markers = None
         self.hotspot_label = scene.add_label("/hotspot_label", "", visible=False,
                                              anchor="bottom-center")
-        self.selection = scene.add_point_cloud(
-            "/selection", np.zeros((1, 3), np.float32), np.array(_SELECTION_RGB, np.uint8),
-            point_size=size * 2.0, point_shape="diamond", point_shading="flat",
-            precision="float32", visible=False)
+        self.selection = scene.add_line_segments(
+            "/selection", _EMPTY_SEGMENT, np.array(_SELECTION_RGB, np.uint8), thickness=1.5,
+            thickness_units="screen", visible=False)
         self.selection_label = scene.add_label("/selection_label", "", visible=False,
                                                anchor="bottom-left")
         self.trails_enabled = False
@@ -214,20 +213,26 @@ class ShowScene:
             self.hotspot_label.visible = False
             return
         self.hotspot_label.text = f"hotspot {number}: {hotspot.describe()}"
-        self.hotspot_label.position = hotspot.place_m
+        self.hotspot_label.position = tuple(np.add(hotspot.place_m, (0.0, 0.0, 2.0 * self._pin_m)))
         self.hotspot_label.visible = True
 
+    @property
+    def _pin_m(self) -> float:
+        """Height of the pins that lift labels clear of the drones' glow."""
+        return 4.0 * self.style.drone_size_m
+
     def mark_selected(self, position: np.ndarray | None, text: str = "") -> None:
-        """Ring and label at the picked drone, or hide them."""
+        """A pin (line up from the drone) with a label above the picked drone, or hide them."""
         if position is None:
             self.selection.visible = False
             self.selection_label.visible = False
             return
-        p = np.asarray(position, dtype=np.float32).reshape(1, 3)
-        self.selection.points = p
+        p = np.asarray(position, dtype=np.float32)
+        top = p + np.array([0.0, 0.0, self._pin_m], dtype=np.float32)
+        self.selection.points = np.stack([p, top])[None]
         self.selection.visible = True
         self.selection_label.text = text
-        self.selection_label.position = tuple(float(v) for v in p[0])
+        self.selection_label.position = tuple(float(v) for v in top)
         self.selection_label.visible = True
 
 

@@ -1,0 +1,183 @@
+"""The viewer in headless Chromium (SwiftShader WebGL): pixels, the static replay, cameras.
+
+Marked ``browser`` (needs /usr/bin/chromium) and ``slow`` (several seconds each).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from planner.limits import ScoringParams
+from server.viewer import cameras
+from server.viewer.export import export_show
+from server.viewer.playback import open_playback
+from server.viewer.session import ViewerSession
+from tests.viewer.browser_helpers import (
+    SCENE_REGION,
+    connected_client,
+    green,
+    hotspot_red,
+    in_region,
+    near,
+    pause,
+    project,
+    screenshot,
+    wait_for,
+)
+from tests.viewer.shows import ring_show
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+PARAMS = ScoringParams()
+DOCS_IMAGES = Path(__file__).resolve().parents[2] / "docs" / "images"
+RENDER_S = 2.5  # SwiftShader needs a moment after a change
+
+
+def open_in_browser(page, session: ViewerSession, query: str = ""):  # noqa: ANN001, ANN201
+    page.goto(f"http://127.0.0.1:{session.server.get_port()}/{query}")
+    return connected_client(session.server)
+
+
+def test_drone_colours_appear_where_the_drones_are(browser_page):
+    rec = ring_show(n=12, samples=60)
+    session = open_playback(rec, PARAMS, port=0)
+    try:
+        session.toggle_play()  # hold frame 0
+        client = open_in_browser(browser_page, session)
+        session.camera_preset("Overhead")
+        uv = project(client.camera, rec.pos[0])
+        x0, y0, x1, y1 = SCENE_REGION
+        inside = (uv[:, 0] > x0 + 5) & (uv[:, 0] < x1 - 5) & (uv[:, 1] > y0 + 5) & \
+                 (uv[:, 1] < y1 - 5)
+        assert inside.sum() >= 6
+
+        def all_drones_lit() -> bool:
+            return bool(near(in_region(green(screenshot(browser_page))), uv[inside]).all())
+
+        wait_for(all_drones_lit, what="every drone's LED colour where the drone is",
+                       page=browser_page)
+        pause(browser_page, 0.5)  # let the camera settle, then look at the whole picture
+        img = screenshot(browser_page)
+        lit = in_region(green(img))
+        assert near(lit, uv[inside]).all()
+        # ... and nowhere else: every lit pixel is within a drone's glow of some drone.
+        ys, xs = np.nonzero(lit)
+        dist = np.min(np.hypot(xs[:, None] - uv[None, :, 0], ys[:, None] - uv[None, :, 1]),
+                      axis=1)
+        assert lit.sum() > 12 * 20 and np.all(dist < 25)
+    finally:
+        session.close()
+
+
+CAMERA_LOG = re.compile(r"initialCameraPosition=([-\d.]+),([-\d.]+),([-\d.]+)")
+
+
+def logged_camera(page) -> np.ndarray | None:  # noqa: ANN001
+    """The camera position the browser last logged (pages opened with ``?logCamera``)."""
+    for text in reversed(page.console_messages):
+        m = CAMERA_LOG.search(text)
+        if m:
+            return np.array([float(v) for v in m.groups()])
+    return None
+
+
+def wait_for_camera(page, position, what: str) -> None:  # noqa: ANN001
+    wait_for(lambda: (c := logged_camera(page)) is not None
+             and bool(np.allclose(c, position, atol=0.05)), page=page,
+             what=f"the browser to report the {what} camera")
+
+
+def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None) -> int:  # noqa: ANN001
+    rec = ring_show(n=24, samples=100, near_miss_m=near_miss_m)
+    session = open_playback(rec, PARAMS, port=0)
+    try:
+        session.toggle_play()
+        session.seek(rec.t[50])
+        open_in_browser(page, session, "?logCamera")
+        wait_for(lambda: int(in_region(green(screenshot(page))).sum()) > 300, page=page,
+                 what="the show to be drawn")
+        pos = rec.pos[50]
+        if session.figures.hotspots:
+            session.step_hotspot(1)  # jumps to the near miss and frames the pair
+            assert session.source.clock.frame == 50
+            wait_for_camera(page, cameras.frame_pair(pos[0], pos[1]).position, "hotspot")
+        mid = (pos[0] + pos[1]) / 2
+        wide = cameras.CameraPose(tuple(mid + [5.0, -16.0, 6.0]), tuple(mid))
+        session.set_camera(wide)
+        wait_for_camera(page, wide.position, "wide")
+        pause(page, 1.0)
+        close = page.locator(".mantine-Notification-closeButton")
+        if close.count():
+            close.first.click()  # the "software WebGL" notice would cover the picture
+            pause(page, 0.5)
+        img = screenshot(page)
+        if save_to is not None:
+            save_to.parent.mkdir(parents=True, exist_ok=True)
+            Image.fromarray(img).save(save_to)
+        return int(in_region(hotspot_red(img)).sum())
+    finally:
+        session.close()
+
+
+def test_a_near_miss_shows_the_hotspot_colour_and_a_safe_show_does_not(browser_page):
+    red_near = _hotspot_pixels(browser_page, 0.6, DOCS_IMAGES / "hotspot.png")
+    red_safe = _hotspot_pixels(browser_page, None)
+    assert red_near > 40, f"only {red_near} hotspot-coloured pixels for a 0.6 m near miss"
+    assert red_safe < 5, f"{red_safe} hotspot-coloured pixels in a safe show"
+
+
+def test_static_export_loads_in_the_bundled_client_and_plays(browser_page, tmp_path: Path):
+    rec = ring_show(n=12, samples=125)  # 5 s
+    out = tmp_path / "export"
+    export_show(rec, out, fps=10.0, params=PARAMS)
+    requested: list[str] = []
+
+    def serve(route):  # noqa: ANN001 - a plain static file server, no Python viewer behind it
+        path = out / route.request.url.split("showlab.test/", 1)[1].split("?", 1)[0]
+        requested.append(path.name)
+        route.fulfill(path=str(path)) if path.is_file() else route.fulfill(status=404)
+
+    browser_page.route("http://showlab.test/**", serve)
+    browser_page.goto("http://showlab.test/index.html")
+    wait_for(lambda: "show.viser" in requested, what="the player to fetch show.viser",
+             page=browser_page)
+    pause(browser_page, RENDER_S)
+    first = screenshot(browser_page)
+    pause(browser_page, 1.5)
+    later = screenshot(browser_page)
+    assert in_region(green(first)).sum() > 100, "no drones drawn from the exported scene"
+    moved = np.abs(first.astype(int) - later.astype(int)).sum(axis=2) > 60
+    assert in_region(moved).sum() > 50, "the replay does not play"
+    # The single-file replay needs no server at all.
+    browser_page.goto((out / "show.html").as_uri())
+    pause(browser_page, RENDER_S + 1.0)
+    assert in_region(green(screenshot(browser_page))).sum() > 100
+
+
+def test_camera_presets_move_the_camera(browser_page):
+    rec = ring_show(n=12, samples=60)
+    session = open_playback(rec, PARAMS, port=0)
+    try:
+        open_in_browser(browser_page, session, "?logCamera")
+        bounds = session.scene.bounds
+        for name, pose in (("Overhead", cameras.overhead(bounds)),
+                           ("Audience", cameras.audience(bounds))):
+            browser_page.get_by_role("button", name=name, exact=True).click()
+            wait_for_camera(browser_page, pose.position, name)
+        browser_page.get_by_role("button", name="Orbit", exact=True).click()
+        radius = np.linalg.norm(np.subtract(cameras.orbit(bounds, 0.0).position, bounds.centre))
+        seen = []
+        for _ in range(2):
+            pause(browser_page, 1.0)
+            c = wait_for(lambda: logged_camera(browser_page), what="an orbit camera report",
+                         page=browser_page)
+            assert np.linalg.norm(c - bounds.centre) == pytest.approx(radius, rel=0.01)
+            seen.append(c)
+        assert np.linalg.norm(seen[0] - seen[1]) > 0.5, "the orbit camera does not move"
+    finally:
+        session.close()
