@@ -18,8 +18,10 @@ the later drones must respect:
   may only stop at its goal once nobody passes there later.
 
 Starts and goals are snapped to the nearest cell centres (a first and a last segment, flown by
-all drones together, bridge the difference); snapped starts, and snapped goals, must be
-``separation_cells`` apart or a ValueError names the pair. If a drone finds no path, it is
+all drones together, bridge the difference). Snapped starts, and snapped goals, must be
+``separation_cells`` apart: a formation too dense for the grid is first spread out — scaled up
+about its bottom centre by all drones together, which only moves pairs apart — and gathered
+back at the end (``meta["spread_factors"]``). If a drone finds no path, it is
 moved to the front of the priority order and planning starts again (up to ``max_restarts``).
 
 The path is then time-scaled: each step becomes one plan segment as short as the drone limits
@@ -36,7 +38,7 @@ import itertools
 import numpy as np
 
 from planner.collision import pairwise_closest_approach
-from planner.limits import DroneLimits, ScoringParams
+from planner.limits import DroneLimits
 from planner.trajectories.goals import assign_goals, keep_apart_m
 from planner.trajectories.plan import Plan, from_moves
 
@@ -52,7 +54,9 @@ class _Grid:
     def __init__(self, points: np.ndarray, cell_m: float, margin_cells: int) -> None:
         lo = points.min(axis=0) - margin_cells * cell_m
         lo[2] = max(lo[2], min(points[:, 2].min(), MIN_ALTITUDE_M))
-        self.origin = lo - cell_m  # the border
+        # On the lattice of multiples of cell_m (so snapping does not depend on the bounds),
+        # one cell of border below.
+        self.origin = (np.floor(lo / cell_m) - 1.0) * cell_m
         self.cell_m = cell_m
         hi = points.max(axis=0) + margin_cells * cell_m
         self.shape = (np.ceil((hi - self.origin) / cell_m).astype(int) + 2).tolist()
@@ -172,17 +176,33 @@ def _search(grid: _Grid, moves: list[int], res: _Reservations, start: int, goal:
     return None
 
 
-def _check_separated(name: str, cells: np.ndarray, separation_cells: int, cell_m: float
-                     ) -> None:
-    """ValueError naming two snapped points closer than ``separation_cells`` (Chebyshev)."""
+def _too_close(cells: np.ndarray, separation_cells: int) -> tuple[int, int] | None:
+    """A pair of cells closer than ``separation_cells`` (Chebyshev), or None."""
     from scipy.spatial import cKDTree
 
     pairs = cKDTree(cells).query_pairs(separation_cells - 0.5, p=np.inf, output_type="ndarray")
-    if len(pairs):
-        i, j = pairs[0].tolist()
-        raise ValueError(f"space_time_astar: {name} {i} and {j} fall into grid cells closer than "
-                         f"{separation_cells} cells ({cell_m:.2f} m each); spread the "
-                         "formation, or keep a smaller distance (d_safe_m)")
+    return None if len(pairs) == 0 else tuple(pairs[0].tolist())
+
+
+def spread_for_grid(points: np.ndarray, cell_m: float, separation_cells: int,
+                    what: str) -> tuple[np.ndarray, float]:
+    """``points`` scaled up about their bottom centre until they snap to cells at least
+    ``separation_cells`` apart; returns the scaled points and the factor (1.0 when they
+    already do).
+
+    A uniform scaling flown by all drones together only ever moves each pair apart, so the
+    move from the formation to its spread copy (and back) keeps every original distance.
+    """
+    centre = np.array([*points[:, :2].mean(axis=0), points[:, 2].min()])
+    factor = 1.0
+    for _ in range(60):
+        spread = points if factor == 1.0 else centre + factor * (points - centre)
+        pair = _too_close(np.rint(spread / cell_m).astype(np.int64), separation_cells)
+        if pair is None:
+            return spread, factor
+        factor *= 1.1
+    raise ValueError(f"space_time_astar: {what} {pair[0]} and {pair[1]} cannot be placed "
+                     f"{separation_cells} grid cells ({cell_m:.2f} m) apart")
 
 
 def _merge_uniform_steps(positions: np.ndarray) -> np.ndarray:
@@ -202,15 +222,13 @@ def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits 
                      scaling: str = "min_jerk") -> Plan:
     """Plan a transition from ``starts`` (N, 3) to ``goals`` (M, 3) (module docstring).
 
-    ``d_safe_m`` is the distance kept between every pair. Its default is the scoring's
-    ``d_safe`` (1.0 m), not the larger distance the P_coll requirement needs (1.64 m, see
-    :func:`~planner.trajectories.goals.keep_apart_m`): the grid needs formations about
-    1.4 times that distance apart, and 2 m spaced formations are common. ``cell_m``
+    ``d_safe_m`` is the distance kept between every pair (default:
+    :func:`~planner.trajectories.goals.keep_apart_m`, what the scoring needs). ``cell_m``
     defaults to ``d_safe_m / ((separation_cells - 1) * sqrt(2))`` so that the continuous
     clearance is ``d_safe_m``; snapped starts and goals must then be at least
     ``separation_cells * cell_m`` apart along some axis (1.41 m for 1.0 m, 2.33 m for
-    1.64 m). ``max_steps``
-    bounds a path's length in steps (default: 3x the longest heuristic distance + 50).
+    1.64 m), denser formations are spread out first. ``max_steps`` bounds a path's length
+    in steps (default: 3x the longest heuristic distance + 50).
     Raises ValueError when no plan is found within ``max_restarts`` restarts (default N).
     """
     if separation_cells < 2:
@@ -218,15 +236,15 @@ def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits 
     if heuristic_weight < 1.0:
         raise ValueError(f"heuristic_weight must be >= 1, got {heuristic_weight}")
     limits = limits or DroneLimits()
-    d = ScoringParams().d_safe_m if d_safe_m is None else keep_apart_m(d_safe_m)
+    d = keep_apart_m(d_safe_m)
     cell = cell_m or d / ((separation_cells - 1) * np.sqrt(2.0))
     goal_of, targets = assign_goals(starts, goals, assignment)
     starts = np.asarray(starts, dtype=np.float64)
     n = len(starts)
-    grid = _Grid(np.concatenate([starts, targets]), cell, margin_cells)
-    start_cells, goal_cells = grid.cells_of(starts), grid.cells_of(targets)
-    _check_separated("starts", start_cells, separation_cells, cell)
-    _check_separated("goals", goal_cells, separation_cells, cell)
+    spread_starts, start_factor = spread_for_grid(starts, cell, separation_cells, "starts")
+    spread_goals, goal_factor = spread_for_grid(targets, cell, separation_cells, "goals")
+    grid = _Grid(np.concatenate([spread_starts, spread_goals]), cell, margin_cells)
+    start_cells, goal_cells = grid.cells_of(spread_starts), grid.cells_of(spread_goals)
     start_keys, goal_keys = grid.key(start_cells).tolist(), grid.key(goal_cells).tolist()
     steps_needed = np.abs(goal_cells - start_cells)
     h_max = int((steps_needed.max(axis=1) if connectivity == 26 else steps_needed.sum(axis=1))
@@ -250,14 +268,16 @@ def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits 
     length = max(len(p) for p in paths.values())
     keys = np.array([paths[i] + [paths[i][-1]] * (length - len(paths[i])) for i in range(n)])
     grid_pos = grid.centre(keys.reshape(-1)).reshape(n, length, 3)
-    positions = np.concatenate([starts[:, None], grid_pos, targets[:, None]], axis=1)
+    positions = np.concatenate([starts[:, None], spread_starts[:, None], grid_pos,
+                                spread_goals[:, None], targets[:, None]], axis=1)
     positions = _merge_uniform_steps(positions)
     sep = pairwise_closest_approach(np.arange(positions.shape[1], dtype=np.float64),
                                     positions.transpose(1, 0, 2), d)
     meta = {"goal_of": goal_of.tolist(), "assignment": assignment, "d_safe_m": d,
             "cell_m": cell, "separation_cells": separation_cells, "connectivity": connectivity,
             "heuristic_weight": heuristic_weight, "grid_steps": length - 1,
-            "restarts": restarts, "priority": order,
+            "restarts": restarts, "priority": order, "spread_factors": [start_factor,
+                                                                         goal_factor],
             "min_separation_m": float(sep.min_separation_m)}
     return from_moves(positions, limits, scaling=scaling, targets=targets, method="astar",
                       meta=meta)

@@ -32,6 +32,8 @@ from planner.trajectories import timing
 PLAN_FORMAT = "showlab-plan"
 PLAN_VERSION = 1
 DEFAULT_RATE_HZ = 25.0
+#: Moves shorter than this (m) count as none (rounding in computed waypoints).
+STILL_M = 1e-9
 #: A drone at or below this height (m) counts as on the ground.
 GROUND_Z_M = 0.05
 WHITE = (255, 255, 255)
@@ -318,17 +320,17 @@ def _renumber_segment(message: str, seg_ids: np.ndarray) -> str:
 
 
 def from_moves(positions: np.ndarray, limits: DroneLimits, *, scaling: str = "min_jerk",
-               t0_s: float = 0.0, min_segment_s: float = 0.0, **fields: Any) -> Plan:
+               t0_s: float = 0.0, **fields: Any) -> Plan:
     """A plan through ``positions`` (N, K, 3) with each segment as short as ``limits`` allow.
 
-    Every segment lasts the shortest time that keeps every drone within the limits (at least
-    ``min_segment_s``; a segment in which nobody moves gets ``min_segment_s`` or is dropped
-    when that is 0).
+    Every segment lasts the shortest time that keeps every drone within the limits; a segment
+    in which nobody moves more than :data:`STILL_M` is dropped.
     """
     positions = np.asarray(positions, dtype=np.float64)
     deltas = np.diff(positions, axis=1)
+    still = np.abs(deltas).max(axis=(0, 2), initial=0.0) < STILL_M
     durations = timing.min_duration(deltas, limits, scaling).max(axis=0, initial=0.0)
-    durations = np.maximum(durations, min_segment_s)
+    durations = np.where(still, 0.0, durations)
     keep = np.concatenate([[True], durations > 0])
     positions, durations = positions[:, keep], durations[keep[1:]]
     times = t0_s + np.concatenate([[0.0], np.cumsum(durations)])

@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the scoring's safe distance d_safe, m (1.0)")
     p.add_argument("--keep", type=float, metavar="M",
                    help="distance the plan keeps between drones, m (default: what the scoring "
-                   "needs for P_coll < epsilon, about 1.64 m; astar: d_safe)")
+                   "needs for P_coll < epsilon, about 1.64 m)")
     p.add_argument("--assignment", choices=("min_sum_squares", "bottleneck", "greedy"),
                    help="who flies to which target (default: min_sum_squares)")
     p.add_argument("--seed", type=int, help="random seed (genetic)")
@@ -56,7 +56,7 @@ def _method_options(args: argparse.Namespace, method: str, params) -> dict[str, 
 
     keep = args.keep
     if keep is None and args.d_safe is not None:
-        keep = params.d_safe_m if method == "astar" else keep_apart_m(None, params)
+        keep = keep_apart_m(None, params)
     given = {"assignment": args.assignment, "d_safe_m": None if method == "capt" else keep}
     if method == "genetic":
         given |= {"seed": args.seed, "generations": args.generations,

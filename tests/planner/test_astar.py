@@ -57,9 +57,11 @@ def test_swapping_drones_get_past_each_other():
 def test_grid_to_ring_is_collision_free_and_reaches_goals(connectivity):
     starts = ground_grid(16, 2.0) + [0, 0, 5]
     goals = _ring(16, 2.0, 7.0)
-    plan = space_time_astar(starts, goals, connectivity=connectivity)
+    plan = space_time_astar(starts, goals, connectivity=connectivity, d_safe_m=1.0)
     _check_plan(plan)
     assert plan.meta["min_separation_m"] >= 1.0 - 1e-9
+    default = space_time_astar(starts, goals, connectivity=connectivity)
+    _check_plan(default, 1.64)
     assert plan.meta["connectivity"] == connectivity
 
 
@@ -80,11 +82,20 @@ def test_paths_respect_the_reservation_table():
         assert res.free(t, k) or t == 0
 
 
-def test_too_close_goals_are_refused_with_the_pair():
-    starts = np.array([[0.0, 0, 5], [5, 0, 5]])
-    goals = np.array([[0.0, 8, 5], [0.3, 8, 5]])
-    with pytest.raises(ValueError, match="goals 0 and 1"):
-        space_time_astar(starts, goals, assignment="given")
+def test_a_formation_too_dense_for_the_grid_is_spread_and_gathered_safely():
+    starts = ground_grid(9, 2.0) + [0, 0, 5]
+    goals = ground_grid(9, 1.2) + [0.3, 0, 9]  # 1.2 m apart: too dense for 0.71 m cells
+    plan = space_time_astar(starts, goals, d_safe_m=1.0)
+    assert plan.meta["spread_factors"][1] > 1.0
+    _check_plan(plan, 1.0)
+
+
+def test_goals_that_cannot_be_separated_are_refused_with_the_pair():
+    from planner.trajectories.astar import spread_for_grid
+
+    same = np.array([[0.0, 0, 5], [0.0, 0, 5], [4.0, 0, 5]])
+    with pytest.raises(ValueError, match="goals 0 and 1 cannot be placed"):
+        spread_for_grid(same, 0.7, 2, "goals")
 
 
 def test_fifty_drones_plan_in_seconds():
@@ -93,5 +104,5 @@ def test_fifty_drones_plan_in_seconds():
     t0 = time.perf_counter()
     plan = space_time_astar(starts, goals)
     elapsed = time.perf_counter() - t0
-    _check_plan(plan)
+    _check_plan(plan, 1.64)
     assert elapsed < 10.0
