@@ -289,11 +289,13 @@ class GroundStation:
     def heard(self, drones: np.ndarray, t_s: float) -> None:
         """Telemetry from ``drones`` arrived at ``t_s``: acknowledge and complete commands."""
         board = self.link.board
-        for d in drones[board.received_seq[drones] >= self._head_seq[drones]].tolist():
-            if board.received_seq[d] >= self._head_seq[d]:  # ``drones`` may repeat a drone
-                self._acknowledged(d, t_s)
-        for d in drones[board.completed_seq[drones] > self._done_seq[drones]]:
-            self._completed(int(d), int(board.completed_seq[d]), t_s)
+        if self._queues:
+            for d in drones[board.received_seq[drones] >= self._head_seq[drones]].tolist():
+                if board.received_seq[d] >= self._head_seq[d]:  # ``drones`` may repeat one
+                    self._acknowledged(d, t_s)
+        if self._running:
+            for d in drones[board.completed_seq[drones] > self._done_seq[drones]].tolist():
+                self._completed(d, int(board.completed_seq[d]), t_s)
 
     def _acknowledged(self, drone: int, t_s: float) -> None:
         queue = self._queues[drone]

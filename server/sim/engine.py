@@ -106,6 +106,8 @@ class Engine:
         self._end_s = np.full(n, np.inf)
         self._ends: list[tuple[float, int]] = []  # heap of (end time, drone); stale allowed
         self._outside_fence = np.zeros(n, dtype=bool)
+        self._fence_lo = np.array(config.geofence.min_xyz)
+        self._fence_hi = np.array(config.geofence.max_xyz)
         self._everyone = np.ones(n, dtype=bool)
         self.leds = LedState(n)
         self.events: list[Event] = []
@@ -388,9 +390,8 @@ class Engine:
                                      {"silent_s": silent_s, "position_m": p}))
 
     def _check_geofence(self, t_s: float) -> None:
-        fence = self.config.geofence
         pos = self.fleet.pos
-        outside = np.any((pos < fence.min_xyz) | (pos > fence.max_xyz), axis=1)
+        outside = np.any((pos < self._fence_lo) | (pos > self._fence_hi), axis=1)
         breached = np.flatnonzero(outside & ~self._outside_fence)
         self._outside_fence = outside
         for d in breached.tolist():

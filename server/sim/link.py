@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -84,8 +84,7 @@ class LossChannel:
         return bad.copy()
 
 
-@dataclass(frozen=True)
-class SlotRun:
+class SlotRun(NamedTuple):
     """Consecutive slots of one frame inside a time window: drones ``first..stop-1``.
 
     ``beacon_s`` is the time of the frame's beacon slot when it falls in the window.
