@@ -62,17 +62,18 @@ class Trapezoid(NamedTuple):
         ``tau_s`` is the time since the segment began; it is clipped to ``[0, duration]``, so
         before the start the drone is at rest at 0 and after the end at rest at ``L``.
         """
-        tau = np.clip(tau_s, 0.0, self.duration_s)
-        brake_start = self.duration_s - self.ramp_s
+        tau = np.minimum(np.maximum(tau_s, 0.0), self.duration_s)
         t_accel = np.minimum(tau, self.ramp_s)
-        t_cruise = np.clip(tau, self.ramp_s, brake_start) - self.ramp_s
-        t_brake = np.maximum(tau - brake_start, 0.0)
+        t_brake = np.maximum(tau - (self.duration_s - self.ramp_s), 0.0)
         a, v = self.accel_mps2, self.peak_speed_mps
-        s = 0.5 * a * t_accel**2 + v * t_cruise + (v - 0.5 * a * t_brake) * t_brake
+        # Accelerating, cruising, braking: s = a/2 (t_a^2 - t_b^2) + v (t_cruise + t_b), where
+        # tau = t_a + t_cruise + t_b.
+        ramp_gap = t_accel - t_brake
+        s = 0.5 * a * ramp_gap * (t_accel + t_brake) + v * (tau - t_accel)
         s = np.minimum(s, self.length_m)  # rounding must not carry a drone past its goal
-        s_dot = np.maximum(a * (t_accel - t_brake), 0.0)  # no -1e-15 at the very end
+        s_dot = np.maximum(a * ramp_gap, 0.0)  # no -1e-15 at the very end
         accelerating = tau < self.ramp_s
-        braking = (tau > brake_start) & (tau < self.duration_s)
+        braking = (t_brake > 0) & (tau < self.duration_s)
         s_ddot = a * (accelerating.astype(np.float64) - braking)
         return s, s_dot, s_ddot
 

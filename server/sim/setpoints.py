@@ -30,6 +30,7 @@ class SetpointTracks:
         self._goal = np.zeros((3, n))
         self._direction = np.zeros((3, n))
         self.t0_s = np.zeros(n)
+        self._all_done_s = 0.0  # no segment runs at or after this time
         accel = np.full(n, self.limits.max_accel_mps2)
         self._profile = Trapezoid.of(np.zeros(n), np.ones(n), accel)
 
@@ -82,6 +83,7 @@ class SetpointTracks:
         self.t0_s[ids] = t0_s
         for mine, new in zip(self._profile, profile, strict=True):
             mine[ids] = new
+        self._all_done_s = max(self._all_done_s, t0_s + float(profile.duration_s.max(initial=0)))
         return profile.duration_s.copy()
 
     def hold(self, ids: np.ndarray, position: np.ndarray, t0_s: float) -> None:
@@ -94,6 +96,8 @@ class SetpointTracks:
 
         The arrays are transposed views of (3, N) arrays (``.T`` of each is contiguous).
         """
+        if t_s >= self._all_done_s:  # everyone holding at the goal: nothing to compute
+            return self._goal.copy().T, np.zeros((3, self.n)).T, np.zeros((3, self.n)).T
         s, s_dot, s_ddot = self._profile.sample(t_s - self.t0_s)
         d = self._direction
         pos = d * s

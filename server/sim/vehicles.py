@@ -129,83 +129,109 @@ class Fleet:
 class KinematicFleet(Fleet):
     """Point masses that fly the setpoint itself whenever it is feasible.
 
-    Each step the drone moves to where the setpoint will be at the end of the step
-    (``sp_pos + sp_vel dt + sp_acc dt^2 / 2``, exact within one phase of a trapezoidal
-    segment, off by at most ``a dt^2 / 2`` across a phase corner). A drone that is off its
-    setpoint (placed elsewhere, or the setpoint jumped)
-    instead closes the gap no faster than the braking distance allows, with its velocity
-    change limited to ``max_accel_mps2 dt`` and its speed to the axis limits.
+    Each step a drone on its track moves to where the setpoint will be at the end of the step
+    (``sp_pos + dt (sp_vel + dt sp_acc / 2)``, exact within one phase of a trapezoidal
+    segment, off by at most ``a dt^2 / 2`` across a phase corner, which it keeps). A drone
+    off its setpoint (placed elsewhere, or the setpoint jumped) instead closes the gap along
+    the discrete braking curve, with its velocity change limited to ``max_accel_mps2 dt`` and
+    its speed (direction kept) to the axis limits, until it is back on the track.
+
+    The battery is drained every ``battery_every`` steps for the time since the last drain,
+    at the thrust ``m |sp_acc + g|`` of that moment (sample and hold), which is cheap for very
+    large shows and changes the percentage by far less than its last shown digit.
     """
+
+    battery_every = 10
 
     def __init__(self, n: int, params: QuadrotorParams | None = None,
                  limits: DroneLimits | None = None) -> None:
         super().__init__(n, params, limits)
         self._on_track = np.zeros(n, dtype=bool)
+        self._steps = 0
+        self._undrained_s = 0.0
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
+        # (3, N) views; free when the arrays come from SetpointTracks.sample.
+        sp_p, sp_v, sp_a = (np.ascontiguousarray(a.T) for a in (sp_pos, sp_vel, sp_acc))
+        p, v = self._p, self._v
         powered = armed & ~self.crashed
-        err = sp_pos - self.pos
-        # Within a step that crosses a corner of the profile the prediction is off by at most
-        # a dt^2 / 2; drones that were on their track stay on it. Others chase it until they
-        # are on it to within 1 nm.
-        gap2 = np.sum(err * err, axis=1)
+        err = sp_p - p
+        gap2 = err[0] * err[0]
+        gap2 += err[1] * err[1]
+        gap2 += err[2] * err[2]
         corner = self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
-        on_track = powered & ((gap2 <= _EXACT_TOLERANCE_M**2)
-                              | (self._on_track & (gap2 <= corner * corner)))
+        on_track = gap2 <= corner * corner
+        on_track &= self._on_track | (gap2 <= _EXACT_TOLERANCE_M**2)
+        on_track &= powered
         self._on_track = on_track
-        off = ~on_track
-        exact = np.flatnonzero(on_track)
-        self.pos[exact] = (sp_pos[exact] + sp_vel[exact] * dt_s
-                           + sp_acc[exact] * (0.5 * dt_s * dt_s))
-        self.vel[exact] = sp_vel[exact] + sp_acc[exact] * dt_s
-        chasing = np.flatnonzero(powered & off)
-        if chasing.size:
-            self._chase(dt_s, chasing, err[chasing], sp_vel[chasing], sp_acc[chasing])
-        falling = np.flatnonzero(~powered & ~self.on_ground)
-        if falling.size:
-            self._fall(dt_s, falling)
-        self.vel[~powered & self.on_ground] = 0.0
+        new_v = sp_a * dt_s
+        new_v += sp_v
+        target = sp_v + new_v
+        target *= 0.5 * dt_s
+        target += sp_p
+        if on_track.all():
+            p[...] = target
+            v[...] = new_v
+        else:
+            np.copyto(p, target, where=on_track)
+            np.copyto(v, new_v, where=on_track)
+            chasing = np.flatnonzero(powered & ~on_track)
+            if chasing.size:
+                self._chase(dt_s, chasing, err[:, chasing], sp_v[:, chasing], sp_a[:, chasing])
+            falling = np.flatnonzero(~powered & ~self.on_ground)
+            if falling.size:
+                self._fall(dt_s, falling)
+            v[:, ~powered & self.on_ground] = 0.0
         self._touch_ground()
-        thrust = self.params.mass_kg * np.linalg.norm(sp_acc + [0.0, 0.0, GRAVITY_MPS2], axis=1)
-        self._drain_battery(dt_s, np.where(powered, thrust, 0.0))
+        self._steps += 1
+        self._undrained_s += dt_s
+        if self._steps % self.battery_every == 0:
+            ax, ay, az = sp_a
+            lift = az + GRAVITY_MPS2
+            thrust = np.sqrt(ax * ax + ay * ay + lift * lift)
+            thrust *= self.params.mass_kg * powered
+            self._drain_battery(self._undrained_s, thrust)
+            self._undrained_s = 0.0
 
-    def _chase(self, dt_s: float, ids: np.ndarray, err: np.ndarray, sp_vel: np.ndarray,
-               sp_acc: np.ndarray) -> None:
+    def _chase(self, dt_s: float, ids: np.ndarray, err: np.ndarray, sp_v: np.ndarray,
+               sp_a: np.ndarray) -> None:
+        """Move drones ``ids`` (errors, setpoint velocities and accelerations (3, k))."""
         lim = self.limits
-        gap = np.linalg.norm(err, axis=1)
+        gap = np.sqrt((err * err).sum(axis=0))
         # Approach at the highest speed from which the drone can still stop at the gap's end
         # in whole steps of braking at the limit (the discrete-time braking curve).
         brake = lim.max_accel_mps2 * dt_s
         speed = brake * (np.sqrt(0.25 + 2.0 * gap / (brake * dt_s)) - 0.5)
         closing = np.minimum(1.0 / dt_s, speed / gap)
-        wanted = sp_vel + dt_s * sp_acc + err * closing[:, None]
-        change = wanted - self.vel[ids]
-        max_change = lim.max_accel_mps2 * dt_s
-        size = np.linalg.norm(change, axis=1)
-        change *= np.minimum(1.0, max_change / np.maximum(size, 1e-300))[:, None]
-        vel = self.vel[ids] + change
+        old = self._v[:, ids]
+        change = sp_v + dt_s * sp_a + err * closing - old
+        size = np.sqrt((change * change).sum(axis=0))
+        change *= np.minimum(1.0, brake / np.maximum(size, 1e-300))
+        vel = old + change
         # Scale the whole velocity (keeping its direction) until every axis is within limits.
-        vertical = np.where(vel[:, 2] > 0, lim.max_speed_up_mps, lim.max_speed_down_mps)
+        vertical = np.where(vel[2] > 0, lim.max_speed_up_mps, lim.max_speed_down_mps)
         factor = np.minimum(lim.max_speed_horizontal_mps
-                            / np.maximum(np.hypot(vel[:, 0], vel[:, 1]), 1e-300),
-                            vertical / np.maximum(np.abs(vel[:, 2]), 1e-300))
-        vel *= np.minimum(1.0, factor)[:, None]
-        self.pos[ids] += vel * dt_s
-        self.vel[ids] = vel
+                            / np.maximum(np.hypot(vel[0], vel[1]), 1e-300),
+                            vertical / np.maximum(np.abs(vel[2]), 1e-300))
+        vel *= np.minimum(1.0, factor)
+        self._p[:, ids] += vel * dt_s
+        self._v[:, ids] = vel
 
     def _fall(self, dt_s: float, ids: np.ndarray) -> None:
         """Ballistic motion under gravity (no drag) for drones whose motors are off."""
-        self.pos[ids] += self.vel[ids] * dt_s
-        self.pos[ids, 2] -= 0.5 * GRAVITY_MPS2 * dt_s * dt_s
-        self.vel[ids, 2] -= GRAVITY_MPS2 * dt_s
+        self._p[:, ids] += self._v[:, ids] * dt_s
+        self._p[2, ids] -= 0.5 * GRAVITY_MPS2 * dt_s * dt_s
+        self._v[2, ids] -= GRAVITY_MPS2 * dt_s
 
     def _touch_ground(self) -> None:
-        below = self.pos[:, 2] <= 0.0
-        self.pos[below, 2] = 0.0
-        down = below & ((self.vel[:, 2] < 0) | self.crashed)
-        self.vel[down] = 0.0
+        z = self._p[2]
+        below = z <= 0.0
         self.on_ground = below
+        if below.any():
+            np.maximum(z, 0.0, out=z)
+            down = np.flatnonzero(below & ((self._v[2] < 0) | self.crashed))
+            self._v[:, down] = 0.0
 
 
 @dataclass(frozen=True)
