@@ -163,14 +163,10 @@ def proximity_lines(pos: np.ndarray, state: np.ndarray, params: ScoringParams,
     return ProximityLines(pairs[keep], d[keep], severity_of(d[keep], params))
 
 
-def min_separation(pos: np.ndarray, state: np.ndarray) -> float:
-    """Smallest centre distance (m) between two airborne drones now; ``inf`` if fewer than two."""
-    up = np.flatnonzero(airborne(state))
-    if up.size < 2:
-        return float("inf")
-    d, _ = cKDTree(np.asarray(pos, dtype=np.float64)[up]).query(
-        np.asarray(pos, dtype=np.float64)[up], k=2)
-    return float(d[:, 1].min())
+def min_separation_m(lines: ProximityLines) -> float | None:
+    """Smallest distance (m) among this instant's proximity lines; None when there are none
+    (every airborne pair is then at least the warning distance apart)."""
+    return float(lines.distance_m.min()) if lines.count else None
 
 
 def pick_drone(ray_origin: np.ndarray, ray_direction: np.ndarray, pos: np.ndarray,

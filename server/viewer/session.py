@@ -24,9 +24,10 @@ from server.viewer.figures import ShowFigures
 from server.viewer.panel import ViewerPanel
 from server.viewer.scene import ShowScene
 from server.viewer.scene_state import (
+    ProximityLines,
     airborne,
     display_colors,
-    min_separation,
+    min_separation_m,
     pick_drone,
     proximity_lines,
 )
@@ -67,6 +68,7 @@ class ViewerSession:
         self.selected: int | None = None
         self.hotspot_index = -1
         self._frame: SceneFrame | None = None
+        self._lines: ProximityLines | None = None
         self._rendered_key: tuple[int, int] | None = None
         self._generation = 0  # bumps when the source changes, so the same key re-renders
         self._lock = threading.RLock()
@@ -167,6 +169,7 @@ class ViewerSession:
         if isinstance(self.source, RecordingSource) and self.figures is not None:
             candidates = self.figures.candidate_pairs
         lines = proximity_lines(frame.pos, frame.state, self.params, candidates)
+        self._lines = lines
         colors = display_colors(frame.led, frame.state)
         trail = (self.source.history(TRAIL_FRAMES, TRAIL_STRIDE)
                  if self.scene.trails_enabled else None)
@@ -177,16 +180,19 @@ class ViewerSession:
         n = self.n_drones
         up = int(airborne(frame.state).sum())
         crashed = int((frame.state == DroneState.CRASHED).sum())
+        warn = self.params.warning_distance_m
         if self.figures is not None and not self.source.live:
             sep = self.figures.min_separation_at(frame.t_s)
+            sep_text = "—" if math.isinf(sep) else f"{sep:.2f} m"
         else:
-            sep = min_separation(frame.pos, frame.state)
+            sep = None if self._lines is None else min_separation_m(self._lines)
+            sep_text = f"≥ {warn:g} m" if sep is None else f"{sep:.2f} m"
         figs = self.figures
         rows = [
             ("time", f"{frame.t_s:.2f} s" + (
                 f" of {self.source.clock.t1:.2f} s" if not self.source.live else " (live)")),
             ("drones", f"{n} ({up} in the air, {crashed} crashed)"),
-            ("min separation now", "—" if math.isinf(sep) else f"{sep:.2f} m"),
+            ("min separation now", sep_text),
             ("max P_coll", "—" if figs is None or figs.max_p_coll is None
              else f"{figs.max_p_coll:.3g}" + (
                  " (meets ε)" if figs.max_p_coll < self.params.epsilon else " (above ε)")),

@@ -43,13 +43,35 @@ def open_in_browser(page, session: ViewerSession, query: str = ""):  # noqa: ANN
     return connected_client(session.server)
 
 
+CAMERA_LOG = re.compile(r"initialCameraPosition=([-\d.]+),([-\d.]+),([-\d.]+)")
+
+
+def logged_camera(page) -> np.ndarray | None:  # noqa: ANN001
+    """The camera position the browser last logged (pages opened with ``?logCamera``)."""
+    for text in reversed(page.console_messages):
+        m = CAMERA_LOG.search(text)
+        if m:
+            return np.array([float(v) for v in m.groups()])
+    return None
+
+
+def wait_for_camera(page, position, what: str) -> None:  # noqa: ANN001
+    wait_for(lambda: (c := logged_camera(page)) is not None
+             and bool(np.allclose(c, position, atol=0.05)), page=page,
+             what=f"the browser to report the {what} camera")
+
+
 def test_drone_colours_appear_where_the_drones_are(browser_page):
     rec = ring_show(n=12, samples=60)
     session = open_playback(rec, PARAMS, port=0)
     try:
         session.toggle_play()  # hold frame 0
-        client = open_in_browser(browser_page, session)
+        client = open_in_browser(browser_page, session, "?logCamera")
+        wait_for(lambda: int(in_region(green(screenshot(browser_page))).sum()) > 100,
+                 page=browser_page, what="the show to be drawn")
         session.camera_preset("Overhead")
+        wait_for_camera(browser_page, cameras.overhead(session.scene.bounds).position,
+                        "overhead")
         uv = project(client.camera, rec.pos[0])
         x0, y0, x1, y1 = SCENE_REGION
         inside = (uv[:, 0] > x0 + 5) & (uv[:, 0] < x1 - 5) & (uv[:, 1] > y0 + 5) & \
@@ -72,24 +94,6 @@ def test_drone_colours_appear_where_the_drones_are(browser_page):
         assert lit.sum() > 12 * 20 and np.all(dist < 25)
     finally:
         session.close()
-
-
-CAMERA_LOG = re.compile(r"initialCameraPosition=([-\d.]+),([-\d.]+),([-\d.]+)")
-
-
-def logged_camera(page) -> np.ndarray | None:  # noqa: ANN001
-    """The camera position the browser last logged (pages opened with ``?logCamera``)."""
-    for text in reversed(page.console_messages):
-        m = CAMERA_LOG.search(text)
-        if m:
-            return np.array([float(v) for v in m.groups()])
-    return None
-
-
-def wait_for_camera(page, position, what: str) -> None:  # noqa: ANN001
-    wait_for(lambda: (c := logged_camera(page)) is not None
-             and bool(np.allclose(c, position, atol=0.05)), page=page,
-             what=f"the browser to report the {what} camera")
 
 
 def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None) -> int:  # noqa: ANN001

@@ -17,7 +17,7 @@ from server.viewer.scene_state import (
     display_colors,
     frame_index,
     glow_colors,
-    min_separation,
+    min_separation_m,
     pairs_within,
     pick_drone,
     proximity_lines,
@@ -103,11 +103,11 @@ def test_alert_levels_take_each_drones_worst_pair_and_tint_its_glow():
     assert np.all(glow[3] > SKY_RGB) and np.all(glow[3] < 200)  # plain glow: between sky and LED
 
 
-def test_min_separation_over_airborne_drones():
+def test_min_separation_is_the_closest_line_or_none_beyond_warning():
     pos = _line_of([0.7, 3.0, 0.1])
     state = np.array([FLY, FLY, FLY, DroneState.CRASHED], np.uint8)
-    assert min_separation(pos, state) == pytest.approx(0.7)
-    assert min_separation(pos[:1], state[:1]) == float("inf")
+    assert min_separation_m(proximity_lines(pos, state, PARAMS)) == pytest.approx(0.7)
+    assert min_separation_m(proximity_lines(_line_of([2.5]), state[:2], PARAMS)) is None
 
 
 def test_pick_drone_finds_the_drone_on_the_ray_nearest_the_camera():
