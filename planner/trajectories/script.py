@@ -125,8 +125,8 @@ def flyable(plan: Plan, *, grid_spacing_m: float = GRID_SPACING_M,
             climb_altitude_m: float = CLIMB_ALTITUDE_M) -> Plan:
     """``plan`` itself when it begins and ends landed, else it wrapped by
     :func:`~planner.trajectories.show.flight_plan` (takeoff from the simulator's ground grid of
-    ``grid_spacing_m``, climb to ``climb_altitude_m``, a CAPT move to the plan's start, the
-    plan, a CAPT move back over the grid, landing)."""
+    ``grid_spacing_m``, climb to ``climb_altitude_m``, a staged move to the plan's start, the
+    plan, a staged move back over the grid, landing)."""
     if is_landed_flight(plan):
         return plan
     return flight_plan(plan, grid_spacing_m=grid_spacing_m, climb_altitude_m=climb_altitude_m)

@@ -24,7 +24,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from planner.formations import Formation
 from planner.limits import DroneLimits
-from planner.trajectories.capt import straight_synchronized
 from planner.trajectories.plan import LED_EFFECTS, WHITE, Plan, concatenate, from_moves
 
 GRID_SPACING_M = 2.0
@@ -60,19 +59,22 @@ def hold(positions: np.ndarray, duration_s: float, limits: DroneLimits) -> Plan:
                 method="hold", limits=limits, meta={"goal_of": list(range(len(positions)))})
 
 
-def flight_plan(plan: Plan, *, grid_spacing_m: float = GRID_SPACING_M,
-                climb_altitude_m: float = CLIMB_ALTITUDE_M) -> Plan:
+def flight_plan(plan: Plan, *, method: str = "staged", grid_spacing_m: float = GRID_SPACING_M,
+                climb_altitude_m: float = CLIMB_ALTITUDE_M, **options: Any) -> Plan:
     """``plan`` made flyable from the ground: takeoff from the ground grid to the climb
-    altitude, a CAPT move to the plan's start, the plan, a CAPT move back over the grid, and
-    a vertical landing (``targets`` become the landing places). Drones are renumbered so
-    that grid drone ``k`` flies the plan path the CAPT assignment gave it (the drones are
+    altitude, a move (planned with ``method`` and ``options``, default ``staged``, which keeps
+    the scoring's separation) to the plan's start, the plan, a move back over the grid, and a
+    vertical landing (``targets`` become the landing places). Drones are renumbered so that
+    grid drone ``k`` flies the plan path the lead-in's assignment gave it (the drones are
     interchangeable)."""
+    from planner.trajectories.methods import plan_transition
+
     limits = plan.limits
     ground = ground_grid(plan.n_drones, grid_spacing_m)
     takeoff = vertical_move(ground, climb_altitude_m, limits, "takeoff")
-    lead_in = straight_synchronized(takeoff.ends, plan.starts, limits)
+    lead_in = plan_transition(method, takeoff.ends, plan.starts, limits, **options)
     flown = plan.permuted(np.asarray(lead_in.meta["goal_of"]))
-    back = straight_synchronized(flown.ends, takeoff.ends, limits)
+    back = plan_transition(method, flown.ends, takeoff.ends, limits, **options)
     landing = vertical_move(back.ends, 0.0, limits, "landing")
     whole = concatenate([takeoff, lead_in, flown, back, landing])
     whole.targets = landing.ends
