@@ -57,12 +57,14 @@ class LinkConfig(_Settings):
     def failsafe_timeout(self, n_drones: int) -> float:
         """Seconds of silence after which a drone fails safe.
 
-        The default is ``max(3 s, 3 frames)``: a drone misses at least two whole frames (beacon
-        and its own slot) before it gives up, however large the show.
+        The default is ``max(3 s, 10 frames)``: however large the show, a drone gives up only
+        after missing at least ten beacons in a row, which a working link almost never does
+        (with 30 % loss, 6e-6 per drone per frame; a 3-frame timeout would trip 2.7 % of the
+        drones every frame of a 1000-drone show).
         """
         if self.failsafe_timeout_s is not None:
             return self.failsafe_timeout_s
-        return max(3.0, 3.0 * self.frame_s(n_drones))
+        return max(3.0, 10.0 * self.frame_s(n_drones))
 
 
 class DisturbanceConfig(_Settings):

@@ -165,7 +165,8 @@ def test_failsafe_hovers_then_lands_after_the_timeout():
 
 def test_failsafe_timeout_default_grows_with_the_frame():
     assert LinkConfig().failsafe_timeout(10) == 3.0
-    assert LinkConfig().failsafe_timeout(10_000) == pytest.approx(3 * 10.001)
+    assert LinkConfig().failsafe_timeout(1000) == pytest.approx(10 * 1.001)
+    assert LinkConfig().failsafe_timeout(10_000) == pytest.approx(10 * 10.001)
     assert LinkConfig(failsafe_timeout_s=0.5).failsafe_timeout(10_000) == 0.5
 
 
