@@ -139,6 +139,9 @@ class ShowSpec(BaseModel):
             raise ValueError(f"cannot read show file {path}: {exc}") from exc
         if not isinstance(raw, dict):
             raise ValueError(f"{path}: a show file is a JSON object with 'steps'")
+        if "points" in raw and "steps" not in raw:
+            raise ValueError(f"{path} is a formation, not a show file: give two formations "
+                             "(START TARGET) or a show file with 'steps'")
         raw.setdefault("base_dir", str(path.parent))
         try:
             return cls.model_validate(raw)

@@ -66,18 +66,25 @@ def _method_options(args: argparse.Namespace, method: str, params) -> dict[str, 
     return {k: v for k, v in given.items() if v is not None}
 
 
-def _make_plan(args: argparse.Namespace, params):
+def _load_inputs(args: argparse.Namespace):
+    """``(show_spec, None, None)`` or ``(None, start, target)``; ValueError for bad files."""
     from planner import io
-    from planner.trajectories import plan_show, plan_transition
     from planner.trajectories.show import ShowSpec
 
     if len(args.files) == 1:
-        spec = ShowSpec.load(args.files[0])
-        method = args.method or spec.method
-        return plan_show(spec, method=method, **_method_options(args, method, params))
+        return ShowSpec.load(args.files[0]), None, None
     if len(args.files) != 2:
         raise ValueError("give START.json TARGET.json, or a single SHOW.json")
     start, target = (io.load_formation(f) for f in args.files)
+    return None, start, target
+
+
+def _make_plan(args: argparse.Namespace, params, spec, start, target):
+    from planner.trajectories import plan_show, plan_transition
+
+    if spec is not None:
+        method = args.method or spec.method
+        return plan_show(spec, method=method, **_method_options(args, method, params))
     method = args.method or "capt"
     plan = plan_transition(method, start.points, target.points,
                            **_method_options(args, method, params))
@@ -85,6 +92,12 @@ def _make_plan(args: argparse.Namespace, params):
     arrived = np.where((goal_of >= 0)[:, None], target.colors[np.maximum(goal_of, 0)],
                        start.colors)
     return plan.with_leds([plan.times[0], plan.times[-1]], [start.colors, arrived])
+
+
+def _fail(exc: Exception, status: int) -> int:
+    message = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+    print(f"showlab plan: {message}", file=sys.stderr)
+    return status
 
 
 def plan(args: argparse.Namespace) -> int:
@@ -99,16 +112,24 @@ def plan(args: argparse.Namespace) -> int:
     if args.out.exists() and not args.out.is_dir():
         print(f"showlab plan: --out {args.out} exists and is not a folder", file=sys.stderr)
         return EXIT_BAD_INPUT
+    for option in ("d_safe", "keep", "cell", "rate"):
+        value = getattr(args, option)
+        if value is not None and not value > 0:
+            print(f"showlab plan: --{option.replace('_', '-')} must be > 0, got {value}",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+    params = ScoringParams() if args.d_safe is None else ScoringParams(d_safe_m=args.d_safe)
     try:
-        params = ScoringParams() if args.d_safe is None else ScoringParams(d_safe_m=args.d_safe)
-        made = _make_plan(args, params)
+        inputs = _load_inputs(args)
+    except ValueError as exc:
+        return _fail(exc, EXIT_BAD_INPUT)
+    try:
+        made = _make_plan(args, params, *inputs)
         recording = made.sample(args.rate)
         report = build_report(recording, params)
         script = script_text(flyable(made))
     except (ValueError, TypeError) as exc:
-        message = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
-        print(f"showlab plan: {message}", file=sys.stderr)
-        return EXIT_BAD_INPUT if isinstance(exc, TypeError) else EXIT_NO_PLAN
+        return _fail(exc, EXIT_BAD_INPUT if isinstance(exc, TypeError) else EXIT_NO_PLAN)
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=args.out, prefix=".plan-") as tmp:
         staging = Path(tmp)
