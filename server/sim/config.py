@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from planner.limits import DroneLimits, Geofence
 
@@ -102,6 +102,14 @@ class EngineConfig(_Settings):
         None, gt=0, description="None: as fast as possible; 1.0: paced to the wall clock")
     battery_flight_time_s: float = Field(
         1200.0, gt=0, description="flight time on a full battery (drain is linear in it)")
+
+    @model_validator(mode="after")
+    def _record_no_faster_than_physics(self) -> EngineConfig:
+        if self.record_rate_hz > 1.0 / self.physics_dt_s:
+            raise ValueError(f"record_rate_hz {self.record_rate_hz:g} is faster than the physics "
+                             f"({1.0 / self.physics_dt_s:g} Hz); samples are taken at physics "
+                             "steps, so record at most that often")
+        return self
 
     @property
     def physics_dt_s(self) -> float:

@@ -304,6 +304,12 @@ def test_config_from_env_names_the_bad_variable(var, value, hint):
         EngineConfig.from_env({var: value})
 
 
+def test_config_refuses_recording_faster_than_the_physics():
+    with pytest.raises(ValueError, match="faster than the physics"):
+        EngineConfig(fidelity="kinematic", record_rate_hz=60.0)
+    assert EngineConfig(fidelity="kinematic", physics_rate_hz=100.0, record_rate_hz=60.0)
+
+
 def test_home_positions_are_a_centred_row_major_grid():
     cfg = EngineConfig(n_drones=5, grid_spacing_m=2.0)
     home = cfg.home_positions()
