@@ -92,7 +92,9 @@ def test_showlab_plan_writes_the_four_outputs(show_files, capsys):
     report = json.loads((out / "report.json").read_text())
     assert plan.n_drones == rec.n_drones == report["drones"] == 9
     np.testing.assert_allclose(rec.pos[-1], plan.targets, atol=1e-4)
-    assert report["completed"] is True or report["completed"] == 9
+    assert report["completed"] is True and report["not_completed"] == []
+    # CAPT's guarantee holds in the scored recording
+    assert report["min_separation_m"] >= plan.meta["guaranteed_clearance_m"] * (1 - 1e-4)
     compile((out / "show.py").read_text(), "show.py", "exec")
     printed = capsys.readouterr().out
     assert "show.py" in printed
