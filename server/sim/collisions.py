@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+_SQRT3 = float(np.sqrt(3.0))
+
 
 def first_contact(d0: np.ndarray, dd: np.ndarray, contact_m: float) -> np.ndarray:
     """Fraction of the step (k,) at which ``|d0 + t dd|`` first reaches ``contact_m``; NaN if never.
@@ -26,9 +28,10 @@ def first_contact(d0: np.ndarray, dd: np.ndarray, contact_m: float) -> np.ndarra
     ``d0`` (k,3) is the relative position at the start of the step and ``dd`` (k,3) its change
     over the step. A pair already touching at the start gets 0.
     """
-    a = np.sum(dd * dd, axis=1)
-    b = np.sum(d0 * dd, axis=1)
-    c = np.sum(d0 * d0, axis=1) - contact_m * contact_m
+    (x, y, z), (u, v, w) = d0.T, dd.T
+    a = u * u + v * v + w * w
+    b = x * u + y * v + z * w
+    c = x * x + y * y + z * z - contact_m * contact_m
     disc = b * b - a * c
     approaching = (b < 0) & (disc >= 0) & (a > 0)
     root = np.sqrt(np.maximum(disc, 0.0))
@@ -64,23 +67,26 @@ class ContinuousCollider:
         """Centre distance at which two drones touch: twice the radius."""
         return 2.0 * self.radius_m
 
-    def _rebuild(self, p0: np.ndarray, p1: np.ndarray, alive: np.ndarray) -> None:
+    def _rebuild(self, p0: np.ndarray, p1: np.ndarray) -> None:
         """Tree of ``p0``; the slack also covers this step's own motion, however large."""
-        step = p1[alive] - p0[alive]
-        longest = float(np.sqrt(np.max(np.sum(step * step, axis=1), initial=0.0)))
+        longest = _SQRT3 * float(np.abs(p1 - p0).max(initial=0.0))  # >= every drone's step
         self._slack_now = max(self.slack_m, longest)
-        self._reference = p0.copy()
-        tree = cKDTree(p0)
+        self._reference = np.array(p0)
+        tree = cKDTree(self._reference, balanced_tree=False, compact_nodes=False)
         self._candidates = tree.query_pairs(self.contact_m + 2.0 * self._slack_now,
                                             output_type="ndarray").astype(np.intp)
         self.rebuilds += 1
 
-    def _wandered(self, p: np.ndarray, alive: np.ndarray) -> bool:
+    def _strayed(self, p: np.ndarray) -> bool:
+        """Whether some drone may be further than the slack from where the tree has it.
+
+        Checks the largest coordinate difference against ``slack / sqrt(3)`` (sufficient for
+        the Euclidean bound, and three cheap operations). Dead drones count too: a falling
+        wreck only costs a few extra rebuilds.
+        """
         if self._reference is None:
             return True
-        moved = p - self._reference
-        far = np.sum(moved * moved, axis=1)[alive] > self._slack_now * self._slack_now
-        return bool(np.any(far))
+        return bool(np.abs(p - self._reference).max(initial=0.0) > self._slack_now / _SQRT3)
 
     def check(self, p0: np.ndarray, p1: np.ndarray,
               alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -92,11 +98,13 @@ class ContinuousCollider:
         if p0.shape != (self.n, 3) or p1.shape != (self.n, 3):
             raise ValueError(f"positions must have shape ({self.n}, 3), got {p0.shape}, "
                              f"{p1.shape}")
-        if self._wandered(p0, alive) or self._wandered(p1, alive):
-            self._rebuild(p0, p1, alive)
+        if self._strayed(p0) or self._strayed(p1):
+            self._rebuild(p0, p1)
         cand = self._candidates
-        if cand.size:
+        if cand.size and not alive.all():
             cand = cand[alive[cand[:, 0]] & alive[cand[:, 1]]]
+        if not cand.size:
+            return np.empty((0, 2), dtype=np.intp), np.empty(0)
         i, j = cand[:, 0], cand[:, 1]
         d0 = p0[j] - p0[i]
         t = first_contact(d0, (p1[j] - p1[i]) - d0, self.contact_m)

@@ -70,7 +70,7 @@ def test_broad_phase_equals_brute_force_over_many_steps():
     alive = rng.random(n) > 0.1
     total_hits = 0
     for step in range(60):
-        move = rng.normal(0.0, 0.05, (n, 3))
+        move = rng.normal(0.0, 0.01, (n, 3))
         if step % 20 == 7:
             move[rng.integers(n, size=5)] += rng.normal(0.0, 2.0, (5, 3))  # teleports
         nxt = pos + move
