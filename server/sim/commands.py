@@ -119,7 +119,6 @@ class GroundStation:
         self.planned = PlannedState(np.zeros(n, dtype=bool), home.astype(np.float64).copy())
         self._acked_plan = self.planned.copy()
         self._statuses: list[CommandStatus] = []
-        self._records: dict[int, CommandRecord] = {}
         self._queues: dict[int, deque[CommandRecord]] = {}
         self._running: dict[int, deque[CommandRecord]] = {}
         #: (N,) bool: the drone has a queued command waiting for its slot
@@ -133,13 +132,6 @@ class GroundStation:
             raise KeyError(f"no command with seq {seq}: this show has issued "
                            f"{len(self._statuses)} (seq 0..{len(self._statuses) - 1})")
         return self._statuses[seq]
-
-    def record(self, seq: int) -> CommandRecord | None:
-        return self._records.get(seq)
-
-    @property
-    def n_commands(self) -> int:
-        return len(self._statuses)
 
     def busy(self) -> bool:
         """Some command is still queued here or running on a drone."""
@@ -160,7 +152,6 @@ class GroundStation:
         status = CommandStatus(seq=seq, drone=drone, phase=Phase.QUEUED)
         self._statuses.append(status)
         record = CommandRecord(seq, command, t_s, status)
-        self._records[seq] = record
         self.planned.apply(command)
         queue = self._queues.setdefault(drone, deque())
         queue.append(record)
@@ -304,7 +295,6 @@ class GroundStation:
         if record.kind == "set_led":
             self._update(record, phase=Phase.DONE, delivered_at_s=record.delivered_at_s(),
                          done_at_s=t_s)
-            self._records.pop(record.seq)
         else:
             self._update(record, phase=Phase.DELIVERED, delivered_at_s=record.delivered_at_s())
             self._running.setdefault(drone, deque()).append(record)
@@ -316,7 +306,6 @@ class GroundStation:
         while running and running[0].seq <= completed_seq:
             record = running.popleft()
             self._update(record, phase=Phase.DONE, done_at_s=t_s)
-            self._records.pop(record.seq)
         if not running:
             self._running.pop(drone, None)
 
@@ -330,7 +319,6 @@ class GroundStation:
     def _fail(self, record: CommandRecord, t_s: float, code: ErrorCode, message: str) -> None:
         self.link.note_failed(record.drone)
         self._update(record, phase=Phase.FAILED, error=CommandError(code=code, message=message))
-        self._records.pop(record.seq, None)
         self._events.append(Event(EventKind.COMMAND_FAILED, t_s, (record.drone,),
                                   {"seq": record.seq, "type": record.kind, "code": str(code),
                                    "message": message}))

@@ -171,7 +171,6 @@ class CommandPacket:
     drone: int
     attempt: int  # 1 for the first try
     payload: object
-    sent_s: float = 0.0
     arrive_s: float = 0.0
     lost: bool = False
 
@@ -257,7 +256,6 @@ class TdmaLink:
                        for name in ("sent", "delivered", "lost", "resent", "failed",
                                     *TELEMETRY_STATS)}
         self.latency_sum_s = np.zeros(n)
-        self.frames_started = 0
         self._in_air: deque[CommandPacket] = deque()
 
     @property
@@ -285,7 +283,6 @@ class TdmaLink:
     def _beacon(self, t_s: float) -> None:
         heard = ~self.channel.lost(slice(None))
         self.last_heard_s[heard] = t_s + self.latency_s
-        self.frames_started += 1
 
     def _drone_slots(self, run: SlotRun, drones: TelemetrySource, station: Station) -> None:
         sl = slice(run.first, run.stop)
@@ -304,7 +301,7 @@ class TdmaLink:
             packet = station.transmit(drone, float(slot_s[j]))
             if packet is None:
                 continue
-            packet.sent_s, packet.arrive_s = float(slot_s[j]), float(slot_s[j]) + self.latency_s
+            packet.arrive_s = float(slot_s[j]) + self.latency_s
             packet.lost = bool(down_lost[j])
             self.counts["sent"][drone] += 1
             self.counts["resent"][drone] += packet.attempt > 1
