@@ -148,10 +148,8 @@ class Plan:
         problems: list[str] = []
         for name in set(self.scalings):
             cols = np.array([s == name for s in self.scalings])
-            found = timing.limit_violations(deltas[:, cols], self.durations_s[cols],
-                                            self.limits, name)
-            seg_ids = np.flatnonzero(cols)
-            problems += [_renumber_segment(msg, seg_ids) for msg in found]
+            problems += timing.limit_violations(deltas[:, cols], self.durations_s[cols],
+                                                self.limits, name, np.flatnonzero(cols))
         if problems:
             shown = "; ".join(problems[:5]) + ("; ..." if len(problems) > 5 else "")
             raise ValueError(f"plan is too fast for the drone limits ({len(problems)} moves): "
@@ -310,13 +308,6 @@ class Plan:
         from planner.trajectories.script import write_script
 
         return write_script(self, path, **options)
-
-
-def _renumber_segment(message: str, seg_ids: np.ndarray) -> str:
-    """Map the segment number of a per-scaling violation message back to the plan's."""
-    head, _, rest = message.partition(", segment ")
-    local, _, tail = rest.partition(":")
-    return f"{head}, segment {int(seg_ids[int(local)])}:{tail}"
 
 
 def from_moves(positions: np.ndarray, limits: DroneLimits, *, scaling: str = "min_jerk",

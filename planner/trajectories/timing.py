@@ -91,12 +91,14 @@ def min_duration(delta_m: np.ndarray, limits: DroneLimits, name: str = "min_jerk
 
 
 def limit_violations(delta_m: np.ndarray, duration_s: np.ndarray, limits: DroneLimits,
-                     name: str) -> list[str]:
-    """Describe every move of ``delta_m`` (N, K-1, 3) over ``duration_s`` (K-1,) that is too fast.
+                     name: str, segment_ids: np.ndarray | None = None) -> list[str]:
+    """Describe every move of ``delta_m`` (N, S, 3) over ``duration_s`` (S,) that is too fast.
 
     Returns one message per offending (drone, segment) pair, e.g.
-    ``"drone 3, segment 1: horizontal speed 9.20 m/s > 8.00 m/s"``; empty when all is well.
+    ``"drone 3, segment 1: horizontal speed 9.20 m/s > 8.00 m/s"``, numbering segments by
+    ``segment_ids`` (S,) (default 0..S-1); empty when all is well.
     """
+    ids = np.arange(np.shape(duration_s)[0]) if segment_ids is None else segment_ids
     h, v, a = peak_rates(delta_m, np.asarray(duration_s)[None, :], name)
     tol = 1.0 + LIMIT_RTOL
     checks = (
@@ -108,6 +110,6 @@ def limit_violations(delta_m: np.ndarray, duration_s: np.ndarray, limits: DroneL
     messages = []
     for what, value, cap, unit in checks:
         for i, k in zip(*np.nonzero(value > cap * tol), strict=True):
-            messages.append(f"drone {i}, segment {k}: {what} {value[i, k]:.2f} {unit} "
+            messages.append(f"drone {i}, segment {ids[k]}: {what} {value[i, k]:.2f} {unit} "
                             f"> {cap:.2f} {unit}")
     return messages
