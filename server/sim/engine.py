@@ -105,6 +105,7 @@ class Engine:
         self._running_seq = np.full(n, -1, dtype=np.int64)
         self._end_s = np.full(n, np.inf)
         self._ends: list[tuple[float, int]] = []  # heap of (end time, drone); stale allowed
+        self._start_due = False
         self._outside_fence = np.zeros(n, dtype=bool)
         self._fence_lo = np.array(config.geofence.min_xyz)
         self._fence_hi = np.array(config.geofence.max_xyz)
@@ -209,7 +210,8 @@ class Engine:
     def _step(self) -> None:
         t0 = self.time_s
         t1 = (self._step_index + 1) * self.dt_s
-        if self.onboard:
+        if self._start_due:  # a command arrived or a segment ended since the last step
+            self._start_due = False
             self._start_commands(t0)
         self.link.exchange(t0, t1, self._reports, self.station)
         fleet = self.fleet
@@ -281,6 +283,7 @@ class Engine:
             if self._end_s[d] == end:  # else the segment was replaced or the drone crashed
                 due.append(d)
         done = np.unique(np.array(due, dtype=np.intp))
+        self._start_due = self._start_due or bool(self.onboard)
         kinds = self._kind[done]
         commands = done[kinds <= _LAND]
         self.completed_seq[commands] = self._running_seq[commands]
@@ -319,6 +322,7 @@ class Engine:
             self.leds.set(d, (cmd.r, cmd.g, cmd.b), cmd.effect, cmd.period_s, packet.arrive_s)
         else:
             self.onboard.push(d, record)
+            self._start_due = True
 
     # ------------------------------------------------------------ misfortunes
     def _collide(self, p0: np.ndarray, p1: np.ndarray, vz0: np.ndarray, t0: float) -> None:
