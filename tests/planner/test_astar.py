@@ -7,6 +7,8 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from planner.collision import pairwise_closest_approach
 from planner.trajectories import ground_grid, space_time_astar
@@ -106,3 +108,13 @@ def test_fifty_drones_plan_in_seconds():
     elapsed = time.perf_counter() - t0
     _check_plan(plan, 1.64)
     assert elapsed < 10.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(2, 20), st.integers(0, 10_000))
+def test_astar_on_random_permutations_keeps_d_safe_and_arrives(n, seed):
+    rng = np.random.default_rng(seed)
+    starts = ground_grid(n, 2.5) + [0, 0, 5]
+    goals = starts[rng.permutation(n)] + [rng.uniform(-3, 3), rng.uniform(-3, 3), 2.0]
+    plan = space_time_astar(starts, goals, assignment="given")
+    _check_plan(plan, 1.64)

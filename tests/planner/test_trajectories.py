@@ -6,6 +6,9 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from planner.collision import pairwise_closest_approach
 from planner.limits import DroneLimits
@@ -223,3 +226,29 @@ def test_staged_on_random_formations_keeps_d_safe():
     assert pairwise_closest_approach(rec.t, rec.pos, 1.0).min_separation_m >= 1.0 - 1e-5
     assert plan.meta["min_separation_m"] >= 1.0 - 1e-9
     np.testing.assert_allclose(rec.pos[-1], goals, atol=1e-4)
+
+
+@st.composite
+def _spaced_sets(draw, spacing: float = 2.5):
+    """Start and goal sets on jittered lattices, each pair at least ``spacing`` - 0.6 m apart."""
+    n = draw(st.integers(2, 12))
+    lattice = np.array([[x, y, z] for x in range(4) for y in range(4) for z in range(2)], float)
+    pick = [draw(st.permutations(range(len(lattice))))[:n] for _ in range(2)]
+    jitter = draw(arrays(np.float64, (2, n, 3), elements=st.floats(-0.3, 0.3)))
+    starts = lattice[pick[0]] * spacing + jitter[0] + [0, 0, 5]
+    goals = lattice[pick[1]] * spacing + jitter[1] + [4, 3, 6]
+    return starts, goals
+
+
+@settings(max_examples=40, deadline=None)
+@given(_spaced_sets())
+def test_staged_keeps_d_safe_or_says_why(sets):
+    starts, goals = sets
+    try:
+        plan = staged(starts, goals, d_safe_m=1.0)
+    except ValueError as exc:
+        assert "staged:" in str(exc)
+        return
+    rec = plan.sample(25)
+    assert pairwise_closest_approach(rec.t, rec.pos, 1.0).min_separation_m >= 1.0 - 1e-4
+    np.testing.assert_allclose(rec.pos[-1], plan.targets, atol=1e-4)
