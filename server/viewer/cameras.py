@@ -58,21 +58,21 @@ def _pose(position: np.ndarray, look_at: np.ndarray) -> CameraPose:
 def overhead(bounds: ShowBounds) -> CameraPose:
     """Looking down on the show from above (nudged south so 'up' on screen is north)."""
     c = bounds.centre
-    height = 1.2 * bounds.extent_m + 10.0
+    height = 1.3 * bounds.extent_m + 5.0
     return _pose(np.array([c[0], c[1] - 0.02 * height, bounds.hi[2] + height]), c)
 
 
 def audience(bounds: ShowBounds) -> CameraPose:
     """A fixed ground viewpoint south of the show at eye height, looking at its centre."""
     c = bounds.centre
-    distance = 1.3 * bounds.extent_m + 15.0
+    distance = 1.5 * bounds.extent_m + 4.0
     return _pose(np.array([c[0], bounds.lo[1] - distance, EYE_HEIGHT_M]), c)
 
 
 def orbit(bounds: ShowBounds, angle_rad: float) -> CameraPose:
     """The cinematic orbit at ``angle_rad`` (0 = south of the show), slightly above it."""
     c = bounds.centre
-    radius = 1.1 * bounds.extent_m + 12.0
+    radius = 1.2 * bounds.extent_m + 5.0
     offset = np.array([np.sin(angle_rad) * radius, -np.cos(angle_rad) * radius, 0.35 * radius])
     return _pose(c + offset, c)
 
