@@ -252,3 +252,25 @@ def test_staged_keeps_d_safe_or_says_why(sets):
     rec = plan.sample(25)
     assert pairwise_closest_approach(rec.t, rec.pos, 1.0).min_separation_m >= 1.0 - 1e-4
     np.testing.assert_allclose(rec.pos[-1], plan.targets, atol=1e-4)
+
+
+@pytest.mark.parametrize("method", ["capt", "staged", "astar", "genetic"])
+def test_every_method_flies_within_the_limits_from_start_to_goal(method):
+    from planner.trajectories import plan_transition
+
+    limits = DroneLimits(max_speed_horizontal_mps=5.0, max_speed_up_mps=2.0,
+                         max_speed_down_mps=1.5, max_accel_mps2=2.5)
+    starts = ground_grid(9, 2.5) + [0, 0, 5]
+    goals = starts[::-1] + [1.0, 2.0, 3.0]
+    options = {"generations": 5, "population": 8} if method == "genetic" else {}
+    plan = plan_transition(method, starts, goals, limits, assignment="given", **options)
+    rec = plan.sample(500)
+    np.testing.assert_allclose(rec.pos[0], starts, atol=1e-4)
+    np.testing.assert_allclose(rec.pos[-1], goals, atol=1e-4)
+    vel = rec.vel.astype(np.float64)
+    acc = np.diff(vel, axis=0) / np.diff(rec.t)[:, None, None]
+    tol = 1 + 1e-3
+    assert np.hypot(vel[..., 0], vel[..., 1]).max() <= limits.max_speed_horizontal_mps * tol
+    assert vel[..., 2].max() <= limits.max_speed_up_mps * tol
+    assert -vel[..., 2].min() <= limits.max_speed_down_mps * tol
+    assert np.linalg.norm(acc, axis=2).max() <= limits.max_accel_mps2 * 1.01
