@@ -306,8 +306,8 @@ class TdmaLink:
             self.counts["sent"][drone] += 1
             self.counts["resent"][drone] += packet.attempt > 1
             self.counts["lost"][drone] += packet.lost
-            if not packet.lost:  # the reply in this slot acknowledges it
-                rows[j, _RECEIVED] = max(rows[j, _RECEIVED], packet.seq)
+            if not packet.lost and packet.seq > rows[j, _RECEIVED]:
+                rows[j, _RECEIVED] = packet.seq  # the reply in this slot acknowledges it
             self._in_air.append(packet)
         self.counts["telemetry_sent"][sl] += 1
         all_ok = self.channel.loss_prob == 0.0 or not up_lost.any()
@@ -329,7 +329,8 @@ class TdmaLink:
 
     def note_heard(self, drone: int, t_s: float) -> None:
         """``drone`` received a command packet at ``t_s`` (it resets its silence timer)."""
-        self.last_heard_s[drone] = max(self.last_heard_s[drone], t_s)
+        if t_s > self.last_heard_s[drone]:
+            self.last_heard_s[drone] = t_s
 
     def note_delivered(self, drone: int, waited_s: float) -> None:
         """A command reached ``drone`` for the first time ``waited_s`` after its submission."""
