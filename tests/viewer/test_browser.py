@@ -185,3 +185,24 @@ def test_camera_presets_move_the_camera(browser_page):
         assert np.linalg.norm(seen[0] - seen[1]) > 0.5, "the orbit camera does not move"
     finally:
         session.close()
+
+
+def test_clicking_a_drone_opens_it_in_the_inspector(browser_page):
+    rec = ring_show(n=12, samples=60)
+    session = open_playback(rec, PARAMS, port=0)
+    try:
+        session.toggle_play()
+        client = open_in_browser(browser_page, session, "?logCamera")
+        wait_for(lambda: int(in_region(green(screenshot(browser_page))).sum()) > 100,
+                 page=browser_page, what="the show to be drawn")
+        session.camera_preset("Overhead")
+        wait_for_camera(browser_page, cameras.overhead(session.scene.bounds).position,
+                        "overhead")
+        uv = project(client.camera, rec.pos[0])
+        k = int(np.argmin(uv[:, 0]))  # the leftmost drone, well clear of the panel
+        browser_page.mouse.click(float(uv[k, 0]), float(uv[k, 1]))
+        wait_for(lambda: session.selected == k, page=browser_page,
+                 what=f"drone {k} to be picked")
+        browser_page.get_by_text(f"drone {k} —", exact=False).first.wait_for(timeout=10_000)
+    finally:
+        session.close()
