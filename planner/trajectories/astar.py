@@ -24,10 +24,10 @@ about its bottom centre by all drones together, which only moves pairs apart —
 back at the end (``meta["spread_factors"]``). If a drone finds no path, it is
 moved to the front of the priority order and planning starts again (up to ``max_restarts``).
 
-The path is then time-scaled: each step becomes one plan segment as short as the drone limits
-allow, and consecutive steps in which every drone makes exactly the same move are merged into
-one (the relative motion of every pair is then the same straight line, so this keeps the
-clearance). ``heuristic_weight`` > 1 gives weighted A* (faster, paths may be longer).
+The paths are then shortcut: from each kept step all drones fly straight to the farthest later
+step for which that straight, synchronized move keeps every pair ``d_safe_m`` apart (checked
+exactly; the grid step itself is always safe). Each remaining segment is as short as the drone
+limits allow. ``heuristic_weight`` > 1 gives weighted A* (faster, paths may be longer).
 """
 
 from __future__ import annotations
@@ -205,11 +205,26 @@ def spread_for_grid(points: np.ndarray, cell_m: float, separation_cells: int,
                      f"{separation_cells} grid cells ({cell_m:.2f} m) apart")
 
 
-def _merge_uniform_steps(positions: np.ndarray) -> np.ndarray:
-    """Drop waypoints where every drone continues with exactly the same move."""
-    delta = np.diff(positions, axis=1)
-    same = np.all(np.abs(delta[:, 1:] - delta[:, :-1]) < 1e-9, axis=(0, 2))
-    keep = np.concatenate([[True], ~same, [True]])
+def _shortcut(positions: np.ndarray, d_safe_m: float) -> np.ndarray:
+    """Drop waypoints greedily: from each kept waypoint, fly straight to the farthest later one
+    such that, with every drone flying straight there together, no pair comes within
+    ``d_safe_m`` (checked exactly: the relative motion is a straight line). Never worse than
+    the grid path, which is kept wherever a shortcut is not safe."""
+    k = positions.shape[1]
+    within = d_safe_m * (1.0 - 1e-9)  # the grid path itself may touch d_safe exactly
+    t01 = np.array([0.0, 1.0])
+
+    def safe(a: int, b: int) -> bool:
+        pair = np.stack([positions[:, a], positions[:, b]])
+        return len(pairwise_closest_approach(t01, pair, within)) == 0
+
+    keep, i = [0], 0
+    while i < k - 1:
+        j = i + 1
+        while j + 1 < k and safe(i, j + 1):
+            j += 1
+        keep.append(j)
+        i = j
     return positions[:, keep]
 
 
@@ -270,7 +285,7 @@ def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits 
     grid_pos = grid.centre(keys.reshape(-1)).reshape(n, length, 3)
     positions = np.concatenate([starts[:, None], spread_starts[:, None], grid_pos,
                                 spread_goals[:, None], targets[:, None]], axis=1)
-    positions = _merge_uniform_steps(positions)
+    positions = _shortcut(positions, d)
     sep = pairwise_closest_approach(np.arange(positions.shape[1], dtype=np.float64),
                                     positions.transpose(1, 0, 2), d)
     meta = {"goal_of": goal_of.tolist(), "assignment": assignment, "d_safe_m": d,
