@@ -7,6 +7,7 @@ The panel only draws widgets and forwards what the user does to a :class:`PanelA
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
@@ -36,6 +37,16 @@ class PanelActions(Protocol):
     def select_drone(self, drone: int | None) -> None: ...
     def set_trails(self, enabled: bool) -> None: ...
     def set_layer_visible(self, layer: str, visible: bool) -> None: ...
+
+
+def from_browser(action: Callable[[], object]) -> Callable[[viser.GuiEvent], None]:
+    """An on_update callback running ``action`` only for changes a browser made (viser also
+    calls callbacks when the server itself assigns a value, e.g. the playback moving the time
+    slider; those must not seek)."""
+    def callback(event: viser.GuiEvent) -> None:
+        if event.client is not None:
+            action()
+    return callback
 
 
 def downsample_min(t: np.ndarray, y: np.ndarray, max_points: int) -> tuple[np.ndarray, np.ndarray]:
@@ -117,15 +128,15 @@ class ViewerPanel:
 
     def _wire(self, actions: PanelActions) -> None:
         self.play.on_click(lambda _: actions.toggle_play())
-        self.speed.on_update(lambda e: e.client and actions.set_speed(SPEEDS[self.speed.value]))
-        self.time.on_update(lambda e: e.client and actions.seek(float(self.time.value)))
+        self.speed.on_update(from_browser(lambda: actions.set_speed(SPEEDS[self.speed.value])))
+        self.time.on_update(from_browser(lambda: actions.seek(float(self.time.value))))
         self.step.on_click(lambda e: actions.step_frames(-1 if e.target.value == "◀ frame" else 1))
         self.camera.on_click(lambda e: actions.camera_preset(e.target.value))
         self.follow.on_click(lambda _: actions.follow_drone(int(self.follow_id.value)))
         self.hotspot_step.on_click(
             lambda e: actions.step_hotspot(-1 if e.target.value == "◀ previous" else 1))
-        self.drone_id.on_update(lambda e: e.client and actions.select_drone(
-            int(self.drone_id.value)))
+        self.drone_id.on_update(from_browser(
+            lambda: actions.select_drone(int(self.drone_id.value))))
         self.trails.on_update(lambda _: actions.set_trails(bool(self.trails.value)))
         for name, box in self.layers.items():
             box.on_update(lambda _, name=name, box=box: actions.set_layer_visible(

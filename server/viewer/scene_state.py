@@ -11,7 +11,8 @@ Invariants:
   body (:data:`LED_OFF_RGB`) so it stays visible against the night sky.
 * A proximity line joins two *airborne* drones closer than the warning distance. Its severity is
   ``COLLISION`` at or below contact distance (twice the drone radius), ``DANGER`` below
-  ``d_safe`` and ``WARNING`` below the warning distance.
+  ``d_safe`` and ``WARNING`` below the warning distance. The drones of such a pair glow in the
+  line's colour (:func:`glow_colors`), since their halos can hide a short line.
 """
 
 from __future__ import annotations
