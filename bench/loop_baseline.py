@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from server.sim.quadrotor import GRAVITY_MPS2, QuadrotorParams
-from server.sim.vehicles import ControllerGains
+from server.sim.vehicles import BATTERY_EVERY, ControllerGains
 
 
 class _Drone:
@@ -32,8 +32,8 @@ class _Drone:
         self.kv = np.array(gains.vel_p_per_s)
         self.max_correction = np.array(gains.max_correction_mps)
         self.place(np.zeros(3))
-        self.crashed = False
-        self.battery_pct = 100.0
+        self.steps = 0
+        self.undrained_s = 0.0
 
     def place(self, position: np.ndarray) -> None:
         self.p = np.array(position, dtype=np.float64)
@@ -99,10 +99,14 @@ class _Drone:
                 self.v[:] = 0.0
                 self.omega[:] = 0.0
                 self.quat = np.array([1.0, 0.0, 0.0, 0.0])
-        # --- battery
-        watts = 0.0 if self.crashed else q.power_w(self.thrust)
-        joules = 3600.0 * q.battery_wh
-        self.battery_pct = max(self.battery_pct - watts * dt * 100.0 / joules, 0.0)
+        # --- battery, drained every BATTERY_EVERY steps at that moment's thrust
+        self.steps += 1
+        self.undrained_s += dt
+        if self.steps % BATTERY_EVERY == 0:
+            watts = 0.0 if self.crashed else q.power_w(self.thrust)
+            used = watts * self.undrained_s * 100.0 / (3600.0 * q.battery_wh)
+            self.battery_pct = max(self.battery_pct - used, 0.0)
+            self.undrained_s = 0.0
 
 
 def _conjugate(a: np.ndarray) -> np.ndarray:

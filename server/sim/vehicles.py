@@ -16,12 +16,14 @@ off for good. Positions never go below the ground.
 
 Battery (``battery_pct``, 100 when placed): the electrical power is momentum-theory rotor power
 for the current total thrust plus avionics (:meth:`QuadrotorParams.power_w`), drawn from
-``battery_wh``; avionics draw whenever the drone is not crashed. It only reports, it never
-limits the flight.
+``battery_wh``; avionics draw whenever the drone is not crashed. It is drained every
+``BATTERY_EVERY`` steps for the time since the last drain at that moment's thrust. It only
+reports, it never limits the flight.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +34,7 @@ from server.sim.quadrotor import GRAVITY_MPS2, QuadrotorParams
 
 _EXACT_TOLERANCE_M = 1e-9
 _FLUSH_EVERY = 64  # steps between flushes of vanishing state values (see _flush_tiny)
+BATTERY_EVERY = 10  # steps between battery updates (see Fleet._account_energy)
 _LEVEL = np.array([[1.0], [0.0], [0.0], [0.0]])  # the identity quaternion, as a column
 
 
@@ -69,6 +72,8 @@ class Fleet:
         self.on_ground = np.ones(n, dtype=bool)
         self.battery_pct = np.full(n, 100.0)
         self._pct_per_joule = 100.0 / (self.params.battery_wh * 3600.0)
+        self._steps = 0  # steps taken so far
+        self._undrained_s = 0.0  # time since the battery was last drained
 
     @property
     def pos(self) -> np.ndarray:
@@ -118,10 +123,21 @@ class Fleet:
              armed: np.ndarray) -> None:
         raise NotImplementedError
 
+    def _account_energy(self, dt_s: float, thrust_n: Callable[[], np.ndarray]) -> None:
+        """Count one step; every ``BATTERY_EVERY`` steps drain the battery for the time since
+        the last drain at the total thrust ``thrust_n()`` (N,) of this moment (sample and hold:
+        far cheaper than every step, and off by much less than the last shown digit)."""
+        self._steps += 1
+        self._undrained_s += dt_s
+        if self._steps % BATTERY_EVERY == 0:
+            self._drain_battery(self._undrained_s, thrust_n())
+            self._undrained_s = 0.0
+
     def _drain_battery(self, dt_s: float, thrust_n: np.ndarray) -> None:
         """Draw the power of total thrust ``thrust_n`` (N,) plus avionics for ``dt_s`` seconds."""
         watts = self.params.power_w(thrust_n)
-        watts[self.crashed] = 0.0
+        if self.crashed.any():
+            watts[self.crashed] = 0.0
         self.battery_pct -= watts * (dt_s * self._pct_per_joule)
         np.maximum(self.battery_pct, 0.0, out=self.battery_pct)
 
@@ -136,19 +152,13 @@ class KinematicFleet(Fleet):
     the discrete braking curve, with its velocity change limited to ``max_accel_mps2 dt`` and
     its speed (direction kept) to the axis limits, until it is back on the track.
 
-    The battery is drained every ``battery_every`` steps for the time since the last drain,
-    at the thrust ``m |sp_acc + g|`` of that moment (sample and hold), which is cheap for very
-    large shows and changes the percentage by far less than its last shown digit.
+    Its thrust, for the battery, is ``m |sp_acc + g|`` while the motors run.
     """
-
-    battery_every = 10
 
     def __init__(self, n: int, params: QuadrotorParams | None = None,
                  limits: DroneLimits | None = None) -> None:
         super().__init__(n, params, limits)
         self._on_track = np.zeros(n, dtype=bool)
-        self._steps = 0
-        self._undrained_s = 0.0
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
@@ -184,15 +194,13 @@ class KinematicFleet(Fleet):
                 self._fall(dt_s, falling)
             v[:, ~powered & self.on_ground] = 0.0
         self._touch_ground()
-        self._steps += 1
-        self._undrained_s += dt_s
-        if self._steps % self.battery_every == 0:
+
+        def thrust() -> np.ndarray:
             ax, ay, az = sp_a
             lift = az + GRAVITY_MPS2
-            thrust = np.sqrt(ax * ax + ay * ay + lift * lift)
-            thrust *= self.params.mass_kg * powered
-            self._drain_battery(self._undrained_s, thrust)
-            self._undrained_s = 0.0
+            return np.sqrt(ax * ax + ay * ay + lift * lift) * (self.params.mass_kg * powered)
+
+        self._account_energy(dt_s, thrust)
 
     def _chase(self, dt_s: float, ids: np.ndarray, err: np.ndarray, sp_v: np.ndarray,
                sp_a: np.ndarray) -> None:
@@ -303,7 +311,6 @@ class DynamicFleet(Fleet):
         self._wanted = np.zeros((4, n))  # the controller's wrench [f, tau_x, tau_y, tau_z]
         self._wrench = np.zeros((4, n))  # the wrench the rotors make
         self._b3 = np.zeros((3, n))
-        self._steps = 0
 
         def full(values: np.ndarray | tuple[float, ...]) -> np.ndarray:
             return np.repeat(np.asarray(values, dtype=np.float64).reshape(3, 1), n, axis=1)
@@ -311,8 +318,9 @@ class DynamicFleet(Fleet):
         j = np.asarray(q.inertia_kgm2)
         self._inertia = tuple(float(v) for v in j)
         self._inv_inertia = full(1.0 / j)
-        # omega x J omega = gyro_coeff * omega[[1,2,0]] * omega[[2,0,1]] for a diagonal J
-        self._gyro_coeff = full((j[2] - j[1], j[0] - j[2], j[1] - j[0]))
+        # (omega x J omega)_x = (J_z - J_y) omega_y omega_z, and so on round the axes
+        self._gyro_coeff = (float(j[2] - j[1]), float(j[0] - j[2]), float(j[1] - j[0]))
+        self._gyro = np.zeros((3, n))
         drag_per_kg = np.asarray(q.drag_coeff) / q.mass_kg
         self._drag_per_kg = full(drag_per_kg)
         self._kp = full(g.pos_p_per_s)
@@ -338,17 +346,20 @@ class DynamicFleet(Fleet):
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
         powered = armed & ~self.crashed
-        w = self._omega
-        gyro = w[[1, 2, 0]]
-        gyro *= w[[2, 0, 1]]
-        gyro *= self._gyro_coeff  # omega x J omega, (3, N)
+        (wx, wy, wz), gyro, (cx, cy, cz) = self._omega, self._gyro, self._gyro_coeff
+        np.multiply(wy, wz, out=gyro[0])  # omega x J omega, (3, N), for a diagonal J
+        np.multiply(wz, wx, out=gyro[1])
+        np.multiply(wx, wy, out=gyro[2])
+        gyro[0] *= cx
+        gyro[1] *= cy
+        gyro[2] *= cz
         self._update_b3()
         self._control(np.ascontiguousarray(sp_pos.T), np.ascontiguousarray(sp_vel.T),
                       np.ascontiguousarray(sp_acc.T), gyro)
         self._spin_rotors(dt_s, powered)
         self._integrate(dt_s, gyro)
         self._touch_ground()
-        self._drain_battery(dt_s, self.thrust_n)
+        self._account_energy(dt_s, lambda: self.thrust_n)
         if self._steps % _FLUSH_EVERY == 0:
             self._flush_tiny()
 
@@ -419,7 +430,9 @@ class DynamicFleet(Fleet):
         q = self.params
         rotor_thrust = q.allocation @ self._wanted
         np.maximum(rotor_thrust, 0.0, out=rotor_thrust)
-        np.minimum(rotor_thrust, (q.max_rotor_thrust_n * powered)[None, :], out=rotor_thrust)
+        np.minimum(rotor_thrust, q.max_rotor_thrust_n, out=rotor_thrust)
+        if not powered.all():
+            rotor_thrust[:, ~powered] = 0.0
         command = np.sqrt(rotor_thrust * (1.0 / q.thrust_coeff))
         speed = self.rotor_speed_radps
         command -= speed
@@ -433,8 +446,11 @@ class DynamicFleet(Fleet):
     def _integrate(self, dt_s: float, gyro: np.ndarray) -> None:
         f, w = self._wrench, self._omega
         air = self._v if self.wind is None else self._v - self.wind.step(dt_s)
-        acc = self._b3 * (f[0] * (dt_s / self.params.mass_kg))
-        acc -= (self._drag_per_kg * dt_s) * air
+        acc = self._drag_per_kg * air
+        acc *= -dt_s
+        thrust_dv = f[0] * (dt_s / self.params.mass_kg)
+        for axis in range(3):
+            acc[axis] += self._b3[axis] * thrust_dv
         acc[2] -= GRAVITY_MPS2 * dt_s
         self._v += acc
         np.multiply(self._v, dt_s, out=acc)
@@ -444,8 +460,7 @@ class DynamicFleet(Fleet):
         spin *= dt_s
         w += spin
         np.multiply(w, dt_s, out=spin)
-        self._steps += 1
-        self._q = _rotate(self._q, spin, renormalise=self._steps % 16 == 0)
+        self._q = _rotate(self._q, spin, renormalise=self._steps % 16 == 15)
 
     def _touch_ground(self) -> None:
         contact = self._p[2] <= 0.0
@@ -481,7 +496,7 @@ def _rotate(q: np.ndarray, k: np.ndarray, renormalise: bool) -> np.ndarray:
         half = np.sqrt(h2)
         c = np.cos(half)
         s = 0.5 * np.sin(half) / np.maximum(half, 1e-150)
-    x, y, z = k * s
+    x, y, z = k[0] * s, k[1] * s, k[2] * s
     qw, qx, qy, qz = q
     out = np.empty_like(q)
     np.multiply(qw, c, out=out[0])
