@@ -239,11 +239,15 @@ class GroundStation:
             self._head_seq[drone] = _NO_SEQ
 
     def transmit(self, drone: int, t_s: float) -> CommandPacket | None:
-        """The head command of ``drone`` for its slot at ``t_s``; None if it has run out of tries.
+        """The head command of ``drone`` for its slot at ``t_s``, or None.
 
-        Giving up fails the head with ``LINK_LOST`` and the commands queued behind it.
+        None when the acknowledgement of the last try could still be on its way (the latency
+        is longer than a frame), or when the command has run out of tries: giving up fails it
+        with ``LINK_LOST``, and the commands queued behind it.
         """
         record = self._queues[drone][0]
+        if record.packets and record.packets[-1].arrive_s > t_s:
+            return None  # the reply to the last try is not due yet (latency over a frame)
         if record.attempts >= self.max_attempts:
             self._give_up(record, t_s)
             return None

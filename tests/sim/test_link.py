@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from client_api.protocol import ErrorCode, Goto, Phase, Takeoff
 from planner.recording import DroneState, EventKind
@@ -203,3 +205,44 @@ def test_gilbert_elliott_reaches_high_loss_settings_with_longer_bursts():
     assert lost.mean() == pytest.approx(0.95, abs=0.01)
     channel.set_loss_prob(0.0)  # turning the loss off clears every channel at once
     assert not channel.lost(slice(None)).any()
+
+
+@settings(max_examples=20, deadline=None)
+@given(n=st.integers(1, 12), loss=st.sampled_from([0.0, 0.2, 0.5]),
+       model=st.sampled_from(["bernoulli", "gilbert_elliott"]),
+       latency_ms=st.sampled_from([0.0, 2.0, 9.0]), retries=st.integers(0, 6),
+       seed=st.integers(0, 1000))
+def test_every_command_ends_done_or_failed_and_reaches_its_drone_once_in_order(
+        n, loss, model, latency_ms, retries, seed):
+    cfg = EngineConfig(n_drones=n, seed=seed, fidelity="kinematic", time_limit_s=60.0,
+                       link=LinkConfig(loss_prob=loss, loss_model=model, max_retries=retries,
+                                       latency_s=latency_ms / 1000, failsafe_timeout_s=50.0))
+    e = Engine(cfg)
+    seqs: dict[int, list[int]] = {}
+    for i in range(n):
+        x, y, _ = e.home_positions[i]
+        for cmd in (Takeoff(drone=i, altitude_m=2.0 + i),
+                    Goto(drone=i, x_m=x, y_m=y + 1.0, z_m=2.0 + i, speed_mps=2.0)):
+            status = e.submit(cmd)
+            assert status.phase == Phase.QUEUED
+            seqs.setdefault(i, []).append(status.seq)
+    rec = e.finish()
+    assert rec.meta["stopped_by"] == "idle"
+    delivered = [(ev.drones[0], ev.data["seq"]) for ev in rec.events
+                 if ev.kind == EventKind.COMMAND_DELIVERED]
+    assert len(delivered) == len(set(delivered))  # at most once
+    for i, mine in seqs.items():
+        got = [s for d, s in delivered if d == i]
+        assert got == sorted(got) and set(got) <= set(mine)
+        for s in mine:
+            final = e.status(s)
+            assert final.phase in (Phase.DONE, Phase.FAILED)
+            if final.phase == Phase.DONE:
+                assert s in got and final.delivered_at_s <= final.done_at_s
+            elif s not in got:
+                assert final.error.code == ErrorCode.LINK_LOST
+    if loss == 0.0:
+        assert all(e.status(s).phase == Phase.DONE for mine in seqs.values() for s in mine)
+    stats = rec.link
+    assert np.array_equal(stats["delivered"], np.bincount([d for d, _ in delivered],
+                                                          minlength=n))
