@@ -1,11 +1,12 @@
 """Turn a Plan into a runnable client_api script (``showlab run show.py --drones N`` flies it).
 
-The script connects to every drone, sets the LED keyframes and flies each segment of the plan
-as one ``with parallel():`` block of ``goto`` calls. The simulator times a ``goto`` with a
-trapezoidal profile (:mod:`planner.profiles`, path acceleration ``max_accel_mps2``); each speed
-is chosen so that the drone's ``goto`` lasts exactly its planned segment time, so the flight
-keeps the plan's schedule (the shape of the speed profile differs from the plan's smooth
-scaling, the places and times of the waypoints do not).
+The script connects to every drone, sets the LED keyframes (one that falls inside a moving
+segment is set when that segment starts) and flies each segment of the plan as one
+``with parallel():`` block of ``goto`` calls (a segment in which nobody moves is a ``sleep``).
+The simulator times a ``goto`` with a trapezoidal profile (:mod:`planner.profiles`, path
+acceleration ``max_accel_mps2``); each speed is chosen so that the drone's ``goto`` lasts
+exactly its planned segment time, so the flight keeps the plan's schedule (the shape of the
+speed profile differs from the plan's smooth scaling; the waypoints and their times do not).
 
 The plan must begin landed and end landed (see :func:`planner.trajectories.show.flight_plan`,
 which adds the takeoff from the simulator's ground grid and the landing to any plan): the first
