@@ -12,7 +12,10 @@ module gets the same answer far below that:
 * **Broad phase.**  A ``cKDTree.query_pairs`` over the box centres, radius
   ``within_m + 2 * (largest box half-diagonal)``, finds every pair whose boxes can be closer
   than ``within_m``.  When drones move fast the broad phase runs on finer time boxes (coarse
-  boxes would be huge and pair up everyone).
+  boxes would be huge and pair up everyone).  Candidates are then tested with two lower
+  bounds of their distance in the box: the gap between the boxes, and the relative-motion
+  bound (closest approach of the two time-linear chords minus both drones' deviations from
+  their chords), which prunes drones flying side by side through a transition.
 * **Descent.**  Pair-boxes are refined level by level.  One survives only if the gap between
   the two boxes is below ``within_m`` *and* below the pair's closest approach found so far
   (its record): the gap bounds every distance inside the box from below, so nothing that
@@ -43,6 +46,8 @@ WINDOW_INTERVALS = 64
 _SWEEP_PER_CUTOFF = 2.0
 #: Slack added to KD-tree radii so that float32 box centres never lose a candidate pair.
 _RADIUS_SLACK_M = 1e-3
+#: Slack subtracted from the relative-motion bound (it sums float64 terms that round).
+_BOUND_SLACK_M = 1e-9
 
 
 @dataclass
@@ -104,6 +109,48 @@ def _pyramid(P: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     return levels
 
 
+def _chord_deviation(t: np.ndarray, P: np.ndarray, size: int) -> np.ndarray:
+    """(boxes, n) largest distance (m) of each drone from its time-linear chord over each box
+    of ``size`` intervals of the samples ``P`` (m+1, n, 3) at times ``t`` (m+1,), computed
+    in P's dtype (callers add :func:`_rounding_slack_m`).
+
+    Both the path and the chord are linear between samples, so the largest deviation is at
+    a sample; a box's end samples lie on its chord."""
+    m = P.shape[0] - 1
+    starts = range(0, m, size)
+    dev = np.empty((len(starts), P.shape[1]), dtype=np.float64)
+    for box, k0 in enumerate(starts):
+        k1 = min(k0 + size, m)
+        frac = ((t[k0:k1 + 1] - t[k0]) / (t[k1] - t[k0]) if t[k1] > t[k0]
+                else np.zeros(k1 + 1 - k0)).astype(P.dtype)
+        off = P[k0:k1 + 1] - P[k0] - frac[:, None, None] * (P[k1] - P[k0])
+        dev[box] = np.sqrt((off ** 2).sum(axis=2).max(axis=0))
+    return dev
+
+
+def _rounding_slack_m(lo: np.ndarray, hi: np.ndarray) -> float:
+    """An upper bound on the rounding of chord deviations computed in the dtype of positions
+    inside the boxes lo..hi: a few ulps of the largest coordinate."""
+    biggest = max(float(np.abs(lo).max(initial=1.0)), float(np.abs(hi).max(initial=1.0)))
+    eps = float(np.finfo(lo.dtype).eps) if np.issubdtype(lo.dtype, np.floating) else 0.0
+    return 8.0 * eps * biggest
+
+
+def _boxes(P: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi), each (boxes, n, 3): bounds of samples P (m+1, n, 3) over boxes of ``size``
+    intervals (box q spans samples q*size .. min((q+1)*size, m)), as in :func:`_pyramid`."""
+    m = P.shape[0] - 1
+    spans = [(k0, min(k0 + size, m)) for k0 in range(0, max(m, 1), size)]
+    lo = np.stack([P[k0:k1 + 1].min(axis=0) for k0, k1 in spans])
+    hi = np.stack([P[k0:k1 + 1].max(axis=0) for k0, k1 in spans])
+    return lo, hi
+
+
+def _largest_diameter(lo: np.ndarray, hi: np.ndarray) -> float:
+    ext = (hi - lo).astype(np.float64)
+    return float(np.sqrt((ext ** 2).sum(axis=-1)).max(initial=0.0))
+
+
 def _box_gap_sq(lo: np.ndarray, hi: np.ndarray, q: np.ndarray, a: np.ndarray,
                 b: np.ndarray) -> np.ndarray:
     """Squared distance (m^2, float64) between the boxes of drones a and b in time box q.
@@ -158,9 +205,9 @@ class _WindowScan:
     ``P`` (m+1, n, 3) positions of the window's drones (global ids ``ids``), ``alive``
     (m+1, n) whether each may be scored on the interval starting at that sample."""
 
-    def __init__(self, P: np.ndarray, alive: np.ndarray, ids: np.ndarray, n_total: int,
-                 records: _PairRecords, within_m: float) -> None:
-        self.P, self.alive, self.ids, self.n_total = P, alive, ids, n_total
+    def __init__(self, t: np.ndarray, P: np.ndarray, alive: np.ndarray, ids: np.ndarray,
+                 n_total: int, records: _PairRecords, within_m: float) -> None:
+        self.t, self.P, self.alive, self.ids, self.n_total = t, P, alive, ids, n_total
         self.records, self.within = records, within_m
         self.examined = 0
 
@@ -168,39 +215,33 @@ class _WindowScan:
         """Returns (a, b, q, d, frac) of the leaves solved (window-local drone and interval
         ids); ``self.P``, ``self.ids`` and ``self.alive`` are narrowed to the drones used."""
         P = self.P
-        lo_top, hi_top = P.min(axis=0), P.max(axis=0)
-        ext = hi_top - lo_top
-        diameter = np.sqrt(np.einsum("ij,ij->i", ext, ext)).max()
-        if diameter <= _SWEEP_PER_CUTOFF * self.within or P.shape[0] == 2:
-            # Slow window: one broad phase for the whole window, pyramid only for candidates.
-            a, b = self._broad(lo_top, hi_top)
-            if a.size == 0:
-                return self._empty()
-            drones = np.unique(np.concatenate([a, b]))
-            remap = np.zeros(P.shape[1], dtype=np.intp)
-            remap[drones] = np.arange(drones.size)
-            self.ids, self.alive, self.P = self.ids[drones], self.alive[:, drones], P[:, drones]
-            levels = _pyramid(self.P)
-            return self._descend(levels, len(levels) - 1,
-                                 (remap[a], remap[b], np.zeros(a.size, dtype=np.intp)))
-        levels = _pyramid(P)
-        level = self._broad_level(levels)
-        lo, hi = levels[level]
+        m = P.shape[0] - 1
+        level = max(m - 1, 0).bit_length()  # the top: one box for the whole window
+        lo, hi = _boxes(P, 1 << level)
+        self.slack_m = _rounding_slack_m(lo, hi)
+        budget = _SWEEP_PER_CUTOFF * self.within
+        diameter = _largest_diameter(lo, hi)
+        while level > 0 and diameter > budget:
+            # halving a box about halves its diameter: jump to the level that should fit
+            level = max(0, level - max(1, int(np.ceil(np.log2(diameter / budget)))))
+            lo, hi = _boxes(P, 1 << level)
+            diameter = _largest_diameter(lo, hi)
         parts = [self._broad(lo[q], hi[q]) for q in range(lo.shape[0])]
         q = np.concatenate([np.full(p[0].size, k, dtype=np.intp) for k, p in enumerate(parts)])
         a = np.concatenate([p[0] for p in parts])
         b = np.concatenate([p[1] for p in parts])
-        return self._descend(levels, level, (a, b, q))
-
-    def _broad_level(self, levels: list[tuple[np.ndarray, np.ndarray]]) -> int:
-        """The coarsest level whose largest box diameter fits the sweep budget (0 if none)."""
-        for level in range(len(levels) - 1, 0, -1):
-            lo, hi = levels[level]
-            ext = hi - lo
-            if np.sqrt(np.einsum("...k,...k->...", ext, ext)).max() <= (
-                    _SWEEP_PER_CUTOFF * self.within):
-                return level
-        return 0
+        keep = self._worth(_box_gap_sq(lo, hi, q, a, b), a, b)
+        a, b, q = a[keep], b[keep], q[keep]
+        if level > 0 and a.size:
+            a, b, q = self._chord_filter(a, b, q, level)
+        if a.size == 0:
+            return self._empty()
+        # Only the drones still in play need the finer boxes.
+        drones = np.unique(np.concatenate([a, b]))
+        remap = np.zeros(P.shape[1], dtype=np.intp)
+        remap[drones] = np.arange(drones.size)
+        self.ids, self.alive, self.P = self.ids[drones], self.alive[:, drones], P[:, drones]
+        return self._descend(_pyramid(self.P), level, (remap[a], remap[b], q))
 
     def _broad(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Candidate pairs (a < b) of one time box, boxes (n, 3): a KD-tree on the centres
@@ -222,20 +263,42 @@ class _WindowScan:
             keep[keep] = gap_sq[keep] < self.records.lookup(key) ** 2
         return keep
 
+    def _chord_filter(self, a: np.ndarray, b: np.ndarray, q: np.ndarray,
+                      level: int) -> tuple[np.ndarray, ...]:
+        """Keep the pair-boxes (a, b, q) of this level whose relative-motion bound may beat
+        within_m and the pair's record.
+
+        Over a box each drone follows its time-linear chord (first to last sample) up to a
+        deviation ``dev``, so the pair's distance is at least the chords' closest approach
+        minus both deviations.  Drones flying side by side (a formation transition) have
+        overlapping boxes but far-apart chords: this bound prunes them where box gaps cannot.
+        """
+        size = 1 << level
+        m = self.P.shape[0] - 1
+        first, last = q * size, np.minimum(q * size + size, m)
+        P = self.P
+        chord_min, _ = segment_closest_approach(
+            P[first, a].astype(np.float64), P[last, a].astype(np.float64),
+            P[first, b].astype(np.float64), P[last, b].astype(np.float64))
+        dev = _chord_deviation(self.t, P, size) + self.slack_m
+        bound = chord_min - dev[q, a] - dev[q, b] - _BOUND_SLACK_M
+        keep = self._worth(np.maximum(bound, 0.0) ** 2, a, b)
+        return a[keep], b[keep], q[keep]
+
     def _descend(self, levels, level, nodes) -> tuple[np.ndarray, ...]:
+        """Refine pair-boxes (already tested at ``level``) down to single intervals, then
+        solve those."""
         a, b, q = nodes
-        while True:
-            lo, hi = levels[level]
-            keep = self._worth(_box_gap_sq(lo, hi, q, a, b), a, b)
-            a, b, q = a[keep], b[keep], q[keep]
-            if level == 0 or a.size == 0:
-                break
+        while level > 0 and a.size:
             n_child = levels[level - 1][0].shape[0]
             a, b = np.repeat(a, 2), np.repeat(b, 2)
             q = (np.repeat(q, 2) << 1) + np.tile(np.array([0, 1], dtype=np.intp), q.size)
             valid = q < n_child
             a, b, q = a[valid], b[valid], q[valid]
             level -= 1
+            lo, hi = levels[level]
+            keep = self._worth(_box_gap_sq(lo, hi, q, a, b), a, b)
+            a, b, q = a[keep], b[keep], q[keep]
         both_alive = self.alive[q, a] & self.alive[q, b]
         a, b, q = a[both_alive], b[both_alive], q[both_alive]
         self.examined += int(a.size)
@@ -340,7 +403,7 @@ def _scan(t: np.ndarray, pos: np.ndarray, alive: np.ndarray,
             continue
         win_alive = np.zeros((k1 + 1 - k0, active.size), dtype=bool)
         win_alive[:-1] = alive[k0:k1, active]
-        scan = _WindowScan(P, win_alive, active, n, records, within_m)
+        scan = _WindowScan(t[k0:k1 + 1], P, win_alive, active, n, records, within_m)
         a, b, q, d, frac = scan.run()
         examined += scan.examined
         near = d < within_m
