@@ -57,6 +57,11 @@ def green(img: np.ndarray) -> np.ndarray:
     return (g > 150) & (r < 110) & (b < 110)
 
 
+def lit(img: np.ndarray) -> np.ndarray:
+    """Bright pixels (an LED core of any colour, or a white label)."""
+    return img.max(axis=2) > 150
+
+
 def hotspot_red(img: np.ndarray) -> np.ndarray:
     """Pixels in the colour of a pair closer than d_safe (line and tinted glow)."""
     r, g, b = (img[..., c].astype(int) for c in range(3))

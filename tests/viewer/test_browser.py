@@ -23,13 +23,14 @@ from tests.viewer.browser_helpers import (
     green,
     hotspot_red,
     in_region,
+    lit,
     near,
     pause,
     project,
     screenshot,
     wait_for,
 )
-from tests.viewer.shows import ring_show
+from tests.viewer.shows import COOL_PALETTE, ring_show
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -97,13 +98,14 @@ def test_drone_colours_appear_where_the_drones_are(browser_page):
 
 
 def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None) -> int:  # noqa: ANN001
-    rec = ring_show(n=24, samples=100, near_miss_m=near_miss_m)
+    rec = ring_show(n=36, samples=100, radius_m=12.0, near_miss_m=near_miss_m,
+                    palette=COOL_PALETTE)
     session = open_playback(rec, PARAMS, port=0)
     try:
         session.toggle_play()
         session.seek(rec.t[50])
         open_in_browser(page, session, "?logCamera")
-        wait_for(lambda: int(in_region(green(screenshot(page))).sum()) > 300, page=page,
+        wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 300, page=page,
                  what="the show to be drawn")
         pos = rec.pos[50]
         if session.figures.hotspots:
@@ -111,7 +113,7 @@ def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None
             assert session.source.clock.frame == 50
             wait_for_camera(page, cameras.frame_pair(pos[0], pos[1]).position, "hotspot")
         mid = (pos[0] + pos[1]) / 2
-        wide = cameras.CameraPose(tuple(mid + [5.0, -16.0, 6.0]), tuple(mid))
+        wide = cameras.CameraPose(tuple(mid + [6.0, -20.0, 7.0]), tuple(mid))
         session.set_camera(wide)
         wait_for_camera(page, wide.position, "wide")
         pause(page, 1.0)
