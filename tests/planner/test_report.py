@@ -168,6 +168,7 @@ def test_showlab_score_errors_are_one_line_without_a_report(tmp_path, capsys, mo
     assert not (tmp_path / "report.json").exists()
 
 
+@pytest.mark.slow  # starts a Python process that imports every showlab command
 def test_showlab_score_as_a_program(tmp_path):
     path = crossing_show().save(tmp_path / "show.npz")
     run = subprocess.run([sys.executable, "-m", "server.cli", "score", str(path)],
