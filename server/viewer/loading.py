@@ -1,8 +1,9 @@
 """Open whatever the student points ``showlab view`` at, told apart by content, not by name:
 
-* a recording ``.npz`` (:meth:`planner.recording.Recording.save`) or its JSON form;
-* a plan JSON (``"format": "showlab-plan"``), sampled with ``Plan.to_recording()``;
-* a formation JSON (``name``, ``points``, ``colors``), shown as one still frame.
+* a formation JSON (:mod:`planner.io` format, ``points`` and ``colors``), shown as one still
+  frame;
+* everything :func:`planner.io.load_show` reads: a recording ``.npz`` or JSON, a plan JSON
+  (sampled with ``Plan.to_recording()``), a Skybrush CSV ZIP.
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from planner import io
 from planner.formations.base import Formation
 from planner.recording import DroneState, Recording
-from planner.trajectories.plan import PLAN_FORMAT, Plan
 
 
 def formation_recording(formation: Formation) -> Recording:
@@ -28,37 +29,31 @@ def formation_recording(formation: Formation) -> Recording:
         meta={"source": "formation", "name": formation.name})
 
 
-def _formation_from_json(d: dict[str, Any]) -> Formation:
-    return Formation(name=str(d.get("name", "formation")), points=np.asarray(d["points"]),
-                     colors=np.asarray(d["colors"]))
-
-
-def recording_from_json(d: Any, path: Path) -> Recording:
-    """Tell a recording, plan or formation JSON document apart and turn it into a recording."""
-    if not isinstance(d, dict):
-        raise ValueError(f"{path}: expected a JSON object (recording, plan or formation)")
-    if d.get("format") == PLAN_FORMAT:
-        return Plan.from_json_dict(d).to_recording()
-    if {"t", "pos", "led", "state"} <= d.keys():
-        return Recording.from_json_dict(d)
-    if {"points", "colors"} <= d.keys():
-        return formation_recording(_formation_from_json(d))
-    raise ValueError(
-        f"{path} is neither a recording, a plan (\"format\": {PLAN_FORMAT!r}) nor a formation "
-        f"(\"points\" and \"colors\"); its keys are {sorted(d)[:8]}")
+def _json_object(path: Path) -> dict[str, Any] | None:
+    """The file's top-level JSON object, or None if it is not one (zip, binary, a list...)."""
+    if zipfile.is_zipfile(path):
+        return None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return doc if isinstance(doc, dict) else None
 
 
 def load_show(path: str | Path) -> Recording:
-    """Read a recording, plan or formation file as a recording; ValueError naming the file if
-    it is none of them."""
+    """Read a formation, recording, plan or Skybrush file as a recording; ValueError naming
+    the file if it is none of them."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{path}: no such file")
-    if zipfile.is_zipfile(path):
-        return Recording.load(path)
+    doc = _json_object(path)
+    if doc is not None and ({"points", "colors"} <= doc.keys()
+                            or doc.get("format") == io.FORMATION_FORMAT):
+        try:
+            return formation_recording(io.formation_from_json_dict(doc))
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"{path}: {exc}") from exc
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path} is not a recording (.npz) nor a JSON plan or formation: "
-                         f"{exc}") from exc
-    return recording_from_json(doc, path)
+        return io.load_show(path)
+    except ValueError as exc:
+        raise ValueError(f"{exc} (nor a formation: \"points\" and \"colors\")") from exc

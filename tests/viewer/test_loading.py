@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from planner.formations.base import Formation
+from planner.io import save_formation
 from planner.limits import DroneLimits
 from planner.trajectories.plan import from_moves
 from server.viewer.loading import load_show
@@ -39,18 +40,19 @@ def test_plan_json_is_sampled_into_a_recording(tmp_path: Path):
 def test_formation_json_is_one_still_lit_frame(tmp_path: Path):
     f = Formation("square", np.array([[0.0, 0, 10], [2.0, 0, 10], [0, 2.0, 10], [2.0, 2, 10]]),
                   np.array([[255, 0, 0]] * 4, np.uint8))
-    path = tmp_path / "f.json"
-    path.write_text(json.dumps({"name": f.name, "points": f.points.tolist(),
-                                "colors": f.colors.tolist()}))
+    path = save_formation(f, tmp_path / "f.json")
     rec = load_show(path)
     assert rec.n_samples == 1 and rec.n_drones == 4
     assert rec.led[0, 0].tolist() == [255, 0, 0]
+    untagged = tmp_path / "g.json"  # just points and colours is a formation too
+    untagged.write_text(json.dumps({"points": f.points.tolist(), "colors": f.colors.tolist()}))
+    np.testing.assert_array_equal(load_show(untagged).pos[0], f.points.astype(np.float32))
 
 
 @pytest.mark.parametrize("content, message", [
     (b"\x00\x01not json", "not a recording"),
-    (b'{"hello": 1}', "neither a recording"),
-    (b"[1, 2]", "JSON object"),
+    (b'{"hello": 1}', "nor a formation"),
+    (b"[1, 2]", "nor a formation"),
 ])
 def test_other_files_get_a_clear_error(tmp_path: Path, content: bytes, message: str):
     path = tmp_path / "x.json"
