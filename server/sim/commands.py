@@ -133,6 +133,11 @@ class GroundStation:
                            f"{len(self._statuses)} (seq 0..{len(self._statuses) - 1})")
         return self._statuses[seq]
 
+    @property
+    def has_queued(self) -> bool:
+        """Some drone has a command waiting for its slot."""
+        return bool(self._queues)
+
     def busy(self) -> bool:
         """Some command is still queued here or running on a drone."""
         return bool(self._queues) or bool(self._running)

@@ -155,6 +155,7 @@ class Station(Protocol):
     """The ground-station side of the link (:class:`server.sim.commands.GroundStation`)."""
 
     ready: np.ndarray  # (N,) bool: a command is waiting to be (re)sent to that drone
+    has_queued: bool  # any drone has a command waiting (else ``ready`` is all False)
 
     def transmit(self, drone: int, t_s: float) -> CommandPacket | None:
         """The packet to send in ``drone``'s slot at ``t_s``, or None (it gave up)."""
@@ -181,7 +182,7 @@ class _TelemetryBatch:
 
     first: int
     arrive_s: np.ndarray  # (k,)
-    ok: np.ndarray  # (k,) bool: not lost
+    ok: np.ndarray | None  # (k,) bool: not lost; None when all arrive
     rows: np.ndarray  # (k, len(REPORT_COLUMNS))
     all_ok: bool  # none lost (the common case: slices instead of masks)
     done: int = 0  # how many of the batch have been handed over
@@ -257,6 +258,7 @@ class TdmaLink:
                                     *TELEMETRY_STATS)}
         self.latency_sum_s = np.zeros(n)
         self._in_air: deque[CommandPacket] = deque()
+        self._slot_offsets_s = np.arange(n) * config.slot_s  # drone slots after a run's first
 
     @property
     def frame_s(self) -> float:
@@ -281,41 +283,50 @@ class TdmaLink:
             station.heard(heard, t_s)
 
     def _beacon(self, t_s: float) -> None:
-        heard = ~self.channel.lost(slice(None))
-        self.last_heard_s[heard] = t_s + self.latency_s
+        if self.channel.loss_prob == 0.0:
+            self.last_heard_s.fill(t_s + self.latency_s)
+        else:
+            self.last_heard_s[~self.channel.lost(slice(None))] = t_s + self.latency_s
 
     def _drone_slots(self, run: SlotRun, drones: TelemetrySource, station: Station) -> None:
         sl = slice(run.first, run.stop)
         k = run.stop - run.first
-        slot_s = run.first_slot_s + np.arange(k) * self.schedule.slot_s
-        down_lost = self.channel.lost(sl)
-        up_lost = self.channel.lost(sl)
+        slot_s = run.first_slot_s + self._slot_offsets_s[:k]
+        lossy = self.channel.loss_prob > 0.0
+        down_lost = self.channel.lost(sl) if lossy else None
+        up_lost = self.channel.lost(sl) if lossy else None
         rows = np.empty((k, len(REPORT_COLUMNS)))
         drones.report(sl, rows)
         rows[:, _SAMPLED] = slot_s
-        for j in np.flatnonzero(station.ready[sl]):
-            drone = run.first + int(j)
-            self.receive(float(slot_s[j]), station)  # an ack due by this slot counts in it
-            if not station.ready[drone]:
-                continue
-            packet = station.transmit(drone, float(slot_s[j]))
-            if packet is None:
-                continue
-            packet.arrive_s = float(slot_s[j]) + self.latency_s
-            packet.lost = bool(down_lost[j])
-            self.counts["sent"][drone] += 1
-            self.counts["resent"][drone] += packet.attempt > 1
-            self.counts["lost"][drone] += packet.lost
-            if not packet.lost and packet.seq > rows[j, _RECEIVED]:
-                rows[j, _RECEIVED] = packet.seq  # the reply in this slot acknowledges it
-            self._in_air.append(packet)
+        if station.has_queued:
+            for j in np.flatnonzero(station.ready[sl]).tolist():
+                self._send(run.first + j, float(slot_s[j]), lossy and bool(down_lost[j]),
+                           rows[j], station)
         self.counts["telemetry_sent"][sl] += 1
-        all_ok = self.channel.loss_prob == 0.0 or not up_lost.any()
+        all_ok = not (lossy and up_lost.any())
         if not all_ok:
             self.counts["telemetry_lost"][sl] += up_lost
             self.counts["lost"][sl] += up_lost
-        self.board.in_air.append(_TelemetryBatch(run.first, slot_s + self.latency_s, ~up_lost,
-                                                 rows, all_ok))
+        self.board.in_air.append(_TelemetryBatch(
+            run.first, slot_s + self.latency_s, None if all_ok else ~up_lost, rows, all_ok))
+
+    def _send(self, drone: int, slot_s: float, lost: bool, report: np.ndarray,
+              station: Station) -> None:
+        """The ground station's packet for ``drone`` in its slot; ``report`` is the reply."""
+        self.receive(slot_s, station)  # an acknowledgement due by this slot counts in it
+        if not station.ready[drone]:
+            return
+        packet = station.transmit(drone, slot_s)
+        if packet is None:
+            return
+        packet.arrive_s = slot_s + self.latency_s
+        packet.lost = lost
+        self.counts["sent"][drone] += 1
+        self.counts["resent"][drone] += packet.attempt > 1
+        self.counts["lost"][drone] += lost
+        if not lost and packet.seq > report[_RECEIVED]:
+            report[_RECEIVED] = packet.seq  # the reply in this slot acknowledges it
+        self._in_air.append(packet)
 
     def arrivals(self, t_s: float) -> list[CommandPacket]:
         """Command packets that have reached (or been lost on the way to) drones by ``t_s``.
