@@ -81,6 +81,10 @@ class ViewerPanel:
                  n_drones: int, grid_cell_m: float) -> None:
         gui = server.gui
         self._params = params
+        self._plot_t: np.ndarray | None = None  # the curve set_timeline stored (downsampled)
+        self._plot_y: np.ndarray | None = None
+        self._plot_top = 1.0
+        self._marked_at: float | None = None
         gui.configure_theme(dark_mode=True, control_width="medium", show_share_button=False)
         with gui.add_folder("Show"):
             self.figures = gui.add_markdown("")
@@ -166,6 +170,10 @@ class ViewerPanel:
 
     def set_timeline(self, t_s: np.ndarray, min_sep_m: np.ndarray) -> None:
         """Store the minimum-separation curve; :meth:`mark_now` draws it with the time marker."""
+        self._marked_at = None
+        self._plot_t = self._plot_y = None
+        if len(t_s) == 0:
+            return
         finite = np.where(np.isfinite(min_sep_m), min_sep_m, np.nan)
         self._plot_t, self._plot_y = downsample_min(np.asarray(t_s, np.float64), finite,
                                                     PLOT_POINTS)
@@ -178,8 +186,9 @@ class ViewerPanel:
 
     def mark_now(self, t_s: float) -> None:
         """Redraw the plot with a vertical line at ``t_s`` (two samples inserted at that time)."""
-        if not hasattr(self, "_plot_t"):
-            return
+        if self._plot_t is None or self._plot_y is None or self._marked_at == t_s:
+            return  # nothing to plot, or already marked there (don't resend the same data)
+        self._marked_at = t_s
         k = int(np.searchsorted(self._plot_t, t_s))
         nan2 = np.full(2, np.nan)
         x = np.concatenate([self._plot_t[:k], [t_s, t_s], self._plot_t[k:]])

@@ -120,3 +120,26 @@ def test_crashed_drone_is_drawn_grey():
         assert "1 crashed" in session.panel.figures.content
     finally:
         session.close()
+
+
+def test_plot_marks_the_current_time_with_a_vertical_line(near_miss: ViewerSession):
+    rec = near_miss.source.recording
+    near_miss.seek(rec.t[30])
+    near_miss.render_now()
+    x, sep, d_safe, warning, now = near_miss.panel.plot.data
+    at = np.flatnonzero(x == rec.t[30])
+    assert at.size == 2 and np.isnan(sep[at]).all()
+    assert now[at[0]] == 0.0 and now[at[1]] > PARAMS.warning_distance_m
+    assert np.isnan(np.delete(now, at)).all()
+    assert np.nanmin(sep) == pytest.approx(0.6, abs=0.05)  # the dip survives downsampling
+    assert (d_safe == PARAMS.d_safe_m).all() and (warning == PARAMS.warning_distance_m).all()
+
+
+def test_downsampling_keeps_each_blocks_minimum():
+    from server.viewer.panel import downsample_min
+
+    t = np.arange(1000.0)
+    y = np.ones(1000)
+    y[537] = 0.1
+    ts, ys = downsample_min(t, y, 100)
+    assert ts.size == 100 and ys.min() == 0.1
