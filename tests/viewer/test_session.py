@@ -127,10 +127,10 @@ def test_plot_marks_the_current_time_with_a_vertical_line(near_miss: ViewerSessi
     near_miss.seek(rec.t[30])
     near_miss.render_now()
     x, sep, d_safe, warning, now = near_miss.panel.plot.data
-    at = np.flatnonzero(x == rec.t[30])
-    assert at.size == 2 and np.isnan(sep[at]).all()
+    at = np.flatnonzero(~np.isnan(now))  # the marker: two samples at the current time
+    assert at.size == 2 and (x[at] == rec.t[30]).all() and np.isnan(sep[at]).all()
     assert now[at[0]] == 0.0 and now[at[1]] > PARAMS.warning_distance_m
-    assert np.isnan(np.delete(now, at)).all()
+    assert np.all(np.diff(x) >= 0)
     assert np.nanmin(sep) == pytest.approx(0.6, abs=0.05)  # the dip survives downsampling
     assert (d_safe == PARAMS.d_safe_m).all() and (warning == PARAMS.warning_distance_m).all()
 
