@@ -9,11 +9,17 @@ trajectory, which shows the speed-up is not bought with a simpler model.
 Differences that only touch the last digits: the attitude update uses ``math.sin/cos`` (the
 fleet a Taylor series accurate to 1e-15) and renormalises the quaternion every step.
 Wind and sensor noise are not modelled here (both are off by default).
+
+Run on its own it times the physics step alone (both fleets, and this loop) as JSON lines:
+
+    .venv/bin/python -m bench.loop_baseline
 """
 
 from __future__ import annotations
 
+import json
 import math
+import time
 
 import numpy as np
 
@@ -167,3 +173,44 @@ class LoopFleet:
              armed: np.ndarray) -> None:
         for i, drone in enumerate(self.drones):
             drone.step(dt_s, sp_pos[i], sp_vel[i], sp_acc[i], bool(armed[i]))
+
+
+def _time_steps(fleet, n: int, dt: float, steps: int) -> float:
+    """Seconds per step of ``fleet`` flying ``n`` drones up, then across, then hovering."""
+    from server.sim.setpoints import SetpointTracks
+
+    home = np.zeros((n, 3))
+    home[:, 0] = 2.0 * (np.arange(n) % 100)
+    home[:, 1] = 2.0 * (np.arange(n) // 100)
+    tracks = SetpointTracks(n)
+    fleet.place(np.arange(n), home)
+    tracks.begin(np.arange(n), home, home + [0.0, 0.0, 10.0], 3.0, 0.0)
+    armed = np.ones(n, dtype=bool)
+    samples = [tracks.sample(k * dt) for k in range(steps)]
+    start = time.perf_counter()
+    for sp in samples:
+        fleet.step(dt, *sp, armed)
+    return (time.perf_counter() - start) / steps
+
+
+def main() -> None:
+    """Print JSON lines: physics step cost per fleet and size, and the loop's ratio."""
+    from server.sim.vehicles import DynamicFleet, KinematicFleet
+
+    runs = [("dynamic", DynamicFleet, n, 1 / 200) for n in (1, 10, 100, 1000)]
+    runs += [("kinematic", KinematicFleet, n, 1 / 50) for n in (1000, 10_000, 16_000)]
+    runs += [("loop", LoopFleet, n, 1 / 200) for n in (10, 100)]
+    per_step = {}
+    for name, cls, n, dt in runs:
+        steps = 400 if name != "loop" else max(20, 4000 // n)
+        per_step[name, n] = min(_time_steps(cls(n), n, dt, steps) for _ in range(3))
+        line = {"bench": "physics_step", "fleet": name, "n_drones": n, "rate_hz": 1 / dt,
+                "step_us": round(per_step[name, n] * 1e6, 1),
+                "realtime_factor_physics_only": round(dt / per_step[name, n], 1)}
+        if name == "loop":
+            line["dynamic_fleet_speedup"] = round(per_step[name, n] / per_step["dynamic", n], 1)
+        print(json.dumps(line), flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -23,6 +23,7 @@ reports, it never limits the flight.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -48,7 +49,7 @@ def rotation_matrices(q: np.ndarray) -> np.ndarray:
     ])
 
 
-class Fleet:
+class Fleet(ABC):
     """State and bookkeeping common to both fidelities; subclasses implement :meth:`step`.
 
     Attributes (all numpy arrays over the N drones): ``pos``, ``vel`` (N,3) float64 in m and
@@ -119,9 +120,11 @@ class Fleet:
         """Turn the motors of drones ``ids`` off for good: they fall and stay on the ground."""
         self.crashed[self._ids(ids)] = True
 
+    @abstractmethod
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
-        raise NotImplementedError
+        """Advance every drone by ``dt_s`` seconds towards the setpoints (each (N,3)) given
+        for the start of the step; ``armed`` (N,) says whose motors may run."""
 
     def _account_energy(self, dt_s: float, thrust_n: Callable[[], np.ndarray]) -> None:
         """Count one step; every ``BATTERY_EVERY`` steps drain the battery for the time since

@@ -154,11 +154,11 @@ def test_steady_wind_pushes_a_hovering_drone_by_the_documented_offset(fly):
     np.testing.assert_allclose(calm.pos, HOME + [0, 0, 10], atol=0.01)  # off by default
 
 
-def test_battery_drains_at_hover_power(fly):
-    fleet, _, _ = _hovering(fly)
+@pytest.mark.parametrize("fleet_cls", [DynamicFleet, KinematicFleet])
+def test_battery_drains_at_hover_power(fly, fleet_cls):
+    fleet, _, _ = _hovering(fly, fleet_cls=fleet_cls)
     params = QuadrotorParams()
     before = fleet.battery_pct.copy()
-    fly(fleet, SetpointTracks(3), 8.0, 0.0)
     tracks = SetpointTracks(3)
     tracks.hold(ALL3, fleet.pos.copy(), 0.0)
     fly(fleet, tracks, 0.0, 10.0)
