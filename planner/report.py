@@ -147,6 +147,8 @@ class Report(BaseModel):
             i, j = self.min_separation_pair
             lines.append(f"closest approach: {self.min_separation_m:.3f} m "
                          f"(drones {i} and {j} at t = {self.min_separation_t_s:.2f} s)")
+        else:
+            lines.append("closest approach: none (a single drone has no pairs)")
         verdict = "PASS" if self.p_coll_ok else "FAIL"
         lines.append(f"max P_coll: {self.max_p_coll:.3g} (epsilon {self.params.epsilon:g}) "
                      f"{verdict}; Gaussian model: {_fmt_log10(self.log10_max_p_coll_gaussian)}")

@@ -5,6 +5,7 @@ Marked ``browser`` (needs /usr/bin/chromium) and ``slow`` (several seconds each)
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -35,7 +36,10 @@ from tests.viewer.shows import COOL_PALETTE, ring_show
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 PARAMS = ScoringParams()
+#: The README's screenshot is made by the near-miss test; it rewrites docs/images/hotspot.png
+#: only when asked (SHOWLAB_UPDATE_DOCS_IMAGES=1), so a test run leaves the tree clean.
 DOCS_IMAGES = Path(__file__).resolve().parents[2] / "docs" / "images"
+UPDATE_DOCS_IMAGES = os.environ.get("SHOWLAB_UPDATE_DOCS_IMAGES") == "1"
 RENDER_S = 2.5  # SwiftShader needs a moment after a change
 
 
@@ -130,8 +134,10 @@ def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None
         session.close()
 
 
-def test_a_near_miss_shows_the_hotspot_colour_and_a_safe_show_does_not(browser_page):
-    red_near = _hotspot_pixels(browser_page, 0.6, DOCS_IMAGES / "hotspot.png")
+def test_a_near_miss_shows_the_hotspot_colour_and_a_safe_show_does_not(browser_page, tmp_path):
+    shot = (DOCS_IMAGES if UPDATE_DOCS_IMAGES else tmp_path) / "hotspot.png"
+    red_near = _hotspot_pixels(browser_page, 0.6, shot)
+    assert shot.stat().st_size > 10_000
     red_safe = _hotspot_pixels(browser_page, None)
     assert red_near > 40, f"only {red_near} hotspot-coloured pixels for a 0.6 m near miss"
     assert red_safe < 5, f"{red_safe} hotspot-coloured pixels in a safe show"
