@@ -49,11 +49,6 @@ class SetpointTracks:
         """(N,) seconds each current segment lasts (0 for a hold)."""
         return self._profile.duration_s
 
-    @property
-    def speed_mps(self) -> np.ndarray:
-        """(N,) peak path speed of each current segment (after axis limits)."""
-        return self._profile.peak_speed_mps
-
     def begin(self, ids: np.ndarray, start: np.ndarray, goal: np.ndarray,
               speed_mps: np.ndarray | float, t0_s: float) -> np.ndarray:
         """Start a segment for drones ``ids`` from ``start`` (k,3) to ``goal`` (k,3) at ``t0_s``.

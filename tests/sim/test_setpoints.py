@@ -16,6 +16,7 @@ def test_segment_runs_from_start_to_goal_in_the_returned_time():
     duration = tracks.begin([0, 1, 2], start, goal, 5.0, t0_s=10.0)
     # 20 m at 5 m/s with 4 m/s^2 ramps; a zero-length segment; 6 m up capped at 3 m/s
     np.testing.assert_allclose(duration, [20 / 5 + 5 / 4, 0.0, 6 / 3 + 3 / 4])
+    np.testing.assert_allclose(tracks.duration_s, duration)
     pos, vel, acc = tracks.sample(10.0)
     np.testing.assert_allclose(pos, start)
     np.testing.assert_allclose(vel, 0.0)

@@ -34,6 +34,19 @@ def test_hover_settles_at_the_altitude_with_thrust_balancing_gravity(fly):
     assert not fleet.on_ground.any()
 
 
+def test_rotors_hover_at_the_speed_that_carries_the_weight(fly):
+    fleet, _, _ = _hovering(fly, altitude=5.0)
+    params = QuadrotorParams()
+    np.testing.assert_allclose(fleet.rotor_speed_radps, params.hover_rotor_speed_radps,
+                               rtol=1e-3)
+    assert params.max_rotor_speed_radps == pytest.approx(1.5 * params.hover_rotor_speed_radps)
+    # equal rotor thrusts make a pure collective thrust; the allocation inverts the mixer
+    np.testing.assert_allclose(params.mixer @ np.ones(4), [4.0, 0, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(params.allocation @ params.mixer, np.eye(4), atol=1e-12)
+    np.testing.assert_allclose(fleet.attitude, np.broadcast_to(np.eye(3), (3, 3, 3)),
+                               atol=1e-6)
+
+
 def test_setpoint_steps_settle_without_overshoot(fly):
     fleet, tracks, _ = _hovering(fly)
     start = fleet.pos.copy()
