@@ -268,6 +268,7 @@ class GroundStation:
         drone = record.drone
         tries = record.attempts
         loss = self.link.channel.loss_prob
+        self.link.note_failed(drone)  # a link failure: the command it gave up on, not its followers
         self._fail(record, t_s, ErrorCode.LINK_LOST,
                    f"{record.kind} (command {record.seq}) to drone {drone} was not acknowledged "
                    f"after {tries} tries ({self.max_attempts - 1} retries) over "
@@ -326,7 +327,6 @@ class GroundStation:
         self._set_head(drone)
 
     def _fail(self, record: CommandRecord, t_s: float, code: ErrorCode, message: str) -> None:
-        self.link.note_failed(record.drone)
         self._update(record, phase=Phase.FAILED, error=CommandError(code=code, message=message))
         self._events.append(Event(EventKind.COMMAND_FAILED, t_s, (record.drone,),
                                   {"seq": record.seq, "type": record.kind, "code": str(code),
