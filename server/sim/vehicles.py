@@ -319,7 +319,7 @@ class DynamicFleet(Fleet):
             return np.repeat(np.asarray(values, dtype=np.float64).reshape(3, 1), n, axis=1)
 
         j = np.asarray(q.inertia_kgm2)
-        self._inertia = tuple(float(v) for v in j)
+        self._neg_inertia = full(-j)
         self._inv_inertia = full(1.0 / j)
         # (omega x J omega)_x = (J_z - J_y) omega_y omega_z, and so on round the axes
         self._gyro_coeff = (float(j[2] - j[1]), float(j[0] - j[2]), float(j[1] - j[0]))
@@ -400,18 +400,19 @@ class DynamicFleet(Fleet):
         np.maximum(az, 0.3 * GRAVITY_MPS2, out=az)
         horizontal2 = ax * ax + ay * ay
         cap = self._tan_tilt * az
-        shrink2 = np.minimum(1.0, cap * cap / np.maximum(horizontal2, 1e-300))
-        shrink = np.sqrt(shrink2)
-        ax *= shrink
-        ay *= shrink
-        norm = np.sqrt(horizontal2 * shrink2 + az * az)
+        cap *= cap
+        if (horizontal2 > cap).any():  # shrink the horizontal part to the tilt limit
+            shrink2 = np.minimum(1.0, cap / np.maximum(horizontal2, 1e-300))
+            acc[:2] *= np.sqrt(shrink2)
+            horizontal2 *= shrink2
+        norm = np.sqrt(horizontal2 + az * az)
         np.multiply(ax, b3[0], out=out[0])
         out[0] += ay * b3[1]
         out[0] += az * b3[2]
         out[0] *= q.mass_kg
         # q_d = (|a| + a_z, -a_y, a_x, 0) / sqrt(2 |a| (|a| + a_z)): vertical -> a/|a|.
         dw = norm + az
-        scale = 1.0 / np.sqrt(2.0 * norm * dw)
+        scale = np.sqrt(0.5 / (norm * dw))
         dw *= scale
         dx = ay * -scale
         dy = ax * scale
@@ -419,14 +420,20 @@ class DynamicFleet(Fleet):
         qw, qx, qy, qz = self._q
         gain = dw * qw + dx * qx + dy * qy
         gain *= 2.0 * g.att_p_per_s2
-        err_v = (dw * qx - qw * dx - dy * qz, dw * qy - qw * dy + dx * qz,
-                 dw * qz + dy * qx - dx * qy)
-        for axis in range(3):
-            tau = out[axis + 1]
-            np.multiply(gain, err_v[axis], out=tau)
-            tau += g.rate_d_per_s * self._omega[axis]
-            tau *= -self._inertia[axis]
-            tau += gyro[axis]
+        tau = out[1:]
+        np.multiply(dw, qx, out=tau[0])
+        tau[0] -= qw * dx
+        tau[0] -= dy * qz
+        np.multiply(dw, qy, out=tau[1])
+        tau[1] -= qw * dy
+        tau[1] += dx * qz
+        np.multiply(dw, qz, out=tau[2])
+        tau[2] += dy * qx
+        tau[2] -= dx * qy
+        tau *= gain
+        tau += g.rate_d_per_s * self._omega
+        tau *= self._neg_inertia
+        tau += gyro
 
     def _spin_rotors(self, dt_s: float, powered: np.ndarray) -> None:
         """Allocate, saturate and lag the rotors; leaves the wrench they make in ``_wrench``."""
