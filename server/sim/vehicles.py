@@ -506,25 +506,21 @@ def _rotate(q: np.ndarray, k: np.ndarray, renormalise: bool) -> np.ndarray:
         half = np.sqrt(h2)
         c = np.cos(half)
         s = 0.5 * np.sin(half) / np.maximum(half, 1e-150)
-    x, y, z = k[0] * s, k[1] * s, k[2] * s
+    u = k * s  # vector part of exp(k/2); its scalar part is c
+    ux, uy, uz = u
     qw, qx, qy, qz = q
-    out = np.empty_like(q)
-    np.multiply(qw, c, out=out[0])
-    out[0] -= qx * x
-    out[0] -= qy * y
-    out[0] -= qz * z
-    np.multiply(qw, x, out=out[1])
-    out[1] += qx * c
-    out[1] += qy * z
-    out[1] -= qz * y
-    np.multiply(qw, y, out=out[2])
-    out[2] -= qx * z
-    out[2] += qy * c
-    out[2] += qz * x
-    np.multiply(qw, z, out=out[3])
-    out[3] += qx * y
-    out[3] -= qy * x
-    out[3] += qz * c
+    # q * (c, u) = c q + (-qv . u, qw u + qv x u)
+    out = q * c
+    out[0] -= qx * ux
+    out[0] -= qy * uy
+    out[0] -= qz * uz
+    out[1:] += qw * u
+    out[1] += qy * uz
+    out[1] -= qz * uy
+    out[2] += qz * ux
+    out[2] -= qx * uz
+    out[3] += qx * uy
+    out[3] -= qy * ux
     if renormalise:
         out *= 1.5 - 0.5 * (out * out).sum(axis=0)
     return out
