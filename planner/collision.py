@@ -340,12 +340,15 @@ def pairwise_closest_approach(
 ) -> PairApproaches:
     """Every pair of drones that came closer than ``within_m`` metres, exactly.
 
-    ``t`` (T,) seconds, strictly increasing; ``pos`` (T, N, 3) metres (float32 or float64);
+    ``t`` (T,) seconds, strictly increasing; ``pos`` (T, N, 3) metres (float32 or float64 are
+    used as they are, anything else becomes float64);
     ``alive`` (T, N) bool or None (all alive): interval ``[t[k], t[k+1]]`` of a pair is scored
     only when both drones are alive at ``t[k]`` (a crash is scored; the wreck afterwards is not).
     """
     t = np.asarray(t, dtype=np.float64)
     pos = np.asarray(pos)
+    if not np.issubdtype(pos.dtype, np.floating):
+        pos = pos.astype(np.float64)
     if pos.ndim != 3 or pos.shape[2] != 3 or pos.shape[0] != t.shape[0]:
         raise ValueError(f"pos must have shape (T, N, 3) with T={t.shape[0]}, got {pos.shape}")
     if not within_m > 0:

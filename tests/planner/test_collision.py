@@ -123,6 +123,17 @@ def test_two_drones_crossing_between_samples_collide_although_samples_are_far():
     np.testing.assert_allclose(sampled, [2 * np.sqrt(2)] * 2)
 
 
+def test_integer_positions_over_many_samples_are_scored_as_numbers():
+    # Both drones move 2 m per sample and cross between samples 4 and 5 (ints everywhere).
+    k = np.arange(10)
+    pos = np.zeros((10, 2, 3), dtype=int)
+    pos[:, 0, 0] = 2 * k - 9
+    pos[:, 1, 1] = 2 * k - 9
+    got = pairwise_closest_approach(k.astype(float), pos, within_m=1.0)
+    assert len(got) == 1 and got.d_min_m[0] == pytest.approx(0.0, abs=1e-9)
+    assert got.t_s[0] == pytest.approx(4.5)
+
+
 def test_offset_crossing_closest_approach_has_the_closed_form_value():
     # Same crossing with B 0.7 m higher: closest approach 0.7 m at t = 0.5 s.
     got = pairwise_closest_approach([0.0, 1.0], [[[-2, 0, 0], [0, -2, 0.7]],
