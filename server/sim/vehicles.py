@@ -458,9 +458,7 @@ class DynamicFleet(Fleet):
         air = self._v if self.wind is None else self._v - self.wind.step(dt_s)
         acc = self._drag_per_kg * air
         acc *= -dt_s
-        thrust_dv = f[0] * (dt_s / self.params.mass_kg)
-        for axis in range(3):
-            acc[axis] += self._b3[axis] * thrust_dv
+        acc += self._b3 * (f[0] * (dt_s / self.params.mass_kg))
         acc[2] -= GRAVITY_MPS2 * dt_s
         self._v += acc
         np.multiply(self._v, dt_s, out=acc)
