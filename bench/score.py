@@ -13,7 +13,8 @@ formations with minimum-jerk transitions -> landing, a few deliberate near misse
 
 Prints one JSON line per measurement and one ``ratio`` line per N; ``seconds`` are CPU seconds
 of this process (steadier than wall time on a shared machine; all of it is single-threaded).
-Machines are noisy: quote the ratios.  ``--quick``: N = 100, 1000 and a 1-minute show; ``--record``: add N = 16 000.
+Machines are noisy: quote the ratios.  ``--quick``: N = 100, 1000 and a 1-minute show;
+``--record``: add N = 16 000.
 """
 
 from __future__ import annotations

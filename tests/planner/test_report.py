@@ -119,7 +119,7 @@ def test_report_of_a_single_drone_has_no_pairs_and_passes():
     assert report.min_separation_m is None and report.min_separation_pair is None
     assert report.p_coll_ok and report.hotspots == [] and report.link is None
     assert report.timeline.min_separation_m == [None] * 5
-    assert "closest approach" not in "\n".join(report.summary_lines())
+    assert "closest approach: none" in "\n".join(report.summary_lines())
 
 
 def test_docs_report_schema_is_up_to_date():
