@@ -150,10 +150,11 @@ class KinematicFleet(Fleet):
 
     Each step a drone on its track moves to where the setpoint will be at the end of the step
     (``sp_pos + dt (sp_vel + dt sp_acc / 2)``, exact within one phase of a trapezoidal
-    segment, off by at most ``a dt^2 / 2`` across a phase corner, which it keeps). A drone
-    off its setpoint (placed elsewhere, or the setpoint jumped) instead closes the gap along
-    the discrete braking curve, with its velocity change limited to ``max_accel_mps2 dt`` and
-    its speed (direction kept) to the axis limits, until it is back on the track.
+    segment, off by at most ``a dt^2 / 2`` across a phase corner; a drone stays on its track
+    while no coordinate is off by more than ``a dt^2``). A drone off its setpoint (placed
+    elsewhere, or the setpoint jumped) instead closes the gap along the discrete braking curve,
+    with its velocity change limited to ``max_accel_mps2 dt`` and its speed (direction kept)
+    to the axis limits, until it is back on the track.
 
     Its thrust, for the battery, is ``m |sp_acc + g|`` while the motors run.
     """
@@ -170,12 +171,9 @@ class KinematicFleet(Fleet):
         p, v = self._p, self._v
         powered = armed & ~self.crashed
         err = sp_p - p
-        gap2 = err[0] * err[0]
-        gap2 += err[1] * err[1]
-        gap2 += err[2] * err[2]
-        corner = self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
-        on_track = gap2 <= corner * corner
-        on_track &= self._on_track | (gap2 <= _EXACT_TOLERANCE_M**2)
+        gap = np.abs(err).max(axis=0)  # largest coordinate error, m
+        on_track = gap <= self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
+        on_track &= self._on_track | (gap <= _EXACT_TOLERANCE_M)
         on_track &= powered
         self._on_track = on_track
         new_v = sp_a * dt_s
