@@ -12,7 +12,9 @@ Definitions (SI units throughout):
 * **mission time**: from the start of the first interval in which any drone moves faster than
   :data:`MOVING_SPEED_MPS` to the end of the last such interval.
 * **acceleration** ``(v[k+1] - v[k]) / dt`` and **jerk** (the difference of consecutive
-  accelerations over the mean interval), both from the recorded velocity.
+  accelerations over the mean interval), both from the recorded velocity; the maximum
+  acceleration is taken over intervals where the drone is airborne at both ends (not LANDED,
+  not CRASHED), so a touchdown is not counted as a manoeuvre.
 * **smoothness**: the squared-jerk integral ``sum |jerk|^2 dt`` per drone, m^2/s^5, averaged
   over drones (lower is smoother; minimum-jerk trajectories minimise exactly this).
 * **energy**: see :class:`EnergyModel`.
@@ -140,7 +142,11 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
         power = energy.power_w(vel[:own], speed[:own]) * motors_on
         energy_j += np.einsum("tn,t->n", power, dt[:own], dtype=np.float64)
         acc = np.diff(vel, axis=0) / dt[:, None, None]
-        max_acc = max(max_acc, float(_norm(acc).max(initial=0.0)))
+        # Acceleration counts only while airborne at both ends: touching down (or being put
+        # down on the ground) stops a drone in one sample, which is contact, not flight.
+        airborne = ~crashed & (state != DroneState.LANDED)
+        max_acc = max(max_acc, float(np.where(airborne[1:] & airborne[:-1], _norm(acc),
+                                              np.float32(0)).max(initial=0.0)))
         if dt.size >= 2:
             dt_mid = 0.5 * (dt[1:] + dt[:-1])
             jerk = np.diff(acc, axis=0) / dt_mid[:, None, None]
