@@ -311,7 +311,7 @@ class DynamicFleet(Fleet):
         self._omega = np.zeros((3, n))
         self._wanted = np.zeros((4, n))  # the controller's wrench [f, tau_x, tau_y, tau_z]
         self._wrench = np.zeros((4, n))  # the wrench the rotors make
-        self._b3 = np.zeros((3, n))
+        self._half_b3 = np.zeros((3, n))  # half the body z axis in the world frame
 
         def full(values: np.ndarray | tuple[float, ...]) -> np.ndarray:
             return np.repeat(np.asarray(values, dtype=np.float64).reshape(3, 1), n, axis=1)
@@ -354,7 +354,7 @@ class DynamicFleet(Fleet):
         gyro[0] *= cx
         gyro[1] *= cy
         gyro[2] *= cz
-        self._update_b3()
+        self._update_half_b3()
         self._control(np.ascontiguousarray(sp_pos.T), np.ascontiguousarray(sp_vel.T),
                       np.ascontiguousarray(sp_acc.T), gyro)
         self._spin_rotors(dt_s, powered)
@@ -370,20 +370,23 @@ class DynamicFleet(Fleet):
         for arr in (self._v, self._q, self._omega, self.rotor_speed_radps, self._wrench):
             arr[np.abs(arr) < 1e-150] = 0.0
 
-    def _update_b3(self) -> None:
-        """The body z axis in the world frame (the third column of R(q)), into ``_b3``."""
+    def _update_half_b3(self) -> None:
+        """Half the body z axis in the world frame (the third column of R(q) over 2); the
+        factor 2 is folded into the constants where it is used."""
         qw, qx, qy, qz = self._q
-        b3 = self._b3
-        b3[0] = qx * qz + qw * qy
-        b3[1] = qy * qz - qw * qx
-        b3[2] = qx * qx + qy * qy
-        b3 *= 2.0
-        np.subtract(1.0, b3[2], out=b3[2])
+        h = self._half_b3
+        np.multiply(qx, qz, out=h[0])
+        h[0] += qw * qy
+        np.multiply(qy, qz, out=h[1])
+        h[1] -= qw * qx
+        np.multiply(qx, qx, out=h[2])
+        h[2] += qy * qy
+        np.subtract(0.5, h[2], out=h[2])
 
     def _control(self, sp_p: np.ndarray, sp_v: np.ndarray, sp_a: np.ndarray,
                  gyro: np.ndarray) -> None:
         """Write the wrench the controller asks for, ``[f, tau_x, tau_y, tau_z]``, to _wanted."""
-        q, g, b3, out = self.params, self.gains, self._b3, self._wanted
+        q, g, h, out = self.params, self.gains, self._half_b3, self._wanted
         seen = self._p if self.noise is None else self._p + self.noise.sample()
         acc = sp_p - seen
         acc *= self._kp
@@ -404,10 +407,10 @@ class DynamicFleet(Fleet):
             acc[:2] *= np.sqrt(shrink2)
             horizontal2 *= shrink2
         norm = np.sqrt(horizontal2 + az * az)
-        np.multiply(ax, b3[0], out=out[0])
-        out[0] += ay * b3[1]
-        out[0] += az * b3[2]
-        out[0] *= q.mass_kg
+        np.multiply(ax, h[0], out=out[0])  # f = m a . b3
+        out[0] += ay * h[1]
+        out[0] += az * h[2]
+        out[0] *= 2.0 * q.mass_kg
         # q_d = (|a| + a_z, -a_y, a_x, 0) / sqrt(2 |a| (|a| + a_z)): vertical -> a/|a|.
         dw = norm + az
         scale = np.sqrt(0.5 / (norm * dw))
@@ -456,7 +459,7 @@ class DynamicFleet(Fleet):
         air = self._v if self.wind is None else self._v - self.wind.step(dt_s)
         acc = self._drag_per_kg * air
         acc *= -dt_s
-        acc += self._b3 * (f[0] * (dt_s / self.params.mass_kg))
+        acc += self._half_b3 * (f[0] * (2.0 * dt_s / self.params.mass_kg))
         acc[2] -= GRAVITY_MPS2 * dt_s
         self._v += acc
         np.multiply(self._v, dt_s, out=acc)
@@ -475,7 +478,7 @@ class DynamicFleet(Fleet):
             return
         ids = np.flatnonzero(contact)
         self._p[2, ids] = 0.0
-        lifting = self.thrust_n[ids] * self._b3[2, ids] > self.params.weight_n
+        lifting = 2.0 * self.thrust_n[ids] * self._half_b3[2, ids] > self.params.weight_n
         rest = ids[~lifting]
         self._v[:, rest] = 0.0
         self._omega[:, rest] = 0.0
