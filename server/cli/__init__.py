@@ -8,7 +8,7 @@ import importlib
 import sys
 
 #: Sub-command modules under server.cli, in the order ``showlab --help`` lists them.
-COMMANDS = ("run", "score", "view", "plan")
+COMMANDS = ("run", "score", "view", "plan", "formation", "export")
 
 
 def build_parser() -> argparse.ArgumentParser:
