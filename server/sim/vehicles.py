@@ -176,15 +176,18 @@ class KinematicFleet(Fleet):
         on_track &= self._on_track | (gap <= _EXACT_TOLERANCE_M)
         on_track &= powered
         self._on_track = on_track
-        new_v = sp_a * dt_s
-        new_v += sp_v
-        target = sp_v + new_v
-        target *= 0.5 * dt_s
-        target += sp_p
-        if on_track.all():
-            p[...] = target
-            v[...] = new_v
+        if on_track.all():  # the usual case: everyone flies the setpoint, computed in place
+            np.multiply(sp_a, dt_s, out=v)
+            v += sp_v
+            np.add(sp_v, v, out=p)
+            p *= 0.5 * dt_s
+            p += sp_p
         else:
+            new_v = sp_a * dt_s
+            new_v += sp_v
+            target = sp_v + new_v
+            target *= 0.5 * dt_s
+            target += sp_p
             np.copyto(p, target, where=on_track)
             np.copyto(v, new_v, where=on_track)
             chasing = np.flatnonzero(powered & ~on_track)
