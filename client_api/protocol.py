@@ -14,8 +14,6 @@ from pydantic import BaseModel, ConfigDict, Field
 
 PROTOCOL_VERSION = 1
 
-LED_EFFECTS = ("solid", "blink", "pulse", "rainbow")
-
 
 class _Message(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")

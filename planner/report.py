@@ -9,8 +9,6 @@ the short text ``showlab run`` and ``showlab score`` print.  The JSON schema
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -124,15 +122,14 @@ class Report(BaseModel):
         description="link totals over drones (latency_mean_s: mean), null without a radio link")
 
     def write(self, path: str | Path) -> Path:
-        """Write the report as JSON atomically (temp file in the same folder, then rename)."""
+        """Write the report as JSON atomically (a ``.partial`` file beside it, then rename)."""
         path = Path(path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
+        tmp = path.with_name(path.name + ".partial")
         try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(self.model_dump_json(indent=2))
-            os.replace(tmp, path)
+            tmp.write_text(self.model_dump_json(indent=2), encoding="utf-8")
+            tmp.replace(path)
         except BaseException:
-            os.unlink(tmp)
+            tmp.unlink(missing_ok=True)
             raise
         return path
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.leds import EFFECT_CODE, EFFECTS, effect_phase, shown_colors
 from planner.limits import DroneLimits
 from planner.recording import DroneState, Recording
 from planner.trajectories import timing
@@ -37,7 +38,6 @@ STILL_M = 1e-9
 #: A drone at or below this height (m) counts as on the ground.
 GROUND_Z_M = 0.05
 WHITE = (255, 255, 255)
-LED_EFFECTS = ("solid", "blink", "pulse", "rainbow")
 #: Period (s) of the blink, pulse and rainbow effects (client_api's set_led default).
 LED_PERIOD_S = 1.0
 
@@ -132,9 +132,9 @@ class Plan:
         if np.any(np.diff(self.led_times) < 0):
             raise ValueError("LED keyframe times must be non-decreasing")
         for effect in self.led_effects:
-            if effect not in LED_EFFECTS:
+            if effect not in EFFECTS:
                 raise ValueError(f"unknown LED effect {effect!r}; choose one of "
-                                 f"{', '.join(LED_EFFECTS)}")
+                                 f"{', '.join(EFFECTS)}")
         n = self.n_drones
         if self.targets is not None and self.targets.shape != (n, 3):
             raise ValueError(f"targets must have shape ({n}, 3), got {self.targets.shape}")
@@ -199,20 +199,9 @@ class Plan:
         if self.led_times.shape[0] == 0:
             return np.full((t.shape[0], self.n_drones, 3), WHITE, dtype=np.uint8)
         key = np.clip(np.searchsorted(self.led_times, t, side="right") - 1, 0, None)
-        shown = self.led_colors[key].astype(np.float64)
-        effect = np.array(self.led_effects)[key]
-        phase = np.mod((t - self.led_times[key]) / LED_PERIOD_S, 1.0)
-        scale = np.ones_like(phase)
-        scale[effect == "blink"] = phase[effect == "blink"] < 0.5
-        pulse = effect == "pulse"
-        scale[pulse] = 0.5 + 0.5 * np.cos(2.0 * np.pi * phase[pulse])
-        shown *= scale[:, None, None]
-        rainbow = effect == "rainbow"
-        if rainbow.any():
-            k = np.mod(np.array([5.0, 3.0, 1.0]) + phase[rainbow, None] * 6.0, 6.0)
-            hue = 1.0 - np.clip(np.minimum(k, 4.0 - k), 0.0, 1.0)  # (k, 3)
-            shown[rainbow] = hue[:, None, :] * shown[rainbow].max(axis=2, keepdims=True)
-        return np.clip(np.rint(shown), 0, 255).astype(np.uint8)
+        effect = np.array([EFFECT_CODE[e] for e in self.led_effects], dtype=np.uint8)[key]
+        phase = effect_phase(t - self.led_times[key], LED_PERIOD_S)
+        return shown_colors(self.led_colors[key], effect[:, None], phase[:, None])
 
     def states_at(self, t_s: np.ndarray, pos: np.ndarray) -> np.ndarray:
         """(T, N) DroneState: LANDED on the ground, TAKING_OFF / LANDING in segments that leave

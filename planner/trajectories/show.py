@@ -23,8 +23,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from planner.formations import Formation
+from planner.leds import EFFECTS
 from planner.limits import DroneLimits
-from planner.trajectories.plan import LED_EFFECTS, WHITE, Plan, concatenate, from_moves
+from planner.trajectories.plan import WHITE, Plan, concatenate, from_moves
 
 GRID_SPACING_M = 2.0
 CLIMB_ALTITUDE_M = 5.0
@@ -98,9 +99,9 @@ class LedKeyframe(BaseModel):
     effect: str = "solid"
 
     def model_post_init(self, _context: Any) -> None:
-        if self.effect not in LED_EFFECTS:
+        if self.effect not in EFFECTS:
             raise ValueError(f"unknown LED effect {self.effect!r}; choose one of "
-                             f"{', '.join(LED_EFFECTS)}")
+                             f"{', '.join(EFFECTS)}")
         if self.color is not None and not all(0 <= c <= 255 for c in self.color):
             raise ValueError(f"LED colour {self.color} must be three values in 0..255")
 

@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from client_api.protocol import (
-    LED_EFFECTS,
     Command,
     CommandError,
     CommandStatus,
@@ -33,6 +32,7 @@ from client_api.protocol import (
     SetLed,
     Takeoff,
 )
+from planner.leds import EFFECTS as LED_EFFECTS
 from planner.limits import DroneLimits, Geofence
 from planner.recording import Event, EventKind
 from server.sim.link import CommandPacket, TdmaLink

@@ -1,15 +1,9 @@
-"""Sampling a running show into a :class:`~planner.recording.Recording`, and the LED effects.
+"""Sampling a running show into a :class:`~planner.recording.Recording`, and the LED state.
 
 :class:`LedState` holds what each drone was told to show (colour, effect, period, since when)
-and computes the colour it *actually* shows at a time, vectorized over drones:
-
-* ``solid``: the colour.
-* ``blink``: the colour for the first half of each period, off for the second half.
-* ``pulse``: the colour scaled by ``0.5 + 0.5 cos(2 pi phase)`` (bright at the start).
-* ``rainbow``: the hue cycles once per period at the colour's brightness (its largest channel).
-
-Phases run from the moment the command took effect on the drone. A crashed drone's lights are
-off.
+and computes the colour it *actually* shows at a time, vectorized over drones, with the effects
+of :mod:`planner.leds`. Phases run from the moment the command took effect on the drone. A
+crashed drone's lights are off.
 
 :class:`Recorder` keeps samples in preallocated chunks (no per-frame list of arrays) and
 assembles the recording at the end.
@@ -21,12 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from client_api.protocol import LED_EFFECTS
+from planner.leds import EFFECT_CODE, SOLID, effect_phase, shown_colors
 from planner.recording import Event, Recording
-
-_EFFECT_CODE = {name: code for code, name in enumerate(LED_EFFECTS)}
-_SOLID, _BLINK, _PULSE, _RAINBOW = (_EFFECT_CODE[e] for e in ("solid", "blink", "pulse",
-                                                                   "rainbow"))
 
 
 class LedState:
@@ -43,38 +33,22 @@ class LedState:
             t_s: float) -> None:
         """Drone ``drone`` shows ``rgb`` with ``effect`` from ``t_s`` (values already checked)."""
         self.rgb[drone] = rgb
-        self.effect[drone] = _EFFECT_CODE[effect]
+        self.effect[drone] = EFFECT_CODE[effect]
         self.period_s[drone] = period_s
         self.since_s[drone] = t_s
 
     def shown(self, t_s: float) -> np.ndarray:
         """(N,3) uint8: the colour each drone shows at ``t_s``."""
         out = self.rgb.copy()
-        animated = np.flatnonzero(self.effect != _SOLID)
+        animated = np.flatnonzero(self.effect != SOLID)
         if animated.size:
             out[animated] = self._animate(animated, t_s)
         out[self.off] = 0
         return out
 
     def _animate(self, ids: np.ndarray, t_s: float) -> np.ndarray:
-        phase = np.mod((t_s - self.since_s[ids]) / self.period_s[ids], 1.0)
-        rgb = self.rgb[ids].astype(np.float64)
-        effect = self.effect[ids]
-        scale = np.ones(ids.size)
-        scale[effect == _BLINK] = (phase[effect == _BLINK] < 0.5).astype(np.float64)
-        pulse = effect == _PULSE
-        scale[pulse] = 0.5 + 0.5 * np.cos(2.0 * np.pi * phase[pulse])
-        rgb *= scale[:, None]
-        rainbow = effect == _RAINBOW
-        if rainbow.any():
-            rgb[rainbow] = hue_to_rgb(phase[rainbow]) * rgb[rainbow].max(axis=1, keepdims=True)
-        return np.clip(np.rint(rgb), 0, 255).astype(np.uint8)
-
-
-def hue_to_rgb(hue: np.ndarray) -> np.ndarray:
-    """(k,3) float in [0, 1]: fully saturated colours of ``hue`` (k,) in [0, 1) (0 = red)."""
-    k = np.mod(np.array([5.0, 3.0, 1.0]) + hue[:, None] * 6.0, 6.0)
-    return 1.0 - np.clip(np.minimum(k, 4.0 - k), 0.0, 1.0)
+        phase = effect_phase(t_s - self.since_s[ids], self.period_s[ids])
+        return shown_colors(self.rgb[ids], self.effect[ids], phase)
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from client_api.protocol import Phase, SetLed, Takeoff
+from planner.leds import hue_to_rgb
 from planner.recording import DroneState, Recording
 from server.sim.config import EngineConfig, LinkConfig
 from server.sim.engine import Engine
-from server.sim.recorder import LedState, Recorder, hue_to_rgb
+from server.sim.recorder import LedState, Recorder
 
 
 def test_led_effects_show_the_documented_colours():
