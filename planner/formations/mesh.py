@@ -10,7 +10,7 @@ import trimesh
 
 from planner.formations.base import Formation
 from planner.formations.colors import RGB, WHITE, check_rgb
-from planner.formations.raster import AREA_PER_DRONE, GROW, GROW_TRIES, OVERSAMPLE
+from planner.formations.raster import AREA_PER_DRONE, GROW_TRIES, OVERSAMPLE, grow_factor
 from planner.formations.spacing import SpacingError, check_count, check_spacing_value, sample_evenly
 from planner.formations.transforms import Vec3
 
@@ -22,7 +22,7 @@ def load_mesh(path: str | Path) -> trimesh.Trimesh:
     """Read a mesh file (scenes are merged into one mesh); ValueError if unreadable/empty."""
     try:
         mesh = trimesh.load(str(path), force="mesh")
-    except (OSError, ValueError, KeyError, IndexError) as exc:
+    except (OSError, ValueError, KeyError, IndexError, NotImplementedError) as exc:
         raise ValueError(f"cannot read mesh {path}: {exc}") from exc
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0 or mesh.area <= 0:
         raise ValueError(f"{path}: no surface to place drones on (empty mesh)")
@@ -59,9 +59,9 @@ def mesh(path: str | Path, n: int, spacing_m: float, *, size_m: float | None = N
         try:
             points = sample_evenly(candidates, n, spacing_m, label)
             break
-        except SpacingError:
+        except SpacingError as err:
             if attempt == tries - 1:
                 raise
-            size *= GROW
+            size *= grow_factor(err, n)
     return Formation(label, points + np.asarray(center_m, dtype=np.float64),
                      np.broadcast_to(colour, points.shape))

@@ -26,8 +26,14 @@ OVERSAMPLE = 3.0
 #: chosen automatically. Hexagonal packing needs 0.87 s^2; farthest-point sampling needs more.
 AREA_PER_DRONE = 1.6
 LENGTH_PER_DRONE = 1.25
-#: Automatic sizing grows the shape by this factor and retries when the drones did not fit.
-GROW, GROW_TRIES = 1.15, 4
+#: Automatic sizing retries a shape too small for the drones, grown by at least GROW (more when
+#: far fewer fitted: see :func:`grow_factor`), up to GROW_TRIES times in all.
+GROW, GROW_TRIES = 1.15, 8
+
+
+def grow_factor(err: SpacingError, n: int) -> float:
+    """How much to enlarge a shape that held only ``err.largest_n`` of ``n`` drones."""
+    return max(GROW, float(np.sqrt(n / max(err.largest_n, 1))))
 
 
 @dataclass(frozen=True)
@@ -91,10 +97,10 @@ def sample_shape(name: str, n: int, spacing_m: float, extent_m: float | None,
         try:
             uv = sample_evenly(cand.uv, n, spacing_m, name)
             break
-        except SpacingError:
+        except SpacingError as err:
             if attempt == tries - 1:
                 raise
-            size *= GROW
+            size *= grow_factor(err, n)
     points = np.column_stack([uv, np.zeros(len(uv))])
     if cand.colors is None:
         return points, None
