@@ -60,6 +60,7 @@ class ContinuousCollider:
         self.rebuilds = 0
         self._slack_now = self.slack_m
         self._reference: np.ndarray | None = None
+        self._scratch = np.empty((n, 3))
         self._candidates = np.empty((0, 2), dtype=np.intp)
 
     @property
@@ -78,15 +79,19 @@ class ContinuousCollider:
         self.rebuilds += 1
 
     def _strayed(self, p: np.ndarray) -> bool:
-        """Whether some drone may be further than the slack from where the tree has it.
+        """Whether some drone is further than the slack from where the tree has it.
 
-        Checks the largest coordinate difference against ``slack / sqrt(3)`` (sufficient for
-        the Euclidean bound, and three cheap operations). Dead drones count too: a falling
-        wreck only costs a few extra rebuilds.
+        Dead drones count too: a falling wreck only costs a few extra rebuilds. Works in a
+        preallocated buffer: fresh temporaries of this size cost page faults.
         """
         if self._reference is None:
             return True
-        return bool(np.abs(p - self._reference).max(initial=0.0) > self._slack_now / _SQRT3)
+        moved = self._scratch
+        np.subtract(p, self._reference, out=moved)
+        moved *= moved
+        far2 = moved[:, 0] + moved[:, 1]
+        far2 += moved[:, 2]
+        return bool(far2.max(initial=0.0) > self._slack_now * self._slack_now)
 
     def check(self, p0: np.ndarray, p1: np.ndarray,
               alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

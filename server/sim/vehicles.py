@@ -163,15 +163,19 @@ class KinematicFleet(Fleet):
                  limits: DroneLimits | None = None) -> None:
         super().__init__(n, params, limits)
         self._on_track = np.zeros(n, dtype=bool)
+        # preallocated (3, N) buffers: fresh temporaries this large cost page faults
+        self._err = np.zeros((3, n))
+        self._scratch = np.zeros((3, n))
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
         # (3, N) views; free when the arrays come from SetpointTracks.sample.
         sp_p, sp_v, sp_a = (np.ascontiguousarray(a.T) for a in (sp_pos, sp_vel, sp_acc))
-        p, v = self._p, self._v
+        p, v, err = self._p, self._v, self._err
         powered = armed & ~self.crashed
-        err = sp_p - p
-        gap = np.abs(err).max(axis=0)  # largest coordinate error, m
+        np.subtract(sp_p, p, out=err)
+        np.abs(err, out=self._scratch)
+        gap = self._scratch.max(axis=0)  # largest coordinate error, m
         on_track = gap <= self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
         on_track &= self._on_track | (gap <= _EXACT_TOLERANCE_M)
         on_track &= powered
