@@ -313,7 +313,9 @@ class DynamicFleet(Fleet):
         self.wind = wind
         self.noise = noise
         q, g = self.params, self.gains
-        self.rotor_speed_radps = np.zeros((4, n))
+        # Rotor state in "root thrust" units, sqrt(k_thrust) * rotor speed (sqrt(N)): the lag is
+        # the same as on the rotor speed, and the thrust is simply its square.
+        self._root_thrust = np.zeros((4, n))
         self.thrust_n = np.zeros(n)  # total thrust of the four rotors after the last step
         self._omega = np.zeros((3, n))
         self._wanted = np.zeros((4, n))  # the controller's wrench [f, tau_x, tau_y, tau_z]
@@ -339,6 +341,11 @@ class DynamicFleet(Fleet):
         self._tan_tilt = float(np.tan(g.max_tilt_rad))
 
     @property
+    def rotor_speed_radps(self) -> np.ndarray:
+        """(4, N) rotor speeds, rad/s (computed, a copy)."""
+        return self._root_thrust / np.sqrt(self.params.thrust_coeff)
+
+    @property
     def body_rates(self) -> np.ndarray:
         """(N,3) body angular velocity, rad/s (a view)."""
         return self._omega.T
@@ -346,7 +353,7 @@ class DynamicFleet(Fleet):
     def place(self, ids: np.ndarray, positions: np.ndarray) -> None:
         super().place(ids, positions)
         ids = self._ids(ids)
-        self.rotor_speed_radps[:, ids] = 0.0
+        self._root_thrust[:, ids] = 0.0
         self.thrust_n[ids] = 0.0
         self._omega[:, ids] = 0.0
         self._wrench[:, ids] = 0.0
@@ -374,7 +381,7 @@ class DynamicFleet(Fleet):
     def _flush_tiny(self) -> None:
         """Zero state values below 1e-150 (spinning-down rotors, settled rates) before they
         decay into subnormal numbers, on which the CPU is a hundred times slower."""
-        for arr in (self._v, self._q, self._omega, self.rotor_speed_radps, self._wrench):
+        for arr in (self._v, self._q, self._omega, self._root_thrust, self._wrench):
             arr[np.abs(arr) < 1e-150] = 0.0
 
     def _update_half_b3(self) -> None:
@@ -451,13 +458,12 @@ class DynamicFleet(Fleet):
         np.minimum(rotor_thrust, q.max_rotor_thrust_n, out=rotor_thrust)
         if not powered.all():
             rotor_thrust[:, ~powered] = 0.0
-        command = np.sqrt(rotor_thrust * (1.0 / q.thrust_coeff))
-        speed = self.rotor_speed_radps
-        command -= speed
+        command = np.sqrt(rotor_thrust, out=rotor_thrust)  # the rotors' root-thrust command
+        root = self._root_thrust
+        command -= root
         command *= 1.0 - np.exp(-dt_s / q.motor_time_constant_s)
-        speed += command
-        np.multiply(speed, speed, out=command)
-        command *= q.thrust_coeff
+        root += command
+        np.multiply(root, root, out=command)
         np.matmul(q.mixer, command, out=self._wrench)
         self.thrust_n = self._wrench[0]
 
