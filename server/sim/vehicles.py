@@ -339,6 +339,9 @@ class DynamicFleet(Fleet):
         self._max_correction = full(g.max_correction_mps)
         self._min_correction = -self._max_correction
         self._tan_tilt = float(np.tan(g.max_tilt_rad))
+        self._dt_s = 0.0  # the step the two arrays below are scaled for
+        self._drag_dt = np.zeros((3, n))
+        self._inv_inertia_dt = np.zeros((3, n))
 
     @property
     def rotor_speed_radps(self) -> np.ndarray:
@@ -470,16 +473,18 @@ class DynamicFleet(Fleet):
     def _integrate(self, dt_s: float, gyro: np.ndarray) -> None:
         f, w = self._wrench, self._omega
         air = self._v if self.wind is None else self._v - self.wind.step(dt_s)
-        acc = self._drag_per_kg * air
-        acc *= -dt_s
+        if dt_s != self._dt_s:  # constants scaled by the step, recomputed when it changes
+            self._dt_s = dt_s
+            self._drag_dt = self._drag_per_kg * -dt_s
+            self._inv_inertia_dt = self._inv_inertia * dt_s
+        acc = self._drag_dt * air
         acc += self._half_b3 * (f[0] * (2.0 * dt_s / self.params.mass_kg))
         acc[2] -= GRAVITY_MPS2 * dt_s
         self._v += acc
         np.multiply(self._v, dt_s, out=acc)
         self._p += acc
         spin = f[1:] - gyro
-        spin *= self._inv_inertia
-        spin *= dt_s
+        spin *= self._inv_inertia_dt
         w += spin
         np.multiply(w, dt_s, out=spin)
         self._q = _rotate(self._q, spin, renormalise=self._steps % 16 == 15)
