@@ -432,22 +432,22 @@ class DynamicFleet(Fleet):
         dw = norm + az
         scale = np.sqrt(0.5 / (norm * dw))
         dw *= scale
-        dx = ay * -scale
+        nx = ay * scale  # q_d's x component is -nx
         dy = ax * scale
         # q_e = conj(q_d) q and e_R = 2 w_e v_e; torque = -J (kR e_R + kw omega) + gyro.
         qw, qx, qy, qz = self._q
-        gain = dw * qw + dx * qx + dy * qy
+        gain = dw * qw - nx * qx + dy * qy
         gain *= 2.0 * g.att_p_per_s2
         tau = out[1:]
         np.multiply(dw, qx, out=tau[0])
-        tau[0] -= qw * dx
+        tau[0] += qw * nx
         tau[0] -= dy * qz
         np.multiply(dw, qy, out=tau[1])
         tau[1] -= qw * dy
-        tau[1] += dx * qz
+        tau[1] -= nx * qz
         np.multiply(dw, qz, out=tau[2])
         tau[2] += dy * qx
-        tau[2] -= dx * qy
+        tau[2] += nx * qy
         tau *= gain
         tau += g.rate_d_per_s * self._omega
         tau *= self._neg_inertia
