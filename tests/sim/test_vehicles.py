@@ -168,7 +168,7 @@ def test_steady_wind_pushes_a_hovering_drone_by_the_documented_offset(fly):
 
 
 def test_position_noise_jitters_the_hover_within_its_size(fly):
-    noisy, _, flight = _hovering(fly, noise=PositionNoise(3, std_m=0.02, seed=2))
+    _, _, flight = _hovering(fly, noise=PositionNoise(3, std_m=0.02, seed=2))
     still = flight.pos[-400:] - (HOME + [0, 0, 10])  # the last 2 s of hover
     assert 1e-4 < still.std() < 0.02  # it moves, but the loop filters most of the noise
     assert np.abs(still).max() < 0.1
