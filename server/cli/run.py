@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     out_dir: Path = args.out or Path("runs") / script.stem
 
     show = Show.from_config(config)
-    live = _start_live_view(show, args.port) if args.view else None
+    live = _start_live_view(show, config, args.port) if args.view else None
     use_show(show)
     try:
         outcome = run_student_script(script)
@@ -90,15 +90,17 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {out_dir / 'recording.npz'} and {out_dir / 'report.json'}")
     if live is not None:
         live.switch_to_playback(recording, report)
-        print(f"viewer: http://localhost:{args.port} (Ctrl+C to quit)")
+        print(f"viewer: http://localhost:{live.port} now plays the show back (Ctrl+C to quit)",
+              flush=True)
         live.serve_forever()
     return 0 if outcome.ok else EXIT_SCRIPT_FAILED
 
 
-def _start_live_view(show: Show, port: int):
+def _start_live_view(show: Show, config, port: int):
+    """Open the browser view before the script runs; frames arrive at the record rate."""
     from server.viewer.live import LiveView
 
-    live = LiveView(show.n_drones, port=port)
+    live = LiveView(show.n_drones, port=port, geofence=config.geofence)
     show.transport.engine.add_frame_listener(live.on_frame)
-    print(f"viewer: http://localhost:{port}")
+    print(f"viewer: http://localhost:{live.port} shows the flight live", flush=True)
     return live
