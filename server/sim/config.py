@@ -20,9 +20,10 @@ from planner.limits import DroneLimits, Geofence
 Fidelity = Literal["dynamic", "kinematic"]
 
 #: Physics rate used when ``physics_rate_hz`` is not given, per fidelity (Hz). The rigid-body
-#: model needs 200 Hz for its motor lag and attitude loop; the kinematic model only follows a
-#: smooth setpoint, so it steps coarser.
-DEFAULT_PHYSICS_RATE_HZ: dict[str, float] = {"dynamic": 200.0, "kinematic": 50.0}
+#: model needs 200 Hz for its motor lag and attitude loop. The kinematic model is exact on a
+#: trapezoidal segment at any step (off by at most ``a dt^2 / 2`` across a phase corner), so
+#: it steps at the record rate, and never coarser than this.
+DEFAULT_PHYSICS_RATE_HZ: dict[str, float] = {"dynamic": 200.0, "kinematic": 25.0}
 
 
 class _Settings(BaseModel):
@@ -87,7 +88,8 @@ class EngineConfig(_Settings):
     seed: int = Field(0, ge=0)
     fidelity: Fidelity = "dynamic"
     physics_rate_hz: float | None = Field(
-        None, gt=0, description="integration rate; None: 200 Hz dynamic, 50 Hz kinematic")
+        None, gt=0,
+        description="integration rate; None: 200 Hz dynamic, kinematic the record rate (>= 25 Hz)")
     record_rate_hz: float = Field(25.0, gt=0)
     time_limit_s: float = Field(600.0, gt=0)
     limits: DroneLimits = DroneLimits()
@@ -115,6 +117,8 @@ class EngineConfig(_Settings):
     def physics_dt_s(self) -> float:
         """Seconds per physics step."""
         rate = self.physics_rate_hz or DEFAULT_PHYSICS_RATE_HZ[self.fidelity]
+        if self.physics_rate_hz is None and self.fidelity == "kinematic":
+            rate = max(rate, self.record_rate_hz)
         return 1.0 / rate
 
     @property

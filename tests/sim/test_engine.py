@@ -134,6 +134,25 @@ def test_commands_on_crashed_drones_fail_with_crashed():
     assert all(ev.data["speed_mps"] > 3.0 for ev in impacts)
 
 
+def test_kinematic_steps_at_the_record_rate_and_still_catch_a_pass_between_samples():
+    e = make(n=2, grid_spacing_m=20.0)
+    a, b = e.home_positions
+    e.submit(Takeoff(drone=0, altitude_m=2.0))
+    e.submit(Takeoff(drone=1, altitude_m=2.0))
+    # drone 1 moves 0.28 m aside, then they pass each other at 8 m/s each: 0.64 m per step
+    e.submit(Goto(drone=1, x_m=b[0], y_m=b[1] + 0.28, z_m=2.0, speed_mps=1.0))
+    e.submit(Goto(drone=0, x_m=b[0], y_m=b[1], z_m=2.0, speed_mps=8.0))
+    e.submit(Goto(drone=1, x_m=a[0], y_m=a[1] + 0.28, z_m=2.0, speed_mps=8.0))
+    rec = e.finish()
+    assert rec.meta["physics_rate_hz"] == rec.meta["sample_rate_hz"] == 25.0
+    # a sample at every step, and at none of them were the spheres touching ...
+    gap = np.linalg.norm(rec.pos[:, 0] - rec.pos[:, 1], axis=1)
+    assert gap.min() > 2 * e.config.collision_radius_m
+    # ... yet they touched within a step
+    (collision,) = rec.events_of(EventKind.COLLISION)
+    assert collision.drones == (0, 1)
+
+
 # -------------------------------------------------------------- flying commands
 @pytest.mark.parametrize("fidelity", ["kinematic", "dynamic"])
 def test_takeoff_goto_land_run_in_order_and_done_means_there(fidelity):
@@ -207,11 +226,13 @@ def test_finish_stops_at_the_time_limit_and_fails_what_is_left():
 
 
 def test_run_until_honours_timeout_and_advance_moves_the_clock():
-    e = make(n=1)
-    assert e.run_until(lambda: False, timeout_s=0.5) is False
-    assert e.time_s == pytest.approx(0.5)
-    e.advance(0.26)
+    e = make(n=1)  # kinematic: 25 Hz steps of 0.04 s
+    assert e.run_until(lambda: False, timeout_s=0.52) is False
+    assert e.time_s == pytest.approx(0.52)
+    e.advance(0.24)
     assert e.time_s == pytest.approx(0.76)
+    e.advance(0.05)  # time moves in whole steps: the first boundary at or after the end
+    assert e.time_s == pytest.approx(0.84)
     with pytest.raises(ValueError, match="finite time"):
         e.advance(-1.0)
 
@@ -261,7 +282,7 @@ def test_recording_meta_and_link_statistics():
         e.submit(Land(drone=i))
     rec = e.finish()
     m = rec.meta
-    assert m["seed"] == 1 and m["fidelity"] == "kinematic" and m["physics_rate_hz"] == 50.0
+    assert m["seed"] == 1 and m["fidelity"] == "kinematic" and m["physics_rate_hz"] == 25.0
     assert m["sample_rate_hz"] == 25.0 and m["link"]["loss_prob"] == 0.25
     assert m["link"]["frame_s"] == pytest.approx(0.010) and m["stopped_by"] == "idle"
     assert m["limits"]["max_speed_up_mps"] == 3.0 and "software_version" in m
@@ -288,7 +309,7 @@ def test_config_from_env_reads_every_variable():
                                  "SHOWLAB_LATENCY_MS": "5", "SHOWLAB_TIME_LIMIT": "90"})
     assert (cfg.n_drones, cfg.seed, cfg.fidelity, cfg.time_limit_s) == (32, 4, "kinematic", 90)
     assert cfg.link.loss_prob == 0.3 and cfg.link.latency_s == pytest.approx(0.005)
-    assert cfg.physics_dt_s == pytest.approx(0.02)
+    assert cfg.physics_dt_s == pytest.approx(0.04)
     assert EngineConfig.from_env({}) == EngineConfig()
 
 
@@ -306,8 +327,11 @@ def test_config_from_env_names_the_bad_variable(var, value, hint):
 
 def test_config_refuses_recording_faster_than_the_physics():
     with pytest.raises(ValueError, match="faster than the physics"):
-        EngineConfig(fidelity="kinematic", record_rate_hz=60.0)
+        EngineConfig(fidelity="kinematic", physics_rate_hz=25.0, record_rate_hz=60.0)
     assert EngineConfig(fidelity="kinematic", physics_rate_hz=100.0, record_rate_hz=60.0)
+    # by default the kinematic model steps at the record rate, never below 25 Hz
+    assert EngineConfig(fidelity="kinematic", record_rate_hz=60.0).physics_dt_s == 1.0 / 60.0
+    assert EngineConfig(fidelity="kinematic", record_rate_hz=5.0).physics_dt_s == 1.0 / 25.0
 
 
 def test_home_positions_are_a_centred_row_major_grid():
