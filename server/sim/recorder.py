@@ -6,17 +6,39 @@ of :mod:`planner.leds`. Phases run from the moment the command took effect on th
 crashed drone's lights are off.
 
 :class:`Recorder` keeps samples in preallocated chunks (no per-frame list of arrays) and
-assembles the recording at the end.
+assembles the recording at the end. Large chunks live in memory advised for transparent huge
+pages (:func:`large_array`): a sample of 10 000 drones otherwise spends most of its time in
+page faults on fresh memory.
 """
 
 from __future__ import annotations
 
+import mmap
 from dataclasses import dataclass
 
 import numpy as np
 
 from planner.leds import EFFECT_CODE, SOLID, effect_phase, shown_colors
 from planner.recording import Event, Recording
+
+#: Arrays at least this large (bytes) go in huge-page-advised memory; a huge page is 2 MiB.
+HUGE_PAGE_MIN_BYTES = 2 << 20
+
+
+def large_array(shape: tuple[int, ...], dtype: np.dtype | type) -> np.ndarray:
+    """An uninitialised (zero-filled) array; if it is large, in anonymous memory advised for
+    transparent huge pages, so that first touching it faults 512 times less often.
+
+    Falls back to :func:`numpy.empty` for small arrays and where ``madvise`` is unavailable.
+    """
+    dtype = np.dtype(dtype)
+    nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    advice = getattr(mmap, "MADV_HUGEPAGE", None)
+    if nbytes < HUGE_PAGE_MIN_BYTES or advice is None:
+        return np.empty(shape, dtype)
+    memory = mmap.mmap(-1, nbytes)
+    memory.madvise(advice)
+    return np.frombuffer(memory, dtype=dtype).reshape(shape)
 
 
 class LedState:
@@ -80,9 +102,9 @@ class Recorder:
     def _new_chunk(self) -> None:
         c, n = self._chunk, self.n
         self._chunks.append({
-            "t": np.empty(c), "pos": np.empty((c, n, 3), np.float32),
-            "vel": np.empty((c, n, 3), np.float32), "led": np.empty((c, n, 3), np.uint8),
-            "state": np.empty((c, n), np.uint8)})
+            "t": np.empty(c), "pos": large_array((c, n, 3), np.float32),
+            "vel": large_array((c, n, 3), np.float32), "led": large_array((c, n, 3), np.uint8),
+            "state": large_array((c, n), np.uint8)})
         self._used = 0
 
     def sample(self, t_s: float, pos: np.ndarray, vel: np.ndarray, led: np.ndarray,
@@ -107,7 +129,9 @@ class Recorder:
         fields = {}
         for name in ("t", "pos", "vel", "led", "state"):
             parts = [c[name] for c in self._chunks[:-1]] + [self._chunks[-1][name][:self._used]]
-            fields[name] = np.concatenate(parts)
+            whole = large_array((sum(len(p) for p in parts), *parts[0].shape[1:]),
+                                parts[0].dtype)
+            fields[name] = np.concatenate(parts, out=whole)
         meta = {**meta, "sample_rate_hz": self.rate_hz}
         return Recording(**fields, events=sorted(events, key=lambda e: e.t_s), meta=meta,
                          link=link, targets=targets)
