@@ -51,14 +51,32 @@ class Refused(Exception):
 
 @dataclass
 class CommandRecord:
-    """One accepted command and what has happened to it so far."""
+    """One accepted command and what has happened to it so far.
+
+    ``phase`` is always current; the :class:`CommandStatus` (an immutable message) is rebuilt
+    from the changes only when someone asks for it (:meth:`current_status`), not at every
+    step of the command's life.
+    """
 
     seq: int
     command: Command
     submitted_s: float
-    status: CommandStatus
+    status: CommandStatus  # as last built; ``_changes`` are still to be applied to it
     attempts: int = 0
     packets: list[CommandPacket] = field(default_factory=list)
+    phase: Phase = Phase.QUEUED
+    _changes: dict[str, object] = field(default_factory=dict)
+
+    def update(self, **changes: object) -> None:
+        """Change status fields (``phase``, ``error``, ``delivered_at_s``, ``done_at_s``)."""
+        self.phase = changes.get("phase", self.phase)
+        self._changes.update(changes)
+
+    def current_status(self) -> CommandStatus:
+        if self._changes:
+            self.status = self.status.model_copy(update=self._changes)
+            self._changes = {}
+        return self.status
 
     @property
     def drone(self) -> int:
@@ -118,7 +136,7 @@ class GroundStation:
         self.closed_reason: str | None = None  # set when the show stops taking commands
         self.planned = PlannedState(np.zeros(n, dtype=bool), home.astype(np.float64).copy())
         self._acked_plan = self.planned.copy()
-        self._statuses: list[CommandStatus] = []
+        self._statuses: list[CommandStatus | CommandRecord] = []  # by seq; records if accepted
         self._queues: dict[int, deque[CommandRecord]] = {}
         self._running: dict[int, deque[CommandRecord]] = {}
         #: (N,) bool: the drone has a queued command waiting for its slot
@@ -131,7 +149,8 @@ class GroundStation:
         if not 0 <= seq < len(self._statuses):
             raise KeyError(f"no command with seq {seq}: this show has issued "
                            f"{len(self._statuses)} (seq 0..{len(self._statuses) - 1})")
-        return self._statuses[seq]
+        entry = self._statuses[seq]
+        return entry if isinstance(entry, CommandStatus) else entry.current_status()
 
     @property
     def has_queued(self) -> bool:
@@ -155,8 +174,8 @@ class GroundStation:
             self._statuses.append(status)
             return status
         status = CommandStatus(seq=seq, drone=drone, phase=Phase.QUEUED)
-        self._statuses.append(status)
         record = CommandRecord(seq, command, t_s, status)
+        self._statuses.append(record)
         self.planned.apply(command)
         queue = self._queues.setdefault(drone, deque())
         queue.append(record)
@@ -339,8 +358,7 @@ class GroundStation:
             self.fail_drone(drone, code, message, t_s)
 
     def _update(self, record: CommandRecord, **changes: object) -> None:
-        record.status = record.status.model_copy(update=changes)
-        self._statuses[record.seq] = record.status
+        record.update(**changes)
 
 
 def max_path_speed(delta_m: np.ndarray, limits: DroneLimits) -> float:

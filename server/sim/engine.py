@@ -312,7 +312,7 @@ class Engine:
         if self.fleet.crashed[d] or self.failsafe[d]:
             return  # the drone is out of the show; its commands have already failed
         self.link.note_heard(d, packet.arrive_s)
-        if packet.seq <= self.received_seq[d] or record.status.phase == Phase.FAILED:
+        if packet.seq <= self.received_seq[d] or record.phase == Phase.FAILED:
             return  # a resend of a command it already has, or one the ground gave up on
         self.received_seq[d] = packet.seq
         self.link.note_delivered(d, packet.arrive_s - record.submitted_s)
