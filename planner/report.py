@@ -55,6 +55,11 @@ class HotspotModel(BaseModel):
     log10_p_coll_gaussian: float = Field(description="log10 of p_coll_gaussian, finite in the "
                                          "deep tail")
 
+    def describe(self) -> str:
+        """One line for people: which drones, how close, when."""
+        i, j = self.pair
+        return f"drones {i} and {j}: {self.distance_m:.2f} m apart at t = {self.t_s:.2f} s"
+
 
 class TimelineModel(BaseModel):
     """Binned series (at most ~500 points), one value per bin starting at ``t_s``."""

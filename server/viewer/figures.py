@@ -15,29 +15,14 @@ import numpy as np
 from planner.collision import closest_approach
 from planner.limits import ScoringParams
 from planner.recording import Recording
-from planner.report import Report, build_report
-
-
-@dataclass(frozen=True)
-class Hotspot:
-    """One risky pair at its closest approach: drones, time (s), place (m) and distance (m)."""
-
-    i: int
-    j: int
-    t_s: float
-    place_m: tuple[float, float, float]
-    d_min_m: float
-
-    def describe(self) -> str:
-        return (f"drones {self.i} and {self.j}: {self.d_min_m:.2f} m apart at "
-                f"t = {self.t_s:.2f} s")
+from planner.report import HotspotModel, Report, build_report
 
 
 @dataclass(frozen=True)
 class ShowFigures:
     """What the panel and the hotspot markers show for one recording."""
 
-    hotspots: tuple[Hotspot, ...]
+    hotspots: tuple[HotspotModel, ...]  # the report's, in time order
     timeline_t_s: np.ndarray  # (K,) seconds
     timeline_min_separation_m: np.ndarray  # (K,) metres, minimum over pairs at each time
     max_p_coll: float | None
@@ -60,10 +45,9 @@ def figures_from_report(recording: Recording, report: Report,
     them; otherwise (a show with more than ``MAX_HOTSPOTS`` close pairs) the continuous closest
     approach is run once more to find every pair that comes within the warning distance.
     """
-    hotspots = tuple(sorted((Hotspot(h.pair[0], h.pair[1], h.t_s, h.place_m, h.distance_m)
-                             for h in report.hotspots), key=lambda h: h.t_s))
+    hotspots = tuple(sorted(report.hotspots, key=lambda h: h.t_s))
     if report.hotspots_total <= len(report.hotspots):
-        pairs = np.array([(h.i, h.j) for h in hotspots], dtype=np.int64).reshape(-1, 2)
+        pairs = np.array([h.pair for h in hotspots], dtype=np.int64).reshape(-1, 2)
     else:
         close = closest_approach(recording, params.warning_distance_m)
         near = close.d_min_m < params.warning_distance_m

@@ -22,8 +22,8 @@ import numpy as np
 import viser
 
 from planner.limits import Geofence
+from planner.report import HotspotModel as Hotspot
 from server.viewer.cameras import ShowBounds
-from server.viewer.figures import Hotspot
 from server.viewer.scene_state import (
     SKY_RGB,
     ProximityLines,

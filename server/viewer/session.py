@@ -284,11 +284,11 @@ class ViewerSession:
             k = clock.frame
             pos = self.source.recording.pos[k]
             self.camera_mode = "free"
-            self.set_camera(cameras.frame_pair(pos[h.i], pos[h.j]))
+            self.set_camera(cameras.frame_pair(pos[h.pair[0]], pos[h.pair[1]]))
             self.scene.label_hotspot(self.hotspot_index + 1, h)
             self.panel.show_hotspots(
                 f"hotspot {self.hotspot_index + 1} of {len(hs)}: {h.describe()}", len(hs))
-            self.selected = h.i
+            self.selected = h.pair[0]
             self._last_panel = 0.0
 
     def select_drone(self, drone: int | None) -> None:

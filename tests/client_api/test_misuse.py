@@ -108,6 +108,8 @@ def test_commands_to_a_crashed_drone(show):
             d.goto(0.0, 0.0, 3.0, speed=1.0)
         with pytest.raises(DroneCrashedError):
             d.set_led(1, 2, 3, wait=True)
+    # commands a crash dropped are not link failures
+    assert show.finish().link["failed"].sum() == 0
 
 
 def test_a_command_the_link_cannot_deliver():

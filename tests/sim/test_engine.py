@@ -362,19 +362,3 @@ def test_realtime_pacing_does_not_race_after_a_pause():
     e.advance(0.4)
     assert time.perf_counter() - start >= 0.4 / 2.0 - 0.02
 
-
-def test_commands_dropped_by_a_crash_are_not_counted_as_link_failures():
-    from client_api import DroneCrashedError, Show
-
-    show = Show.local(n_drones=2, seed=4, fidelity="kinematic")
-    a, b = show.connect(0), show.connect(1)
-    with show.parallel():
-        a.takeoff(3.0)
-        b.takeoff(3.0)
-    (ax, ay, _), (bx, by, _) = a.get_position(), b.get_position()
-    with pytest.raises(DroneCrashedError):
-        with show.parallel():
-            a.goto(bx, by, 3.0, speed=3.0)
-            b.goto(ax, ay, 3.0, speed=3.0)
-    recording = show.finish()
-    assert recording.link["failed"].sum() == 0

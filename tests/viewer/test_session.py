@@ -34,8 +34,8 @@ def test_figures_come_from_the_report():
     rec = ring_show(n=10, samples=100, near_miss_m=0.6)
     figs = score(rec, PARAMS)
     report = build_report(rec, PARAMS)
-    assert [(h.i, h.j) for h in figs.hotspots] == [tuple(h.pair) for h in report.hotspots]
-    assert figs.hotspots[0].d_min_m == pytest.approx(0.6, abs=0.01)
+    assert [h.pair for h in figs.hotspots] == [h.pair for h in report.hotspots]
+    assert figs.hotspots[0].distance_m == pytest.approx(0.6, abs=0.01)
     assert figs.max_p_coll == report.max_p_coll and figs.makespan_m == report.makespan_m
     assert figs.candidate_pairs.tolist() == [[0, 1]]
 
