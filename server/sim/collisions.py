@@ -6,11 +6,20 @@ relative position ``d(t) = d0 + t * dd`` (``t`` in [0, 1] the fraction of the st
 distance is a quadratic in ``t``; its first root at ``(2 r)^2`` is found in closed form, so two
 drones that pass through each other within one step still collide.
 
-Broad phase: a KD-tree of the positions at some reference step, queried with the contact
-distance inflated by twice a slack ``s``. While every drone stays within ``s`` of its reference
-position, any pair that touches was within ``2 r + 2 s`` at the reference, so it is among the
-candidates; the tree is rebuilt as soon as some drone wanders further (with ``s`` raised for
-that tree if one drone moves further than ``s`` within the very step). The result equals the
+Broad phase (a Verlet list): a KD-tree of the positions at some reference step, queried with
+the contact distance inflated by twice a slack ``s``. While every drone stays within ``s`` of
+its reference position, any pair that touches was within ``2 r + 2 s`` at the reference, so it
+is among the candidates; the tree is rebuilt as soon as some drone wanders further (with ``s``
+raised for that tree if one drone moves further than ``s`` within the very step).
+
+Each step a candidate pair goes to the exact test only if it could touch: a drone's motion in
+the step stays within ``reach`` (the larger of its distances from its reference position at
+the step's start and end, the motion being straight), so a pair at distance ``d_ref`` at the
+reference is at least ``d_ref - reach_i - reach_j`` apart throughout the step.
+
+The slack adapts at each rebuild: it grows (up to ``max_slack_m``) while the tree holds few
+candidate pairs, so fast shows rebuild less often, and shrinks (down to ``slack_m``) when the
+candidates outnumber the drones several times. None of this changes the answer: it equals the
 brute-force check over all pairs.
 """
 
@@ -46,22 +55,33 @@ class ContinuousCollider:
     """Finds the drone pairs whose spheres touch during a step; keeps a KD-tree between steps.
 
     ``slack_m`` is how far a drone may move from where it was when the tree was built before
-    the tree is rebuilt: larger means fewer rebuilds but more candidate pairs to check.
+    the tree is rebuilt, at first and at least; it adapts between ``slack_m`` and
+    ``max_slack_m`` (see the module docstring).
     """
 
-    def __init__(self, radius_m: float, n: int, slack_m: float = 0.5) -> None:
+    #: adapting the slack: grow it while the candidates are fewer than ``GROW_BELOW`` per
+    #: drone, shrink it when they are more than ``SHRINK_ABOVE`` per drone, by ``FACTOR``
+    GROW_BELOW, SHRINK_ABOVE, FACTOR = 1.0, 4.0, 1.25
+
+    def __init__(self, radius_m: float, n: int, slack_m: float = 0.5,
+                 max_slack_m: float = 4.0) -> None:
         if not radius_m > 0:
             raise ValueError(f"collision radius must be > 0 m, got {radius_m}")
-        if not slack_m > 0:
-            raise ValueError(f"broad-phase slack must be > 0 m, got {slack_m}")
+        if not 0 < slack_m <= max_slack_m:
+            raise ValueError(f"broad-phase slack must satisfy 0 < slack_m <= max_slack_m, got "
+                             f"{slack_m} and {max_slack_m}")
         self.radius_m = float(radius_m)
         self.n = n
         self.slack_m = float(slack_m)
+        self.max_slack_m = float(max_slack_m)
         self.rebuilds = 0
-        self._slack_now = self.slack_m
+        self.slack_now_m = self.slack_m  # the current tree's slack
+        self._slack_next = self.slack_m  # the next tree's, before this step's own motion
         self._reference: np.ndarray | None = None
         self._scratch = np.empty((n, 3))
+        self._far2 = np.empty((2, n))  # squared distance from the reference at p0 and p1
         self._candidates = np.empty((0, 2), dtype=np.intp)
+        self._gap_ref = np.empty(0)  # candidates' distance at the reference minus contact
 
     @property
     def contact_m(self) -> float:
@@ -70,16 +90,28 @@ class ContinuousCollider:
 
     def _rebuild(self, p0: np.ndarray, p1: np.ndarray) -> None:
         """Tree of ``p0``; the slack also covers this step's own motion, however large."""
+        if self._reference is not None:  # adapt to how many candidates the last tree held
+            per_drone = self._candidates.shape[0] / max(self.n, 1)
+            if per_drone < self.GROW_BELOW:
+                self._slack_next = min(self.max_slack_m, self._slack_next * self.FACTOR)
+            elif per_drone > self.SHRINK_ABOVE:
+                self._slack_next = max(self.slack_m, self._slack_next / self.FACTOR)
         longest = _SQRT3 * float(np.abs(p1 - p0).max(initial=0.0))  # >= every drone's step
-        self._slack_now = max(self.slack_m, longest)
+        self.slack_now_m = max(self._slack_next, longest)
         self._reference = np.array(p0)
         tree = cKDTree(self._reference, balanced_tree=False, compact_nodes=False)
-        self._candidates = tree.query_pairs(self.contact_m + 2.0 * self._slack_now,
-                                            output_type="ndarray").astype(np.intp)
+        cand = tree.query_pairs(self.contact_m + 2.0 * self.slack_now_m,
+                                output_type="ndarray").astype(np.intp)
+        self._candidates = cand
+        gap = self._reference[cand[:, 1]] - self._reference[cand[:, 0]]
+        self._gap_ref = np.sqrt((gap * gap).sum(axis=1)) - self.contact_m
+        self._strayed(p0, 0)
+        self._strayed(p1, 1)
         self.rebuilds += 1
 
-    def _strayed(self, p: np.ndarray) -> bool:
-        """Whether some drone is further than the slack from where the tree has it.
+    def _strayed(self, p: np.ndarray, row: int) -> bool:
+        """Whether some drone is further than the slack from where the tree has it; leaves the
+        squared distances in ``_far2[row]``.
 
         Dead drones count too: a falling wreck only costs a few extra rebuilds. Works in a
         preallocated buffer: fresh temporaries of this size cost page faults.
@@ -89,9 +121,22 @@ class ContinuousCollider:
         moved = self._scratch
         np.subtract(p, self._reference, out=moved)
         moved *= moved
-        far2 = moved[:, 0] + moved[:, 1]
+        far2 = self._far2[row]
+        np.add(moved[:, 0], moved[:, 1], out=far2)
         far2 += moved[:, 2]
-        return bool(far2.max(initial=0.0) > self._slack_now * self._slack_now)
+        return bool(far2.max(initial=0.0) > self.slack_now_m * self.slack_now_m)
+
+    def _could_touch(self) -> np.ndarray:
+        """The candidates (k,2) that come within contact distance of each other if the step's
+        motion is as far from the reference as it can be (a superset of those that touch)."""
+        cand = self._candidates
+        if not cand.size:
+            return cand
+        reach = np.sqrt(self._far2.max(axis=0))
+        near = reach[cand[:, 0]]
+        near += reach[cand[:, 1]]
+        near += 1e-9 * (1.0 + self.slack_now_m)  # rounding in the distances
+        return cand[near >= self._gap_ref]
 
     def check(self, p0: np.ndarray, p1: np.ndarray,
               alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -103,9 +148,9 @@ class ContinuousCollider:
         if p0.shape != (self.n, 3) or p1.shape != (self.n, 3):
             raise ValueError(f"positions must have shape ({self.n}, 3), got {p0.shape}, "
                              f"{p1.shape}")
-        if self._strayed(p0) or self._strayed(p1):
+        if self._strayed(p0, 0) | self._strayed(p1, 1):
             self._rebuild(p0, p1)
-        cand = self._candidates
+        cand = self._could_touch()
         if cand.size and not alive.all():
             cand = cand[alive[cand[:, 0]] & alive[cand[:, 1]]]
         if not cand.size:

@@ -84,6 +84,39 @@ def test_broad_phase_equals_brute_force_over_many_steps():
     assert 1 < collider.rebuilds < 60  # the tree is kept between steps, and rebuilt when due
 
 
+def test_adaptive_slack_equals_brute_force_on_fast_motion_sparse_and_dense():
+    rng = np.random.default_rng(11)
+    n = 400
+    collider = ContinuousCollider(0.15, n, slack_m=0.2, max_slack_m=3.0)
+    pos = rng.uniform(-40.0, 40.0, (n, 3))  # sparse: the slack grows
+    alive = np.ones(n, dtype=bool)
+    slacks, total_hits = [], 0
+    for step in range(80):
+        nxt = pos + rng.normal(0.0, 0.4, (n, 3))  # fast: up to ~1.5 m per step
+        if step >= 40:  # pulled into a dense ball: the candidates pile up, the slack shrinks
+            nxt *= 0.85
+        pairs, frac = collider.check(pos, nxt, alive)
+        expected, t_expected = _brute_force(pos, nxt, alive, 0.15)
+        assert pairs.tolist() == expected.tolist()
+        np.testing.assert_allclose(frac, t_expected)
+        total_hits += len(pairs)
+        slacks.append(collider.slack_now_m)
+        pos = nxt
+    assert total_hits > 10
+    assert max(slacks[:40]) > 1.0  # grew while sparse
+    assert slacks[-1] < 0.5 * max(slacks)  # and shrank once dense
+
+
+def test_candidates_that_cannot_reach_each_other_skip_the_exact_test():
+    collider = ContinuousCollider(0.15, 2, slack_m=1.0)
+    p = np.array([[0.0, 0, 5], [1.5, 0, 5]])  # candidates: within 0.3 + 2 m
+    assert collider.check(p, p, ALL)[0].shape == (0, 2)
+    assert collider._candidates.shape == (1, 2) and collider._could_touch().shape == (0, 2)
+    q = p + [[0.6, 0.0, 0.0], [-0.61, 0.0, 0.0]]  # 0.29 m apart at the end: they touch
+    assert collider.check(p, q, ALL)[0].tolist() == [[0, 1]]
+    assert collider.rebuilds == 1
+
+
 def test_dead_drones_are_left_out_and_shapes_are_checked():
     collider = ContinuousCollider(0.15, 3)
     p = np.array([[0.0, 0, 5], [0.1, 0, 5], [0.2, 0, 5]])
