@@ -25,6 +25,8 @@ brute-force check over all pairs.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -82,6 +84,9 @@ class ContinuousCollider:
         self._far2 = np.empty((2, n))  # squared distance from the reference at p0 and p1
         self._candidates = np.empty((0, 2), dtype=np.intp)
         self._gap_ref = np.empty(0)  # candidates' distance at the reference minus contact
+        self._closest_gap = np.inf  # its minimum
+        self._far2_max = [np.inf, np.inf]  # of each row of _far2
+        self._last_p1 = np.full((n, 3), np.nan)  # the previous step's end (NaN: none yet)
 
     @property
     def contact_m(self) -> float:
@@ -105,6 +110,7 @@ class ContinuousCollider:
         self._candidates = cand
         gap = self._reference[cand[:, 1]] - self._reference[cand[:, 0]]
         self._gap_ref = np.sqrt((gap * gap).sum(axis=1)) - self.contact_m
+        self._closest_gap = float(self._gap_ref.min(initial=np.inf))
         self._strayed(p0, 0)
         self._strayed(p1, 1)
         self.rebuilds += 1
@@ -124,19 +130,25 @@ class ContinuousCollider:
         far2 = self._far2[row]
         np.add(moved[:, 0], moved[:, 1], out=far2)
         far2 += moved[:, 2]
-        return bool(far2.max(initial=0.0) > self.slack_now_m * self.slack_now_m)
+        self._far2_max[row] = far2_max = float(far2.max(initial=0.0))
+        return far2_max > self.slack_now_m * self.slack_now_m
 
     def _could_touch(self) -> np.ndarray:
         """The candidates (k,2) that come within contact distance of each other if the step's
         motion is as far from the reference as it can be (a superset of those that touch)."""
         cand = self._candidates
-        if not cand.size:
-            return cand
+        longest_reach = math.sqrt(max(self._far2_max))
+        if 2.0 * longest_reach + self._tolerance() < self._closest_gap:
+            return cand[:0]  # no drone has come far enough for even the closest pair to touch
         reach = np.sqrt(self._far2.max(axis=0))
         near = reach[cand[:, 0]]
         near += reach[cand[:, 1]]
-        near += 1e-9 * (1.0 + self.slack_now_m)  # rounding in the distances
+        near += self._tolerance()
         return cand[near >= self._gap_ref]
+
+    def _tolerance(self) -> float:
+        """Margin for rounding in the distances, m."""
+        return 1e-9 * (1.0 + self.slack_now_m)
 
     def check(self, p0: np.ndarray, p1: np.ndarray,
               alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -148,8 +160,15 @@ class ContinuousCollider:
         if p0.shape != (self.n, 3) or p1.shape != (self.n, 3):
             raise ValueError(f"positions must have shape ({self.n}, 3), got {p0.shape}, "
                              f"{p1.shape}")
-        if self._strayed(p0, 0) | self._strayed(p1, 1):
+        if np.array_equal(p0, self._last_p1):  # this step starts where the last one ended
+            self._far2[0] = self._far2[1]
+            self._far2_max[0] = self._far2_max[1]
+            strayed = self._strayed(p1, 1)
+        else:
+            strayed = self._strayed(p0, 0) | self._strayed(p1, 1)
+        if strayed:
             self._rebuild(p0, p1)
+        np.copyto(self._last_p1, p1)
         cand = self._could_touch()
         if cand.size and not alive.all():
             cand = cand[alive[cand[:, 0]] & alive[cand[:, 1]]]

@@ -117,6 +117,16 @@ def test_candidates_that_cannot_reach_each_other_skip_the_exact_test():
     assert collider.rebuilds == 1
 
 
+def test_a_step_that_does_not_start_where_the_last_ended_is_checked_from_its_start():
+    collider = ContinuousCollider(0.15, 2)
+    p = np.array([[0.0, 0, 5], [10.0, 0, 5]])
+    assert collider.check(p, p, ALL)[0].shape == (0, 2)
+    moved = p.copy()
+    moved[1] = (0.2, 0.0, 5.0)  # put next to drone 0 between the steps (a teleport)
+    pairs, frac = collider.check(moved, moved, ALL)
+    assert pairs.tolist() == [[0, 1]] and frac.tolist() == [0.0]
+
+
 def test_dead_drones_are_left_out_and_shapes_are_checked():
     collider = ContinuousCollider(0.15, 3)
     p = np.array([[0.0, 0, 5], [0.1, 0, 5], [0.2, 0, 5]])
