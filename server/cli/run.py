@@ -90,8 +90,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {out_dir / 'recording.npz'} and {out_dir / 'report.json'}")
     if live is not None:
         live.switch_to_playback(recording, report)
-        print(f"viewer: http://localhost:{live.port} now plays the show back (Ctrl+C to quit)",
-              flush=True)
+        print(f"viewer: http://localhost:{live.port} keeps the show for playback: press Play to "
+              "watch it again (Ctrl+C to quit)", flush=True)
         live.serve_forever()
     return 0 if outcome.ok else EXIT_SCRIPT_FAILED
 

@@ -55,7 +55,7 @@ def test_view_serves_the_live_flight_then_the_playback(tmp_path: Path):
         _read_until(proc, r"shows the flight live", timeout_s=60)
         started = time.monotonic()
         assert "<html" in _get(port).lower()  # live, while the script is still flying
-        out = _read_until(proc, r"plays the show back", timeout_s=120)
+        out = _read_until(proc, r"keeps the show for playback", timeout_s=120)
         # paced to the wall clock while watched: ~7 s of show take about that long
         assert time.monotonic() - started > 4.0
         assert "closest approach" in out
