@@ -91,3 +91,27 @@ def test_bad_options_are_usage_errors(tmp_path):
     result = showlab("run", str(script), "--loss", "1.5", cwd=tmp_path)
     assert result.returncode == 2 and "loss" in result.stderr
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_script_that_never_stops_is_cut_off_and_still_scored(tmp_path):
+    script = tmp_path / "forever.py"
+    script.write_text("from client_api import connect, sleep\n\nd = connect(0)\nd.takeoff(2.0)\n"
+                      "while True:\n    sleep(1.0)\n")
+    result = showlab("run", str(script), "--fidelity", "kinematic", "--time-limit", "15",
+                     "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert result.returncode == 1
+    assert "ShowTimeLimitError" in result.stderr and "time limit of 15 s" in result.stderr
+    assert 'forever.py", line 6' in result.stderr
+    report = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert report["duration_s"] == pytest.approx(15.0, abs=0.5)
+
+
+def test_a_script_that_forgets_to_land_is_still_scored_hovering(tmp_path):
+    script = tmp_path / "hover.py"
+    script.write_text("from client_api import connect\n\nd = connect(0)\nd.takeoff(4.0)\n")
+    result = showlab("run", str(script), "--fidelity", "kinematic", "--out", str(tmp_path / "o"),
+                     cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    recording = Recording.load(tmp_path / "o" / "recording.npz")
+    assert recording.pos[-1, 0, 2] == pytest.approx(4.0, abs=0.05)
+    assert recording.duration_s < 30  # idle (hovering) ends the show, not the time limit
