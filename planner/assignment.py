@@ -221,6 +221,19 @@ def _price(starts: np.ndarray, goals: np.ndarray, u: np.ndarray, v: np.ndarray, 
     return rows, j[violated]
 
 
+def _rank_matching(starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """A cheap full matching (drone per goal, (M,)): both sets ordered along their common
+    principal axis and paired by rank (drones spread evenly over the ranks when N > M)."""
+    both = np.vstack([starts - starts.mean(0), goals - goals.mean(0)])
+    axis = np.linalg.svd(both, full_matrices=False)[2][0]
+    by_start = np.argsort(starts @ axis, kind="stable")
+    by_goal = np.argsort(goals @ axis, kind="stable")
+    picks = by_start[(np.arange(len(goals)) * len(starts)) // len(goals)]
+    drone = np.empty(len(goals), dtype=np.int64)
+    drone[by_goal] = picks
+    return drone
+
+
 def _reduced(cost: np.ndarray, rows: np.ndarray, cols: np.ndarray, u: np.ndarray,
              v: np.ndarray, square: bool) -> np.ndarray:
     """Edge weights for LAPJVsp with the same optimum as ``cost`` but better conditioned:
@@ -233,16 +246,16 @@ def _reduced(cost: np.ndarray, rows: np.ndarray, cols: np.ndarray, u: np.ndarray
 
 def _sparse_min_sum_squares(starts: np.ndarray, goals: np.ndarray
                             ) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Min-sum-squares without an N x M matrix: solve on a k-nearest candidate graph (k
-    doubled until it holds a full matching), price every excluded pair with the duals, add
-    the violating ones, repeat. Returns (drones, goals, proven optimal); the last is False
-    only if ``MAX_PRICING_ROUNDS`` ran out (the best matching so far is returned)."""
+    """Min-sum-squares without an N x M matrix: solve on a candidate graph (k nearest
+    partners plus a rank matching, so a full matching exists), price every excluded pair
+    with the duals, add the violating ones, repeat. Returns (drones, goals, proven
+    optimal); the last is False only if ``MAX_PRICING_ROUNDS`` ran out (the best matching
+    so far is returned)."""
     n, m = len(starts), len(goals)
-    k = CANDIDATES_K
-    rows, cols = _knn_edges(starts, goals, k)
-    while not _covers_goals(n, m, rows, cols):
-        k *= 2
-        rows, cols = _knn_edges(starts, goals, k)
+    rows, cols = _knn_edges(starts, goals, CANDIDATES_K)
+    seed = _rank_matching(starts, goals)  # any full matching keeps the graph feasible
+    rows, cols = _unique_edges(np.concatenate([rows, seed]),
+                               np.concatenate([cols, np.arange(m)]), m)
     u, v = np.zeros(n), None
     for _ in range(MAX_PRICING_ROUNDS):
         cost = _sq(starts, goals, rows, cols)
@@ -302,6 +315,24 @@ def _covers_goals(n: int, m: int, rows: np.ndarray, cols: np.ndarray) -> bool:
     return bool(np.all(maximum_bipartite_matching(graph, perm_type="column") >= 0))
 
 
+def _tie_break(n: int, m: int, rows: np.ndarray, cols: np.ndarray, cost: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Minimum sum of squares using only the given pairs (a full matching exists): dense
+    Hungarian with the other pairs forbidden when N * M fits ``DENSE_LIMIT``, else LAPJVsp
+    on column-reduced costs."""
+    if n * m <= DENSE_LIMIT:
+        full = np.full((n, m), np.inf)
+        full[rows, cols] = cost
+        r, c = linear_sum_assignment(full)
+        return np.asarray(r, dtype=np.int64), np.asarray(c, dtype=np.int64)
+    v = np.full(m, np.inf)
+    np.minimum.at(v, cols, cost)
+    matched = _match((n, m), rows, cols, _reduced(cost, rows, cols, np.zeros(n), v, False))
+    if matched is None:  # cannot happen: the search proved a full matching exists
+        raise RuntimeError("bottleneck: no matching at the feasible level")
+    return matched
+
+
 def bottleneck(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "hold") -> Assignment:
     """The assignment minimising the longest flight (makespan), ties broken by the smallest
     sum of squares. Binary search over the distinct pair distances with a Hopcroft-Karp
@@ -329,9 +360,7 @@ def bottleneck(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "hold") 
         else:
             lo = mid
     keep = dist <= levels[hi]
-    matched = _match((n, m), rows[keep], cols[keep], dist[keep] ** 2)
-    if matched is None:  # cannot happen: the search proved a full matching exists
-        raise RuntimeError("bottleneck: no matching at the feasible level")
+    matched = _tie_break(n, m, rows[keep], cols[keep], dist[keep] ** 2)
     exact = complete or levels[hi] <= lower + 1e-9
     return _result(s, g, matched[0], matched[1], "bottleneck", extra, exact)
 
