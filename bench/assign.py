@@ -93,6 +93,10 @@ def main() -> None:
             except subprocess.TimeoutExpired:
                 row = {"bench": "assign", "method": method, "n": n, "seconds": None,
                        "timeout": args.timeout}
+            except subprocess.CalledProcessError as exc:
+                last = (exc.stderr.strip().splitlines() or ["(no message)"])[-1]
+                row = {"bench": "assign", "method": method, "n": n, "seconds": None,
+                       "error": last}
             if method == "dense_baseline":
                 baseline = row.get("seconds")
             if baseline and row.get("seconds"):

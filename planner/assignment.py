@@ -121,7 +121,7 @@ def _result(starts: np.ndarray, goals: np.ndarray, rows: np.ndarray, cols: np.nd
     dist = np.full(len(starts), np.nan)
     dist[rows] = np.linalg.norm(starts[rows] - goals[cols], axis=1)
     return Assignment(goal_of, dist, method, extra, float(np.sum(dist[rows] ** 2)),
-                      float(np.max(dist[rows])), exact)
+                      float(np.max(dist[rows])), bool(exact))
 
 
 # ------------------------------------------------------------------ sparse candidate graph
