@@ -52,7 +52,7 @@ def test_min_sum_squares_and_bottleneck_are_optimal(n, m, seed):
     for a in (asg.min_sum_squares(s, g), asg.min_sum_squares(s, g, dense_limit=0)):
         assert a.cost_sum_squares == pytest.approx(best_sq, rel=1e-9) and a.exact
     b = asg.bottleneck(s, g)
-    assert b.max_distance_m == pytest.approx(best_max, rel=1e-9) and b.exact
+    assert b.max_distance_m == pytest.approx(best_max, rel=1e-9) and b.exact is True
     assert b.cost_sum_squares == pytest.approx(tie_sq, rel=1e-9)
 
 
