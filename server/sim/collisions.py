@@ -6,11 +6,13 @@ relative position ``d(t) = d0 + t * dd`` (``t`` in [0, 1] the fraction of the st
 distance is a quadratic in ``t``; its first root at ``(2 r)^2`` is found in closed form, so two
 drones that pass through each other within one step still collide.
 
-Broad phase (a Verlet list): a KD-tree of the positions at some reference step, queried with
-the contact distance inflated by twice a slack ``s``. While every drone stays within ``s`` of
-its reference position, any pair that touches was within ``2 r + 2 s`` at the reference, so it
-is among the candidates; the tree is rebuilt as soon as some drone wanders further (with ``s``
-raised for that tree if one drone moves further than ``s`` within the very step).
+Broad phase (a Verlet list): a KD-tree of one reference point per drone, queried with the
+contact distance inflated by twice a slack ``s``. While every drone stays within ``s`` of its
+reference point, any pair that touches had reference points within ``2 r + 2 s``, so it is
+among the candidates; the tree is rebuilt as soon as some drone wanders further (with ``s``
+raised for that tree if one drone moves further than ``s`` within the very step). A reference
+point is where the drone is at the rebuild, moved ahead along its motion in that step (by up
+to ``LEAD`` times the slack), so a drone flying on crosses its whole ball before it strays.
 
 Each step a candidate pair goes to the exact test only if it could touch: a drone's motion in
 the step stays within ``reach`` (the larger of its distances from its reference position at
@@ -64,6 +66,9 @@ class ContinuousCollider:
     #: adapting the slack: grow it while the candidates are fewer than ``GROW_BELOW`` per
     #: drone, shrink it when they are more than ``SHRINK_ABOVE`` per drone, by ``FACTOR``
     GROW_BELOW, SHRINK_ABOVE, FACTOR = 1.0, 4.0, 1.25
+    #: how far ahead along its motion (as a fraction of the slack) the fastest drone's
+    #: reference point is put at a rebuild
+    LEAD = 0.9
 
     def __init__(self, radius_m: float, n: int, slack_m: float = 0.5,
                  max_slack_m: float = 4.0) -> None:
@@ -101,9 +106,17 @@ class ContinuousCollider:
                 self._slack_next = min(self.max_slack_m, self._slack_next * self.FACTOR)
             elif per_drone > self.SHRINK_ABOVE:
                 self._slack_next = max(self.slack_m, self._slack_next / self.FACTOR)
-        longest = _SQRT3 * float(np.abs(p1 - p0).max(initial=0.0))  # >= every drone's step
+        step = p1 - p0
+        longest = _SQRT3 * float(np.abs(step).max(initial=0.0))  # >= every drone's step
         self.slack_now_m = max(self._slack_next, longest)
+        # Each drone's reference point lies ahead of it along this step's motion, the fastest
+        # one's by LEAD times the slack: a drone that keeps going crosses its whole ball
+        # before it strays (about twice the tree's life), and it starts inside it.
         self._reference = np.array(p0)
+        fastest = math.sqrt(float((step * step).sum(axis=1).max(initial=0.0)))
+        if fastest > 0.0:
+            step *= self.LEAD * self.slack_now_m / fastest
+            self._reference += step
         tree = cKDTree(self._reference, balanced_tree=False, compact_nodes=False)
         cand = tree.query_pairs(self.contact_m + 2.0 * self.slack_now_m,
                                 output_type="ndarray").astype(np.intp)

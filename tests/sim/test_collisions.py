@@ -107,6 +107,27 @@ def test_adaptive_slack_equals_brute_force_on_fast_motion_sparse_and_dense():
     assert slacks[-1] < 0.5 * max(slacks)  # and shrank once dense
 
 
+def test_references_ahead_of_steady_motion_save_rebuilds_and_miss_nothing():
+    rng = np.random.default_rng(4)
+    n = 200
+    start = rng.uniform(-15.0, 15.0, (n, 3))
+    velocity = rng.normal(0.0, 0.1, (n, 3))  # metres per step, steady
+    ahead, still = ContinuousCollider(0.15, n), ContinuousCollider(0.15, n)
+    still.LEAD = 0.0  # references where the drones are
+    alive = np.ones(n, dtype=bool)
+    hits = 0
+    for step in range(60):
+        p0, p1 = start + step * velocity, start + (step + 1) * velocity
+        expected, t_expected = _brute_force(p0, p1, alive, 0.15)
+        for collider in (ahead, still):
+            pairs, frac = collider.check(p0, p1, alive)
+            assert pairs.tolist() == expected.tolist()
+            np.testing.assert_allclose(frac, t_expected)
+        hits += len(expected)
+    assert hits > 0
+    assert ahead.rebuilds < 0.7 * still.rebuilds  # 10 against 17
+
+
 def test_candidates_that_cannot_reach_each_other_skip_the_exact_test():
     collider = ContinuousCollider(0.15, 2, slack_m=1.0)
     p = np.array([[0.0, 0, 5], [1.5, 0, 5]])  # candidates: within 0.3 + 2 m
