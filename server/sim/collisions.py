@@ -20,8 +20,9 @@ the step's start and end, the motion being straight), so a pair at distance ``d_
 reference is at least ``d_ref - reach_i - reach_j`` apart throughout the step.
 
 The slack adapts at each rebuild: it grows (up to ``max_slack_m``) while the tree holds few
-candidate pairs, so fast shows rebuild less often, and shrinks (down to ``slack_m``) when the
-candidates outnumber the drones several times. None of this changes the answer: it equals the
+candidate pairs (under one per four drones), so fast shows rebuild less often, and shrinks
+(down to ``slack_m``) when the candidates outnumber the drones (each candidate costs work in
+every step, a rebuild only once per tree). None of this changes the answer: it equals the
 brute-force check over all pairs.
 """
 
@@ -65,7 +66,7 @@ class ContinuousCollider:
 
     #: adapting the slack: grow it while the candidates are fewer than ``GROW_BELOW`` per
     #: drone, shrink it when they are more than ``SHRINK_ABOVE`` per drone, by ``FACTOR``
-    GROW_BELOW, SHRINK_ABOVE, FACTOR = 1.0, 4.0, 1.25
+    GROW_BELOW, SHRINK_ABOVE, FACTOR = 0.25, 1.0, 1.25
     #: how far ahead along its motion (as a fraction of the slack) the fastest drone's
     #: reference point is put at a rebuild
     LEAD = 0.9
