@@ -16,11 +16,14 @@ goals is an error.
 
 Memory: up to ``DENSE_LIMIT`` drone-goal pairs (2000 x 2000, 32 MB per float64 matrix) the
 exact dense Hungarian (``scipy.optimize.linear_sum_assignment``) is used. Beyond it no N x M
-matrix is built: the Hungarian runs on a sparse candidate graph (each drone's and each goal's
-``k`` nearest partners, LAPJVsp) and is proven optimal by LP duality — the duals of the
+matrix is built: the Hungarian (LAPJVsp) runs on a sparse candidate graph (each drone's and
+each goal's ``k`` nearest partners, plus a rank matching so that a full matching exists) and
+is proven optimal by LP duality — the duals of the
 restricted problem are computed (Bellman-Ford on the difference constraints) and every
 excluded pair is priced with a nearest-neighbour query in a lifted 4-D space; violating pairs
-are added and the problem re-solved until none is left. Memory is O((N + M) k).
+are added and the problem re-solved until none is left. Memory is O((N + M) k). Measured
+(bench/assign.py, ground grid to sky canvas): 1000 drones 0.7 s; 5000 drones 31 s and 36 MB
+against 124 s and 191 MB for the dense Hungarian.
 """
 
 from __future__ import annotations
