@@ -11,8 +11,9 @@ contact distance inflated by twice a slack ``s``. While every drone stays within
 reference point, any pair that touches had reference points within ``2 r + 2 s``, so it is
 among the candidates; the tree is rebuilt as soon as some drone wanders further (with ``s``
 raised for that tree if one drone moves further than ``s`` within the very step). A reference
-point is where the drone is at the rebuild, moved ahead along its motion in that step (by up
-to ``LEAD`` times the slack), so a drone flying on crosses its whole ball before it strays.
+point is where the drone is at the rebuild; when trees live only a few steps it is moved
+ahead along the drone's motion in that step (by up to ``LEAD`` times the slack), so a drone
+flying on crosses its whole ball before it strays.
 
 Each step a candidate pair goes to the exact test only if it could touch: a drone's motion in
 the step stays within ``reach`` (the larger of its distances from its reference position at
@@ -68,8 +69,10 @@ class ContinuousCollider:
     #: drone, shrink it when they are more than ``SHRINK_ABOVE`` per drone, by ``FACTOR``
     GROW_BELOW, SHRINK_ABOVE, FACTOR = 0.25, 1.0, 1.25
     #: how far ahead along its motion (as a fraction of the slack) the fastest drone's
-    #: reference point is put at a rebuild
-    LEAD = 0.9
+    #: reference point is put at a rebuild, when the last tree lived fewer than
+    #: ``LEAD_BELOW_STEPS`` steps (points ahead halve the rebuilds of fast shows, but keep the
+    #: per-step candidate filter busy from the start, a loss when trees live long anyway)
+    LEAD, LEAD_BELOW_STEPS = 0.9, 16
 
     def __init__(self, radius_m: float, n: int, slack_m: float = 0.5,
                  max_slack_m: float = 4.0) -> None:
@@ -93,6 +96,7 @@ class ContinuousCollider:
         self._closest_gap = np.inf  # its minimum
         self._far2_max = [np.inf, np.inf]  # of each row of _far2
         self._last_p1 = np.full((n, 3), np.nan)  # the previous step's end (NaN: none yet)
+        self._tree_steps = self.LEAD_BELOW_STEPS  # steps checked with the current tree
 
     @property
     def contact_m(self) -> float:
@@ -115,9 +119,10 @@ class ContinuousCollider:
         # before it strays (about twice the tree's life), and it starts inside it.
         self._reference = np.array(p0)
         fastest = math.sqrt(float((step * step).sum(axis=1).max(initial=0.0)))
-        if fastest > 0.0:
+        if fastest > 0.0 and self._tree_steps < self.LEAD_BELOW_STEPS:
             step *= self.LEAD * self.slack_now_m / fastest
             self._reference += step
+        self._tree_steps = 0
         tree = cKDTree(self._reference, balanced_tree=False, compact_nodes=False)
         cand = tree.query_pairs(self.contact_m + 2.0 * self.slack_now_m,
                                 output_type="ndarray").astype(np.intp)
@@ -182,6 +187,7 @@ class ContinuousCollider:
             strayed = self._strayed(p0, 0) | self._strayed(p1, 1)
         if strayed:
             self._rebuild(p0, p1)
+        self._tree_steps += 1
         np.copyto(self._last_p1, p1)
         cand = self._could_touch()
         if cand.size and not alive.all():
