@@ -88,14 +88,15 @@ class ContinuousCollider:
         self.rebuilds = 0
         self.slack_now_m = self.slack_m  # the current tree's slack
         self._slack_next = self.slack_m  # the next tree's, before this step's own motion
-        self._reference: np.ndarray | None = None
-        self._scratch = np.empty((n, 3))
+        self._reference: np.ndarray | None = None  # (N,3), and its rows (3,N) below
+        self._reference_rows = np.empty((3, n))
+        self._scratch = np.empty((3, n))
         self._far2 = np.empty((2, n))  # squared distance from the reference at p0 and p1
         self._candidates = np.empty((0, 2), dtype=np.intp)
         self._gap_ref = np.empty(0)  # candidates' distance at the reference minus contact
         self._closest_gap = np.inf  # its minimum
         self._far2_max = [np.inf, np.inf]  # of each row of _far2
-        self._last_p1 = np.full((n, 3), np.nan)  # the previous step's end (NaN: none yet)
+        self._last_p1 = np.full((3, n), np.nan)  # the previous step's end, rows (NaN: none)
         self._tree_steps = self.LEAD_BELOW_STEPS  # steps checked with the current tree
 
     @property
@@ -123,6 +124,7 @@ class ContinuousCollider:
             step *= self.LEAD * self.slack_now_m / fastest
             self._reference += step
         self._tree_steps = 0
+        np.copyto(self._reference_rows, self._reference.T)
         tree = cKDTree(self._reference, balanced_tree=False, compact_nodes=False)
         cand = tree.query_pairs(self.contact_m + 2.0 * self.slack_now_m,
                                 output_type="ndarray").astype(np.intp)
@@ -139,16 +141,17 @@ class ContinuousCollider:
         squared distances in ``_far2[row]``.
 
         Dead drones count too: a falling wreck only costs a few extra rebuilds. Works in a
-        preallocated buffer: fresh temporaries of this size cost page faults.
+        preallocated buffer: fresh temporaries of this size cost page faults. Works on (3, N)
+        rows: the fleets' positions are transposed views of such rows, so this is contiguous.
         """
         if self._reference is None:
             return True
         moved = self._scratch
-        np.subtract(p, self._reference, out=moved)
+        np.subtract(p.T, self._reference_rows, out=moved)
         moved *= moved
         far2 = self._far2[row]
-        np.add(moved[:, 0], moved[:, 1], out=far2)
-        far2 += moved[:, 2]
+        np.add(moved[0], moved[1], out=far2)
+        far2 += moved[2]
         self._far2_max[row] = far2_max = float(far2.max(initial=0.0))
         return far2_max > self.slack_now_m * self.slack_now_m
 
@@ -179,7 +182,7 @@ class ContinuousCollider:
         if p0.shape != (self.n, 3) or p1.shape != (self.n, 3):
             raise ValueError(f"positions must have shape ({self.n}, 3), got {p0.shape}, "
                              f"{p1.shape}")
-        if np.array_equal(p0, self._last_p1):  # this step starts where the last one ended
+        if (p0.T == self._last_p1).all():  # this step starts where the last one ended
             self._far2[0] = self._far2[1]
             self._far2_max[0] = self._far2_max[1]
             strayed = self._strayed(p1, 1)
@@ -188,7 +191,7 @@ class ContinuousCollider:
         if strayed:
             self._rebuild(p0, p1)
         self._tree_steps += 1
-        np.copyto(self._last_p1, p1)
+        np.copyto(self._last_p1, p1.T)
         cand = self._could_touch()
         if cand.size and not alive.all():
             cand = cand[alive[cand[:, 0]] & alive[cand[:, 1]]]

@@ -110,7 +110,8 @@ class Engine:
         self._fence_lo = np.array(config.geofence.min_xyz)
         self._fence_hi = np.array(config.geofence.max_xyz)
         self._everyone = np.ones(n, dtype=bool)
-        self._p0 = np.empty((n, 3))  # positions and vertical speeds at the step's start
+        # positions (3, N rows, as the fleets keep them) and vertical speeds at a step's start
+        self._p0_rows = np.empty((3, n))
         self._vz0 = np.empty(n)
         self.leds = LedState(n)
         self.events: list[Event] = []
@@ -217,8 +218,8 @@ class Engine:
             self._start_commands(t0)
         self.link.exchange(t0, t1, self._reports, self.station)
         fleet = self.fleet
-        p0, vz0 = self._p0, self._vz0
-        np.copyto(p0, fleet.pos)
+        p0, vz0 = self._p0_rows.T, self._vz0
+        np.copyto(self._p0_rows, fleet.pos.T)
         np.copyto(vz0, fleet.vel[:, 2])
         sp_pos, sp_vel, sp_acc = self.tracks.sample(t0)
         fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed)
