@@ -214,5 +214,7 @@ def ground_contacts(p0: np.ndarray, p1: np.ndarray, alive: np.ndarray,
     already at or below that height at the start is not reported (it is resting, not landing).
     """
     z0, z1 = p0[:, 2], p1[:, 2]
+    if z1.min(initial=np.inf) > height_m:  # the usual case in flight: nobody is down there
+        return np.empty(0, dtype=np.intp), np.empty(0)
     ids = np.flatnonzero(alive & (z0 > height_m) & (z1 <= height_m))
     return ids, (z0[ids] - height_m) / (z0[ids] - z1[ids])
