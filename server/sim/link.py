@@ -119,20 +119,20 @@ class TdmaSchedule:
         frame = math.ceil((t_s / self.slot_s - drone - 1) / self.slots_per_frame - _EPS_SLOTS)
         return self.slot_time(max(frame, 0), drone)
 
-    def _slot_index(self, t_s: float) -> int:
-        return math.ceil(t_s / self.slot_s - _EPS_SLOTS)
-
     def runs(self, t0_s: float, t1_s: float) -> list[SlotRun]:
         """The slots beginning in ``[t0_s, t1_s)``, split into runs within one frame each."""
-        g, g_end = self._slot_index(t0_s), self._slot_index(t1_s)
+        slot_s, per_frame = self.slot_s, self.slots_per_frame
+        g = math.ceil(t0_s / slot_s - _EPS_SLOTS)
+        g_end = math.ceil(t1_s / slot_s - _EPS_SLOTS)
         out = []
         while g < g_end:
-            frame, k = divmod(g, self.slots_per_frame)
-            stop_g = min(g_end, (frame + 1) * self.slots_per_frame)
-            beacon = g * self.slot_s if k == 0 else None
-            first = max(k - 1, 0)
-            last = stop_g - frame * self.slots_per_frame - 1  # exclusive drone index
-            out.append(SlotRun(frame, first, last, self.slot_time(frame, first), beacon))
+            frame, k = divmod(g, per_frame)
+            frame_g = frame * per_frame
+            stop_g = min(g_end, frame_g + per_frame)
+            first = k - 1 if k else 0
+            # drone ``first``'s slot time, as slot_time(frame, first) computes it
+            out.append(SlotRun(frame, first, stop_g - frame_g - 1, (frame_g + first + 1) * slot_s,
+                               None if k else g * slot_s))
             g = stop_g
         return out
 
@@ -176,7 +176,7 @@ class CommandPacket:
     lost: bool = False
 
 
-@dataclass
+@dataclass(slots=True)
 class _TelemetryBatch:
     """Reports of drones ``first .. first + k - 1`` sent in consecutive slots."""
 
@@ -185,6 +185,7 @@ class _TelemetryBatch:
     ok: np.ndarray | None  # (k,) bool: not lost; None when all arrive
     rows: np.ndarray  # (k, len(REPORT_COLUMNS))
     all_ok: bool  # none lost (the common case: slices instead of masks)
+    next_arrival_s: float  # arrive_s[done]
     done: int = 0  # how many of the batch have been handed over
 
 
@@ -219,10 +220,10 @@ class TelemetryBoard:
         heard = []
         while self.in_air:
             batch = self.in_air[0]
-            if batch.arrive_s[batch.done] > t_s:
+            if batch.next_arrival_s > t_s:
                 break
             lo = batch.done
-            hi = int(np.searchsorted(batch.arrive_s, t_s, side="right"))
+            hi = int(batch.arrive_s.searchsorted(t_s, "right"))
             if batch.all_ok:
                 self.rows[batch.first + lo:batch.first + hi] = batch.rows[lo:hi]
                 heard.append(np.arange(batch.first + lo, batch.first + hi))
@@ -233,6 +234,7 @@ class TelemetryBoard:
                 heard.append(ids)
             batch.done = hi
             if hi < batch.arrive_s.size:
+                batch.next_arrival_s = float(batch.arrive_s[hi])
                 break
             self.in_air.popleft()
         if not heard:
@@ -307,8 +309,9 @@ class TdmaLink:
         if not all_ok:
             self.counts["telemetry_lost"][sl] += up_lost
             self.counts["lost"][sl] += up_lost
+        arrive_s = slot_s + self.latency_s
         self.board.in_air.append(_TelemetryBatch(
-            run.first, slot_s + self.latency_s, None if all_ok else ~up_lost, rows, all_ok))
+            run.first, arrive_s, None if all_ok else ~up_lost, rows, all_ok, float(arrive_s[0])))
 
     def _send(self, drone: int, slot_s: float, lost: bool, report: np.ndarray,
               station: Station) -> None:
