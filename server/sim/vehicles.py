@@ -317,7 +317,10 @@ class DynamicFleet(Fleet):
         # the same as on the rotor speed, and the thrust is simply its square.
         self._root_thrust = np.zeros((4, n))
         self.thrust_n = np.zeros(n)  # total thrust of the four rotors after the last step
-        self._omega = np.zeros((3, n))
+        # body rates in rows 0..2; rows 3, 4 repeat rows 0, 1 (refreshed each step) so that
+        # omega x J omega is one product of shifted rows
+        self._omega_rows = np.zeros((5, n))
+        self._omega = self._omega_rows[:3]
         self._wanted = np.zeros((4, n))  # the controller's wrench [f, tau_x, tau_y, tau_z]
         self._wrench = np.zeros((4, n))  # the wrench the rotors make
         self._half_b3 = np.zeros((3, n))  # half the body z axis in the world frame
@@ -329,7 +332,7 @@ class DynamicFleet(Fleet):
         self._neg_inertia = full(-j)
         self._inv_inertia = full(1.0 / j)
         # (omega x J omega)_x = (J_z - J_y) omega_y omega_z, and so on round the axes
-        self._gyro_coeff = (float(j[2] - j[1]), float(j[0] - j[2]), float(j[1] - j[0]))
+        self._gyro_coeff = full((j[2] - j[1], j[0] - j[2], j[1] - j[0]))
         self._gyro = np.zeros((3, n))
         drag_per_kg = np.asarray(q.drag_coeff) / q.mass_kg
         self._drag_per_kg = full(drag_per_kg)
@@ -339,9 +342,10 @@ class DynamicFleet(Fleet):
         self._max_correction = full(g.max_correction_mps)
         self._min_correction = -self._max_correction
         self._tan_tilt = float(np.tan(g.max_tilt_rad))
-        self._dt_s = 0.0  # the step the two arrays below are scaled for
+        self._dt_s = 0.0  # the step the constants below are scaled for
         self._drag_dt = np.zeros((3, n))
         self._inv_inertia_dt = np.zeros((3, n))
+        self._motor_blend = 0.0  # share of the gap to its command a rotor closes in a step
 
     @property
     def rotor_speed_radps(self) -> np.ndarray:
@@ -364,13 +368,13 @@ class DynamicFleet(Fleet):
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
         powered = armed & ~self.crashed
-        (wx, wy, wz), gyro, (cx, cy, cz) = self._omega, self._gyro, self._gyro_coeff
-        np.multiply(wy, wz, out=gyro[0])  # omega x J omega, (3, N), for a diagonal J
-        np.multiply(wz, wx, out=gyro[1])
-        np.multiply(wx, wy, out=gyro[2])
-        gyro[0] *= cx
-        gyro[1] *= cy
-        gyro[2] *= cz
+        if dt_s != self._dt_s:  # constants scaled by the step, recomputed when it changes
+            self._scale_constants(dt_s)
+        w, gyro = self._omega_rows, self._gyro
+        np.copyto(w[3:], w[:2])
+        # omega x J omega, (3, N), for a diagonal J: rows (wy wz, wz wx, wx wy) * coefficients
+        np.multiply(w[1:4], w[2:5], out=gyro)
+        gyro *= self._gyro_coeff
         self._update_half_b3()
         self._control(np.ascontiguousarray(sp_pos.T), np.ascontiguousarray(sp_vel.T),
                       np.ascontiguousarray(sp_acc.T), gyro)
@@ -380,6 +384,12 @@ class DynamicFleet(Fleet):
         self._account_energy(dt_s, lambda: self.thrust_n)
         if self._steps % _FLUSH_EVERY == 0:
             self._flush_tiny()
+
+    def _scale_constants(self, dt_s: float) -> None:
+        self._dt_s = dt_s
+        self._drag_dt = self._drag_per_kg * -dt_s
+        self._inv_inertia_dt = self._inv_inertia * dt_s
+        self._motor_blend = float(1.0 - np.exp(-dt_s / self.params.motor_time_constant_s))
 
     def _flush_tiny(self) -> None:
         """Zero state values below 1e-150 (spinning-down rotors, settled rates) before they
@@ -464,7 +474,7 @@ class DynamicFleet(Fleet):
         command = np.sqrt(rotor_thrust, out=rotor_thrust)  # the rotors' root-thrust command
         root = self._root_thrust
         command -= root
-        command *= 1.0 - np.exp(-dt_s / q.motor_time_constant_s)
+        command *= self._motor_blend
         root += command
         np.multiply(root, root, out=command)
         np.matmul(q.mixer, command, out=self._wrench)
@@ -473,10 +483,6 @@ class DynamicFleet(Fleet):
     def _integrate(self, dt_s: float, gyro: np.ndarray) -> None:
         f, w = self._wrench, self._omega
         air = self._v if self.wind is None else self._v - self.wind.step(dt_s)
-        if dt_s != self._dt_s:  # constants scaled by the step, recomputed when it changes
-            self._dt_s = dt_s
-            self._drag_dt = self._drag_per_kg * -dt_s
-            self._inv_inertia_dt = self._inv_inertia * dt_s
         acc = self._drag_dt * air
         acc += self._half_b3 * (f[0] * (2.0 * dt_s / self.params.mass_kg))
         acc[2] -= GRAVITY_MPS2 * dt_s
