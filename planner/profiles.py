@@ -42,11 +42,13 @@ class Trapezoid(NamedTuple):
         length = np.asarray(length_m, dtype=np.float64)
         speed = np.asarray(speed_mps, dtype=np.float64)
         accel = np.asarray(accel_mps2, dtype=np.float64)
-        if np.any(~np.isfinite(length)) or np.any(length < 0):
+        # (x >= 0) & (x < inf) is False for NaN, inf and negatives alike; methods, not
+        # np.all: this runs for every few commands the engine starts
+        if not ((length >= 0) & (length < np.inf)).all():
             raise ValueError("segment length must be finite and >= 0 m")
-        if np.any(~(speed > 0)) or np.any(~np.isfinite(speed)):
+        if not ((speed > 0) & (speed < np.inf)).all():
             raise ValueError("speed must be finite and > 0 m/s")
-        if np.any(~(accel > 0)) or np.any(~np.isfinite(accel)):
+        if not ((accel > 0) & (accel < np.inf)).all():
             raise ValueError("acceleration must be finite and > 0 m/s^2")
         peak = np.minimum(speed, np.sqrt(length * accel))
         ramp = peak / accel

@@ -63,10 +63,10 @@ class SetpointTracks:
         if start.shape[0] != ids.size or goal.shape[0] != ids.size:
             raise ValueError(f"begin: {ids.size} ids need {ids.size} starts and goals, "
                              f"got {start.shape[0]} and {goal.shape[0]}")
-        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
+        if not (np.isfinite(start).all() and np.isfinite(goal).all()):
             raise ValueError("begin: start and goal must be finite coordinates in metres")
         delta = goal - start
-        length = np.linalg.norm(delta, axis=1)
+        length = np.sqrt((delta * delta).sum(axis=1))
         direction = np.divide(delta, length[:, None], out=np.zeros_like(delta),
                               where=length[:, None] > 0)
         speed = np.broadcast_to(np.asarray(speed_mps, dtype=np.float64), ids.shape)
