@@ -87,9 +87,12 @@ class CommandRecord:
         return self.command.type
 
     def delivered_at_s(self) -> float | None:
-        """When the first copy reached the drone (None if none has yet)."""
-        times = [p.arrive_s for p in self.packets if not p.lost]
-        return min(times) if times else None
+        """When the first copy reached the drone (None if none has yet). Packets are kept in
+        the order they were sent, one slot of the drone apart, so they arrive in that order."""
+        for packet in self.packets:
+            if not packet.lost:
+                return packet.arrive_s
+        return None
 
 
 @dataclass
@@ -326,7 +329,10 @@ class GroundStation:
                          done_at_s=t_s)
         else:
             self._update(record, phase=Phase.DELIVERED, delivered_at_s=record.delivered_at_s())
-            self._running.setdefault(drone, deque()).append(record)
+            running = self._running.get(drone)
+            if running is None:
+                self._running[drone] = running = deque()
+            running.append(record)
         self._set_head(drone)
 
     def _completed(self, drone: int, completed_seq: int, t_s: float) -> None:
