@@ -280,6 +280,9 @@ class TdmaLink:
 
     def receive(self, t_s: float, station: Station) -> None:
         """Hand the telemetry that has arrived by ``t_s`` to the ground station."""
+        in_air = self.board.in_air
+        if not in_air or in_air[0].next_arrival_s > t_s:
+            return  # the usual case before a command is sent: nothing new
         heard = self.board.receive(t_s)
         if heard.size:
             station.heard(heard, t_s)
@@ -324,10 +327,13 @@ class TdmaLink:
             return
         packet.arrive_s = slot_s + self.latency_s
         packet.lost = lost
-        self.counts["sent"][drone] += 1
-        self.counts["resent"][drone] += packet.attempt > 1
-        self.counts["lost"][drone] += lost
-        if not lost and packet.seq > report[_RECEIVED]:
+        counts = self.counts
+        counts["sent"][drone] += 1
+        if packet.attempt > 1:
+            counts["resent"][drone] += 1
+        if lost:
+            counts["lost"][drone] += 1
+        elif packet.seq > report[_RECEIVED]:
             report[_RECEIVED] = packet.seq  # the reply in this slot acknowledges it
         self._in_air.append(packet)
 
