@@ -66,6 +66,10 @@ class CommandRecord:
     packets: list[CommandPacket] = field(default_factory=list)
     phase: Phase = Phase.QUEUED
     _changes: dict[str, object] = field(default_factory=dict)
+    kind: str = field(init=False)  # the command's ``type``, read many times in its life
+
+    def __post_init__(self) -> None:
+        self.kind = self.command.type
 
     def update(self, **changes: object) -> None:
         """Change status fields (``phase``, ``error``, ``delivered_at_s``, ``done_at_s``)."""
@@ -81,10 +85,6 @@ class CommandRecord:
     @property
     def drone(self) -> int:
         return self.command.drone
-
-    @property
-    def kind(self) -> str:
-        return self.command.type
 
     def delivered_at_s(self) -> float | None:
         """When the first copy reached the drone (None if none has yet). Packets are kept in

@@ -164,7 +164,7 @@ class Station(Protocol):
         """Telemetry from ``drones`` has just arrived (the board is up to date)."""
 
 
-@dataclass
+@dataclass(slots=True)
 class CommandPacket:
     """One transmission of a command; ``payload`` is the ground station's record of it."""
 
