@@ -511,20 +511,43 @@ class DynamicFleet(Fleet):
         self._v[2, rising] = np.maximum(self._v[2, rising], 0.0)
 
 
+#: Taylor coefficients in powers of h2 = (t/2)^2 of cos(t/2) and of sin(t/2)/t
+_COS_HALF = (1.0, -0.5, 1.0 / 24, -1.0 / 720)
+_SINC_HALF = (0.5, -1.0 / 12, 1.0 / 240, -1.0 / 10080)
+#: (largest h2, terms of the series to keep): the first dropped term is below 1e-17 relative
+#: (h2^2 / 24 at 1e-8, h2^3 / 720 at 1e-5); up to 2.5e-3 (t = 0.1 rad) all four, accurate
+#: to 1e-15
+_SERIES_TERMS = ((1e-8, 2), (1e-5, 3), (2.5e-3, 4))
+
+
+def _series(h2: np.ndarray, coefficients: tuple[float, ...]) -> np.ndarray:
+    """``sum_i coefficients[i] h2^i`` (Horner's rule, two numpy calls per term after the
+    first)."""
+    out = h2 * coefficients[-1]
+    for coefficient in coefficients[-2:0:-1]:
+        out += coefficient
+        out *= h2
+    out += coefficients[0]
+    return out
+
+
 def _rotate(q: np.ndarray, k: np.ndarray, renormalise: bool) -> np.ndarray:
     """``q * exp(k / 2)``: quaternions q (4,N) turned by body rotation vectors k (3,N) (rad).
 
     ``exp(k/2) = (cos(t/2), sin(t/2) k/t)`` with ``t = |k|``. Up to ``t = 0.1`` rad per step
     (20 rad/s at 200 Hz, more than a flying drone turns) the Taylor series to ``t^6`` is used,
-    accurate to 1e-15 and much cheaper than sin and cos; beyond, the trigonometric form. With
-    ``renormalise`` the result is scaled back to unit length (one Newton step), which bounds
-    rounding drift.
+    accurate to 1e-15 and much cheaper than sin and cos; beyond, the trigonometric form. When
+    every drone turns little (a hovering show) the series stops earlier, as soon as the
+    dropped terms are below 1e-17 relative (:data:`_SERIES_TERMS`). With ``renormalise`` the
+    result is scaled back to unit length (one Newton step), which bounds rounding drift.
     """
     h2 = (k * k).sum(axis=0)
     h2 *= 0.25  # (t/2)^2
-    if h2.max(initial=0.0) <= 0.0025:
-        c = 1.0 - h2 * (0.5 - h2 * (1.0 / 24 - h2 * (1.0 / 720)))
-        s = 0.5 - h2 * (1.0 / 12 - h2 * (1.0 / 240 - h2 * (1.0 / 10080)))
+    h2_max = float(h2.max(initial=0.0))
+    if h2_max <= _SERIES_TERMS[-1][0]:
+        terms = next(n for limit, n in _SERIES_TERMS if h2_max <= limit)
+        c = _series(h2, _COS_HALF[:terms])
+        s = _series(h2, _SINC_HALF[:terms])
     else:
         half = np.sqrt(h2)
         c = np.cos(half)
