@@ -232,6 +232,7 @@ def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits 
                      *, d_safe_m: float | None = None, cell_m: float | None = None,
                      separation_cells: int = 2, connectivity: int = 26,
                      heuristic_weight: float = 1.0, assignment: str = "min_sum_squares",
+                     extra: str = "hold",
                      margin_cells: int = 3, max_steps: int | None = None,
                      max_expansions: int = 200_000, max_restarts: int | None = None,
                      scaling: str = "min_jerk") -> Plan:
@@ -253,7 +254,7 @@ def space_time_astar(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits 
     limits = limits or DroneLimits()
     d = keep_apart_m(d_safe_m)
     cell = cell_m or d / ((separation_cells - 1) * np.sqrt(2.0))
-    goal_of, targets = assign_goals(starts, goals, assignment)
+    goal_of, targets = assign_goals(starts, goals, assignment, extra)
     starts = np.asarray(starts, dtype=np.float64)
     n = len(starts)
     spread_starts, start_factor = spread_for_grid(starts, cell, separation_cells, "starts")

@@ -36,16 +36,18 @@ def _min_spacing(points: np.ndarray) -> float:
 
 
 def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
-                          limits: DroneLimits | None = None, *, assignment: str = "min_sum_squares",
+                          limits: DroneLimits | None = None, *,
+                          assignment: str = "min_sum_squares", extra: str = "hold",
                           scaling: str = "min_jerk", t0_s: float = 0.0) -> Plan:
     """Plan a CAPT transition from ``starts`` (N, 3) to the goal set ``goals`` (M, 3).
 
     The duration is the shortest that keeps every drone within ``limits`` (speed per axis and
-    acceleration, for the chosen ``scaling``). Drones without a goal (M < N) hold still.
+    acceleration, for the chosen ``scaling``). Drones without a goal (M < N) hold still, or
+    land below their start with ``extra="land"``.
     ``meta`` records the assignment (``goal_of``) and the guaranteed clearance.
     """
     limits = limits or DroneLimits()
-    goal_of, targets = assign_goals(starts, goals, assignment)
+    goal_of, targets = assign_goals(starts, goals, assignment, extra)
     starts = np.asarray(starts, dtype=np.float64)
     positions = np.stack([starts, targets], axis=1)
     meta = {"goal_of": goal_of.tolist(), "assignment": assignment, "scaling": scaling}

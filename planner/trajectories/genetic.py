@@ -74,7 +74,8 @@ def genetic(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = 
             generations: int = 60, mutation_rate: float = 0.1, mutation_sigma_m: float = 1.0,
             crossover_rate: float = 0.9, elite: int = 2, tournament: int = 3,
             n_waypoints: int = 1, max_offset_m: float = 5.0, seed: int = 0,
-            assignment: str = "min_sum_squares", scaling: str = "min_jerk") -> GeneticResult:
+            assignment: str = "min_sum_squares", extra: str = "hold",
+            scaling: str = "min_jerk") -> GeneticResult:
     """Evolve waypoints for the transition ``starts`` (N, 3) -> ``goals`` (M, 3).
 
     ``d_safe_m`` is the distance the penalty asks for (default:
@@ -88,7 +89,7 @@ def genetic(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = 
         raise ValueError("mutation_rate and crossover_rate must be in [0, 1], n_waypoints >= 1")
     limits = limits or DroneLimits()
     d = keep_apart_m(d_safe_m)
-    goal_of, targets = assign_goals(starts, goals, assignment)
+    goal_of, targets = assign_goals(starts, goals, assignment, extra)
     starts = np.asarray(starts, dtype=np.float64)
     n = len(starts)
     rng = np.random.default_rng(seed)

@@ -28,13 +28,14 @@ def check_points(name: str, points: np.ndarray) -> np.ndarray:
     return p
 
 
-def assign_goals(starts: np.ndarray, goals: np.ndarray, rule: str = "min_sum_squares"
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def assign_goals(starts: np.ndarray, goals: np.ndarray, rule: str = "min_sum_squares",
+                 extra: str = "hold") -> tuple[np.ndarray, np.ndarray]:
     """``(goal_of (N,) int, targets (N, 3))``: drone ``i`` flies to ``goals[goal_of[i]]``.
 
     ``rule`` names an assignment of :mod:`planner.assignment`, or ``"given"`` to keep the order
     (drone i to goal i). A drone left without a goal (fewer goals than drones) gets
-    ``goal_of = -1`` and holds at its start.
+    ``goal_of = -1`` and, as ``extra`` says, holds at its start (``"hold"``) or lands below it
+    (``"land"``).
     """
     starts, goals = check_points("starts", starts), check_points("goals", goals)
     if rule == "given":
@@ -42,13 +43,12 @@ def assign_goals(starts: np.ndarray, goals: np.ndarray, rule: str = "min_sum_squ
             raise ValueError(f"'given' assignment needs a goal per drone: {starts.shape[0]} "
                              f"drones, {goals.shape[0]} goals")
         goal_of = np.arange(starts.shape[0])
-    elif rule in ASSIGNERS:
-        goal_of = np.asarray(ASSIGNERS[rule](starts, goals).goal_of, dtype=np.int64)
-    else:
+        return goal_of, goals[goal_of]
+    if rule not in ASSIGNERS:
         raise ValueError(f"unknown assignment {rule!r}; choose one of "
                          f"{', '.join([*ASSIGNERS, 'given'])}")
-    targets = np.where((goal_of >= 0)[:, None], goals[np.maximum(goal_of, 0)], starts)
-    return goal_of, targets
+    result = ASSIGNERS[rule](starts, goals, extra=extra)
+    return np.asarray(result.goal_of, dtype=np.int64), result.targets(starts, goals)
 
 
 def keep_apart_m(d_safe_m: float | None, params: ScoringParams | None = None) -> float:

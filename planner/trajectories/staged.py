@@ -134,6 +134,7 @@ def _grouped_waypoints(p0: np.ndarray, p1: np.ndarray, group: np.ndarray) -> np.
 
 def staged(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = None, *,
            d_safe_m: float | None = None, assignment: str = "min_sum_squares",
+           extra: str = "hold",
            scaling: str = "min_jerk") -> Plan:
     """Plan a staged transition (module docstring) from ``starts`` (N, 3) to ``goals`` (M, 3).
 
@@ -144,7 +145,7 @@ def staged(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = N
     """
     limits = limits or DroneLimits()
     d = keep_apart_m(d_safe_m)
-    goal_of, targets = assign_goals(starts, goals, assignment)
+    goal_of, targets = assign_goals(starts, goals, assignment, extra)
     starts = np.asarray(starts, dtype=np.float64)
     n = len(starts)
     before, after = _precedence(starts, targets, d)

@@ -43,6 +43,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "needs for P_coll < epsilon, about 1.64 m)")
     p.add_argument("--assignment", choices=("min_sum_squares", "bottleneck", "greedy"),
                    help="who flies to which target (default: min_sum_squares)")
+    p.add_argument("--extra", choices=("hold", "land"),
+                   help="drones left without a target (more drones than targets) hold where "
+                   "they are (default) or land")
     p.add_argument("--seed", type=int, help="random seed (genetic)")
     p.add_argument("--generations", type=int, help="generations (genetic, 60)")
     p.add_argument("--population", type=int, help="population size (genetic, 40)")
@@ -57,7 +60,8 @@ def _method_options(args: argparse.Namespace, method: str, params) -> dict[str, 
     keep = args.keep
     if keep is None and args.d_safe is not None:
         keep = keep_apart_m(None, params)
-    given = {"assignment": args.assignment, "d_safe_m": None if method == "capt" else keep}
+    given = {"assignment": args.assignment, "extra": args.extra,
+             "d_safe_m": None if method == "capt" else keep}
     if method == "genetic":
         given |= {"seed": args.seed, "generations": args.generations,
                   "population": args.population}

@@ -13,7 +13,14 @@ from hypothesis.extra.numpy import arrays
 from planner.collision import pairwise_closest_approach
 from planner.limits import DroneLimits
 from planner.recording import DroneState
-from planner.trajectories import Plan, concatenate, flight_plan, ground_grid, staged
+from planner.trajectories import (
+    Plan,
+    concatenate,
+    flight_plan,
+    ground_grid,
+    plan_transition,
+    staged,
+)
 from planner.trajectories import straight_synchronized as capt
 from planner.trajectories.script import script_text, speed_for_duration
 from planner.trajectories.staged import move_conflicts, segment_point_pairs
@@ -256,7 +263,6 @@ def test_staged_keeps_d_safe_or_says_why(sets):
 
 @pytest.mark.parametrize("method", ["capt", "staged", "astar", "genetic"])
 def test_every_method_flies_within_the_limits_from_start_to_goal(method):
-    from planner.trajectories import plan_transition
 
     limits = DroneLimits(max_speed_horizontal_mps=5.0, max_speed_up_mps=2.0,
                          max_speed_down_mps=1.5, max_accel_mps2=2.5)
@@ -274,3 +280,14 @@ def test_every_method_flies_within_the_limits_from_start_to_goal(method):
     assert vel[..., 2].max() <= limits.max_speed_up_mps * tol
     assert -vel[..., 2].min() <= limits.max_speed_down_mps * tol
     assert np.linalg.norm(acc, axis=2).max() <= limits.max_accel_mps2 * 1.01
+
+
+@pytest.mark.parametrize("method", ["capt", "staged", "astar", "genetic"])
+def test_drones_without_a_target_hold_or_land_as_asked(method):
+    starts = np.array([[0.0, 0.0, 10.0], [4.0, 0.0, 10.0], [8.0, 0.0, 10.0]])
+    goals = np.array([[0.0, 4.0, 12.0], [4.0, 4.0, 12.0]])
+    options = {"generations": 3, "population": 6} if method == "genetic" else {}
+    for extra, z_end in (("hold", 10.0), ("land", 0.0)):
+        plan = plan_transition(method, starts, goals, extra=extra, **options)
+        spare = plan.meta["goal_of"].index(-1)
+        assert plan.positions[spare, -1] == pytest.approx([*starts[spare, :2], z_end])
