@@ -263,7 +263,6 @@ def test_staged_keeps_d_safe_or_says_why(sets):
 
 @pytest.mark.parametrize("method", ["capt", "staged", "astar", "genetic"])
 def test_every_method_flies_within_the_limits_from_start_to_goal(method):
-
     limits = DroneLimits(max_speed_horizontal_mps=5.0, max_speed_up_mps=2.0,
                          max_speed_down_mps=1.5, max_accel_mps2=2.5)
     starts = ground_grid(9, 2.5) + [0, 0, 5]
