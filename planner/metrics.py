@@ -39,6 +39,14 @@ MOVING_SPEED_MPS = 0.1
 _CHUNK_ELEMENTS = 2_000_000
 STANDARD_GRAVITY_MPS2 = 9.80665
 DEFAULT_LIMITS = DroneLimits()
+#: How far a *flown* drone may exceed its limits before the report says it broke them. The
+#: limits bound the commanded setpoints; a quadrotor tracking them overshoots a little: its
+#: speed by under 5 %, and its acceleration for ~0.1-0.2 s after each step of the trapezoid's
+#: acceleration while it tilts — under 1.8x on a straight goto (asserted in
+#: tests/sim/test_vehicles.py), about 1.84x at a 90-degree corner (examples/lit_square.py).
+#: A sampled plan meets the limits themselves.
+SPEED_TRACKING_ALLOWANCE = 1.05
+ACCEL_TRACKING_ALLOWANCE = 2.0
 
 
 @dataclass(frozen=True)
@@ -83,8 +91,8 @@ class FlightMetrics:
     max_climb_mps: float
     max_descent_mps: float
     max_accel_mps2: float
-    speed_ok: bool  # horizontal, climb and descent speeds within DroneLimits
-    accel_ok: bool
+    speed_ok: bool  # horizontal, climb and descent speeds within DroneLimits (+ allowance)
+    accel_ok: bool  # acceleration within DroneLimits (+ the tracking allowance)
     mean_squared_jerk_integral: float  # m^2/s^5, mean over drones
     energy_wh: np.ndarray  # (N,)
     speed_max_per_sample_mps: np.ndarray  # (T,) fastest alive drone at each sample
@@ -152,9 +160,10 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
             jerk = np.diff(acc, axis=0) / dt_mid[:, None, None]
             jerk_sq += np.einsum("tn,t->n", _norm(jerk) ** 2, dt_mid, dtype=np.float64)
     hits = np.flatnonzero(moving)
-    speed_ok = (max_h <= limits.max_speed_horizontal_mps + 1e-6
-                and max_up <= limits.max_speed_up_mps + 1e-6
-                and max_down <= limits.max_speed_down_mps + 1e-6)
+    allowance = SPEED_TRACKING_ALLOWANCE
+    speed_ok = (max_h <= limits.max_speed_horizontal_mps * allowance
+                and max_up <= limits.max_speed_up_mps * allowance
+                and max_down <= limits.max_speed_down_mps * allowance)
     return FlightMetrics(
         path_length_m=path,
         makespan_m=float(path.max(initial=0.0)),
@@ -164,7 +173,7 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
         max_speed_mps=float(speed_max.max(initial=0.0)),
         max_horizontal_speed_mps=max_h, max_climb_mps=max_up, max_descent_mps=max_down,
         max_accel_mps2=max_acc, speed_ok=speed_ok,
-        accel_ok=max_acc <= limits.max_accel_mps2 + 1e-6,
+        accel_ok=max_acc <= limits.max_accel_mps2 * ACCEL_TRACKING_ALLOWANCE,
         mean_squared_jerk_integral=float(jerk_sq.mean()) if n else 0.0,
         energy_wh=energy_j / 3600.0,
         speed_max_per_sample_mps=speed_max,

@@ -90,8 +90,10 @@ class Report(BaseModel):
     max_climb_mps: float = Field(description="largest upward speed, m/s")
     max_descent_mps: float = Field(description="largest downward speed, m/s")
     max_accel_mps2: float = Field(description="largest acceleration (from recorded velocity)")
-    speed_within_limits: bool = Field(description="horizontal/climb/descent within DroneLimits")
-    accel_within_limits: bool = Field(description="max_accel_mps2 within DroneLimits")
+    speed_within_limits: bool = Field(
+        description="horizontal/climb/descent within DroneLimits (flown: +5 % tracking allowance)")
+    accel_within_limits: bool = Field(
+        description="max_accel_mps2 within DroneLimits (flown: 2x tracking allowance)")
     smoothness_jerk_m2ps5: float = Field(
         description="mean over drones of the squared-jerk integral, m^2/s^5 (lower: smoother)")
     energy_wh_total: float = Field(description="energy estimate of all drones, Wh")

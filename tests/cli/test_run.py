@@ -115,3 +115,11 @@ def test_a_script_that_forgets_to_land_is_still_scored_hovering(tmp_path):
     recording = Recording.load(tmp_path / "o" / "recording.npz")
     assert recording.pos[-1, 0, 2] == pytest.approx(4.0, abs=0.05)
     assert recording.duration_s < 30  # idle (hovering) ends the show, not the time limit
+
+
+def test_a_correct_flight_is_reported_within_the_drone_limits(tmp_path):
+    out = tmp_path / "out"
+    result = showlab("run", str(EXAMPLES / "lit_square.py"), "--out", str(out), cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert report["speed_within_limits"] and report["accel_within_limits"]

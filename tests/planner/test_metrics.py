@@ -66,8 +66,11 @@ def test_max_acceleration_of_a_constant_acceleration_run():
     m = flight_metrics(recording_from(t, pos, vel=vel))
     assert m.max_accel_mps2 == pytest.approx(3.0, rel=1e-4)
     assert m.accel_ok
-    m_fast = flight_metrics(recording_from(t, 2 * pos, vel=2 * vel))
-    assert m_fast.max_accel_mps2 == pytest.approx(6.0, rel=1e-4) and not m_fast.accel_ok
+    # a flown drone's brief overshoot (6 m/s^2 against 4) is within the tracking allowance
+    m_overshoot = flight_metrics(recording_from(t, 2 * pos, vel=2 * vel))
+    assert m_overshoot.max_accel_mps2 == pytest.approx(6.0, rel=1e-4) and m_overshoot.accel_ok
+    m_fast = flight_metrics(recording_from(t, 3 * pos, vel=3 * vel))
+    assert m_fast.max_accel_mps2 == pytest.approx(9.0, rel=1e-4) and not m_fast.accel_ok  # > 8
 
 
 def test_jerk_figure_is_zero_for_constant_velocity_and_larger_for_an_abrupt_stop():
