@@ -6,6 +6,7 @@ WebGL renders through SwiftShader. Each test gets a fresh page in a fresh user-d
 
 from __future__ import annotations
 
+import os
 import shutil
 from collections.abc import Iterator
 from pathlib import Path
@@ -21,8 +22,14 @@ VIEWPORT = {"width": 1000, "height": 700}
 
 @pytest.fixture
 def browser_page(tmp_path: Path) -> Iterator:
-    """A Playwright page in a fresh headless Chromium profile (skips if Chromium is missing)."""
+    """A Playwright page in a fresh headless Chromium profile.
+
+    Without Chromium the browser tests skip on a laptop but fail in CI (``CI`` set), where
+    ``scripts/test.sh`` installs it: a browser test must never pass by not running there.
+    """
     if shutil.which(CHROMIUM) is None:
+        if os.environ.get("CI"):
+            pytest.fail(f"{CHROMIUM} is not installed; scripts/test.sh installs it as root")
         pytest.skip(f"{CHROMIUM} is not installed")
     from playwright.sync_api import sync_playwright
 
