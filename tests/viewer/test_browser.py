@@ -5,6 +5,7 @@ Marked ``browser`` (needs /usr/bin/chromium) and ``slow`` (several seconds each)
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 from pathlib import Path
@@ -66,18 +67,27 @@ def wait_for_camera(page, position, what: str) -> None:  # noqa: ANN001
              what=f"the browser to report the {what} camera")
 
 
-def test_drone_colours_appear_where_the_drones_are(browser_page):
+@contextlib.contextmanager
+def _ring_seen_from_overhead(page):  # noqa: ANN001
+    """A 12-drone green ring held at frame 0, in the browser, from the overhead preset.
+
+    Yields the session and the drones' projected pixel positions (12, 2)."""
     rec = ring_show(n=12, samples=60)
     session = open_playback(rec, PARAMS, port=0)
     try:
         session.toggle_play()  # hold frame 0
-        client = open_in_browser(browser_page, session, "?logCamera")
-        wait_for(lambda: int(in_region(green(screenshot(browser_page))).sum()) > 100,
-                 page=browser_page, what="the show to be drawn")
+        client = open_in_browser(page, session, "?logCamera")
+        wait_for(lambda: int(in_region(green(screenshot(page))).sum()) > 100,
+                 page=page, what="the show to be drawn")
         session.camera_preset("Overhead")
-        wait_for_camera(browser_page, cameras.overhead(session.scene.bounds).position,
-                        "overhead")
-        uv = project(client.camera, rec.pos[0])
+        wait_for_camera(page, cameras.overhead(session.scene.bounds).position, "overhead")
+        yield session, project(client.camera, rec.pos[0])
+    finally:
+        session.close()
+
+
+def test_drone_colours_appear_where_the_drones_are(browser_page):
+    with _ring_seen_from_overhead(browser_page) as (_, uv):
         x0, y0, x1, y1 = SCENE_REGION
         inside = (uv[:, 0] > x0 + 5) & (uv[:, 0] < x1 - 5) & (uv[:, 1] > y0 + 5) & \
                  (uv[:, 1] < y1 - 5)
@@ -87,7 +97,7 @@ def test_drone_colours_appear_where_the_drones_are(browser_page):
             return bool(near(in_region(green(screenshot(browser_page))), uv[inside]).all())
 
         wait_for(all_drones_lit, what="every drone's LED colour where the drone is",
-                       page=browser_page)
+                 page=browser_page)
         pause(browser_page, 0.5)  # let the camera settle, then look at the whole picture
         img = screenshot(browser_page)
         lit = in_region(green(img))
@@ -97,8 +107,6 @@ def test_drone_colours_appear_where_the_drones_are(browser_page):
         dist = np.min(np.hypot(xs[:, None] - uv[None, :, 0], ys[:, None] - uv[None, :, 1]),
                       axis=1)
         assert lit.sum() > 12 * 20 and np.all(dist < 25)
-    finally:
-        session.close()
 
 
 def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None) -> int:  # noqa: ANN001
@@ -196,21 +204,9 @@ def test_camera_presets_move_the_camera(browser_page):
 
 
 def test_clicking_a_drone_opens_it_in_the_inspector(browser_page):
-    rec = ring_show(n=12, samples=60)
-    session = open_playback(rec, PARAMS, port=0)
-    try:
-        session.toggle_play()
-        client = open_in_browser(browser_page, session, "?logCamera")
-        wait_for(lambda: int(in_region(green(screenshot(browser_page))).sum()) > 100,
-                 page=browser_page, what="the show to be drawn")
-        session.camera_preset("Overhead")
-        wait_for_camera(browser_page, cameras.overhead(session.scene.bounds).position,
-                        "overhead")
-        uv = project(client.camera, rec.pos[0])
+    with _ring_seen_from_overhead(browser_page) as (session, uv):
         k = int(np.argmin(uv[:, 0]))  # the leftmost drone, well clear of the panel
         browser_page.mouse.click(float(uv[k, 0]), float(uv[k, 1]))
         wait_for(lambda: session.selected == k, page=browser_page,
                  what=f"drone {k} to be picked")
         browser_page.get_by_text(f"drone {k} —", exact=False).first.wait_for(timeout=10_000)
-    finally:
-        session.close()
