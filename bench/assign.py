@@ -2,6 +2,8 @@
 
 Prints one JSON line per (method, N): wall seconds, peak traced memory (tracemalloc, MB),
 peak resident set (MB), the objective values and whether the result is proven optimal, plus
+``gap_vs_optimum_m2`` (cost minus the proven optimum of the same run, where one finished:
+dense baseline or ``exact_sparse``, the proven-optimal ``min_sum_squares(exact=True)``) and
 ``ratio_vs_dense`` = seconds of the same-run baseline (dense
 ``scipy.optimize.linear_sum_assignment`` on the full squared-distance matrix, run where it fits
 in ``DENSE_BASELINE_MAX`` drones) divided by the method's seconds (> 1: faster than it).
@@ -26,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-METHODS = ("dense_baseline", "min_sum_squares", "bottleneck", "greedy")
+METHODS = ("dense_baseline", "min_sum_squares", "exact_sparse", "auction", "bottleneck", "greedy")
 DENSE_BASELINE_MAX = 5000
 
 
@@ -60,10 +62,13 @@ def run_one(method: str, n: int) -> dict:
         out = {"cost_sum_squares": float(np.sum(d**2)), "max_distance_m": float(d.max()),
                "exact": True}
     else:
-        a = assignment.METHODS[method](starts, goals)
+        if method == "exact_sparse":  # the proven-optimal route at any size
+            a = assignment.min_sum_squares(starts, goals, exact=True, dense_limit=0)
+        else:
+            a = assignment.METHODS[method](starts, goals)
         seconds = time.perf_counter() - t0
         out = {"cost_sum_squares": a.cost_sum_squares, "max_distance_m": a.max_distance_m,
-               "exact": a.exact}
+               "exact": a.exact, "optimality_gap_m2": a.optimality_gap_m2}
     peak = tracemalloc.get_traced_memory()[1]
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return {"bench": "assign", "method": method, "n": n, "seconds": round(seconds, 4),
@@ -81,7 +86,7 @@ def main() -> None:
         print(json.dumps(run_one(args.worker[0], int(args.worker[1]))))
         return
     for n in args.sizes:
-        baseline = None
+        baseline = optimum = None
         for method in args.methods:
             if method == "dense_baseline" and n > DENSE_BASELINE_MAX:
                 continue
@@ -97,10 +102,14 @@ def main() -> None:
                 last = (exc.stderr.strip().splitlines() or ["(no message)"])[-1]
                 row = {"bench": "assign", "method": method, "n": n, "seconds": None,
                        "error": last}
+            if method in ("dense_baseline", "exact_sparse") and row.get("exact"):
+                optimum = row["cost_sum_squares"]
             if method == "dense_baseline":
                 baseline = row.get("seconds")
             if baseline and row.get("seconds"):
                 row["ratio_vs_dense"] = round(baseline / row["seconds"], 2)
+            if optimum is not None and "cost_sum_squares" in row:
+                row["gap_vs_optimum_m2"] = round(row["cost_sum_squares"] - optimum, 6)
             print(json.dumps(row), flush=True)
 
 

@@ -29,7 +29,7 @@ against 124 s and 191 MB for the dense Hungarian.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -51,6 +51,12 @@ CANDIDATES_K = 8
 EDGE_BUDGET = 4_000_000
 #: Pricing rounds before the sparse solver gives up (it converges in a handful).
 MAX_PRICING_ROUNDS = 30
+#: Largest N * M that ``min_sum_squares`` solves exactly by default; beyond it, the auction.
+EXACT_LIMIT = 4_000_000
+#: The auction's bid increment is divided by this each scaling phase.
+AUCTION_EPS_FACTOR = 8.0
+#: Default auction target: optimality gap at most this fraction of a lower bound on the cost.
+AUCTION_REL_GAP = 1e-6
 
 
 @dataclass(frozen=True)
@@ -60,6 +66,8 @@ class Assignment:
     ``distance_m`` (N,) is each drone's straight-line distance to its goal (NaN without one);
     ``cost_sum_squares`` (m^2) and ``max_distance_m`` are over assigned drones. ``exact`` says
     the result is proven optimal for the method's objective (greedy: it is the greedy result).
+    ``optimality_gap_m2``: a certified upper bound on ``cost_sum_squares`` minus the optimum
+    (0 when min-sum-squares is proven exact; None where no bound is computed).
     """
 
     goal_of: np.ndarray
@@ -69,6 +77,7 @@ class Assignment:
     cost_sum_squares: float
     max_distance_m: float
     exact: bool
+    optimality_gap_m2: float | None = None
 
     @property
     def n_drones(self) -> int:
@@ -281,19 +290,123 @@ def _sparse_min_sum_squares(starts: np.ndarray, goals: np.ndarray
     return matched[0], matched[1], False
 
 
+# ------------------------------------------------------------------- epsilon-scaling auction
+def _lifted_min(starts: np.ndarray, goals: np.ndarray, price: np.ndarray, k: int = 1
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """For every goal j, the k smallest of |s_i - g_j|^2 + price_i over ALL drones i
+    (price >= 0, m^2), as (values (M, k), drones (M, k)): the nearest neighbours of (g_j, 0)
+    among the lifted drones (s_i, sqrt(price_i)). No N x M matrix."""
+    lifted = np.column_stack([starts, np.sqrt(price)])
+    d, i = cKDTree(lifted).query(np.column_stack([goals, np.zeros(len(goals))]), k=k)
+    return np.reshape(d, (len(goals), k)) ** 2, np.reshape(i, (len(goals), k))
+
+
+def _auction_phase(starts: np.ndarray, goals: np.ndarray, price: np.ndarray,
+                   owner: np.ndarray, holds: np.ndarray, eps: float) -> None:
+    """One forward auction at bid increment ``eps`` (m^2): goals bid for drones, every free
+    goal at once (Jacobi), each for its best drone over ALL drones (lifted nearest
+    neighbours, no candidate graph), raising its price by the margin to the second best
+    plus ``eps``; a drone goes to its highest bid. Updates ``price`` (N,), ``owner`` (N,:
+    goal holding each drone, -1 for none) and ``holds`` (M,: drone held by each goal, -1
+    for none) in place until every goal holds a drone. Invariant (eps-CS): each goal's
+    drone is within ``eps`` of its best value cost + price over all drones."""
+    free = np.flatnonzero(holds < 0)
+    while len(free):
+        value, near = _lifted_min(starts, goals[free], price, k=min(2, len(starts)))
+        margin = value[:, 1] - value[:, 0] if value.shape[1] > 1 else np.zeros(len(free))
+        target = near[:, 0]
+        bid = price[target] + margin + eps
+        order = np.lexsort((-bid, target))  # per drone, the highest bid first
+        first_of_drone = np.ones(len(order), dtype=bool)
+        first_of_drone[1:] = target[order][1:] != target[order][:-1]
+        pick = order[first_of_drone]
+        won, winner = target[pick], free[pick]
+        losers = owner[won]
+        holds[losers[losers >= 0]] = -1
+        owner[won] = winner
+        holds[winner] = won
+        price[won] = bid[pick]
+        free = np.flatnonzero(holds < 0)
+
+
+def _dual_bound(starts: np.ndarray, goals: np.ndarray, price: np.ndarray) -> float:
+    """A lower bound (m^2) on the optimum over all N x M pairs, from LP duality: for any
+    drone prices p >= 0, sum_j min_i (c_ij + p_i) - sum_i p_i <= optimum."""
+    return float(np.sum(_lifted_min(starts, goals, price)[0]) - np.sum(price))
+
+
+def _auction_solve(starts: np.ndarray, goals: np.ndarray, eps_final: float | None
+                   ) -> tuple[np.ndarray, float]:
+    """Epsilon-scaling auction; returns (drone of each goal (M,), certified gap in m^2)."""
+    n, m = len(starts), len(goals)
+    near = np.sqrt(_lifted_min(starts, goals, np.zeros(n))[0][:, 0])
+    far = float(np.max(np.linalg.norm(goals - starts.mean(0), axis=1)))
+    far += float(np.max(np.linalg.norm(starts - starts.mean(0), axis=1)))
+    spread = far**2 - float(near.min()) ** 2  # >= any difference of two pair costs
+    if eps_final is None:  # gap <= M * eps_final <= AUCTION_REL_GAP * (a lower bound)
+        eps_final = max(AUCTION_REL_GAP * float(np.sum(near**2)) / m, 1e-12 * max(spread, 1.0))
+    if not eps_final > 0:
+        raise ValueError(f"eps_final must be > 0 (m^2), got {eps_final}")
+    price = np.zeros(n)
+    eps = max(spread / AUCTION_EPS_FACTOR**2, eps_final)
+    while True:
+        owner, holds = np.full(n, -1, dtype=np.int64), np.full(m, -1, dtype=np.int64)
+        _auction_phase(starts, goals, price, owner, holds, eps)
+        if eps <= eps_final:
+            break
+        eps = max(eps / AUCTION_EPS_FACTOR, eps_final)
+    primal = float(np.sum(_sq(starts, goals, holds, np.arange(m))))
+    bound = _dual_bound(starts, goals, price)
+    if n > m:  # drones left without a goal may keep high prices: try them at zero too
+        bound = max(bound, _dual_bound(starts, goals, np.where(owner >= 0, price, 0.0)))
+    return holds, max(primal - bound, 0.0)
+
+
+def auction(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "hold",
+            eps_final: float | None = None) -> Assignment:
+    """Near-optimal min-sum-of-squares assignment by Bertsekas' epsilon-scaling auction.
+
+    ``starts`` (N, 3), ``goals`` (M, 3) metres, N >= M. Goals bid for drones on a sparse
+    candidate graph (each drone's and goal's ``CANDIDATES_K`` nearest partners after
+    centring, plus a rank matching so a full matching exists); all free goals bid at once
+    (Jacobi, vectorized), with the bid increment ``eps`` (m^2) divided by
+    ``AUCTION_EPS_FACTOR`` each phase down to ``eps_final``. Then every pair outside the graph
+    is priced with a lifted nearest-neighbour query; goals with a better excluded drone get
+    it as a candidate and bid again. Memory O((N + M) k), no N x M matrix.
+
+    Guarantee: with N == M the sum of squares is within ``M * eps_final`` of the optimum over
+    all pairs (eps-complementary slackness). Whatever the counts, ``optimality_gap_m2`` is a
+    certified bound (the cost minus an LP-dual lower bound), and ``exact`` is True only when
+    that bound is below 1e-9 of the cost. Default ``eps_final``: ``AUCTION_REL_GAP`` times
+    the nearest-drone lower bound on the cost, divided by M. Deterministic."""
+    s, g = _inputs(starts, goals, extra)
+    drone_of_goal, gap = _auction_solve(s, g, eps_final)
+    out = _result(s, g, drone_of_goal, np.arange(len(g)), "auction", extra, False)
+    return replace(out, exact=gap <= 1e-9 * max(out.cost_sum_squares, 1.0),
+                   optimality_gap_m2=gap)
+
+
 # ------------------------------------------------------------------------- the methods
 def min_sum_squares(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "hold",
-                    dense_limit: int = DENSE_LIMIT) -> Assignment:
+                    dense_limit: int = DENSE_LIMIT, exact: bool | None = None) -> Assignment:
     """The assignment minimising the sum of squared distances. ``starts`` (N, 3), ``goals``
-    (M, 3) metres, N >= M. Exact (``exact`` True) unless the sparse solver's pricing rounds
-    ran out. See the module docstring for memory."""
+    (M, 3) metres, N >= M.
+
+    ``exact``: True — proven optimal (dense Hungarian up to ``dense_limit`` pairs, else the
+    sparse solver with pricing; slow beyond a few thousand drones on hard geometry); False —
+    the :func:`auction` (near-optimal with a certified ``optimality_gap_m2``, fast at 16 000
+    drones); None (default) — exact up to ``EXACT_LIMIT`` pairs (2000 x 2000), the auction
+    beyond. The result's ``exact`` says whether optimality was proven."""
     s, g = _inputs(starts, goals, extra)
+    if exact is False or (exact is None and len(s) * len(g) > EXACT_LIMIT):
+        return replace(auction(s, g, extra=extra), method="min_sum_squares")
     if len(s) * len(g) <= dense_limit:
         rows, cols = linear_sum_assignment(cdist(s, g, "sqeuclidean"))
+        proven = True
     else:
-        rows, cols, exact = _sparse_min_sum_squares(s, g)
-        return _result(s, g, rows, cols, "min_sum_squares", extra, exact)
-    return _result(s, g, rows, cols, "min_sum_squares", extra, True)
+        rows, cols, proven = _sparse_min_sum_squares(s, g)
+    out = _result(s, g, rows, cols, "min_sum_squares", extra, proven)
+    return replace(out, optimality_gap_m2=0.0) if proven else out
 
 
 def _threshold_graph(s: np.ndarray, g: np.ndarray, radius: float, fallback: Assignment
@@ -415,6 +528,7 @@ METHODS: dict[str, Callable[..., Assignment]] = {
     "min_sum_squares": min_sum_squares,
     "bottleneck": bottleneck,
     "greedy": greedy,
+    "auction": auction,
 }
 
 
