@@ -149,3 +149,57 @@ def test_thousand_drones_in_about_a_second():
         asg.min_sum_squares(s, g)
         best = min(best, time.perf_counter() - start)
     assert best < 1.5
+
+
+def _assert_full_matching(a, m):
+    assigned = a.goal_of[a.goal_of >= 0]
+    assert sorted(assigned.tolist()) == list(range(m))  # every goal exactly once
+
+
+@pytest.mark.parametrize("n,m,seed", [(30, 30, 0), (60, 60, 1), (200, 200, 2), (400, 400, 3)])
+def test_auction_is_within_its_bound_of_the_hungarian_optimum(n, m, seed):
+    s, g = _ground_to_sky(n, m, seed)
+    opt = asg.min_sum_squares(s, g).cost_sum_squares
+    eps = 1e-3
+    a = asg.auction(s, g, eps_final=eps)
+    _assert_full_matching(a, m)
+    assert opt - 1e-6 <= a.cost_sum_squares <= opt + m * eps  # the eps-CS guarantee
+    assert a.cost_sum_squares - opt <= a.optimality_gap_m2 + 1e-6  # the certificate holds
+    assert a.optimality_gap_m2 <= m * eps + 1e-6
+
+
+def test_auction_finds_the_optimum_on_well_separated_pairs():
+    rng = np.random.default_rng(4)
+    s = rng.uniform(0, 1000, (150, 3))
+    g = s[rng.permutation(150)] + rng.uniform(-0.5, 0.5, (150, 3))
+    a = asg.auction(s, g)
+    assert a.cost_sum_squares == pytest.approx(asg.min_sum_squares(s, g).cost_sum_squares,
+                                               rel=1e-12)
+    assert a.exact and a.method == "auction"
+
+
+@pytest.mark.parametrize("n,m", [(80, 50), (300, 120)])
+def test_auction_with_more_drones_than_goals(n, m):
+    s, g = _ground_to_sky(n, m, seed=n)
+    a = asg.auction(s, g, extra="land", eps_final=1e-3)
+    _assert_full_matching(a, m)
+    assert len(a.unassigned) == n - m and a.extra == "land"
+    opt = asg.min_sum_squares(s, g).cost_sum_squares
+    assert opt - 1e-6 <= a.cost_sum_squares <= opt + a.optimality_gap_m2 + 1e-6
+
+
+def test_auction_is_deterministic_and_checks_eps():
+    s, g = _ground_to_sky(200, 200, seed=9)
+    first, second = asg.auction(s, g), asg.auction(s, g)
+    assert np.array_equal(first.goal_of, second.goal_of)
+    with pytest.raises(ValueError, match="eps_final"):
+        asg.auction(s, g, eps_final=0.0)
+
+
+def test_min_sum_squares_switches_to_the_auction_only_when_asked_or_large():
+    s, g = _ground_to_sky(100, 100, seed=3)
+    assert asg.min_sum_squares(s, g).optimality_gap_m2 == 0.0
+    fast = asg.min_sum_squares(s, g, exact=False)
+    assert fast.method == "min_sum_squares" and fast.optimality_gap_m2 is not None
+    assert fast.cost_sum_squares <= asg.min_sum_squares(s, g).cost_sum_squares + \
+        fast.optimality_gap_m2 + 1e-6
