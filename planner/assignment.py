@@ -303,36 +303,54 @@ def _lifted_min(starts: np.ndarray, goals: np.ndarray, price: np.ndarray, k: int
 
 def _auction_phase(starts: np.ndarray, goals: np.ndarray, price: np.ndarray,
                    owner: np.ndarray, holds: np.ndarray, eps: float) -> None:
-    """One forward auction at bid increment ``eps`` (m^2): goals bid for drones, every free
-    goal at once (Jacobi), each for its best drone over ALL drones (lifted nearest
+    """One forward auction at bid increment ``eps`` (m^2). Bidders are the M goals plus
+    N - M "no goal" bidders (cost 0 to every drone), so the problem is square. Every free
+    goal bids at once (Jacobi) for its best drone over ALL drones (lifted nearest
     neighbours, no candidate graph), raising its price by the margin to the second best
-    plus ``eps``; a drone goes to its highest bid. Updates ``price`` (N,), ``owner`` (N,:
-    goal holding each drone, -1 for none) and ``holds`` (M,: drone held by each goal, -1
-    for none) in place until every goal holds a drone. Invariant (eps-CS): each goal's
-    drone is within ``eps`` of its best value cost + price over all drones."""
+    plus ``eps``; a drone goes to its highest bid. The F free no-goal bidders, all alike,
+    take the F cheapest drones at the (F+1)-th lowest price plus ``eps``. Updates ``price``
+    (N,), ``owner`` (N,: bidder holding each drone, -1 for none) and ``holds`` (N,: drone
+    held by each bidder, goals first) in place until every bidder holds a drone. Invariant
+    (eps-CS): each bidder's drone is within ``eps`` of its best value cost + price."""
+    m = len(goals)
     free = np.flatnonzero(holds < 0)
     while len(free):
-        value, near = _lifted_min(starts, goals[free], price, k=min(2, len(starts)))
-        margin = value[:, 1] - value[:, 0] if value.shape[1] > 1 else np.zeros(len(free))
-        target = near[:, 0]
-        bid = price[target] + margin + eps
-        order = np.lexsort((-bid, target))  # per drone, the highest bid first
-        first_of_drone = np.ones(len(order), dtype=bool)
-        first_of_drone[1:] = target[order][1:] != target[order][:-1]
-        pick = order[first_of_drone]
-        won, winner = target[pick], free[pick]
-        losers = owner[won]
-        holds[losers[losers >= 0]] = -1
-        owner[won] = winner
-        holds[winner] = won
-        price[won] = bid[pick]
+        real = free[free < m]
+        if len(real):
+            value, near = _lifted_min(starts, goals[real], price, k=min(2, len(starts)))
+            margin = value[:, 1] - value[:, 0] if value.shape[1] > 1 else np.zeros(len(real))
+            target = near[:, 0]
+            bid = price[target] + margin + eps
+            order = np.lexsort((-bid, target))  # per drone, the highest bid first
+            first_of_drone = np.ones(len(order), dtype=bool)
+            first_of_drone[1:] = target[order][1:] != target[order][:-1]
+            pick = order[first_of_drone]
+            _award(target[pick], real[pick], bid[pick], price, owner, holds)
+        idle = np.flatnonzero(holds[m:] < 0) + m
+        if len(idle):
+            part = np.argpartition(price, len(idle))
+            cheapest = part[:len(idle)]
+            _award(cheapest, idle, np.full(len(idle), price[part[len(idle)]] + eps),
+                   price, owner, holds)
         free = np.flatnonzero(holds < 0)
+
+
+def _award(drones: np.ndarray, bidders: np.ndarray, bids: np.ndarray, price: np.ndarray,
+           owner: np.ndarray, holds: np.ndarray) -> None:
+    """Give each of ``drones`` (distinct) to its bidder at its bid; previous holders go free."""
+    losers = owner[drones]
+    holds[losers[losers >= 0]] = -1
+    owner[drones] = bidders
+    holds[bidders] = drones
+    price[drones] = bids
 
 
 def _dual_bound(starts: np.ndarray, goals: np.ndarray, price: np.ndarray) -> float:
     """A lower bound (m^2) on the optimum over all N x M pairs, from LP duality: for any
-    drone prices p >= 0, sum_j min_i (c_ij + p_i) - sum_i p_i <= optimum."""
-    return float(np.sum(_lifted_min(starts, goals, price)[0]) - np.sum(price))
+    drone prices p (N,) >= 0, sum_j min_i (c_ij + p_i) + (N - M) min_i p_i - sum_i p_i
+    (the last two terms: the no-goal bidders' duals)."""
+    extra = (len(starts) - len(goals)) * float(price.min())
+    return float(np.sum(_lifted_min(starts, goals, price)[0]) + extra - np.sum(price))
 
 
 def _auction_solve(starts: np.ndarray, goals: np.ndarray, eps_final: float | None
@@ -350,16 +368,13 @@ def _auction_solve(starts: np.ndarray, goals: np.ndarray, eps_final: float | Non
     price = np.zeros(n)
     eps = max(spread / AUCTION_EPS_FACTOR**2, eps_final)
     while True:
-        owner, holds = np.full(n, -1, dtype=np.int64), np.full(m, -1, dtype=np.int64)
+        owner, holds = np.full(n, -1, dtype=np.int64), np.full(n, -1, dtype=np.int64)
         _auction_phase(starts, goals, price, owner, holds, eps)
         if eps <= eps_final:
             break
         eps = max(eps / AUCTION_EPS_FACTOR, eps_final)
-    primal = float(np.sum(_sq(starts, goals, holds, np.arange(m))))
-    bound = _dual_bound(starts, goals, price)
-    if n > m:  # drones left without a goal may keep high prices: try them at zero too
-        bound = max(bound, _dual_bound(starts, goals, np.where(owner >= 0, price, 0.0)))
-    return holds, max(primal - bound, 0.0)
+    primal = float(np.sum(_sq(starts, goals, holds[:m], np.arange(m))))
+    return holds[:m], max(primal - _dual_bound(starts, goals, price), 0.0)
 
 
 def auction(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "hold",
