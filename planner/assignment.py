@@ -54,7 +54,7 @@ MAX_PRICING_ROUNDS = 30
 #: Largest N * M that ``min_sum_squares`` solves exactly by default; beyond it, the auction.
 EXACT_LIMIT = 4_000_000
 #: The auction's bid increment is divided by this each scaling phase.
-AUCTION_EPS_FACTOR = 8.0
+AUCTION_EPS_FACTOR = 5.0
 #: Default auction target: optimality gap at most this fraction of a lower bound on the cost.
 AUCTION_REL_GAP = 1e-6
 
@@ -297,7 +297,8 @@ def _lifted_min(starts: np.ndarray, goals: np.ndarray, price: np.ndarray, k: int
     (price >= 0, m^2), as (values (M, k), drones (M, k)): the nearest neighbours of (g_j, 0)
     among the lifted drones (s_i, sqrt(price_i)). No N x M matrix."""
     lifted = np.column_stack([starts, np.sqrt(price)])
-    d, i = cKDTree(lifted).query(np.column_stack([goals, np.zeros(len(goals))]), k=k)
+    tree = cKDTree(lifted, balanced_tree=False, compact_nodes=False)  # built every round
+    d, i = tree.query(np.column_stack([goals, np.zeros(len(goals))]), k=k)
     return np.reshape(d, (len(goals), k)) ** 2, np.reshape(i, (len(goals), k))
 
 
