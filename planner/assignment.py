@@ -8,6 +8,7 @@ Three methods, one result type (:class:`Assignment`):
 * :func:`bottleneck` — minimises the longest single flight (the makespan), then, among the
   assignments achieving it, the sum of squares.
 * :func:`greedy` — the baseline: repeatedly pair the closest free drone and goal.
+* :func:`auction` — min-sum-squares to within a certified gap, fast for record-size shows.
 
 There may be more drones than goals: every goal gets a drone, the extra drones get none
 (``goal_of == -1``) and the caller's choice ``extra="hold"`` (stay where they are) or
@@ -23,7 +24,12 @@ restricted problem are computed (Bellman-Ford on the difference constraints) and
 excluded pair is priced with a nearest-neighbour query in a lifted 4-D space; violating pairs
 are added and the problem re-solved until none is left. Memory is O((N + M) k). Measured
 (bench/assign.py, ground grid to sky canvas): 1000 drones 0.7 s; 5000 drones 31 s and 36 MB
-against 124 s and 191 MB for the dense Hungarian.
+against 124 s and 191 MB for the dense Hungarian — too slow beyond that.
+
+Above ``EXACT_LIMIT`` pairs (2000 x 2000) ``min_sum_squares`` therefore uses :func:`auction`
+by default (``exact=True`` forces the proven route, ``exact=False`` the auction): Bertsekas'
+epsilon-scaling auction with Jacobi bidding over all drones through a lifted KD-tree, within
+``N * eps_final`` of the optimum (default: a relative gap of at most 1e-6), memory O(N + M).
 """
 
 from __future__ import annotations
@@ -362,8 +368,8 @@ def _auction_solve(starts: np.ndarray, goals: np.ndarray, eps_final: float | Non
     far = float(np.max(np.linalg.norm(goals - starts.mean(0), axis=1)))
     far += float(np.max(np.linalg.norm(starts - starts.mean(0), axis=1)))
     spread = far**2 - float(near.min()) ** 2  # >= any difference of two pair costs
-    if eps_final is None:  # gap <= M * eps_final <= AUCTION_REL_GAP * (a lower bound)
-        eps_final = max(AUCTION_REL_GAP * float(np.sum(near**2)) / m, 1e-12 * max(spread, 1.0))
+    if eps_final is None:  # gap <= N * eps_final <= AUCTION_REL_GAP * (a lower bound)
+        eps_final = max(AUCTION_REL_GAP * float(np.sum(near**2)) / n, 1e-12 * max(spread, 1.0))
     if not eps_final > 0:
         raise ValueError(f"eps_final must be > 0 (m^2), got {eps_final}")
     price = np.zeros(n)
@@ -382,19 +388,19 @@ def auction(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "hold",
             eps_final: float | None = None) -> Assignment:
     """Near-optimal min-sum-of-squares assignment by Bertsekas' epsilon-scaling auction.
 
-    ``starts`` (N, 3), ``goals`` (M, 3) metres, N >= M. Goals bid for drones on a sparse
-    candidate graph (each drone's and goal's ``CANDIDATES_K`` nearest partners after
-    centring, plus a rank matching so a full matching exists); all free goals bid at once
-    (Jacobi, vectorized), with the bid increment ``eps`` (m^2) divided by
-    ``AUCTION_EPS_FACTOR`` each phase down to ``eps_final``. Then every pair outside the graph
-    is priced with a lifted nearest-neighbour query; goals with a better excluded drone get
-    it as a candidate and bid again. Memory O((N + M) k), no N x M matrix.
+    ``starts`` (N, 3), ``goals`` (M, 3) metres, N >= M. No N x M matrix and no candidate
+    graph: every free goal bids at once (Jacobi, vectorized) for its best drone over all
+    drones, found with a lifted KD-tree query (see :func:`_auction_phase`); the N - M drones
+    left over go to "no goal" bidders. The bid increment ``eps`` (m^2) starts at the cost
+    spread / ``AUCTION_EPS_FACTOR``^2 and is divided by ``AUCTION_EPS_FACTOR`` each phase
+    down to ``eps_final``. Memory O(N + M).
 
-    Guarantee: with N == M the sum of squares is within ``M * eps_final`` of the optimum over
-    all pairs (eps-complementary slackness). Whatever the counts, ``optimality_gap_m2`` is a
-    certified bound (the cost minus an LP-dual lower bound), and ``exact`` is True only when
-    that bound is below 1e-9 of the cost. Default ``eps_final``: ``AUCTION_REL_GAP`` times
-    the nearest-drone lower bound on the cost, divided by M. Deterministic."""
+    Guarantee: the sum of squares is within ``N * eps_final`` of the optimum over all pairs
+    (eps-complementary slackness). Default ``eps_final``: ``AUCTION_REL_GAP`` times a lower
+    bound on the cost (each goal's squared distance to its nearest drone, summed) over N,
+    so the relative gap is at most ``AUCTION_REL_GAP``. ``optimality_gap_m2`` is a certified
+    a-posteriori bound (the cost minus an LP-dual lower bound), and ``exact`` is True only
+    when it is below 1e-9 of the cost. Deterministic."""
     s, g = _inputs(starts, goals, extra)
     drone_of_goal, gap = _auction_solve(s, g, eps_final)
     out = _result(s, g, drone_of_goal, np.arange(len(g)), "auction", extra, False)
