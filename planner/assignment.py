@@ -61,6 +61,8 @@ MAX_PRICING_ROUNDS = 30
 EXACT_LIMIT = 4_000_000
 #: The auction's bid increment is divided by this each scaling phase.
 AUCTION_EPS_FACTOR = 5.0
+#: Nearest lifted drones each auction bidder re-values on a tree built at older prices.
+STALE_K = 8
 #: Default auction target: optimality gap at most this fraction of a lower bound on the cost.
 AUCTION_REL_GAP = 1e-6
 
@@ -321,10 +323,11 @@ def _auction_phase(starts: np.ndarray, goals: np.ndarray, price: np.ndarray,
     (eps-CS): each bidder's drone is within ``eps`` of its best value cost + price."""
     m = len(goals)
     free = np.flatnonzero(holds < 0)
+    best_two = _BestTwo(starts, goals, price)
     while len(free):
         real = free[free < m]
         if len(real):
-            value, near = _lifted_min(starts, goals[real], price, k=min(2, len(starts)))
+            value, near = best_two(real)
             margin = value[:, 1] - value[:, 0] if value.shape[1] > 1 else np.zeros(len(real))
             target = near[:, 0]
             bid = price[target] + margin + eps
@@ -340,6 +343,42 @@ def _auction_phase(starts: np.ndarray, goals: np.ndarray, price: np.ndarray,
             _award(cheapest, idle, np.full(len(idle), price[part[len(idle)]] + eps),
                    price, owner, holds)
         free = np.flatnonzero(holds < 0)
+
+
+class _BestTwo:
+    """Each goal's two best drones (values cost + price, m^2) over all drones at the current
+    prices, from a lifted KD-tree that is rebuilt only when needed. Prices only rise, so a
+    tree built at older prices gives lower bounds: its ``STALE_K`` nearest, re-valued at
+    today's prices, hold the exact best two whenever the second is no worse than the stale
+    ``STALE_K``-th value (every drone outside is at least that). Rows failing the test
+    trigger a rebuild and an exact query."""
+
+    def __init__(self, starts: np.ndarray, goals: np.ndarray, price: np.ndarray) -> None:
+        self.starts, self.goals, self.price = starts, goals, price
+        self._build()
+
+    def _build(self) -> None:
+        lifted = np.column_stack([self.starts, np.sqrt(self.price)])
+        self.tree = cKDTree(lifted, balanced_tree=False, compact_nodes=False)
+        self.built_at = self.price.copy()
+
+    def _query(self, rows: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        q = np.column_stack([self.goals[rows], np.zeros(len(rows))])
+        d, i = self.tree.query(q, k=k)
+        return np.reshape(d, (len(rows), k)) ** 2, np.reshape(i, (len(rows), k))
+
+    def __call__(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = len(self.starts)
+        k = min(STALE_K, n)
+        stale, near = self._query(rows, k)
+        value = stale + (self.price[near] - self.built_at[near])
+        order = np.argsort(value, axis=1, kind="stable")[:, :2]
+        value, near = np.take_along_axis(value, order, 1), np.take_along_axis(near, order, 1)
+        bad = np.flatnonzero(value[:, -1] > stale[:, -1]) if k < n else np.zeros(0, int)
+        if len(bad):
+            self._build()
+            value[bad], near[bad] = self._query(rows[bad], min(2, n))
+        return value, near
 
 
 def _award(drones: np.ndarray, bidders: np.ndarray, bids: np.ndarray, price: np.ndarray,
