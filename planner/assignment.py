@@ -115,7 +115,8 @@ class Assignment:
         return out
 
 
-def _points(name: str, a: np.ndarray) -> np.ndarray:
+def as_points(name: str, a: np.ndarray) -> np.ndarray:
+    """``a`` as float64 (K, 3) metres, K >= 1 and finite; ValueError naming ``name`` otherwise."""
     arr = np.asarray(a, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[1] != 3 or len(arr) == 0:
         raise ValueError(f"{name} must have shape (K, 3) with K >= 1, got {arr.shape}")
@@ -125,7 +126,7 @@ def _points(name: str, a: np.ndarray) -> np.ndarray:
 
 
 def _inputs(starts: np.ndarray, goals: np.ndarray, extra: str) -> tuple[np.ndarray, np.ndarray]:
-    s, g = _points("starts", starts), _points("goals", goals)
+    s, g = as_points("starts", starts), as_points("goals", goals)
     if len(s) < len(g):
         raise ValueError(f"{len(g)} goals but only {len(s)} drones: every goal needs a drone "
                          f"(use a formation of at most {len(s)} points)")

@@ -18,16 +18,6 @@ ASSIGNERS: dict[str, Callable] = {
 }
 
 
-def check_points(name: str, points: np.ndarray) -> np.ndarray:
-    """``points`` as float64 (N, 3); ValueError naming ``name`` otherwise."""
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (N, 3), got {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} must be finite")
-    return p
-
-
 def assign_goals(starts: np.ndarray, goals: np.ndarray, rule: str = "min_sum_squares",
                  extra: str = "hold") -> tuple[np.ndarray, np.ndarray]:
     """``(goal_of (N,) int, targets (N, 3))``: drone ``i`` flies to ``goals[goal_of[i]]``.
@@ -37,7 +27,8 @@ def assign_goals(starts: np.ndarray, goals: np.ndarray, rule: str = "min_sum_squ
     ``goal_of = -1`` and, as ``extra`` says, holds at its start (``"hold"``) or lands below it
     (``"land"``).
     """
-    starts, goals = check_points("starts", starts), check_points("goals", goals)
+    starts = assignment.as_points("starts", starts)
+    goals = assignment.as_points("goals", goals)
     if rule == "given":
         if goals.shape[0] < starts.shape[0]:
             raise ValueError(f"'given' assignment needs a goal per drone: {starts.shape[0]} "
