@@ -20,12 +20,12 @@ import io as _io
 import json
 import re
 import zipfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
+from planner.atomic import write_atomic
 from planner.formations.base import Formation
 from planner.recording import DroneState, Recording
 
@@ -43,17 +43,6 @@ class Samplable(Protocol):
 
 
 Show = Recording | Samplable
-
-
-def _write_atomic(path: Path, write: Callable[[Path], None]) -> Path:
-    """Write through ``<path>.partial`` and rename, removing the partial file on failure."""
-    tmp = path.with_name(path.name + ".partial")
-    try:
-        write(tmp)
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
 
 
 def _read_json(path: Path, what: str) -> Any:
@@ -84,7 +73,7 @@ def formation_from_json_dict(d: Any) -> Formation:
 def save_formation(f: Formation, path: str | Path) -> Path:
     """Write a formation as JSON (atomically)."""
     text = json.dumps(formation_to_json_dict(f))
-    return _write_atomic(Path(path), lambda p: p.write_text(text, encoding="utf-8"))
+    return write_atomic(Path(path), lambda p: p.write_text(text, encoding="utf-8"))
 
 
 def load_formation(path: str | Path) -> Formation:
@@ -111,12 +100,15 @@ def as_recording(show: Show) -> Recording:
 def save_recording_json(show: Show, path: str | Path) -> Path:
     """Write a recording (or a sampled plan) as JSON (atomically)."""
     text = json.dumps(as_recording(show).to_json_dict())
-    return _write_atomic(Path(path), lambda p: p.write_text(text, encoding="utf-8"))
+    return write_atomic(Path(path), lambda p: p.write_text(text, encoding="utf-8"))
 
 
 def load_recording_json(path: str | Path) -> Recording:
     path = Path(path)
-    d = _read_json(path, "recording")
+    return _recording_from_json(path, _read_json(path, "recording"))
+
+
+def _recording_from_json(path: Path, d: Any) -> Recording:
     try:
         return Recording.from_json_dict(d)
     except (KeyError, TypeError, ValueError) as exc:
@@ -158,7 +150,7 @@ def export_skybrush_csv(show: Show, path: str | Path, names: list[str] | None = 
             for i, stem in enumerate(stems):
                 zf.writestr(f"{stem}.csv", _skybrush_csv(t_ms, pos[:, i], rec.led[:, i]))
 
-    return _write_atomic(Path(path), write)
+    return write_atomic(Path(path), write)
 
 
 def _natural_key(name: str) -> list[Any]:
@@ -230,7 +222,7 @@ def load_show(path: str | Path) -> Recording:
         except (KeyError, TypeError) as exc:
             raise ValueError(f"{path} is not a valid Showlab plan: {exc}") from exc
     if isinstance(doc, dict) and {"t", "pos", "led", "state"} <= doc.keys():
-        return load_recording_json(path)
+        return _recording_from_json(path, doc)
     raise ValueError(f"{path} is neither a recording nor a plan (\"format\": {PLAN_FORMAT!r})")
 
 

@@ -31,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from planner.atomic import write_atomic
+
 FORMAT_VERSION = 1
 
 #: Per-drone link statistics a simulated recording carries in ``Recording.link``.
@@ -189,11 +191,11 @@ class Recording:
             arrays[f"link__{name}"] = arr
         if self.targets is not None:
             arrays["targets"] = self.targets
-        tmp = path.with_name(path.name + ".partial")
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-        tmp.replace(path)  # never leave a half-written recording behind
-        return path
+        def write(tmp: Path) -> None:
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **arrays)
+
+        return write_atomic(path, write)  # never leave a half-written recording behind
 
     @classmethod
     def load(cls, path: str | Path) -> Recording:

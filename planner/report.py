@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from planner.atomic import write_atomic
 from planner.collision import closest_approach
 from planner.limits import DroneLimits, ScoringParams
 from planner.metrics import completion, flight_metrics, hotspots, timeline
@@ -130,15 +131,8 @@ class Report(BaseModel):
 
     def write(self, path: str | Path) -> Path:
         """Write the report as JSON atomically (a ``.partial`` file beside it, then rename)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".partial")
-        try:
-            tmp.write_text(self.model_dump_json(indent=2), encoding="utf-8")
-            tmp.replace(path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-        return path
+        text = self.model_dump_json(indent=2)
+        return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
     def summary_lines(self) -> list[str]:
         """A short human summary: drones, duration, collisions, closest approach, P_coll
