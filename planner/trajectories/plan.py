@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.atomic import write_atomic
 from planner.leds import EFFECT_CODE, EFFECTS, effect_phase, shown_colors
 from planner.limits import DroneLimits
 from planner.recording import DroneState, Recording
@@ -276,11 +277,8 @@ class Plan:
 
     def save(self, path: str | Path) -> Path:
         """Write the plan as JSON (atomically: never a half-written file)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".partial")
-        tmp.write_text(json.dumps(self.to_json_dict()))
-        tmp.replace(path)
-        return path
+        text = json.dumps(self.to_json_dict())
+        return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
     @classmethod
     def load(cls, path: str | Path) -> Plan:

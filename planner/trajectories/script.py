@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.atomic import write_atomic
 from planner.profiles import max_speed_along
 from planner.trajectories.plan import GROUND_Z_M, Plan
 from planner.trajectories.show import CLIMB_ALTITUDE_M, GRID_SPACING_M, flight_plan
@@ -137,7 +138,4 @@ def write_script(plan: Plan, path: str | Path, **flight: float) -> Path:
     """Write the script flying ``flyable(plan, **flight)`` to ``path`` (atomically)."""
     path = Path(path)
     text = script_text(flyable(plan, **flight), path.name)
-    tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(text)
-    tmp.replace(path)
-    return path
+    return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
