@@ -1,0 +1,21 @@
+"""The one way the simulator compiles a kernel: :func:`kernel`.
+
+``kernel`` is :func:`numba.njit` with the project's settings:
+
+* ``cache=True``: compiled code is kept in ``__pycache__`` beside the module, so only the first
+  run on a machine pays for compiling (about a second per kernel);
+* ``error_model="numpy"``: division by zero gives inf/NaN as numpy does, without a check per
+  division;
+* no ``fastmath`` and no ``parallel``: the same inputs give the same bits on every run, which
+  the simulator's determinism (same seed, same recording) relies on;
+* ``nogil=True``: a live viewer's server thread keeps running while a step computes.
+"""
+
+from __future__ import annotations
+
+import numba
+
+
+def kernel(function):
+    """Compile ``function`` (a plain-Python loop over numpy arrays) with the project's settings."""
+    return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=False)(function)
