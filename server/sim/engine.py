@@ -112,6 +112,7 @@ class Engine:
         self._everyone = np.ones(n, dtype=bool)
         # positions (3, N rows, as the fleets keep them) and vertical speeds at a step's start
         self._p0_rows = np.empty((3, n))
+        self._setpoint = tuple(np.empty((3, n)) for _ in range(3))  # sampled each step
         self._vz0 = np.empty(n)
         self.leds = LedState(n)
         self.events: list[Event] = []
@@ -221,7 +222,7 @@ class Engine:
         p0, vz0 = self._p0_rows.T, self._vz0
         np.copyto(self._p0_rows, fleet.pos.T)
         np.copyto(vz0, fleet.vel[:, 2])
-        sp_pos, sp_vel, sp_acc = self.tracks.sample(t0)
+        sp_pos, sp_vel, sp_acc = self.tracks.sample(t0, self._setpoint)
         fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed)
         p1 = fleet.pos
         self._collide(p0, p1, vz0, t0)

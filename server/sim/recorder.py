@@ -6,9 +6,9 @@ of :mod:`planner.leds`. Phases run from the moment the command took effect on th
 crashed drone's lights are off.
 
 :class:`Recorder` keeps samples in preallocated chunks (no per-frame list of arrays) and
-assembles the recording at the end. Large chunks live in memory advised for transparent huge
-pages (:func:`large_array`): a sample of 10 000 drones otherwise spends most of its time in
-page faults on fresh memory.
+assembles the recording at the end. Large chunks live in memory whose pages are mapped in up
+front (:func:`large_array`): a sample of 10 000 drones otherwise spends most of its time in page
+faults on fresh memory.
 """
 
 from __future__ import annotations
@@ -20,33 +20,27 @@ import numpy as np
 
 from planner.leds import EFFECT_CODE, SOLID, effect_phase, shown_colors
 from planner.recording import Event, Recording
+from server.sim.kernels.recording import store_pos_vel
 
-#: Arrays at least this large (bytes) go in huge-page-advised memory; a huge page is 2 MiB.
-HUGE_PAGE_MIN_BYTES = 2 << 20
+#: Arrays at least this large (bytes) are mapped with their pages populated up front.
+LARGE_ARRAY_MIN_BYTES = 2 << 20
+_POPULATED = (mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | mmap.MAP_POPULATE
+              if hasattr(mmap, "MAP_POPULATE") else None)
 
 
 def large_array(shape: tuple[int, ...], dtype: np.dtype | type) -> np.ndarray:
-    """An uninitialised (zero-filled) array; if it is large, in anonymous memory advised for
-    transparent huge pages, so that first touching it faults 512 times less often.
+    """A zero-filled array; if it is large, in anonymous memory whose pages the kernel
+    populates when mapping it (``MAP_POPULATE``): one call instead of a page fault per 4 KiB
+    at first touch, which otherwise costs a sample of 10 000 drones most of its time.
 
-    Falls back to :func:`numpy.empty` for small arrays and where ``madvise`` is unavailable.
+    Falls back to :func:`numpy.zeros` for small arrays and where ``MAP_POPULATE`` is missing.
     """
     dtype = np.dtype(dtype)
     nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
-    advice = getattr(mmap, "MADV_HUGEPAGE", None)
-    if nbytes < HUGE_PAGE_MIN_BYTES or advice is None:
-        return np.empty(shape, dtype)
-    memory = mmap.mmap(-1, nbytes)
-    memory.madvise(advice)
+    if nbytes < LARGE_ARRAY_MIN_BYTES or _POPULATED is None:
+        return np.zeros(shape, dtype)
+    memory = mmap.mmap(-1, nbytes, flags=_POPULATED)
     return np.frombuffer(memory, dtype=dtype).reshape(shape)
-
-
-def _copy_columns(out: np.ndarray, xyz: np.ndarray) -> None:
-    """``out[:] = xyz`` for (N,3) arrays, one column at a time: the fleets' arrays are
-    transposed views of (3, N) rows, so each column is a contiguous read (three times faster
-    than one strided copy at N = 10 000; the cast is the same)."""
-    for c in range(3):
-        out[:, c] = xyz[:, c]
 
 
 class LedState:
@@ -122,8 +116,7 @@ class Recorder:
             self._new_chunk()
         rows, i = self._chunks[-1], self._used
         rows["t"][i] = t_s
-        _copy_columns(rows["pos"][i], pos)
-        _copy_columns(rows["vel"][i], vel)
+        store_pos_vel(pos.T, vel.T, rows["pos"][i], rows["vel"][i])
         rows["led"][i] = led
         rows["state"][i] = state
         self._used += 1

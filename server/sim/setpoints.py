@@ -15,6 +15,7 @@ import numpy as np
 
 from planner.limits import DroneLimits
 from planner.profiles import Trapezoid, axis_limited_speed
+from server.sim.kernels.trapezoid import sample_segments
 
 
 class SetpointTracks:
@@ -86,18 +87,24 @@ class SetpointTracks:
         position = np.asarray(position, dtype=np.float64).reshape(-1, 3)
         self.begin(ids, position, position, 1.0, t0_s)
 
-    def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t_s: float, out: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s``, each (N,3).
 
-        The arrays are transposed views of (3, N) arrays (``.T`` of each is contiguous).
+        The arrays are transposed views of (3, N) arrays (``.T`` of each is contiguous): fresh
+        ones, or the three (3, N) C-contiguous arrays ``out``, overwritten (a caller stepping
+        every few milliseconds reuses its buffers).
         """
+        pos, vel, acc = out if out is not None else (np.empty((3, self.n)) for _ in range(3))
         if t_s >= self._all_done_s:  # everyone holding at the goal: nothing to compute
-            return self._goal.copy().T, np.zeros((3, self.n)).T, np.zeros((3, self.n)).T
-        s, s_dot, s_ddot = self._profile.sample(t_s - self.t0_s)
-        d = self._direction
-        pos = d * s
-        pos += self._start
-        return pos.T, (d * s_dot).T, (d * s_ddot).T
+            np.copyto(pos, self._goal)
+            vel.fill(0.0)
+            acc.fill(0.0)
+        else:
+            p = self._profile
+            sample_segments(t_s, self.t0_s, p.length_m, p.accel_mps2, p.peak_speed_mps, p.ramp_s,
+                            p.duration_s, self._start, self._direction, pos, vel, acc)
+        return pos.T, vel.T, acc.T
 
     def finished(self, t_s: float) -> np.ndarray:
         """(N,) True where the current segment has ended by ``t_s``."""

@@ -31,6 +31,7 @@ import numpy as np
 
 from planner.limits import DroneLimits
 from server.sim.disturbances import PositionNoise, Wind
+from server.sim.kernels.kinematics import fly_setpoints
 from server.sim.quadrotor import GRAVITY_MPS2, QuadrotorParams
 
 _EXACT_TOLERANCE_M = 1e-9
@@ -163,40 +164,22 @@ class KinematicFleet(Fleet):
                  limits: DroneLimits | None = None) -> None:
         super().__init__(n, params, limits)
         self._on_track = np.zeros(n, dtype=bool)
-        # preallocated (3, N) buffers: fresh temporaries this large cost page faults
-        self._err = np.zeros((3, n))
-        self._scratch = np.zeros((3, n))
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
         # (3, N) views; free when the arrays come from SetpointTracks.sample.
         sp_p, sp_v, sp_a = (np.ascontiguousarray(a.T) for a in (sp_pos, sp_vel, sp_acc))
-        p, v, err = self._p, self._v, self._err
+        p, v = self._p, self._v
         powered = armed & ~self.crashed
-        np.subtract(sp_p, p, out=err)
-        np.abs(err, out=self._scratch)
-        gap = self._scratch.max(axis=0)  # largest coordinate error, m
-        on_track = gap <= self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
-        on_track &= self._on_track | (gap <= _EXACT_TOLERANCE_M)
-        on_track &= powered
-        self._on_track = on_track
-        if on_track.all():  # the usual case: everyone flies the setpoint, computed in place
-            np.multiply(sp_a, dt_s, out=v)
-            v += sp_v
-            np.add(sp_v, v, out=p)
-            p *= 0.5 * dt_s
-            p += sp_p
-        else:
-            new_v = sp_a * dt_s
-            new_v += sp_v
-            target = sp_v + new_v
-            target *= 0.5 * dt_s
-            target += sp_p
-            np.copyto(p, target, where=on_track)
-            np.copyto(v, new_v, where=on_track)
-            chasing = np.flatnonzero(powered & ~on_track)
+        track_tol = self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
+        off = fly_setpoints(dt_s, track_tol, _EXACT_TOLERANCE_M, sp_p, sp_v, sp_a, powered, p, v,
+                            self._on_track)
+        if off:  # the rest chase their setpoint, fall, or rest on the ground
+            astray = ~self._on_track
+            chasing = np.flatnonzero(powered & astray)
             if chasing.size:
-                self._chase(dt_s, chasing, err[:, chasing], sp_v[:, chasing], sp_a[:, chasing])
+                self._chase(dt_s, chasing, sp_p[:, chasing] - p[:, chasing], sp_v[:, chasing],
+                            sp_a[:, chasing])
             falling = np.flatnonzero(~powered & ~self.on_ground)
             if falling.size:
                 self._fall(dt_s, falling)

@@ -10,7 +10,7 @@ from planner.leds import hue_to_rgb
 from planner.recording import DroneState, Recording
 from server.sim.config import EngineConfig, LinkConfig
 from server.sim.engine import Engine
-from server.sim.recorder import HUGE_PAGE_MIN_BYTES, LedState, Recorder, large_array
+from server.sim.recorder import LARGE_ARRAY_MIN_BYTES, LedState, Recorder, large_array
 
 
 def test_led_effects_show_the_documented_colours():
@@ -84,11 +84,11 @@ def test_engine_recording_round_trips_through_npz(tmp_path):
 
 def test_large_chunks_hold_every_sample_of_a_big_show():
     small = large_array((4, 3), np.float32)
-    big = large_array((2, HUGE_PAGE_MIN_BYTES // 12 + 1, 3), np.float32)
+    big = large_array((2, LARGE_ARRAY_MIN_BYTES // 12 + 1, 3), np.float32)
     assert small.shape == (4, 3) and big.shape[0] == 2 and big.dtype == np.float32
     big[1, -1] = (1.0, 2.0, 3.0)
     assert big[1, -1].tolist() == [1.0, 2.0, 3.0]
-    n = 60_000  # a chunk of 3 samples of pos is 2.1 MB: huge-page memory
+    n = 60_000  # a chunk of 3 samples of pos is 2.1 MB: mapped large array
     rec = Recorder(n, 25.0, chunk=3)
     rng = np.random.default_rng(0)
     pos = rng.normal(size=(7, n, 3))
