@@ -71,3 +71,26 @@ def test_hold_keeps_a_drone_still_and_bad_input_is_refused():
         tracks.begin([0, 1], np.zeros((1, 3)), np.zeros((2, 3)), 1.0, 0.0)
     with pytest.raises(ValueError, match="finite"):
         tracks.begin([0], [[0.0, 0.0, 0.0]], [[np.nan, 0.0, 0.0]], 1.0, 0.0)
+
+
+def test_compiled_sampling_equals_the_planners_profile_bit_for_bit():
+    """The simulator's kernel and planner.profiles.Trapezoid.sample give the same bits, so a
+    planned show and a flown one share their timing exactly."""
+    rng = np.random.default_rng(5)
+    n = 500
+    tracks = SetpointTracks(n)
+    start = rng.uniform(-40, 40, (n, 3))
+    goal = start + rng.uniform(-25, 25, (n, 3))
+    goal[::7] = start[::7]  # some holds (zero-length segments)
+    tracks.begin(np.arange(n), start, goal, rng.uniform(0.3, 8.0, n), 0.0)
+    tracks.t0_s[:] = rng.uniform(0.0, 6.0, n)
+    direction = (tracks.goal - tracks.start) / np.maximum(
+        np.linalg.norm(tracks.goal - tracks.start, axis=1, keepdims=True), 1e-300)
+    out = tuple(np.empty((3, n)) for _ in range(3))
+    for t in (0.0, 0.7, 3.1, 6.0, 9.5, 30.0):
+        s, s_dot, s_ddot = tracks._profile.sample(t - tracks.t0_s)
+        pos, vel, acc = tracks.sample(t, out)
+        np.testing.assert_array_equal(pos, direction * s[:, None] + tracks.start)
+        np.testing.assert_array_equal(vel, direction * s_dot[:, None])
+        np.testing.assert_array_equal(acc, direction * s_ddot[:, None])
+        assert pos.base is out[0]  # written into the caller's buffers
