@@ -25,10 +25,12 @@ command) for the failsafe timeout drops its commands, hovers ``failsafe_hover_s`
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import heapq
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from importlib import metadata
 
 import numpy as np
@@ -55,6 +57,24 @@ _TIME_EPS_S = 1e-9
 _MAX_BEHIND_S = 0.25  # realtime pacing: how far behind the wall clock before re-anchoring
 
 FrameListener = Callable[[Frame], None]
+
+
+@contextlib.contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector while the show steps, then restore it.
+
+    A large show allocates hundreds of thousands of long-lived objects while it steps (command
+    records, packets, events), and the collector's repeated passes over all of them cost about
+    a fifth of the stepping time at 10 000 drones. Reference counting still frees everything
+    that is not in a cycle at once; cycles wait until stepping returns.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def software_version() -> str:
@@ -183,11 +203,12 @@ class Engine:
     def run_until(self, predicate: Callable[[], bool], timeout_s: float | None = None) -> bool:
         """Step until ``predicate()`` holds, ``timeout_s`` passes or the time limit; its value."""
         deadline = math.inf if timeout_s is None else self.time_s + timeout_s
-        while not predicate():
-            if self.time_limit_reached or self.time_s >= deadline - _TIME_EPS_S:
-                self._note_time_limit()
-                return bool(predicate())
-            self._step()
+        with _collector_paused():
+            while not predicate():
+                if self.time_limit_reached or self.time_s >= deadline - _TIME_EPS_S:
+                    self._note_time_limit()
+                    return bool(predicate())
+                self._step()
         return True
 
     def advance(self, seconds: float) -> None:

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from planner.limits import DroneLimits
-from planner.profiles import Trapezoid, axis_limited_speed
-from server.sim.kernels.trapezoid import sample_segments
+from planner.profiles import Trapezoid
+from server.sim.kernels.segments import BAD_ID, NOT_FINITE, begin_segments, sample_segments
 
 
 class SetpointTracks:
@@ -64,23 +64,21 @@ class SetpointTracks:
         if start.shape[0] != ids.size or goal.shape[0] != ids.size:
             raise ValueError(f"begin: {ids.size} ids need {ids.size} starts and goals, "
                              f"got {start.shape[0]} and {goal.shape[0]}")
-        if not (np.isfinite(start).all() and np.isfinite(goal).all()):
-            raise ValueError("begin: start and goal must be finite coordinates in metres")
-        delta = goal - start
-        length = np.sqrt((delta * delta).sum(axis=1))
-        direction = np.divide(delta, length[:, None], out=np.zeros_like(delta),
-                              where=length[:, None] > 0)
         speed = np.broadcast_to(np.asarray(speed_mps, dtype=np.float64), ids.shape)
-        profile = Trapezoid.of(length, axis_limited_speed(direction, speed, self.limits),
-                               self.limits.max_accel_mps2)
-        self._start[:, ids] = start.T
-        self._goal[:, ids] = goal.T
-        self._direction[:, ids] = direction.T
-        self.t0_s[ids] = t0_s
-        for mine, new in zip(self._profile, profile, strict=True):
-            mine[ids] = new
-        self._all_done_s = max(self._all_done_s, t0_s + float(profile.duration_s.max(initial=0)))
-        return profile.duration_s.copy()
+        if not ((speed > 0) & (speed < np.inf)).all():
+            raise ValueError("begin: speed must be finite and > 0 m/s")
+        lim, p = self.limits, self._profile
+        duration = np.empty(ids.size)
+        outcome = begin_segments(ids, start, goal, np.ascontiguousarray(speed), t0_s,
+                                 lim.max_speed_horizontal_mps, lim.max_speed_up_mps,
+                                 lim.max_speed_down_mps, lim.max_accel_mps2, self._start,
+                                 self._goal, self._direction, self.t0_s, *p, duration)
+        if outcome == BAD_ID:
+            raise ValueError(f"begin: drone ids must be in 0..{self.n - 1}, got {ids.tolist()}")
+        if outcome == NOT_FINITE:
+            raise ValueError("begin: start and goal must be finite coordinates in metres")
+        self._all_done_s = max(self._all_done_s, t0_s + float(duration.max(initial=0.0)))
+        return duration
 
     def hold(self, ids: np.ndarray, position: np.ndarray, t0_s: float) -> None:
         """Hold drones ``ids`` still at ``position`` (k,3) from ``t0_s`` (a zero-length segment)."""

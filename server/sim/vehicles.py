@@ -31,7 +31,7 @@ import numpy as np
 
 from planner.limits import DroneLimits
 from server.sim.disturbances import PositionNoise, Wind
-from server.sim.kernels.kinematics import fly_setpoints
+from server.sim.kernels.kinematics import step_kinematic
 from server.sim.quadrotor import GRAVITY_MPS2, QuadrotorParams
 
 _EXACT_TOLERANCE_M = 1e-9
@@ -172,19 +172,11 @@ class KinematicFleet(Fleet):
         p, v = self._p, self._v
         powered = armed & ~self.crashed
         track_tol = self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
-        off = fly_setpoints(dt_s, track_tol, _EXACT_TOLERANCE_M, sp_p, sp_v, sp_a, powered, p, v,
-                            self._on_track)
-        if off:  # the rest chase their setpoint, fall, or rest on the ground
-            astray = ~self._on_track
-            chasing = np.flatnonzero(powered & astray)
-            if chasing.size:
-                self._chase(dt_s, chasing, sp_p[:, chasing] - p[:, chasing], sp_v[:, chasing],
-                            sp_a[:, chasing])
-            falling = np.flatnonzero(~powered & ~self.on_ground)
-            if falling.size:
-                self._fall(dt_s, falling)
-            v[:, ~powered & self.on_ground] = 0.0
-        self._touch_ground()
+        if step_kinematic(dt_s, track_tol, _EXACT_TOLERANCE_M, GRAVITY_MPS2, sp_p, sp_v, sp_a,
+                          powered, self.crashed, p, v, self._on_track, self.on_ground):
+            chasing = np.flatnonzero(powered & ~self._on_track)
+            self._chase(dt_s, chasing, sp_p[:, chasing] - p[:, chasing], sp_v[:, chasing],
+                        sp_a[:, chasing])
 
         def thrust() -> np.ndarray:
             ax, ay, az = sp_a
@@ -195,7 +187,8 @@ class KinematicFleet(Fleet):
 
     def _chase(self, dt_s: float, ids: np.ndarray, err: np.ndarray, sp_v: np.ndarray,
                sp_a: np.ndarray) -> None:
-        """Move drones ``ids`` (errors, setpoint velocities and accelerations (3, k))."""
+        """Move drones ``ids`` (errors, setpoint velocities and accelerations (3, k)) towards
+        their setpoints, and onto the ground rather than into it."""
         lim = self.limits
         gap = np.sqrt((err * err).sum(axis=0))
         # Approach at the highest speed from which the drone can still stop at the gap's end
@@ -216,21 +209,10 @@ class KinematicFleet(Fleet):
         vel *= np.minimum(1.0, factor)
         self._p[:, ids] += vel * dt_s
         self._v[:, ids] = vel
-
-    def _fall(self, dt_s: float, ids: np.ndarray) -> None:
-        """Ballistic motion under gravity (no drag) for drones whose motors are off."""
-        self._p[:, ids] += self._v[:, ids] * dt_s
-        self._p[2, ids] -= 0.5 * GRAVITY_MPS2 * dt_s * dt_s
-        self._v[2, ids] -= GRAVITY_MPS2 * dt_s
-
-    def _touch_ground(self) -> None:
-        z = self._p[2]
-        below = z <= 0.0
-        self.on_ground = below
-        if below.any():
-            np.maximum(z, 0.0, out=z)
-            down = np.flatnonzero(below & ((self._v[2] < 0) | self.crashed))
-            self._v[:, down] = 0.0
+        down = self._p[2, ids] <= 0.0  # the ground: nothing below z = 0, no moving down into it
+        self.on_ground[ids] = down
+        self._p[2, ids[down]] = 0.0
+        self._v[:, ids[down & (vel[2] < 0)]] = 0.0
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from planner.limits import DroneLimits
+from planner.profiles import Trapezoid, axis_limited_speed
 from server.sim.setpoints import SetpointTracks
 
 
@@ -73,24 +74,48 @@ def test_hold_keeps_a_drone_still_and_bad_input_is_refused():
         tracks.begin([0], [[0.0, 0.0, 0.0]], [[np.nan, 0.0, 0.0]], 1.0, 0.0)
 
 
-def test_compiled_sampling_equals_the_planners_profile_bit_for_bit():
-    """The simulator's kernel and planner.profiles.Trapezoid.sample give the same bits, so a
-    planned show and a flown one share their timing exactly."""
+def test_compiled_segments_equal_the_planners_profile_bit_for_bit():
+    """The simulator's kernels give the bits of planner.profiles (max_speed_along,
+    Trapezoid.of, Trapezoid.sample), so a planned show and a flown one share their timing."""
     rng = np.random.default_rng(5)
     n = 500
-    tracks = SetpointTracks(n)
+    limits = DroneLimits()
+    tracks = SetpointTracks(n, limits)
     start = rng.uniform(-40, 40, (n, 3))
     goal = start + rng.uniform(-25, 25, (n, 3))
     goal[::7] = start[::7]  # some holds (zero-length segments)
-    tracks.begin(np.arange(n), start, goal, rng.uniform(0.3, 8.0, n), 0.0)
+    goal[1::7, :2] = start[1::7, :2]  # some straight up or down
+    speed = rng.uniform(0.3, 9.0, n)
+    duration = tracks.begin(np.arange(n), start, goal, speed, 0.0)
+    delta = goal - start
+    length = np.sqrt((delta * delta).sum(axis=1))
+    direction = np.divide(delta, length[:, None], out=np.zeros_like(delta),
+                          where=length[:, None] > 0)
+    profile = Trapezoid.of(length, axis_limited_speed(direction, speed, limits),
+                           limits.max_accel_mps2)
+    np.testing.assert_array_equal(duration, profile.duration_s)
+    for mine, theirs in zip(tracks._profile, profile, strict=True):
+        np.testing.assert_array_equal(mine, theirs)
     tracks.t0_s[:] = rng.uniform(0.0, 6.0, n)
-    direction = (tracks.goal - tracks.start) / np.maximum(
-        np.linalg.norm(tracks.goal - tracks.start, axis=1, keepdims=True), 1e-300)
     out = tuple(np.empty((3, n)) for _ in range(3))
     for t in (0.0, 0.7, 3.1, 6.0, 9.5, 30.0):
-        s, s_dot, s_ddot = tracks._profile.sample(t - tracks.t0_s)
+        s, s_dot, s_ddot = profile.sample(t - tracks.t0_s)
         pos, vel, acc = tracks.sample(t, out)
-        np.testing.assert_array_equal(pos, direction * s[:, None] + tracks.start)
+        np.testing.assert_array_equal(pos, direction * s[:, None] + start)
         np.testing.assert_array_equal(vel, direction * s_dot[:, None])
         np.testing.assert_array_equal(acc, direction * s_ddot[:, None])
         assert pos.base is out[0]  # written into the caller's buffers
+
+
+def test_begin_refuses_bad_ids_and_coordinates_and_changes_nothing():
+    tracks = SetpointTracks(3)
+    tracks.begin([0, 1, 2], np.zeros((3, 3)), np.ones((3, 3)), 1.0, 0.0)
+    before = [a.copy() for a in (tracks.start, tracks.goal, tracks.duration_s)]
+    with pytest.raises(ValueError, match=r"ids must be in 0\.\.2"):
+        tracks.begin([1, 3], np.zeros((2, 3)), np.ones((2, 3)), 1.0, 5.0)
+    with pytest.raises(ValueError, match="finite"):
+        tracks.begin([0, 1], np.zeros((2, 3)), [[1.0, 1, 1], [np.nan, 0, 0]], 1.0, 5.0)
+    with pytest.raises(ValueError, match="speed"):
+        tracks.begin([0], np.zeros((1, 3)), np.ones((1, 3)), 0.0, 5.0)
+    after = (tracks.start, tracks.goal, tracks.duration_s)
+    assert all(np.array_equal(a, b) for a, b in zip(before, after, strict=True))

@@ -1,0 +1,110 @@
+"""Every drone's straight trapezoidal setpoint segment: starting segments, and sampling all of
+them at one time, each in one pass.
+
+A segment starts at ``start`` (3, N) m at ``t0_s`` (N,) and runs along the unit ``direction``
+(3, N) with the arc length of a trapezoidal profile (``length_m``, ``accel_mps2``,
+``peak_mps``, ``ramp_s``, ``duration_s``, each (N,); see :class:`planner.profiles.Trapezoid`).
+The arithmetic is that of :func:`planner.profiles.max_speed_along`, :meth:`Trapezoid.of
+<planner.profiles.Trapezoid.of>` and :meth:`Trapezoid.sample <planner.profiles.Trapezoid.sample>`
+operation for operation (same order, so the same bits; a test checks it): a planned show and a
+flown one share their timing exactly. Before the start the setpoint rests at ``start``, after
+the end at the goal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from server.sim.kernels.jit import kernel
+
+
+@kernel
+def sample_segments(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mps2: np.ndarray,
+                    peak_mps: np.ndarray, ramp_s: np.ndarray, duration_s: np.ndarray,
+                    start: np.ndarray, direction: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+                    acc: np.ndarray) -> None:
+    """Write the setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s`` of
+    every drone into ``pos``, ``vel``, ``acc`` (each (3, N))."""
+    for i in range(t0_s.shape[0]):
+        duration = duration_s[i]
+        tau = min(max(t_s - t0_s[i], 0.0), duration)
+        ramp = ramp_s[i]
+        t_accel = min(tau, ramp)
+        t_brake = max(tau - (duration - ramp), 0.0)
+        a = accel_mps2[i]
+        ramp_gap = t_accel - t_brake
+        s = 0.5 * a * ramp_gap * (t_accel + t_brake) + peak_mps[i] * (tau - t_accel)
+        s = min(s, length_m[i])
+        s_dot = max(a * ramp_gap, 0.0)
+        if tau < ramp:
+            s_ddot = a  # accelerating
+        elif t_brake > 0.0 and tau < duration:
+            s_ddot = -a  # braking
+        else:
+            s_ddot = 0.0
+        for c in range(3):
+            d = direction[c, i]
+            pos[c, i] = d * s + start[c, i]
+            vel[c, i] = d * s_dot
+            acc[c, i] = d * s_ddot
+
+
+#: :func:`begin_segments` results besides success
+BAD_ID, NOT_FINITE = -1, -2
+
+
+@kernel
+def begin_segments(ids: np.ndarray, start: np.ndarray, goal: np.ndarray, speed_mps: np.ndarray,
+                   t0_s: float, max_horizontal_mps: float, max_up_mps: float,
+                   max_down_mps: float, max_accel_mps2: float, starts: np.ndarray,
+                   goals: np.ndarray, direction: np.ndarray, t0s: np.ndarray,
+                   length_m: np.ndarray, accel_mps2: np.ndarray, peak_mps: np.ndarray,
+                   ramp_s: np.ndarray, duration_s: np.ndarray, durations_out: np.ndarray) -> int:
+    """Start segments for drones ``ids`` (k,) from ``start`` to ``goal`` (k, 3) at the asked
+    path speeds ``speed_mps`` (k,, > 0), capped per axis by the limits.
+
+    Writes the per-drone arrays (``starts``, ``goals``, ``direction`` (3, N) and the profile
+    (N,)) and each segment's duration to ``durations_out`` (k,). Returns 0, or
+    :data:`BAD_ID` / :data:`NOT_FINITE` having written nothing if an id is outside 0..N-1 or a
+    coordinate is not finite.
+    """
+    n = t0s.shape[0]
+    for j in range(ids.shape[0]):
+        if not 0 <= ids[j] < n:
+            return BAD_ID
+        for c in range(3):
+            if not (math.isfinite(start[j, c]) and math.isfinite(goal[j, c])):
+                return NOT_FINITE
+    for j in range(ids.shape[0]):
+        i = ids[j]
+        dx, dy, dz = goal[j, 0] - start[j, 0], goal[j, 1] - start[j, 1], goal[j, 2] - start[j, 2]
+        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if length > 0:
+            dx, dy, dz = dx / length, dy / length, dz / length
+        else:
+            dx, dy, dz = 0.0, 0.0, 0.0
+        horizontal = math.hypot(dx, dy)
+        cap = max_horizontal_mps / horizontal if horizontal > 0 else math.inf
+        vertical = abs(dz)
+        if vertical > 0:
+            cap = min(cap, (max_up_mps if dz > 0 else max_down_mps) / vertical)
+        speed = min(speed_mps[j], cap)
+        peak = min(speed, math.sqrt(length * max_accel_mps2))
+        ramp = peak / max_accel_mps2
+        cruise = (length / peak if peak > 0 else 0.0) - ramp
+        duration = 2.0 * ramp + max(cruise, 0.0)
+        for c, (s, g, d) in enumerate(((start[j, 0], goal[j, 0], dx), (start[j, 1], goal[j, 1], dy),
+                                       (start[j, 2], goal[j, 2], dz))):
+            starts[c, i] = s
+            goals[c, i] = g
+            direction[c, i] = d
+        t0s[i] = t0_s
+        length_m[i] = length
+        accel_mps2[i] = max_accel_mps2
+        peak_mps[i] = peak
+        ramp_s[i] = ramp
+        duration_s[i] = duration
+        durations_out[j] = duration
+    return 0
