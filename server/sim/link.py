@@ -35,6 +35,7 @@ from server.sim.config import LinkConfig
 TELEMETRY_STATS = ("telemetry_sent", "telemetry_lost")
 
 _EPS_SLOTS = 1e-9  # tolerance when turning a time into a slot index
+_EPS_TIME_S = 1e-9  # tolerance when comparing slot times computed in different ways
 
 
 class LossChannel:
@@ -260,6 +261,7 @@ class TdmaLink:
                                     *TELEMETRY_STATS)}
         self.latency_sum_s = np.zeros(n)
         self._in_air: deque[CommandPacket] = deque()
+        self._received_by_s = -math.inf  # every report that arrived by then has been received
         self._slot_offsets_s = np.arange(n) * config.slot_s  # drone slots after a run's first
 
     @property
@@ -280,6 +282,7 @@ class TdmaLink:
 
     def receive(self, t_s: float, station: Station) -> None:
         """Hand the telemetry that has arrived by ``t_s`` to the ground station."""
+        self._received_by_s = max(self._received_by_s, t_s)
         in_air = self.board.in_air
         if not in_air or in_air[0].next_arrival_s > t_s:
             return  # the usual case before a command is sent: nothing new
@@ -304,9 +307,9 @@ class TdmaLink:
         drones.report(sl, rows)
         rows[:, _SAMPLED] = slot_s
         if station.has_queued:
-            for j in np.flatnonzero(station.ready[sl]).tolist():
-                self._send(run.first + j, float(slot_s[j]), lossy and bool(down_lost[j]),
-                           rows[j], station)
+            ready = np.flatnonzero(station.ready[sl])
+            if ready.size:
+                self._send(run.first, ready, slot_s, down_lost, rows, station)
         self.counts["telemetry_sent"][sl] += 1
         all_ok = not (lossy and up_lost.any())
         if not all_ok:
@@ -316,26 +319,45 @@ class TdmaLink:
         self.board.in_air.append(_TelemetryBatch(
             run.first, arrive_s, None if all_ok else ~up_lost, rows, all_ok, float(arrive_s[0])))
 
-    def _send(self, drone: int, slot_s: float, lost: bool, report: np.ndarray,
-              station: Station) -> None:
-        """The ground station's packet for ``drone`` in its slot; ``report`` is the reply."""
-        self.receive(slot_s, station)  # an acknowledgement due by this slot counts in it
-        if not station.ready[drone]:
+    def _send(self, first: int, ready: np.ndarray, slot_s: np.ndarray,
+              lost: np.ndarray | None, reports: np.ndarray, station: Station) -> None:
+        """The ground station's packets in the slots of drones ``first + ready`` (slot times
+        ``slot_s`` and losses ``lost`` of the whole run); ``reports`` are the replies."""
+        sent, resent, packets = [], [], []
+        expected_report_s = self.latency_s - self.frame_s + _EPS_TIME_S
+        for j, t_s in zip(ready.tolist(), slot_s[ready].tolist(), strict=True):
+            drone = first + j
+            if t_s + expected_report_s > self._received_by_s:
+                # the drone's report from its last slot (an acknowledgement) may be due by now:
+                # it counts in this slot
+                self.receive(t_s, station)
+            if not station.ready[drone]:  # acknowledged by a report received since the run began
+                continue
+            packet = station.transmit(drone, t_s)
+            if packet is None:
+                continue
+            packet.arrive_s = t_s + self.latency_s
+            packet.lost = lost is not None and bool(lost[j])
+            sent.append(j)
+            if packet.attempt > 1:
+                resent.append(j)
+            packets.append(packet)
+        if not packets:
             return
-        packet = station.transmit(drone, slot_s)
-        if packet is None:
-            return
-        packet.arrive_s = slot_s + self.latency_s
-        packet.lost = lost
+        self._in_air.extend(packets)
+        sent = np.array(sent)
         counts = self.counts
-        counts["sent"][drone] += 1
-        if packet.attempt > 1:
-            counts["resent"][drone] += 1
-        if lost:
-            counts["lost"][drone] += 1
-        elif packet.seq > report[_RECEIVED]:
-            report[_RECEIVED] = packet.seq  # the reply in this slot acknowledges it
-        self._in_air.append(packet)
+        counts["sent"][first + sent] += 1
+        if resent:
+            counts["resent"][first + np.array(resent)] += 1
+        if lost is not None:
+            lost_now = lost[sent]
+            counts["lost"][first + sent[lost_now]] += 1
+            sent = sent[~lost_now]
+        # the reply in the same slot acknowledges what arrived
+        seqs = np.array([p.seq for p in packets if not p.lost], dtype=np.float64)
+        np.maximum(reports[sent, _RECEIVED], seqs, out=seqs)
+        reports[sent, _RECEIVED] = seqs
 
     def arrivals(self, t_s: float) -> list[CommandPacket]:
         """Command packets that have reached (or been lost on the way to) drones by ``t_s``.

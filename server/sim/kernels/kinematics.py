@@ -50,18 +50,13 @@ def step_kinematic(dt_s: float, track_tol_m: float, exact_tol_m: float, gravity_
                 pos[c, i] += vel[c, i] * dt_s
             pos[2, i] -= fall_dz
             vel[2, i] -= gravity_mps2 * dt_s
-        on_ground[i] = touch_ground(i, crashed[i], pos, vel)
+        # the ground (written out here: a call per drone costs more than the whole step)
+        if pos[2, i] > 0.0:
+            on_ground[i] = False
+        else:
+            on_ground[i] = True
+            pos[2, i] = 0.0
+            if vel[2, i] < 0.0 or crashed[i]:
+                for c in range(3):
+                    vel[c, i] = 0.0
     return chasing
-
-
-@kernel
-def touch_ground(i: int, crashed: bool, pos: np.ndarray, vel: np.ndarray) -> bool:
-    """Keep drone ``i`` at or above ``z = 0``; stop it there if it moves down or has crashed.
-    Returns whether it is on the ground."""
-    if pos[2, i] > 0.0:
-        return False
-    pos[2, i] = 0.0
-    if vel[2, i] < 0.0 or crashed:
-        for c in range(3):
-            vel[c, i] = 0.0
-    return True
