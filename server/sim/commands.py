@@ -53,9 +53,9 @@ class Refused(Exception):
 class CommandRecord:
     """One accepted command and what has happened to it so far.
 
-    ``phase`` is always current; the :class:`CommandStatus` (an immutable message) is rebuilt
-    from the changes only when someone asks for it (:meth:`current_status`), not at every
-    step of the command's life.
+    ``phase`` is always current (:meth:`delivered`, :meth:`done`, :meth:`failed` move it on); the
+    :class:`CommandStatus` (an immutable message) is rebuilt from the changes only when someone
+    asks for it (:meth:`current_status`), not at every step of the command's life.
     """
 
     seq: int
@@ -71,10 +71,22 @@ class CommandRecord:
     def __post_init__(self) -> None:
         self.kind = self.command.type
 
-    def update(self, **changes: object) -> None:
-        """Change status fields (``phase``, ``error``, ``delivered_at_s``, ``done_at_s``)."""
-        self.phase = changes.get("phase", self.phase)
-        self._changes.update(changes)
+    def delivered(self, done_at_s: float | None = None) -> None:
+        """The drone has it (acknowledged); ``done_at_s`` when that also finishes it."""
+        changes = self._changes
+        changes["delivered_at_s"] = self.delivered_at_s()
+        if done_at_s is None:
+            self.phase = changes["phase"] = Phase.DELIVERED
+        else:
+            self.done(done_at_s)
+
+    def done(self, t_s: float) -> None:
+        self.phase = self._changes["phase"] = Phase.DONE
+        self._changes["done_at_s"] = t_s
+
+    def failed(self, error: CommandError) -> None:
+        self.phase = self._changes["phase"] = Phase.FAILED
+        self._changes["error"] = error
 
     def current_status(self) -> CommandStatus:
         if self._changes:
@@ -325,10 +337,9 @@ class GroundStation:
         record = queue.popleft()
         self._acked_plan.apply(record.command)
         if record.kind == "set_led":
-            self._update(record, phase=Phase.DONE, delivered_at_s=record.delivered_at_s(),
-                         done_at_s=t_s)
+            record.delivered(done_at_s=t_s)  # it took effect on arrival
         else:
-            self._update(record, phase=Phase.DELIVERED, delivered_at_s=record.delivered_at_s())
+            record.delivered()
             running = self._running.get(drone)
             if running is None:
                 self._running[drone] = running = deque()
@@ -340,7 +351,7 @@ class GroundStation:
         running = self._running.get(drone)
         while running and running[0].seq <= completed_seq:
             record = running.popleft()
-            self._update(record, phase=Phase.DONE, done_at_s=t_s)
+            record.done(t_s)
         if not running:
             self._running.pop(drone, None)
 
@@ -352,7 +363,7 @@ class GroundStation:
         self._set_head(drone)
 
     def _fail(self, record: CommandRecord, t_s: float, code: ErrorCode, message: str) -> None:
-        self._update(record, phase=Phase.FAILED, error=CommandError(code=code, message=message))
+        record.failed(CommandError(code=code, message=message))
         self._events.append(Event(EventKind.COMMAND_FAILED, t_s, (record.drone,),
                                   {"seq": record.seq, "type": record.kind, "code": str(code),
                                    "message": message}))
@@ -363,8 +374,6 @@ class GroundStation:
         for drone in sorted({*self._queues, *self._running}):
             self.fail_drone(drone, code, message, t_s)
 
-    def _update(self, record: CommandRecord, **changes: object) -> None:
-        record.update(**changes)
 
 
 def max_path_speed(delta_m: np.ndarray, limits: DroneLimits) -> float:
@@ -412,30 +421,27 @@ def _check_led(cmd: SetLed) -> None:
 
 
 class OnboardQueues:
-    """Commands each drone has received but not yet started, in order.
+    """Commands each drone has received but not yet started, in order."""
 
-    ``count`` (N,) lets the engine find, with one vectorized test, the drones with work.
-    """
-
-    def __init__(self, n: int) -> None:
-        self.count = np.zeros(n, dtype=np.int64)
+    def __init__(self) -> None:
         self._queues: dict[int, deque[CommandRecord]] = {}
 
     def push(self, drone: int, record: CommandRecord) -> None:
         self._queues.setdefault(drone, deque()).append(record)
-        self.count[drone] += 1
 
     def pop(self, drone: int) -> CommandRecord:
         queue = self._queues[drone]
         record = queue.popleft()
-        self.count[drone] -= 1
         if not queue:
             del self._queues[drone]
         return record
 
     def clear(self, drone: int) -> None:
         self._queues.pop(drone, None)
-        self.count[drone] = 0
+
+    def drones(self) -> list[int]:
+        """The drones with commands waiting, in no particular order."""
+        return list(self._queues)
 
     def __bool__(self) -> bool:
         return bool(self._queues)

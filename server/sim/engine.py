@@ -49,8 +49,9 @@ from server.sim.vehicles import DynamicFleet, Fleet, KinematicFleet
 # What each drone is running (``Engine._kind``); 0 = nothing (landed or hovering).
 _IDLE, _TAKEOFF, _GOTO, _LAND, _FS_HOVER, _FS_LAND = range(6)
 _KIND_OF = {"takeoff": _TAKEOFF, "goto": _GOTO, "land": _LAND}
-_STATE_WHILE = {_TAKEOFF: DroneState.TAKING_OFF, _GOTO: DroneState.FLYING,
-                _LAND: DroneState.LANDING}
+# The state while a command runs, by what runs (only commands: takeoff, goto, land)
+_STATE_WHILE = np.array([DroneState.FLYING, DroneState.TAKING_OFF, DroneState.FLYING,
+                         DroneState.LANDING], dtype=np.uint8)
 _STATE_NAMES = {int(s): s.name.lower() for s in DroneState}
 _FAILSAFE_CHECK_S = 0.1  # silence is checked this often (show time)
 _TIME_EPS_S = 1e-9
@@ -140,7 +141,7 @@ class Engine:
                              self.home_positions, self.state)
         self.station = GroundStation(n, self.home_positions, config.limits, config.geofence,
                                      self.link, self.fleet.crashed, self.failsafe, self.events)
-        self.onboard = OnboardQueues(n)
+        self.onboard = OnboardQueues()
         self._reports = _Reports(self)
         self._failsafe_timeout_s = config.failsafe_timeout_s
         self._next_failsafe_check_s = 0.0
@@ -264,10 +265,12 @@ class Engine:
 
     def _start_commands(self, t_s: float) -> None:
         """Drones with nothing running start their next received command as a segment."""
-        ids = np.flatnonzero((self.onboard.count > 0) & (self._kind == _IDLE))
-        if not ids.size:
+        kind = self._kind
+        ready = sorted(d for d in self.onboard.drones() if not kind[d])
+        if not ready:
             return
-        records = [self.onboard.pop(d) for d in ids.tolist()]
+        ids = np.array(ready, dtype=np.intp)
+        records = [self.onboard.pop(d) for d in ready]
         kinds = np.array([_KIND_OF[r.kind] for r in records], dtype=np.uint8)
         lim = self.config.limits
         # Goto and land start from the held setpoint, takeoff from where the drone stands.
@@ -294,7 +297,7 @@ class Engine:
         self._kind[ids] = kinds
         self._set_end(ids, t_s + duration)
         commanded = kinds <= _LAND
-        self.state[ids[commanded]] = [_STATE_WHILE[int(k)] for k in kinds[commanded]]
+        self.state[ids[commanded]] = _STATE_WHILE[kinds[commanded]]
 
     def _set_end(self, ids: np.ndarray, end_s: np.ndarray) -> None:
         """What drones ``ids`` run now ends at ``end_s`` (k,): remember it, in time order."""
@@ -304,11 +307,13 @@ class Engine:
 
     def _finish_segments(self, t_s: float) -> None:
         due = []
-        while self._ends and self._ends[0][0] <= t_s + _TIME_EPS_S:
-            end, d = heapq.heappop(self._ends)
-            if self._end_s[d] == end:  # else the segment was replaced or the drone crashed
+        ends, end_s, limit = self._ends, self._end_s, t_s + _TIME_EPS_S
+        while ends and ends[0][0] <= limit:
+            end, d = heapq.heappop(ends)
+            if end_s[d] == end:  # else the segment was replaced or the drone crashed
+                end_s[d] = np.inf  # a second entry of the same end is stale too
                 due.append(d)
-        done = np.unique(np.array(due, dtype=np.intp))
+        done = np.array(sorted(due), dtype=np.intp)
         self._start_due = self._start_due or bool(self.onboard)
         kinds = self._kind[done]
         commands = done[kinds <= _LAND]
@@ -318,7 +323,6 @@ class Engine:
         self.state[touched_down] = DroneState.LANDED
         self.state[done[(kinds == _TAKEOFF) | (kinds == _GOTO)]] = DroneState.FLYING
         self._kind[done] = _IDLE
-        self._end_s[done] = np.inf
         hovered = done[kinds == _FS_HOVER]
         if hovered.size:
             start = self.tracks.goal[hovered]

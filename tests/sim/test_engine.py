@@ -31,7 +31,7 @@ def fingerprint(e: Engine) -> tuple:
     """Everything a refused command must leave unchanged."""
     st = e.station
     return (st.planned.airborne.tobytes(), st.planned.pos.tobytes(), st.ready.tobytes(),
-            e.onboard.count.tobytes(), len(e.events), e.link.statistics()["sent"].tobytes(),
+            sorted(e.onboard.drones()), len(e.events), e.link.statistics()["sent"].tobytes(),
             e.time_s)
 
 
