@@ -8,7 +8,11 @@
   division;
 * no ``fastmath`` and no ``parallel``: the same inputs give the same bits on every run, which
   the simulator's determinism (same seed, same recording) relies on;
-* ``nogil=True``: a live viewer's server thread keeps running while a step computes.
+* ``nogil=True``: a live viewer's server thread keeps running while a step computes;
+* no reference counting of arrays (numba's ``_nrt=False``): a kernel works in place on the
+  arrays it is given and allocates none. Counting costs an atomic operation per array per call
+  of one kernel from another: a per-drone helper that writes an array made a 10 000-drone pass
+  fifteen times slower with it than without.
 """
 
 from __future__ import annotations
@@ -18,4 +22,5 @@ import numba
 
 def kernel(function):
     """Compile ``function`` (a plain-Python loop over numpy arrays) with the project's settings."""
-    return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=False)(function)
+    return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=False,
+                      _nrt=False)(function)
