@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import contextlib
 import gc
-import heapq
 import math
 import time
 from collections.abc import Callable, Iterator
@@ -124,12 +123,12 @@ class Engine:
         self.completed_seq = np.full(n, -1, dtype=np.int64)
         self._kind = np.zeros(n, dtype=np.uint8)
         self._running_seq = np.full(n, -1, dtype=np.int64)
-        self._end_s = np.full(n, np.inf)
-        self._ends: list[tuple[float, int]] = []  # heap of (end time, drone); stale allowed
+        self._end_s = np.full(n, np.inf)  # when what each drone runs ends (inf: nothing)
+        self._next_end_s = math.inf  # <= the earliest of them
         self._start_due = False
         self._outside_fence = np.zeros(n, dtype=bool)
-        self._fence_lo = np.array(config.geofence.min_xyz)
-        self._fence_hi = np.array(config.geofence.max_xyz)
+        self._fence_lo = np.array(config.geofence.min_xyz).reshape(3, 1)
+        self._fence_hi = np.array(config.geofence.max_xyz).reshape(3, 1)
         self._everyone = np.ones(n, dtype=bool)
         # positions (3, N rows, as the fleets keep them) and vertical speeds at a step's start
         self._p0_rows = np.empty((3, n))
@@ -252,7 +251,7 @@ class Engine:
         self.time_s = t1
         for packet in self.link.arrivals(t1):
             self._arrive(packet)
-        if self._ends and self._ends[0][0] <= t1 + _TIME_EPS_S:
+        if self._next_end_s <= t1 + _TIME_EPS_S:
             self._finish_segments(t1)
         if t1 >= self._next_failsafe_check_s:
             self._check_silence(t1)
@@ -300,20 +299,15 @@ class Engine:
         self.state[ids[commanded]] = _STATE_WHILE[kinds[commanded]]
 
     def _set_end(self, ids: np.ndarray, end_s: np.ndarray) -> None:
-        """What drones ``ids`` run now ends at ``end_s`` (k,): remember it, in time order."""
+        """What drones ``ids`` run now ends at ``end_s`` (k,)."""
         self._end_s[ids] = end_s
-        for d, end in zip(ids.tolist(), self._end_s[ids].tolist(), strict=True):
-            heapq.heappush(self._ends, (end, d))
+        self._next_end_s = min(self._next_end_s, float(self._end_s[ids].min(initial=math.inf)))
 
     def _finish_segments(self, t_s: float) -> None:
-        due = []
-        ends, end_s, limit = self._ends, self._end_s, t_s + _TIME_EPS_S
-        while ends and ends[0][0] <= limit:
-            end, d = heapq.heappop(ends)
-            if end_s[d] == end:  # else the segment was replaced or the drone crashed
-                end_s[d] = np.inf  # a second entry of the same end is stale too
-                due.append(d)
-        done = np.array(sorted(due), dtype=np.intp)
+        end_s = self._end_s
+        done = np.flatnonzero(end_s <= t_s + _TIME_EPS_S)
+        end_s[done] = np.inf
+        self._next_end_s = float(end_s.min(initial=math.inf))
         self._start_due = self._start_due or bool(self.onboard)
         kinds = self._kind[done]
         commands = done[kinds <= _LAND]
@@ -425,7 +419,8 @@ class Engine:
 
     def _check_geofence(self, t_s: float) -> None:
         pos = self.fleet.pos
-        outside = np.any((pos < self._fence_lo) | (pos > self._fence_hi), axis=1)
+        rows = pos.T  # (3, N), contiguous: the fleets keep positions as rows
+        outside = ((rows < self._fence_lo) | (rows > self._fence_hi)).any(axis=0)
         breached = np.flatnonzero(outside & ~self._outside_fence)
         self._outside_fence = outside
         for d in breached.tolist():

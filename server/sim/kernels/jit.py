@@ -9,18 +9,27 @@
 * no ``fastmath`` and no ``parallel``: the same inputs give the same bits on every run, which
   the simulator's determinism (same seed, same recording) relies on;
 * ``nogil=True``: a live viewer's server thread keeps running while a step computes;
-* no reference counting of arrays (numba's ``_nrt=False``): a kernel works in place on the
-  arrays it is given and allocates none. Counting costs an atomic operation per array per call
-  of one kernel from another: a per-drone helper that writes an array made a 10 000-drone pass
-  fifteen times slower with it than without.
+* by default no reference counting of arrays (numba's ``_nrt=False``): the kernel works in
+  place on the arrays it is given and allocates none. Counting costs an atomic operation per
+  array per call of one kernel from another: a per-drone helper that writes an array made a
+  10 000-drone pass fifteen times slower with it than without. A kernel that must create
+  arrays (an output whose size it finds out) is declared ``@kernel(allocates=True)``; call it
+  once per pass, never per drone.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numba
 
 
-def kernel(function):
-    """Compile ``function`` (a plain-Python loop over numpy arrays) with the project's settings."""
-    return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=False,
-                      _nrt=False)(function)
+def kernel(function: Callable | None = None, *, allocates: bool = False):
+    """Compile ``function`` (a plain-Python loop over numpy arrays) with the project's settings;
+    as ``@kernel`` or ``@kernel(allocates=True)``."""
+
+    def compile_(f: Callable):
+        return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=False,
+                          _nrt=allocates)(f)
+
+    return compile_ if function is None else compile_(function)
