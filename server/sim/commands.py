@@ -325,12 +325,16 @@ class GroundStation:
         """Telemetry from ``drones`` arrived at ``t_s``: acknowledge and complete commands."""
         board = self.link.board
         if self._queues:
-            for d in drones[board.received_seq[drones] >= self._head_seq[drones]].tolist():
-                if board.received_seq[d] >= self._head_seq[d]:  # ``drones`` may repeat one
+            received = board.received_seq[drones]
+            new = received >= self._head_seq[drones]
+            for d, seq in zip(drones[new].tolist(), received[new].tolist(), strict=True):
+                if seq >= self._head_seq[d]:  # ``drones`` may repeat one
                     self._acknowledged(d, t_s)
         if self._running:
-            for d in drones[board.completed_seq[drones] > self._done_seq[drones]].tolist():
-                self._completed(d, int(board.completed_seq[d]), t_s)
+            completed = board.completed_seq[drones]
+            new = completed > self._done_seq[drones]
+            for d, seq in zip(drones[new].tolist(), completed[new].tolist(), strict=True):
+                self._completed(d, int(seq), t_s)
 
     def _acknowledged(self, drone: int, t_s: float) -> None:
         queue = self._queues[drone]

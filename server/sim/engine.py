@@ -249,8 +249,9 @@ class Engine:
         self._collide(p0, p1, vz0, t0)
         self._step_index += 1
         self.time_s = t1
-        for packet in self.link.arrivals(t1):
-            self._arrive(packet)
+        packets = self.link.arrivals(t1)
+        if packets:
+            self._arrive(packets)
         if self._next_end_s <= t1 + _TIME_EPS_S:
             self._finish_segments(t1)
         if t1 >= self._next_failsafe_check_s:
@@ -326,27 +327,44 @@ class Engine:
                         self.config.limits.max_speed_down_mps),
                         np.full(hovered.size, _FS_LAND, dtype=np.uint8), t_s)
 
-    def _arrive(self, packet: CommandPacket) -> None:
-        record: CommandRecord = packet.payload
-        d = packet.drone
-        data = {"seq": packet.seq, "type": record.kind, "attempt": packet.attempt}
-        if packet.lost:
-            self.events.append(Event(EventKind.COMMAND_LOST, packet.arrive_s, (d,), data))
-            return
-        if self.fleet.crashed[d] or self.failsafe[d]:
-            return  # the drone is out of the show; its commands have already failed
-        self.link.note_heard(d, packet.arrive_s)
-        if packet.seq <= self.received_seq[d] or record.phase == Phase.FAILED:
-            return  # a resend of a command it already has, or one the ground gave up on
-        self.received_seq[d] = packet.seq
-        self.link.note_delivered(d, packet.arrive_s - record.submitted_s)
-        self.events.append(Event(EventKind.COMMAND_DELIVERED, packet.arrive_s, (d,), data))
-        cmd = record.command
-        if isinstance(cmd, SetLed):
-            self.leds.set(d, (cmd.r, cmd.g, cmd.b), cmd.effect, cmd.period_s, packet.arrive_s)
-        else:
-            self.onboard.push(d, record)
-            self._start_due = True
+    def _arrive(self, packets: list[CommandPacket]) -> None:
+        """Drones take in the command packets that reached them (in the order they arrived);
+        lost ones are recorded."""
+        drones = np.array([p.drone for p in packets], dtype=np.intp)
+        out_of_show = (self.fleet.crashed[drones] | self.failsafe[drones]).tolist()
+        # the highest seq each drone has, updated packet by packet (a drone may get two)
+        has = dict(zip(drones.tolist(), self.received_seq[drones].tolist(), strict=True))
+        heard, heard_s, delivered, waited_s = [], [], [], []
+        events = self.events
+        for packet, out in zip(packets, out_of_show, strict=True):
+            record: CommandRecord = packet.payload
+            d, seq, t_s = packet.drone, packet.seq, packet.arrive_s
+            data = {"seq": seq, "type": record.kind, "attempt": packet.attempt}
+            if packet.lost:
+                events.append(Event(EventKind.COMMAND_LOST, t_s, (d,), data))
+                continue
+            if out:
+                continue  # the drone is out of the show; its commands have already failed
+            heard.append(d)
+            heard_s.append(t_s)
+            if seq <= has[d] or record.phase == Phase.FAILED:
+                continue  # a resend of a command it already has, or one the ground gave up on
+            has[d] = seq
+            delivered.append(d)
+            waited_s.append(t_s - record.submitted_s)
+            events.append(Event(EventKind.COMMAND_DELIVERED, t_s, (d,), data))
+            cmd = record.command
+            if isinstance(cmd, SetLed):
+                self.leds.set(d, (cmd.r, cmd.g, cmd.b), cmd.effect, cmd.period_s, t_s)
+            else:
+                self.onboard.push(d, record)
+                self._start_due = True
+        if heard:
+            self.link.note_heard(np.array(heard), np.array(heard_s))
+        if delivered:
+            ids = np.array(delivered)
+            self.received_seq[ids] = [has[d] for d in delivered]
+            self.link.note_delivered(ids, np.array(waited_s))
 
     # ------------------------------------------------------------ misfortunes
     def _collide(self, p0: np.ndarray, p1: np.ndarray, vz0: np.ndarray, t0: float) -> None:

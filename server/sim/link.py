@@ -369,15 +369,16 @@ class TdmaLink:
             out.append(self._in_air.popleft())
         return out
 
-    def note_heard(self, drone: int, t_s: float) -> None:
-        """``drone`` received a command packet at ``t_s`` (it resets its silence timer)."""
-        if t_s > self.last_heard_s[drone]:
-            self.last_heard_s[drone] = t_s
+    def note_heard(self, drones: np.ndarray, t_s: np.ndarray) -> None:
+        """``drones`` (k,) received command packets at ``t_s`` (k,): their silence timers
+        restart (a drone may appear more than once)."""
+        np.maximum.at(self.last_heard_s, drones, t_s)
 
-    def note_delivered(self, drone: int, waited_s: float) -> None:
-        """A command reached ``drone`` for the first time ``waited_s`` after its submission."""
-        self.counts["delivered"][drone] += 1
-        self.latency_sum_s[drone] += waited_s
+    def note_delivered(self, drones: np.ndarray, waited_s: np.ndarray) -> None:
+        """Commands reached ``drones`` (k,) for the first time, ``waited_s`` (k,) after their
+        submission (a drone may appear more than once)."""
+        np.add.at(self.counts["delivered"], drones, 1)
+        np.add.at(self.latency_sum_s, drones, waited_s)
 
     def note_failed(self, drone: int) -> None:
         self.counts["failed"][drone] += 1
