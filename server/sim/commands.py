@@ -37,7 +37,7 @@ from planner.limits import DroneLimits, Geofence
 from planner.recording import Event, EventKind
 from server.sim.link import CommandPacket, TdmaLink
 
-_NO_SEQ = np.iinfo(np.int64).max
+_NO_SEQ = int(np.iinfo(np.int64).max)  # the head seq of an empty queue
 
 
 class Refused(Exception):
@@ -267,15 +267,18 @@ class GroundStation:
                           f"{lim.max_speed_down_mps:g} down); ask for at most {cap:.3g} m/s")
 
     # -------------------------------------------------------------- the link
-    def _set_head(self, drone: int) -> None:
+    def _set_head(self, drone: int) -> int:
+        """Point ``ready`` and the head seq at the first queued command; returns its seq (a
+        huge number when none is queued)."""
         queue = self._queues.get(drone)
         if queue:
             self.ready[drone] = True
-            self._head_seq[drone] = queue[0].seq
-        else:
-            self._queues.pop(drone, None)
-            self.ready[drone] = False
-            self._head_seq[drone] = _NO_SEQ
+            seq = self._head_seq[drone] = queue[0].seq
+            return seq
+        self._queues.pop(drone, None)
+        self.ready[drone] = False
+        self._head_seq[drone] = _NO_SEQ
+        return _NO_SEQ
 
     def transmit(self, drone: int, t_s: float) -> CommandPacket | None:
         """The head command of ``drone`` for its slot at ``t_s``, or None.
@@ -322,21 +325,23 @@ class GroundStation:
         self.planned.pos[drone] = self._acked_plan.pos[drone]
 
     def heard(self, drones: np.ndarray, t_s: float) -> None:
-        """Telemetry from ``drones`` arrived at ``t_s``: acknowledge and complete commands."""
+        """Telemetry from ``drones`` (no repeats) arrived at ``t_s``: acknowledge and complete
+        commands."""
         board = self.link.board
         if self._queues:
             received = board.received_seq[drones]
             new = received >= self._head_seq[drones]
             for d, seq in zip(drones[new].tolist(), received[new].tolist(), strict=True):
-                if seq >= self._head_seq[d]:  # ``drones`` may repeat one
-                    self._acknowledged(d, t_s)
+                while self._acknowledged(d, t_s) <= seq:
+                    pass  # the report acknowledges the next command too
         if self._running:
             completed = board.completed_seq[drones]
             new = completed > self._done_seq[drones]
             for d, seq in zip(drones[new].tolist(), completed[new].tolist(), strict=True):
                 self._completed(d, int(seq), t_s)
 
-    def _acknowledged(self, drone: int, t_s: float) -> None:
+    def _acknowledged(self, drone: int, t_s: float) -> int:
+        """The drone has its head command; returns the seq of the next one (or a huge number)."""
         queue = self._queues[drone]
         record = queue.popleft()
         self._acked_plan.apply(record.command)
@@ -348,7 +353,7 @@ class GroundStation:
             if running is None:
                 self._running[drone] = running = deque()
             running.append(record)
-        self._set_head(drone)
+        return self._set_head(drone)
 
     def _completed(self, drone: int, completed_seq: int, t_s: float) -> None:
         self._done_seq[drone] = completed_seq

@@ -162,7 +162,7 @@ class Station(Protocol):
         """The packet to send in ``drone``'s slot at ``t_s``, or None (it gave up)."""
 
     def heard(self, drones: np.ndarray, t_s: float) -> None:
-        """Telemetry from ``drones`` has just arrived (the board is up to date)."""
+        """Telemetry from ``drones`` (each once) has just arrived (the board is up to date)."""
 
 
 @dataclass(slots=True)
@@ -217,7 +217,8 @@ class TelemetryBoard:
     sampled_s = property(lambda self: self.rows[:, _SAMPLED])
 
     def receive(self, t_s: float) -> np.ndarray:
-        """Take in every report that has arrived by ``t_s``; returns the drones heard from."""
+        """Take in every report that has arrived by ``t_s``; returns the drones heard from (each
+        once; the board keeps a drone's latest report)."""
         heard = []
         while self.in_air:
             batch = self.in_air[0]
@@ -240,7 +241,7 @@ class TelemetryBoard:
             self.in_air.popleft()
         if not heard:
             return np.empty(0, dtype=np.intp)
-        return heard[0] if len(heard) == 1 else np.concatenate(heard)
+        return heard[0] if len(heard) == 1 else np.unique(np.concatenate(heard))
 
 
 class TdmaLink:
