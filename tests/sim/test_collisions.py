@@ -132,7 +132,7 @@ def test_candidates_that_cannot_reach_each_other_skip_the_exact_test():
     collider = ContinuousCollider(0.15, 2, slack_m=1.0)
     p = np.array([[0.0, 0, 5], [1.5, 0, 5]])  # candidates: within 0.3 + 2 m
     assert collider.check(p, p, ALL)[0].shape == (0, 2)
-    assert collider._candidates.shape == (1, 2) and collider._could_touch().shape == (0, 2)
+    assert collider._candidates.shape == (1, 2) and not collider._could_reach()
     q = p + [[0.6, 0.0, 0.0], [-0.61, 0.0, 0.0]]  # 0.29 m apart at the end: they touch
     assert collider.check(p, q, ALL)[0].tolist() == [[0, 1]]
     assert collider.rebuilds == 1
@@ -165,3 +165,80 @@ def test_ground_contacts_report_who_came_down_and_when():
     ids, frac = ground_contacts(p0, p1, np.array([True, True, True, False]))
     assert ids.tolist() == [0]  # 1 was resting, 2 is still airborne, 3 is dead
     assert frac.tolist() == [0.5]
+
+
+def test_no_drones_one_drone_and_all_in_one_place():
+    for n in (0, 1):
+        collider = ContinuousCollider(0.15, n)
+        p = np.zeros((n, 3))
+        pairs, frac = collider.check(p, p, np.ones(n, dtype=bool))
+        assert pairs.shape == (0, 2) and frac.shape == (0,)
+    n = 30
+    collider = ContinuousCollider(0.15, n)
+    p = np.full((n, 3), 7.0)
+    pairs, frac = collider.check(p, p + 0.01, np.ones(n, dtype=bool))
+    assert pairs.tolist() == np.stack(np.triu_indices(n, k=1), axis=1).tolist()
+    assert np.all(frac == 0.0)
+
+
+def test_wide_spreads_equal_brute_force():
+    """A show high up, wrecks on the ground far below, a drone thrown a thousand km away."""
+    rng = np.random.default_rng(13)
+    n = 400
+    grid = np.stack(np.meshgrid(np.arange(20.0), np.arange(20.0), [0.0]), -1).reshape(-1, 3)
+    pos = grid * 1.0 + [0.0, 0.0, 100.0]
+    pos[:60, 2] = 0.0  # wrecks
+    alive = np.ones(n, dtype=bool)
+    alive[:60] = False
+    alive[:5] = True  # ... and a few drones landed among them
+    collider = ContinuousCollider(0.15, n)
+    hits = 0
+    for step in range(40):
+        nxt = pos + rng.normal(0.0, 0.05, (n, 3)) * alive[:, None]
+        if step == 20:
+            nxt[100] = (1e6, 0.0, 50.0)
+        pairs, frac = collider.check(pos, nxt, alive)
+        expected, t_expected = _brute_force(pos, nxt, alive, 0.15)
+        assert pairs.tolist() == expected.tolist()
+        np.testing.assert_allclose(frac, t_expected)
+        hits += len(pairs)
+        pos = nxt
+    assert hits > 0
+
+
+def test_a_drone_at_nan_touches_nobody_and_the_others_are_still_checked():
+    collider = ContinuousCollider(0.15, 3)
+    p = np.array([[0.0, 0, 5], [0.2, 0, 5], [4.0, 0, 5]])
+    p[2, 1] = np.nan
+    for _ in range(3):
+        pairs, _ = collider.check(p, p, np.ones(3, dtype=bool))
+        assert pairs.tolist() == [[0, 1]]
+    q = p.copy()
+    q[2] = (0.1, 0.1, 5.0)  # back to a real position, next to both
+    assert collider.check(q, q, np.ones(3, dtype=bool))[0].tolist() == [[0, 1], [0, 2], [1, 2]]
+
+
+def test_transposed_row_views_give_the_same_answer_as_plain_arrays():
+    rng = np.random.default_rng(2)
+    rows0 = rng.uniform(0.0, 3.0, (3, 50))
+    rows1 = rows0 + rng.normal(0.0, 0.2, (3, 50))
+    alive = np.ones(50, dtype=bool)
+    viewed = ContinuousCollider(0.15, 50).check(rows0.T, rows1.T, alive)
+    copied = ContinuousCollider(0.15, 50).check(rows0.T.copy(), rows1.T.copy(), alive)
+    assert viewed[0].tolist() == copied[0].tolist() and len(viewed[0]) > 0
+    np.testing.assert_array_equal(viewed[1], copied[1])
+
+
+def test_slack_stops_growing_before_grid_neighbours_become_candidates():
+    """A formation on a 2 m grid flying on: growing the slack past (2 - 0.3) / 2 m would make
+    every neighbour a candidate, a cost in every step; the look-ahead keeps it below."""
+    grid = np.stack(np.meshgrid(np.arange(30.0), np.arange(30.0), [20.0]), -1).reshape(-1, 3)
+    start = 2.0 * grid
+    collider = ContinuousCollider(0.15, len(start))
+    alive = np.ones(len(start), dtype=bool)
+    for step in range(300):
+        p0, p1 = start + [0.16 * step, 0, 0], start + [0.16 * (step + 1), 0, 0]
+        assert collider.check(p0, p1, alive)[0].shape == (0, 2)
+        assert collider._candidates.shape == (0, 2)
+    assert 0.6 < collider.slack_now_m < 0.85
+    assert collider.rebuilds < 40
