@@ -210,6 +210,20 @@ def pair_gaps(points: np.ndarray, pairs: np.ndarray, contact_m: float) -> np.nda
 
 
 @kernel
+def _with_bits(values: np.ndarray, top: int) -> float:
+    """The first of ``values`` (N,) whose bit pattern is ``top``; 0 if none (no values).
+
+    With it a pass finds the largest of values >= 0 as the largest of their bit patterns, which
+    order such floats as their values do: an integer maximum has no NaN rules and so does not
+    hold up the loop (a float one made the stray test ~1.5x slower)."""
+    bits = values.view(np.int64)
+    i = 0
+    while i < bits.size and bits[i] != top:
+        i += 1
+    return values[i] if i < bits.size else 0.0
+
+
+@kernel
 def place_references(p0: np.ndarray, p1: np.ndarray, slack_m: float, lead: float,
                      reference: np.ndarray) -> float:
     """Reference points for a new list: each drone's start ``p0`` moved along its step to
@@ -218,14 +232,17 @@ def place_references(p0: np.ndarray, p1: np.ndarray, slack_m: float, lead: float
     longest step if that is longer (so both ends of every step lie within it of the
     reference, for ``lead`` in [0, 1]). Steps with a non-finite coordinate are ignored."""
     n = p0.shape[1]
-    fastest2 = 0.0
+    step2 = reference[0]  # each step's squared length, until the last pass overwrites it
+    bits = step2.view(np.int64)
+    top = 0
     for i in range(n):
         d2 = 0.0
         for c in range(3):
             d = p1[c, i] - p0[c, i]
             d2 += d * d
-        if d2 > fastest2 and d2 - d2 == 0.0:
-            fastest2 = d2
+        step2[i] = d2 if d2 - d2 == 0.0 else 0.0
+        top = max(top, bits[i])
+    fastest2 = _with_bits(step2, top)
     fastest = math.sqrt(fastest2)
     slack = max(slack_m, fastest)
     scale = lead * slack / fastest if fastest > 0.0 else 0.0
@@ -241,10 +258,6 @@ def far_from_reference(p0: np.ndarray, p1: np.ndarray, reference: np.ndarray,
     """Each drone's larger squared distance from its reference at the step's start and end,
     written to ``far2`` (N,) (inf where a coordinate is NaN); returns their maximum (0 for no
     drones). The motion being straight, a drone stays within that distance all step.
-
-    The maximum is taken over the values' bit patterns, which order non-negative floats as
-    their values do: an integer maximum has no NaN rules and so does not hold up the loop
-    (a float one made this pass ~1.5x slower).
     """
     bits = far2.view(np.int64)
     top = 0
@@ -259,10 +272,7 @@ def far_from_reference(p0: np.ndarray, p1: np.ndarray, reference: np.ndarray,
         d = d0 if d0 > d1 else d1
         far2[i] = d if d0 == d0 and d1 == d1 else np.inf
         top = max(top, bits[i])
-    i = 0
-    while i < bits.size and bits[i] != top:
-        i += 1
-    return far2[i] if i < bits.size else 0.0
+    return _with_bits(far2, top)
 
 
 @kernel
