@@ -31,11 +31,11 @@ import numpy as np
 
 from planner.limits import DroneLimits
 from server.sim.disturbances import PositionNoise, Wind
+from server.sim.kernels import dynamics
 from server.sim.kernels.kinematics import step_kinematic
 from server.sim.quadrotor import GRAVITY_MPS2, QuadrotorParams
 
 _EXACT_TOLERANCE_M = 1e-9
-_FLUSH_EVERY = 64  # steps between flushes of vanishing state values (see _flush_tiny)
 BATTERY_EVERY = 10  # steps between battery updates (see Fleet._account_energy)
 _LEVEL = np.array([[1.0], [0.0], [0.0], [0.0]])  # the identity quaternion, as a column
 
@@ -261,13 +261,15 @@ class DynamicFleet(Fleet):
        exponential discretisation of the time constant). Motors off: command 0.
     3. Dynamics: thrust along the body z axis ``b3``, linear drag ``-c (v - wind)`` in world
        axes, gravity; Euler's equations with the diagonal inertia. Semi-implicit Euler for the
-       velocities and positions, the exponential map for the attitude.
+       velocities and positions, the exponential map for the attitude (renormalised every 16
+       steps).
     4. Ground contact: nothing goes below ``z = 0``; a drone on the ground whose thrust cannot
        lift it rests there level and still.
 
-    Internally the state is structure-of-arrays, (3, N) per vector and (4, N) for ``q``, and
-    per-axis constants are stored as full (3, N) arrays: numpy is several times faster on
-    equal-shaped contiguous operands than when it has to broadcast.
+    Steps 1-4 are one compiled call, :func:`server.sim.kernels.dynamics.step_quadrotors`, on
+    the structure-of-arrays state ((3, N) per vector, (4, N) for ``q`` and the rotors); the
+    wind and the sensor noise are drawn in numpy before it, the battery is drained in numpy
+    after it.
     """
 
     def __init__(self, n: int, params: QuadrotorParams | None = None,
@@ -277,40 +279,15 @@ class DynamicFleet(Fleet):
         self.gains = gains or ControllerGains()
         self.wind = wind
         self.noise = noise
-        q, g = self.params, self.gains
         # Rotor state in "root thrust" units, sqrt(k_thrust) * rotor speed (sqrt(N)): the lag is
         # the same as on the rotor speed, and the thrust is simply its square.
         self._root_thrust = np.zeros((4, n))
-        self.thrust_n = np.zeros(n)  # total thrust of the four rotors after the last step
-        # body rates in rows 0..2; rows 3, 4 repeat rows 0, 1 (refreshed each step) so that
-        # omega x J omega is one product of shifted rows
-        self._omega_rows = np.zeros((5, n))
-        self._omega = self._omega_rows[:3]
-        self._wanted = np.zeros((4, n))  # the controller's wrench [f, tau_x, tau_y, tau_z]
-        self._wrench = np.zeros((4, n))  # the wrench the rotors make
-        self._half_b3 = np.zeros((3, n))  # half the body z axis in the world frame
-
-        def full(values: np.ndarray | tuple[float, ...]) -> np.ndarray:
-            return np.repeat(np.asarray(values, dtype=np.float64).reshape(3, 1), n, axis=1)
-
-        j = np.asarray(q.inertia_kgm2)
-        self._neg_inertia = full(-j)
-        self._inv_inertia = full(1.0 / j)
-        # (omega x J omega)_x = (J_z - J_y) omega_y omega_z, and so on round the axes
-        self._gyro_coeff = full((j[2] - j[1], j[0] - j[2], j[1] - j[0]))
-        self._gyro = np.zeros((3, n))
-        drag_per_kg = np.asarray(q.drag_coeff) / q.mass_kg
-        self._drag_per_kg = full(drag_per_kg)
-        self._kp = full(g.pos_p_per_s)
-        self._kv = full(g.vel_p_per_s)
-        self._kv_plus_drag = full(np.asarray(g.vel_p_per_s) + drag_per_kg)
-        self._max_correction = full(g.max_correction_mps)
-        self._min_correction = -self._max_correction
-        self._tan_tilt = float(np.tan(g.max_tilt_rad))
-        self._dt_s = 0.0  # the step the constants below are scaled for
-        self._drag_dt = np.zeros((3, n))
-        self._inv_inertia_dt = np.zeros((3, n))
-        self._motor_blend = 0.0  # share of the gap to its command a rotor closes in a step
+        self._wrench = np.zeros((4, n))  # [f, tau_x, tau_y, tau_z] the rotors made last step
+        self.thrust_n = self._wrench[0]  # total thrust of the four rotors after the last step
+        self._omega = np.zeros((3, n))  # body rates, rad/s
+        self._calm = np.zeros((3, n))  # the wind and the position error when there are none
+        self._dt_s = 0.0  # the step the constants are scaled for
+        self._constants = dynamics.constants(self.params, self.gains, self._dt_s)
 
     @property
     def rotor_speed_radps(self) -> np.ndarray:
@@ -326,212 +303,22 @@ class DynamicFleet(Fleet):
         super().place(ids, positions)
         ids = self._ids(ids)
         self._root_thrust[:, ids] = 0.0
-        self.thrust_n[ids] = 0.0
-        self._omega[:, ids] = 0.0
         self._wrench[:, ids] = 0.0
+        self._omega[:, ids] = 0.0
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
-        powered = armed & ~self.crashed
         if dt_s != self._dt_s:  # constants scaled by the step, recomputed when it changes
-            self._scale_constants(dt_s)
-        w, gyro = self._omega_rows, self._gyro
-        np.copyto(w[3:], w[:2])
-        # omega x J omega, (3, N), for a diagonal J: rows (wy wz, wz wx, wx wy) * coefficients
-        np.multiply(w[1:4], w[2:5], out=gyro)
-        gyro *= self._gyro_coeff
-        self._update_half_b3()
-        self._control(np.ascontiguousarray(sp_pos.T), np.ascontiguousarray(sp_vel.T),
-                      np.ascontiguousarray(sp_acc.T), gyro)
-        self._spin_rotors(dt_s, powered)
-        self._integrate(dt_s, gyro)
-        self._touch_ground()
+            self._dt_s = dt_s
+            self._constants = dynamics.constants(self.params, self.gains, dt_s)
+        noise = self._calm if self.noise is None else self.noise.sample()
+        wind = self._calm if self.wind is None else self.wind.step(dt_s)
+        # (3, N) views; free when the arrays come from SetpointTracks.sample.
+        sp_p, sp_v, sp_a = (np.ascontiguousarray(a.T, dtype=np.float64)
+                            for a in (sp_pos, sp_vel, sp_acc))
+        dynamics.step_quadrotors(self._constants, sp_p, sp_v, sp_a,
+                                 np.ascontiguousarray(armed, dtype=np.bool_), self.crashed,
+                                 noise, wind, self._p, self._v, self._q, self._omega,
+                                 self._root_thrust, self._wrench, self.on_ground,
+                                 self._steps % 16 == 15)
         self._account_energy(dt_s, lambda: self.thrust_n)
-        if self._steps % _FLUSH_EVERY == 0:
-            self._flush_tiny()
-
-    def _scale_constants(self, dt_s: float) -> None:
-        self._dt_s = dt_s
-        self._drag_dt = self._drag_per_kg * -dt_s
-        self._inv_inertia_dt = self._inv_inertia * dt_s
-        self._motor_blend = float(1.0 - np.exp(-dt_s / self.params.motor_time_constant_s))
-
-    def _flush_tiny(self) -> None:
-        """Zero state values below 1e-150 (spinning-down rotors, settled rates) before they
-        decay into subnormal numbers, on which the CPU is a hundred times slower."""
-        for arr in (self._v, self._q, self._omega, self._root_thrust, self._wrench):
-            arr[np.abs(arr) < 1e-150] = 0.0
-
-    def _update_half_b3(self) -> None:
-        """Half the body z axis in the world frame (the third column of R(q) over 2); the
-        factor 2 is folded into the constants where it is used."""
-        qw, qx, qy, qz = self._q
-        h = self._half_b3
-        np.multiply(qx, qz, out=h[0])
-        h[0] += qw * qy
-        np.multiply(qy, qz, out=h[1])
-        h[1] -= qw * qx
-        np.multiply(qx, qx, out=h[2])
-        h[2] += qy * qy
-        np.subtract(0.5, h[2], out=h[2])
-
-    def _control(self, sp_p: np.ndarray, sp_v: np.ndarray, sp_a: np.ndarray,
-                 gyro: np.ndarray) -> None:
-        """Write the wrench the controller asks for, ``[f, tau_x, tau_y, tau_z]``, to _wanted."""
-        q, g, h, out = self.params, self.gains, self._half_b3, self._wanted
-        seen = self._p if self.noise is None else self._p + self.noise.sample()
-        acc = sp_p - seen
-        acc *= self._kp
-        np.minimum(acc, self._max_correction, out=acc)
-        np.maximum(acc, self._min_correction, out=acc)
-        acc -= self._v
-        acc *= self._kv
-        acc += self._kv_plus_drag * sp_v
-        acc += sp_a
-        ax, ay, az = acc
-        az += GRAVITY_MPS2
-        np.maximum(az, 0.3 * GRAVITY_MPS2, out=az)
-        horizontal2 = ax * ax + ay * ay
-        cap = self._tan_tilt * az
-        cap *= cap
-        if (horizontal2 > cap).any():  # shrink the horizontal part to the tilt limit
-            shrink2 = np.minimum(1.0, cap / np.maximum(horizontal2, 1e-300))
-            acc[:2] *= np.sqrt(shrink2)
-            horizontal2 *= shrink2
-        norm = np.sqrt(horizontal2 + az * az)
-        np.multiply(ax, h[0], out=out[0])  # f = m a . b3
-        out[0] += ay * h[1]
-        out[0] += az * h[2]
-        out[0] *= 2.0 * q.mass_kg
-        # q_d = (|a| + a_z, -a_y, a_x, 0) / sqrt(2 |a| (|a| + a_z)): vertical -> a/|a|.
-        dw = norm + az
-        scale = np.sqrt(0.5 / (norm * dw))
-        dw *= scale
-        nx = ay * scale  # q_d's x component is -nx
-        dy = ax * scale
-        # q_e = conj(q_d) q and e_R = 2 w_e v_e; torque = -J (kR e_R + kw omega) + gyro.
-        qw, qx, qy, qz = self._q
-        gain = dw * qw - nx * qx + dy * qy
-        gain *= 2.0 * g.att_p_per_s2
-        tau = out[1:]
-        np.multiply(dw, qx, out=tau[0])
-        tau[0] += qw * nx
-        tau[0] -= dy * qz
-        np.multiply(dw, qy, out=tau[1])
-        tau[1] -= qw * dy
-        tau[1] -= nx * qz
-        np.multiply(dw, qz, out=tau[2])
-        tau[2] += dy * qx
-        tau[2] += nx * qy
-        tau *= gain
-        tau += g.rate_d_per_s * self._omega
-        tau *= self._neg_inertia
-        tau += gyro
-
-    def _spin_rotors(self, dt_s: float, powered: np.ndarray) -> None:
-        """Allocate, saturate and lag the rotors; leaves the wrench they make in ``_wrench``."""
-        q = self.params
-        rotor_thrust = q.allocation @ self._wanted
-        np.maximum(rotor_thrust, 0.0, out=rotor_thrust)
-        np.minimum(rotor_thrust, q.max_rotor_thrust_n, out=rotor_thrust)
-        if not powered.all():
-            rotor_thrust[:, ~powered] = 0.0
-        command = np.sqrt(rotor_thrust, out=rotor_thrust)  # the rotors' root-thrust command
-        root = self._root_thrust
-        command -= root
-        command *= self._motor_blend
-        root += command
-        np.multiply(root, root, out=command)
-        np.matmul(q.mixer, command, out=self._wrench)
-        self.thrust_n = self._wrench[0]
-
-    def _integrate(self, dt_s: float, gyro: np.ndarray) -> None:
-        f, w = self._wrench, self._omega
-        air = self._v if self.wind is None else self._v - self.wind.step(dt_s)
-        acc = self._drag_dt * air
-        acc += self._half_b3 * (f[0] * (2.0 * dt_s / self.params.mass_kg))
-        acc[2] -= GRAVITY_MPS2 * dt_s
-        self._v += acc
-        np.multiply(self._v, dt_s, out=acc)
-        self._p += acc
-        spin = f[1:] - gyro
-        spin *= self._inv_inertia_dt
-        w += spin
-        np.multiply(w, dt_s, out=spin)
-        self._q = _rotate(self._q, spin, renormalise=self._steps % 16 == 15)
-
-    def _touch_ground(self) -> None:
-        contact = self._p[2] <= 0.0
-        self.on_ground = contact
-        if not contact.any():
-            return
-        ids = np.flatnonzero(contact)
-        self._p[2, ids] = 0.0
-        lifting = 2.0 * self.thrust_n[ids] * self._half_b3[2, ids] > self.params.weight_n
-        rest = ids[~lifting]
-        self._v[:, rest] = 0.0
-        self._omega[:, rest] = 0.0
-        self._q[:, rest] = _LEVEL
-        rising = ids[lifting]
-        self._v[2, rising] = np.maximum(self._v[2, rising], 0.0)
-
-
-#: Taylor coefficients in powers of h2 = (t/2)^2 of cos(t/2) and of sin(t/2)/t
-_COS_HALF = (1.0, -0.5, 1.0 / 24, -1.0 / 720)
-_SINC_HALF = (0.5, -1.0 / 12, 1.0 / 240, -1.0 / 10080)
-#: (largest h2, terms of the series to keep): the first dropped term is below 1e-17 relative
-#: (h2^2 / 24 at 1e-8, h2^3 / 720 at 1e-5); up to 2.5e-3 (t = 0.1 rad) all four, accurate
-#: to 1e-15
-_SERIES_TERMS = ((1e-8, 2), (1e-5, 3), (2.5e-3, 4))
-
-
-def _series(h2: np.ndarray, coefficients: tuple[float, ...]) -> np.ndarray:
-    """``sum_i coefficients[i] h2^i`` (Horner's rule, two numpy calls per term after the
-    first)."""
-    out = h2 * coefficients[-1]
-    for coefficient in coefficients[-2:0:-1]:
-        out += coefficient
-        out *= h2
-    out += coefficients[0]
-    return out
-
-
-def _rotate(q: np.ndarray, k: np.ndarray, renormalise: bool) -> np.ndarray:
-    """``q * exp(k / 2)``: quaternions q (4,N) turned by body rotation vectors k (3,N) (rad).
-
-    ``exp(k/2) = (cos(t/2), sin(t/2) k/t)`` with ``t = |k|``. Up to ``t = 0.1`` rad per step
-    (20 rad/s at 200 Hz, more than a flying drone turns) the Taylor series to ``t^6`` is used,
-    accurate to 1e-15 and much cheaper than sin and cos; beyond, the trigonometric form. When
-    every drone turns little (a hovering show) the series stops earlier, as soon as the
-    dropped terms are below 1e-17 relative (:data:`_SERIES_TERMS`). With ``renormalise`` the
-    result is scaled back to unit length (one Newton step), which bounds rounding drift.
-    """
-    h2 = (k * k).sum(axis=0)
-    h2 *= 0.25  # (t/2)^2
-    h2_max = float(h2.max(initial=0.0))
-    if h2_max <= _SERIES_TERMS[-1][0]:
-        terms = next(n for limit, n in _SERIES_TERMS if h2_max <= limit)
-        c = _series(h2, _COS_HALF[:terms])
-        s = _series(h2, _SINC_HALF[:terms])
-    else:
-        half = np.sqrt(h2)
-        c = np.cos(half)
-        s = 0.5 * np.sin(half) / np.maximum(half, 1e-150)
-    u = k * s  # vector part of exp(k/2); its scalar part is c
-    ux, uy, uz = u
-    qw, qx, qy, qz = q
-    # q * (c, u) = c q + (-qv . u, qw u + qv x u)
-    out = q * c
-    out[0] -= qx * ux
-    out[0] -= qy * uy
-    out[0] -= qz * uz
-    out[1:] += qw * u
-    out[1] += qy * uz
-    out[1] -= qz * uy
-    out[2] += qz * ux
-    out[2] -= qx * uz
-    out[3] += qx * uy
-    out[3] -= qy * ux
-    if renormalise:
-        out *= 1.5 - 0.5 * (out * out).sum(axis=0)
-    return out
