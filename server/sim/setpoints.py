@@ -46,6 +46,13 @@ class SetpointTracks:
         return self._goal.T
 
     @property
+    def segments(self) -> tuple[np.ndarray, ...]:
+        """The segments as the kernels take them (views): ``t0_s``, the profile's
+        ``length_m, accel_mps2, peak_speed_mps, ramp_s, duration_s`` (N,), ``start`` and
+        ``direction`` (3, N)."""
+        return (self.t0_s, *self._profile, self._start, self._direction)
+
+    @property
     def duration_s(self) -> np.ndarray:
         """(N,) seconds each current segment lasts (0 for a hold)."""
         return self._profile.duration_s
@@ -99,9 +106,7 @@ class SetpointTracks:
             vel.fill(0.0)
             acc.fill(0.0)
         else:
-            p = self._profile
-            sample_segments(t_s, self.t0_s, p.length_m, p.accel_mps2, p.peak_speed_mps, p.ramp_s,
-                            p.duration_s, self._start, self._direction, pos, vel, acc)
+            sample_segments(t_s, *self.segments, pos, vel, acc)
         return pos.T, vel.T, acc.T
 
     def finished(self, t_s: float) -> np.ndarray:

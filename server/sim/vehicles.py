@@ -164,6 +164,7 @@ class KinematicFleet(Fleet):
                  limits: DroneLimits | None = None) -> None:
         super().__init__(n, params, limits)
         self._on_track = np.zeros(n, dtype=bool)
+        self._lift = np.zeros(n)  # |sp_acc + g| at the last step, m/s^2
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
              armed: np.ndarray) -> None:
@@ -173,17 +174,12 @@ class KinematicFleet(Fleet):
         powered = armed & ~self.crashed
         track_tol = self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
         if step_kinematic(dt_s, track_tol, _EXACT_TOLERANCE_M, GRAVITY_MPS2, sp_p, sp_v, sp_a,
-                          powered, self.crashed, p, v, self._on_track, self.on_ground):
+                          powered, self.crashed, p, v, self._on_track, self.on_ground,
+                          self._lift):
             chasing = np.flatnonzero(powered & ~self._on_track)
             self._chase(dt_s, chasing, sp_p[:, chasing] - p[:, chasing], sp_v[:, chasing],
                         sp_a[:, chasing])
-
-        def thrust() -> np.ndarray:
-            ax, ay, az = sp_a
-            lift = az + GRAVITY_MPS2
-            return np.sqrt(ax * ax + ay * ay + lift * lift) * (self.params.mass_kg * powered)
-
-        self._account_energy(dt_s, thrust)
+        self._account_energy(dt_s, lambda: self._lift * (self.params.mass_kg * powered))
 
     def _chase(self, dt_s: float, ids: np.ndarray, err: np.ndarray, sp_v: np.ndarray,
                sp_a: np.ndarray) -> None:

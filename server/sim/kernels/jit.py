@@ -14,7 +14,11 @@
   array per call of one kernel from another: a per-drone helper that writes an array made a
   10 000-drone pass fifteen times slower with it than without. A kernel that must create
   arrays (an output whose size it finds out) is declared ``@kernel(allocates=True)``; call it
-  once per pass, never per drone.
+  once per pass, never per drone. (Without it, numba's message for an allocation is "Only
+  accept returning of array passed into the function as argument".)
+* a per-drone helper called inside another kernel's loop is declared ``@kernel(inline=True)``:
+  numba inlines it into the caller. A real call per drone costs about as much as the work (the
+  setpoint pass took 105 instead of 44 us at 10 000 drones).
 """
 
 from __future__ import annotations
@@ -24,12 +28,12 @@ from collections.abc import Callable
 import numba
 
 
-def kernel(function: Callable | None = None, *, allocates: bool = False):
+def kernel(function: Callable | None = None, *, allocates: bool = False, inline: bool = False):
     """Compile ``function`` (a plain-Python loop over numpy arrays) with the project's settings;
-    as ``@kernel`` or ``@kernel(allocates=True)``."""
+    as ``@kernel``, ``@kernel(allocates=True)`` or ``@kernel(inline=True)``."""
 
     def compile_(f: Callable):
         return numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=False,
-                          _nrt=allocates)(f)
+                          _nrt=allocates, inline="always" if inline else "never")(f)
 
     return compile_ if function is None else compile_(function)

@@ -20,6 +20,27 @@ import numpy as np
 from server.sim.kernels.jit import kernel
 
 
+@kernel(inline=True)
+def arc(elapsed_s: float, length_m: float, accel_mps2: float, peak_mps: float, ramp_s: float,
+        duration_s: float) -> tuple[float, float, float]:
+    """Arc length (m), path speed (m/s) and path acceleration (m/s^2) of one trapezoidal
+    profile ``elapsed_s`` after its start (clipped to the segment)."""
+    tau = min(max(elapsed_s, 0.0), duration_s)
+    t_accel = min(tau, ramp_s)
+    t_brake = max(tau - (duration_s - ramp_s), 0.0)
+    ramp_gap = t_accel - t_brake
+    s = 0.5 * accel_mps2 * ramp_gap * (t_accel + t_brake) + peak_mps * (tau - t_accel)
+    s = min(s, length_m)
+    s_dot = max(accel_mps2 * ramp_gap, 0.0)
+    if tau < ramp_s:
+        s_ddot = accel_mps2  # accelerating
+    elif t_brake > 0.0 and tau < duration_s:
+        s_ddot = -accel_mps2  # braking
+    else:
+        s_ddot = 0.0
+    return s, s_dot, s_ddot
+
+
 @kernel
 def sample_segments(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mps2: np.ndarray,
                     peak_mps: np.ndarray, ramp_s: np.ndarray, duration_s: np.ndarray,
@@ -28,22 +49,8 @@ def sample_segments(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mp
     """Write the setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s`` of
     every drone into ``pos``, ``vel``, ``acc`` (each (3, N))."""
     for i in range(t0_s.shape[0]):
-        duration = duration_s[i]
-        tau = min(max(t_s - t0_s[i], 0.0), duration)
-        ramp = ramp_s[i]
-        t_accel = min(tau, ramp)
-        t_brake = max(tau - (duration - ramp), 0.0)
-        a = accel_mps2[i]
-        ramp_gap = t_accel - t_brake
-        s = 0.5 * a * ramp_gap * (t_accel + t_brake) + peak_mps[i] * (tau - t_accel)
-        s = min(s, length_m[i])
-        s_dot = max(a * ramp_gap, 0.0)
-        if tau < ramp:
-            s_ddot = a  # accelerating
-        elif t_brake > 0.0 and tau < duration:
-            s_ddot = -a  # braking
-        else:
-            s_ddot = 0.0
+        s, s_dot, s_ddot = arc(t_s - t0_s[i], length_m[i], accel_mps2[i], peak_mps[i],
+                               ramp_s[i], duration_s[i])
         for c in range(3):
             d = direction[c, i]
             pos[c, i] = d * s + start[c, i]
