@@ -40,7 +40,6 @@ from server.sim.collisions import ContinuousCollider, ground_contacts
 from server.sim.commands import CommandRecord, GroundStation, OnboardQueues
 from server.sim.config import EngineConfig
 from server.sim.disturbances import PositionNoise, Wind
-from server.sim.kernels.fence import fence_breaches
 from server.sim.link import CommandPacket, TdmaLink
 from server.sim.recorder import Frame, LedState, Recorder
 from server.sim.setpoints import SetpointTracks
@@ -128,9 +127,8 @@ class Engine:
         self._next_end_s = math.inf  # <= the earliest of them
         self._start_due = False
         self._outside_fence = np.zeros(n, dtype=bool)
-        self._fence_lo = np.array(config.geofence.min_xyz)
-        self._fence_hi = np.array(config.geofence.max_xyz)
-        self._breached = np.empty(n, dtype=np.intp)  # ids found by each geofence check
+        self._fence_lo = np.array(config.geofence.min_xyz).reshape(3, 1)
+        self._fence_hi = np.array(config.geofence.max_xyz).reshape(3, 1)
         self._everyone = np.ones(n, dtype=bool)
         # positions (3, N rows, as the fleets keep them) and vertical speeds at a step's start
         self._p0_rows = np.empty((3, n))
@@ -441,9 +439,11 @@ class Engine:
 
     def _check_geofence(self, t_s: float) -> None:
         pos = self.fleet.pos
-        count = fence_breaches(pos.T, self._fence_lo, self._fence_hi, self._outside_fence,
-                               self._breached)
-        for d in self._breached[:count].tolist():
+        rows = pos.T  # (3, N), contiguous: the fleets keep positions as rows
+        outside = ((rows < self._fence_lo) | (rows > self._fence_hi)).any(axis=0)
+        breached = np.flatnonzero(outside & ~self._outside_fence)
+        self._outside_fence = outside
+        for d in breached.tolist():
             self.events.append(Event(EventKind.GEOFENCE_BREACH, t_s, (d,),
                                      {"position_m": [float(c) for c in pos[d]]}))
 

@@ -22,6 +22,7 @@ by one. A beacon costs O(N) once per frame.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -219,13 +220,14 @@ class TelemetryBoard:
     def receive(self, t_s: float) -> np.ndarray:
         """Take in every report that has arrived by ``t_s``; returns the drones heard from (each
         once; the board keeps a drone's latest report)."""
-        heard = []
+        heard, spans = [], []  # ids, and the range of drones each part comes from
         while self.in_air:
             batch = self.in_air[0]
             if batch.next_arrival_s > t_s:
                 break
             lo = batch.done
             hi = int(batch.arrive_s.searchsorted(t_s, "right"))
+            spans.append((batch.first + lo, batch.first + hi))
             if batch.all_ok:
                 self.rows[batch.first + lo:batch.first + hi] = batch.rows[lo:hi]
                 heard.append(np.arange(batch.first + lo, batch.first + hi))
@@ -241,7 +243,12 @@ class TelemetryBoard:
             self.in_air.popleft()
         if not heard:
             return np.empty(0, dtype=np.intp)
-        return heard[0] if len(heard) == 1 else np.unique(np.concatenate(heard))
+        if len(heard) == 1:
+            return heard[0]
+        spans = sorted(spans)
+        if all(a[1] <= b[0] for a, b in itertools.pairwise(spans)):  # runs of distinct drones
+            return np.concatenate(heard)
+        return np.unique(np.concatenate(heard))  # reports of more than one frame
 
 
 class TdmaLink:
