@@ -11,7 +11,9 @@ of the engine's own machinery is visible beside the physics.
 
 In the same run the per-drone Python-loop model of ``bench/loop_baseline.py`` is timed against
 the vectorized ``DynamicFleet`` at N = 10 and 100 (hovering, physics step only), with the
-ratio. Prints JSON lines. ``--quick`` runs short shows (under a minute in all).
+ratio. Prints JSON lines. Each size runs three times on fresh engines and reports the fastest
+run (the first run of a process also loads the compiled kernels); ``--quick`` runs short shows
+once each (under a minute in all).
 
     .venv/bin/python bench/sim.py [--quick]
 """
@@ -65,7 +67,19 @@ def _instrument(engine: Engine) -> dict[str, float]:
     return totals
 
 
-def engine_run(fidelity: str, n: int, show_s: float, goal: float | None) -> dict:
+def engine_run(fidelity: str, n: int, show_s: float, goal: float | None,
+               repeats: int = 1) -> dict:
+    """The workload ``repeats`` times, each on a fresh engine; the line of the fastest run
+    (timeit's convention: the least disturbed one; every run's wall time is in ``walls_s``)."""
+    runs = [_engine_run_once(fidelity, n, show_s) for _ in range(repeats)]
+    line = min(runs, key=lambda r: r["wall_s"])
+    line["walls_s"] = [r["wall_s"] for r in runs]
+    if goal is not None:
+        line.update(goal_realtime_factor=goal, meets_goal=line["realtime_factor"] >= goal)
+    return line
+
+
+def _engine_run_once(fidelity: str, n: int, show_s: float) -> dict:
     config = EngineConfig(n_drones=n, seed=1, fidelity=fidelity, geofence=WIDE_FENCE,
                           time_limit_s=10 * show_s)
     engine = Engine(config)
@@ -82,14 +96,11 @@ def engine_run(fidelity: str, n: int, show_s: float, goal: float | None) -> dict
     parts = {k: round(v / wall, 3) for k, v in totals.items()}
     parts["engine_rest"] = round(1.0 - sum(parts.values()), 3)
     flying = int(np.count_nonzero(engine.fleet.pos[:, 2] > 5.0))
-    line = {"bench": "sim", "fidelity": fidelity, "n_drones": n, "sim_s": show_s,
+    return {"bench": "sim", "fidelity": fidelity, "n_drones": n, "sim_s": show_s,
             "wall_s": round(wall, 3), "realtime_factor": round(show_s / wall, 2),
             "physics_rate_hz": 1.0 / engine.dt_s, "frame_s": engine.link.frame_s,
             "drones_airborne_at_end": flying, "wall_share": parts,
             "engine_overhead_share": round(1.0 - parts["physics"] - parts["setpoints"], 3)}
-    if goal is not None:
-        line.update(goal_realtime_factor=goal, meets_goal=show_s / wall >= goal)
-    return line
 
 
 def loop_baseline_runs(steps: int) -> list[dict]:
@@ -124,8 +135,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="short shows, under a minute")
     args = parser.parse_args(argv)
     show_s = SHOW_S["quick" if args.quick else "full"]
+    repeats = 1 if args.quick else 3
     for fidelity, n, goal in SIZES:
-        print(json.dumps(engine_run(fidelity, n, show_s, goal)), flush=True)
+        print(json.dumps(engine_run(fidelity, n, show_s, goal, repeats)), flush=True)
     for line in loop_baseline_runs(steps=200 if args.quick else 1000):
         print(json.dumps(line), flush=True)
 
