@@ -47,7 +47,6 @@ from server.sim.vehicles import DynamicFleet, Fleet, KinematicFleet
 
 # What each drone is running (``Engine._kind``); 0 = nothing (landed or hovering).
 _IDLE, _TAKEOFF, _GOTO, _LAND, _FS_HOVER, _FS_LAND = range(6)
-_KIND_OF = {"takeoff": _TAKEOFF, "goto": _GOTO, "land": _LAND}
 # The state while a command runs, by what runs (only commands: takeoff, goto, land)
 _STATE_WHILE = np.array([DroneState.FLYING, DroneState.TAKING_OFF, DroneState.FLYING,
                          DroneState.LANDING], dtype=np.uint8)
@@ -270,26 +269,33 @@ class Engine:
         if not ready:
             return
         ids = np.array(ready, dtype=np.intp)
-        records = [self.onboard.pop(d) for d in ready]
-        kinds = np.array([_KIND_OF[r.kind] for r in records], dtype=np.uint8)
         lim = self.config.limits
+        starts, goals, speeds, kinds, seqs = [], [], [], [], []
         # Goto and land start from the held setpoint, takeoff from where the drone stands.
-        takeoff = kinds == _TAKEOFF
-        start = self.tracks.goal[ids]
-        start[takeoff] = self.fleet.pos[ids[takeoff]]
-        goal = start.copy()
-        speed = np.where(takeoff, lim.max_speed_up_mps, lim.max_speed_down_mps)
-        goal[kinds == _LAND, 2] = 0.0
-        for j, record in enumerate(records):
+        for d, held, here in zip(ready, self.tracks.goal[ids].tolist(),
+                                 self.fleet.pos[ids].tolist(), strict=True):
+            record = self.onboard.pop(d)
             cmd = record.command
-            if record.kind == "takeoff":
-                goal[j, 2] = cmd.altitude_m
-            elif record.kind == "goto":
-                goal[j] = (cmd.x_m, cmd.y_m, cmd.z_m)
-                speed[j] = cmd.speed_mps
-        self._begin(ids, start, goal, speed, kinds, t_s)
-        self._running_seq[ids] = [r.seq for r in records]
-        self.armed[ids[takeoff]] = True
+            if record.kind == "goto":
+                starts.append(held)
+                goals.append((cmd.x_m, cmd.y_m, cmd.z_m))
+                speeds.append(cmd.speed_mps)
+                kinds.append(_GOTO)
+            elif record.kind == "takeoff":
+                starts.append(here)
+                goals.append((here[0], here[1], cmd.altitude_m))
+                speeds.append(lim.max_speed_up_mps)
+                kinds.append(_TAKEOFF)
+            else:  # land
+                starts.append(held)
+                goals.append((held[0], held[1], 0.0))
+                speeds.append(lim.max_speed_down_mps)
+                kinds.append(_LAND)
+            seqs.append(record.seq)
+        kind_codes = np.array(kinds, dtype=np.uint8)
+        self._begin(ids, np.array(starts), np.array(goals), np.array(speeds), kind_codes, t_s)
+        self._running_seq[ids] = seqs
+        self.armed[ids[kind_codes == _TAKEOFF]] = True
 
     def _begin(self, ids: np.ndarray, start: np.ndarray, goal: np.ndarray, speed: np.ndarray,
                kinds: np.ndarray, t_s: float) -> None:
