@@ -13,5 +13,7 @@ if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
     spec="$root"
     [ -n "${1:-}" ] && spec="$root[$1]"
     "$root/.venv/bin/python" -m pip install --quiet -e "$spec"
+    # compile the simulator's kernels now (about 10 s, once) rather than in the first show
+    (cd "$root" && "$root/.venv/bin/python" -m server.sim.kernels)
     touch "$stamp"
 fi
