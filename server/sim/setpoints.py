@@ -31,7 +31,11 @@ class SetpointTracks:
         self._goal = np.zeros((3, n))
         self._direction = np.zeros((3, n))
         self.t0_s = np.zeros(n)
-        self._all_done_s = 0.0  # no segment runs at or after this time
+        # which drones' ended segments :meth:`sample` has written to ``_filled`` already
+        self._settled = np.zeros(n, dtype=bool)
+        self._never_settled = np.zeros(n, dtype=bool)
+        self._filled: tuple[np.ndarray, ...] | None = None
+        self._filled_at_s = -np.inf
         accel = np.full(n, self.limits.max_accel_mps2)
         self._profile = Trapezoid.of(np.zeros(n), np.ones(n), accel)
 
@@ -84,7 +88,7 @@ class SetpointTracks:
             raise ValueError(f"begin: drone ids must be in 0..{self.n - 1}, got {ids.tolist()}")
         if outcome == NOT_FINITE:
             raise ValueError("begin: start and goal must be finite coordinates in metres")
-        self._all_done_s = max(self._all_done_s, t0_s + float(duration.max(initial=0.0)))
+        self._settled[ids] = False
         return duration
 
     def hold(self, ids: np.ndarray, position: np.ndarray, t0_s: float) -> None:
@@ -97,16 +101,21 @@ class SetpointTracks:
         """Setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s``, each (N,3).
 
         The arrays are transposed views of (3, N) arrays (``.T`` of each is contiguous): fresh
-        ones, or the three (3, N) C-contiguous arrays ``out``, overwritten (a caller stepping
-        every few milliseconds reuses its buffers).
+        ones, or the three (3, N) C-contiguous arrays ``out`` (a caller stepping every few
+        milliseconds reuses its buffers). When the same ``out`` comes back at a later time, the
+        drones whose segment had ended at the last call are not written again (a show holding
+        still costs almost nothing), so the caller must not write into ``out`` itself.
         """
-        pos, vel, acc = out if out is not None else (np.empty((3, self.n)) for _ in range(3))
-        if t_s >= self._all_done_s:  # everyone holding at the goal: nothing to compute
-            np.copyto(pos, self._goal)
-            vel.fill(0.0)
-            acc.fill(0.0)
-        else:
-            sample_segments(t_s, *self.segments, pos, vel, acc)
+        if out is None:
+            pos, vel, acc = (np.empty((3, self.n)) for _ in range(3))
+            sample_segments(t_s, *self.segments, self._never_settled, False, pos, vel, acc)
+            return pos.T, vel.T, acc.T
+        if out is not self._filled or t_s < self._filled_at_s:
+            self._settled.fill(False)  # other buffers, or back in time: write every drone
+            self._filled = out
+        self._filled_at_s = t_s
+        pos, vel, acc = out
+        sample_segments(t_s, *self.segments, self._settled, True, pos, vel, acc)
         return pos.T, vel.T, acc.T
 
     def finished(self, t_s: float) -> np.ndarray:

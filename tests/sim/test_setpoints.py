@@ -119,3 +119,26 @@ def test_begin_refuses_bad_ids_and_coordinates_and_changes_nothing():
         tracks.begin([0], np.zeros((1, 3)), np.ones((1, 3)), 0.0, 5.0)
     after = (tracks.start, tracks.goal, tracks.duration_s)
     assert all(np.array_equal(a, b) for a, b in zip(before, after, strict=True))
+
+
+def test_reused_buffers_give_what_fresh_sampling_gives():
+    """Drones whose segment has ended are not rewritten into the caller's buffers; a new
+    segment, other buffers or an earlier time write them again."""
+    rng = np.random.default_rng(8)
+    n = 50
+    tracks = SetpointTracks(n)
+    start = rng.uniform(-10, 10, (n, 3))
+    tracks.begin(np.arange(n), start, start + rng.uniform(-8, 8, (n, 3)), 3.0, 0.0)
+    out = tuple(np.empty((3, n)) for _ in range(3))
+    times = [0.5, 2.0, 4.0, 6.0, 9.0, 9.5, 3.0, 12.0, 20.0]
+    for k, t in enumerate(times):
+        if k == 5:  # some drones that have settled get a new segment
+            ids = np.arange(0, n, 3)
+            tracks.begin(ids, tracks.goal[ids], tracks.goal[ids] + [1.0, 2.0, 0.5], 2.0, t)
+        reused = tracks.sample(t, out)
+        fresh = tracks.sample(t)
+        for a, b in zip(reused, fresh, strict=True):
+            np.testing.assert_array_equal(a, b, err_msg=f"t={t}")
+    other = tuple(np.zeros((3, n)) for _ in range(3))
+    for a, b in zip(tracks.sample(20.0, other), tracks.sample(20.0), strict=True):
+        np.testing.assert_array_equal(a, b)

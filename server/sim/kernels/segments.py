@@ -44,18 +44,28 @@ def arc(elapsed_s: float, length_m: float, accel_mps2: float, peak_mps: float, r
 @kernel
 def sample_segments(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mps2: np.ndarray,
                     peak_mps: np.ndarray, ramp_s: np.ndarray, duration_s: np.ndarray,
-                    start: np.ndarray, direction: np.ndarray, pos: np.ndarray, vel: np.ndarray,
-                    acc: np.ndarray) -> None:
+                    start: np.ndarray, direction: np.ndarray, settled: np.ndarray,
+                    remember: bool, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray) -> None:
     """Write the setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s`` of
-    every drone into ``pos``, ``vel``, ``acc`` (each (3, N))."""
+    every drone into ``pos``, ``vel``, ``acc`` (each (3, N)).
+
+    Drones flagged in ``settled`` (N,) are skipped: their segment had ended when these outputs
+    were last written, so they hold its final values already. With ``remember``, drones whose
+    segment has ended by ``t_s`` are flagged once written.
+    """
     for i in range(t0_s.shape[0]):
-        s, s_dot, s_ddot = arc(t_s - t0_s[i], length_m[i], accel_mps2[i], peak_mps[i],
-                               ramp_s[i], duration_s[i])
+        if settled[i]:
+            continue
+        elapsed = t_s - t0_s[i]
+        s, s_dot, s_ddot = arc(elapsed, length_m[i], accel_mps2[i], peak_mps[i], ramp_s[i],
+                               duration_s[i])
         for c in range(3):
             d = direction[c, i]
             pos[c, i] = d * s + start[c, i]
             vel[c, i] = d * s_dot
             acc[c, i] = d * s_ddot
+        if remember and elapsed >= duration_s[i]:
+            settled[i] = True
 
 
 #: :func:`begin_segments` results besides success
