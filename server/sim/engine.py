@@ -243,7 +243,7 @@ class Engine:
         np.copyto(self._p0_rows, fleet.pos.T)
         np.copyto(vz0, fleet.vel[:, 2])
         sp_pos, sp_vel, sp_acc = self.tracks.sample(t0, self._setpoint)
-        fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed)
+        fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed, self.tracks.settled)
         p1 = fleet.pos
         self._collide(p0, p1, vz0, t0)
         self._step_index += 1

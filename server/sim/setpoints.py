@@ -57,6 +57,15 @@ class SetpointTracks:
         return (self.t0_s, *self._profile, self._start, self._direction)
 
     @property
+    def settled(self) -> np.ndarray:
+        """(N,) bool, read-only view: drones whose segment had ended at the last :meth:`sample`
+        into reused buffers (their setpoint there is the segment's end point, at rest, until
+        a new segment begins)."""
+        view = self._settled.view()
+        view.flags.writeable = False
+        return view
+
+    @property
     def duration_s(self) -> np.ndarray:
         """(N,) seconds each current segment lasts (0 for a hold)."""
         return self._profile.duration_s

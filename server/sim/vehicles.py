@@ -123,9 +123,15 @@ class Fleet(ABC):
 
     @abstractmethod
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
-             armed: np.ndarray) -> None:
+             armed: np.ndarray, holding: np.ndarray | None = None) -> None:
         """Advance every drone by ``dt_s`` seconds towards the setpoints (each (N,3)) given
-        for the start of the step; ``armed`` (N,) says whose motors may run."""
+        for the start of the step; ``armed`` (N,) says whose motors may run.
+
+        ``holding`` (N,) bool, optional, marks drones whose setpoint is the end point of a
+        finished segment (at rest, and the same as at the last step unless the drone was still
+        on its way to it): a fleet may skip the work for drones at rest there
+        (:attr:`SetpointTracks.settled <server.sim.setpoints.SetpointTracks.settled>`).
+        """
 
     def _account_energy(self, dt_s: float, thrust_n: Callable[[], np.ndarray]) -> None:
         """Count one step; every ``BATTERY_EVERY`` steps drain the battery for the time since
@@ -164,18 +170,25 @@ class KinematicFleet(Fleet):
                  limits: DroneLimits | None = None) -> None:
         super().__init__(n, params, limits)
         self._on_track = np.zeros(n, dtype=bool)
+        self._resting = np.zeros(n, dtype=bool)  # a step changes nothing (kept by the kernel)
+        self._not_holding = np.zeros(n, dtype=bool)
         self._lift = np.zeros(n)  # |sp_acc + g| at the last step, m/s^2
 
+    def place(self, ids: np.ndarray, positions: np.ndarray) -> None:
+        super().place(ids, positions)
+        self._resting[self._ids(ids)] = False
+
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
-             armed: np.ndarray) -> None:
+             armed: np.ndarray, holding: np.ndarray | None = None) -> None:
         # (3, N) views; free when the arrays come from SetpointTracks.sample.
         sp_p, sp_v, sp_a = (np.ascontiguousarray(a.T) for a in (sp_pos, sp_vel, sp_acc))
         p, v = self._p, self._v
         powered = armed & ~self.crashed
         track_tol = self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
+        holding = self._not_holding if holding is None else holding
         if step_kinematic(dt_s, track_tol, _EXACT_TOLERANCE_M, GRAVITY_MPS2, sp_p, sp_v, sp_a,
-                          powered, self.crashed, p, v, self._on_track, self.on_ground,
-                          self._lift):
+                          holding, powered, self.crashed, p, v, self._on_track, self.on_ground,
+                          self._resting, self._lift):
             chasing = np.flatnonzero(powered & ~self._on_track)
             self._chase(dt_s, chasing, sp_p[:, chasing] - p[:, chasing], sp_v[:, chasing],
                         sp_a[:, chasing])
@@ -303,7 +316,8 @@ class DynamicFleet(Fleet):
         self._omega[:, ids] = 0.0
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
-             armed: np.ndarray) -> None:
+             armed: np.ndarray, holding: np.ndarray | None = None) -> None:
+        # ``holding`` is not used: a rigid body keeps moving (settling, wind, noise)
         if dt_s != self._dt_s:  # constants scaled by the step, recomputed when it changes
             self._dt_s = dt_s
             self._constants = dynamics.constants(self.params, self.gains, dt_s)

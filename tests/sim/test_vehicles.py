@@ -218,3 +218,43 @@ def test_fleet_calls_check_their_arguments():
         fleet.place([2], [[0.0, 0.0, 0.0]])
     with pytest.raises(ValueError, match="finite"):
         fleet.place([0], [[np.nan, 0.0, 0.0]])
+
+
+def test_kinematic_fleet_skipping_drones_at_rest_changes_nothing():
+    """Stepping with the tracks' ``settled`` flags (drones at rest are skipped) gives the same
+    bits as stepping every drone: through holds, new segments, a crash in a hover, a takeoff
+    from rest and a drone put somewhere else."""
+    n, dt = 30, 0.04
+    rng = np.random.default_rng(4)
+    home = np.column_stack([np.arange(n) * 3.0, np.zeros(n), np.zeros(n)])
+    skipping, stepping = KinematicFleet(n), KinematicFleet(n)
+    tracks = SetpointTracks(n)
+    for fleet in (skipping, stepping):
+        fleet.place(np.arange(n), home)
+    tracks.hold(np.arange(n), home, 0.0)
+    armed = np.zeros(n, dtype=bool)
+    buffers = tuple(np.empty((3, n)) for _ in range(3))
+    for k in range(220):
+        t = k * dt
+        if k == 10:  # two thirds take off
+            up = np.arange(n)[np.arange(n) % 3 != 0]
+            armed[up] = True
+            tracks.begin(up, home[up], home[up] + [0, 0, 5.0], 3.0, t)
+        if k == 100:  # some hovering drones move on, one crashes in its hover
+            ids = np.arange(1, n, 4)
+            goal = tracks.goal[ids] + rng.uniform(-3, 3, (ids.size, 3))
+            tracks.begin(ids, tracks.goal[ids], goal, 2.0, t)
+            for fleet in (skipping, stepping):
+                fleet.crash([2])
+        if k == 150:  # a drone on the ground is put elsewhere, one at rest takes off
+            for fleet in (skipping, stepping):
+                fleet.place([3], [[50.0, 5.0, 0.0]])
+            armed[6] = True
+            tracks.begin([6], home[[6]], home[[6]] + [0, 0, 2.0], 1.0, t)
+        skipping.step(dt, *tracks.sample(t, buffers), armed, tracks.settled)
+        stepping.step(dt, *tracks.sample(t), armed)
+        for name in ("pos", "vel", "on_ground", "battery_pct"):
+            np.testing.assert_array_equal(getattr(skipping, name), getattr(stepping, name),
+                                          err_msg=f"{name} at step {k}")
+    assert skipping._resting.sum() > n // 2  # most drones were skipped by the end
+    assert skipping.on_ground[2] and skipping.pos[6, 2] == pytest.approx(2.0)
