@@ -129,6 +129,7 @@ class Engine:
         self._fence_lo = np.array(config.geofence.min_xyz).reshape(3, 1)
         self._fence_hi = np.array(config.geofence.max_xyz).reshape(3, 1)
         self._everyone = np.ones(n, dtype=bool)
+        self._alive = np.ones(n, dtype=bool)  # not crashed (the fleet's flags, inverted)
         # positions (3, N rows, as the fleets keep them) and vertical speeds at a step's start
         self._p0_rows = np.empty((3, n))
         self._setpoint = tuple(np.empty((3, n)) for _ in range(3))  # sampled each step
@@ -379,7 +380,7 @@ class Engine:
         ``p0``/``p1`` are the positions at the step's start and end, ``vz0`` the vertical
         velocities at its start (the impact speed is the larger of the descent speed then and
         the mean over the step)."""
-        alive = ~self.fleet.crashed
+        alive = self._alive
         victims: list[int] = []
         pairs, frac = (self.collider.check(p0, p1, alive) if self.n_drones > 1
                        else (np.empty((0, 2), np.intp), np.empty(0)))
@@ -404,6 +405,7 @@ class Engine:
 
     def _crash(self, ids: np.ndarray, t_s: float) -> None:
         self.fleet.crash(ids)
+        self._alive[ids] = False
         self.state[ids] = DroneState.CRASHED
         self.armed[ids] = False
         self._kind[ids] = _IDLE
@@ -446,6 +448,9 @@ class Engine:
     def _check_geofence(self, t_s: float) -> None:
         pos = self.fleet.pos
         rows = pos.T  # (3, N), contiguous: the fleets keep positions as rows
+        if not self._outside_fence.any() and (rows.min(axis=1) >= self._fence_lo[:, 0]).all() \
+                and (rows.max(axis=1) <= self._fence_hi[:, 0]).all():
+            return  # the usual case: everyone was and is inside (two reductions, no masks)
         outside = ((rows < self._fence_lo) | (rows > self._fence_hi)).any(axis=0)
         breached = np.flatnonzero(outside & ~self._outside_fence)
         self._outside_fence = outside
