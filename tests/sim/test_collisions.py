@@ -62,6 +62,16 @@ def _brute_force(p0, p1, alive, radius):
     return np.stack([i[hit], j[hit]], axis=1), t[hit]
 
 
+def _agrees_with_brute_force(collider: ContinuousCollider, pos: np.ndarray, nxt: np.ndarray,
+                             alive: np.ndarray) -> int:
+    """Check one step against :func:`_brute_force` (radius 0.15 m); returns the pairs found."""
+    pairs, frac = collider.check(pos, nxt, alive)
+    expected, t_expected = _brute_force(pos, nxt, alive, 0.15)
+    assert pairs.tolist() == expected.tolist()
+    np.testing.assert_allclose(frac, t_expected)
+    return len(pairs)
+
+
 def test_broad_phase_equals_brute_force_over_many_steps():
     rng = np.random.default_rng(7)
     n = 300
@@ -74,11 +84,7 @@ def test_broad_phase_equals_brute_force_over_many_steps():
         if step % 20 == 7:
             move[rng.integers(n, size=5)] += rng.normal(0.0, 2.0, (5, 3))  # teleports
         nxt = pos + move
-        pairs, frac = collider.check(pos, nxt, alive)
-        expected, t_expected = _brute_force(pos, nxt, alive, 0.15)
-        assert pairs.tolist() == expected.tolist()
-        np.testing.assert_allclose(frac, t_expected)
-        total_hits += len(pairs)
+        total_hits += _agrees_with_brute_force(collider, pos, nxt, alive)
         pos = nxt
     assert total_hits > 10  # the data really exercises contacts
     assert 1 < collider.rebuilds < 60  # the tree is kept between steps, and rebuilt when due
@@ -95,11 +101,7 @@ def test_adaptive_slack_equals_brute_force_on_fast_motion_sparse_and_dense():
         nxt = pos + rng.normal(0.0, 0.4, (n, 3))  # fast: up to ~1.5 m per step
         if step >= 40:  # pulled into a dense ball: the candidates pile up, the slack shrinks
             nxt *= 0.85
-        pairs, frac = collider.check(pos, nxt, alive)
-        expected, t_expected = _brute_force(pos, nxt, alive, 0.15)
-        assert pairs.tolist() == expected.tolist()
-        np.testing.assert_allclose(frac, t_expected)
-        total_hits += len(pairs)
+        total_hits += _agrees_with_brute_force(collider, pos, nxt, alive)
         slacks.append(collider.slack_now_m)
         pos = nxt
     assert total_hits > 10
@@ -197,11 +199,7 @@ def test_wide_spreads_equal_brute_force():
         nxt = pos + rng.normal(0.0, 0.05, (n, 3)) * alive[:, None]
         if step == 20:
             nxt[100] = (1e6, 0.0, 50.0)
-        pairs, frac = collider.check(pos, nxt, alive)
-        expected, t_expected = _brute_force(pos, nxt, alive, 0.15)
-        assert pairs.tolist() == expected.tolist()
-        np.testing.assert_allclose(frac, t_expected)
-        hits += len(pairs)
+        hits += _agrees_with_brute_force(collider, pos, nxt, alive)
         pos = nxt
     assert hits > 0
 
