@@ -2,8 +2,9 @@
 
 ``kernel`` is :func:`numba.njit` with the project's settings:
 
-* ``cache=True``: compiled code is kept in ``__pycache__`` beside the module, so only the first
-  run on a machine pays for compiling (about a second per kernel);
+* ``cache=True``: compiled code is kept in ``__pycache__`` beside the module (or, where the
+  package is read-only, in the user's cache: :func:`cache_dir`), so only the first run on a
+  machine pays for compiling (about ten seconds for all the kernels);
 * ``error_model="numpy"``: division by zero gives inf/NaN as numpy does, without a check per
   division;
 * no ``fastmath`` and no ``parallel``: the same inputs give the same bits on every run, which
@@ -23,9 +24,32 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
+from pathlib import Path
 
-import numba
+
+def cache_dir(package_writable: bool, environ: dict[str, str]) -> str | None:
+    """Where numba should cache compiled kernels, if not beside their modules.
+
+    ``None`` (numba's default, ``__pycache__`` beside each module) when ``NUMBA_CACHE_DIR`` is
+    set already or the package's folder is writable; else the user's cache,
+    ``$XDG_CACHE_HOME`` or ``~/.cache``, under ``showlab/numba`` (an install in a read-only
+    place, e.g. a system site-packages or a container image, would otherwise compile every
+    kernel on every run).
+    """
+    if "NUMBA_CACHE_DIR" in environ or package_writable:
+        return None
+    base = Path(environ["XDG_CACHE_HOME"]) if environ.get("XDG_CACHE_HOME") else (
+        Path.home() / ".cache")
+    return str(base / "showlab" / "numba")
+
+
+_CACHE_DIR = cache_dir(os.access(Path(__file__).parent, os.W_OK), dict(os.environ))
+if _CACHE_DIR is not None:  # numba reads it when it is first imported, just below
+    os.environ["NUMBA_CACHE_DIR"] = _CACHE_DIR
+
+import numba  # noqa: E402  (after choosing the cache directory)
 
 
 def kernel(function: Callable | None = None, *, allocates: bool = False, inline: bool = False):
