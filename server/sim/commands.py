@@ -273,8 +273,8 @@ class GroundStation:
         queue = self._queues.get(drone)
         if queue:
             self.ready[drone] = True
-            seq = self._head_seq[drone] = queue[0].seq
-            return seq
+            self._head_seq[drone] = queue[0].seq
+            return queue[0].seq
         self._queues.pop(drone, None)
         self.ready[drone] = False
         self._head_seq[drone] = _NO_SEQ

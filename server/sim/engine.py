@@ -129,7 +129,6 @@ class Engine:
         self._fence_lo = np.array(config.geofence.min_xyz).reshape(3, 1)
         self._fence_hi = np.array(config.geofence.max_xyz).reshape(3, 1)
         self._everyone = np.ones(n, dtype=bool)
-        self._alive = np.ones(n, dtype=bool)  # not crashed (the fleet's flags, inverted)
         # positions (3, N rows, as the fleets keep them) and vertical speeds at a step's start
         self._p0_rows = np.empty((3, n))
         self._setpoint = tuple(np.empty((3, n)) for _ in range(3))  # sampled each step
@@ -380,7 +379,7 @@ class Engine:
         ``p0``/``p1`` are the positions at the step's start and end, ``vz0`` the vertical
         velocities at its start (the impact speed is the larger of the descent speed then and
         the mean over the step)."""
-        alive = self._alive
+        alive = ~self.fleet.crashed
         victims: list[int] = []
         pairs, frac = (self.collider.check(p0, p1, alive) if self.n_drones > 1
                        else (np.empty((0, 2), np.intp), np.empty(0)))
@@ -405,7 +404,6 @@ class Engine:
 
     def _crash(self, ids: np.ndarray, t_s: float) -> None:
         self.fleet.crash(ids)
-        self._alive[ids] = False
         self.state[ids] = DroneState.CRASHED
         self.armed[ids] = False
         self._kind[ids] = _IDLE

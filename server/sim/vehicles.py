@@ -163,7 +163,9 @@ class KinematicFleet(Fleet):
     with its velocity change limited to ``max_accel_mps2 dt`` and its speed (direction kept)
     to the axis limits, until it is back on the track.
 
-    Its thrust, for the battery, is ``m |sp_acc + g|`` while the motors run.
+    Its thrust, for the battery, is ``m |sp_acc + g|`` while the motors run. Drones a step
+    would not change (at rest on a ``holding`` setpoint, or motors off on the ground) are
+    skipped, with the same result.
     """
 
     def __init__(self, n: int, params: QuadrotorParams | None = None,
