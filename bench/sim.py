@@ -1,9 +1,11 @@
 """Benchmark: real-time factor of the whole simulator (physics, TDMA link, recording).
 
 For each size the workload is what a show does: every drone takes off to 10 m, flies out to a
-grid 1.5 times its start grid at 12 m, and hovers; the TDMA link (default 1 ms slots, so a
-frame lasts (N + 1) ms) carries every command and telemetry report, and the recorder samples
-at 25 Hz. The real-time factor is simulated seconds per wall-clock second.
+grid 1.5 times its start grid at 12 m (4 m/s, less where an axis limit would be exceeded), and
+hovers; every command must be accepted and flown (a refused or failed one stops the benchmark
+with an error rather than printing a figure for less flight); the TDMA link (default 1 ms
+slots, so a frame lasts (N + 1) ms) carries every command and telemetry report, and the
+recorder samples at 25 Hz. The real-time factor is simulated seconds per wall-clock second.
 
 Each engine line also splits the wall time between the physics (``fleet.step``), the setpoint
 sampling, the collision check, the link, the recorder and the rest of the engine, so the cost
@@ -29,8 +31,9 @@ from collections.abc import Callable
 import numpy as np
 from loop_baseline import LoopFleet  # bench/loop_baseline.py, beside this script
 
-from client_api.protocol import Goto, Takeoff
+from client_api.protocol import CommandStatus, Goto, Phase, Takeoff
 from planner.limits import Geofence
+from planner.profiles import axis_limited_speed
 from server.sim.config import EngineConfig
 from server.sim.engine import Engine
 from server.sim.vehicles import DynamicFleet
@@ -42,6 +45,11 @@ SIZES = [("dynamic", 1, None), ("dynamic", 10, None), ("dynamic", 100, None),
 #: seconds of show to simulate after the commands are submitted: (quick, full); long enough
 #: for the takeoff and the goto to go out over a 16 s frame in the full run
 SHOW_S = {"quick": 6.0, "full": 40.0}
+TAKEOFF_ALTITUDE_M = 10.0
+GRID_ALTITUDE_M = 12.0
+#: path speed of the fly-out, m/s, capped per drone so that no axis limit is exceeded (the
+#: 2 m climb of a drone near the centre would otherwise ask for more than 3 m/s up)
+CRUISE_MPS = 4.0
 WIDE_FENCE = Geofence(min_xyz=(-1000.0, -1000.0, 0.0), max_xyz=(1000.0, 1000.0, 120.0))
 
 
@@ -79,27 +87,57 @@ def engine_run(fidelity: str, n: int, show_s: float, goal: float | None,
     return line
 
 
+def _refused(status: CommandStatus, command: Goto | Takeoff) -> SystemExit:
+    return SystemExit(f"bench/sim.py: drone {command.drone}'s {type(command).__name__} failed "
+                      f"({status.error.code}: {status.error.message}); a benchmark whose "
+                      "commands are not all flown measures less than its workload says")
+
+
+def _submit_accepted(engine: Engine, command: Goto | Takeoff) -> int:
+    """Submit ``command`` and return its seq; a refused one stops the benchmark."""
+    status = engine.submit(command)
+    if status.phase is Phase.FAILED:
+        raise _refused(status, command)
+    return status.seq
+
+
+def _check_all_flown(engine: Engine, submitted: dict[int, Goto | Takeoff]) -> None:
+    """Every submitted command delivered and not failed by the end of the run."""
+    for seq, command in submitted.items():
+        status = engine.status(seq)
+        if status.phase is Phase.FAILED:
+            raise _refused(status, command)
+
+
 def _engine_run_once(fidelity: str, n: int, show_s: float) -> dict:
     config = EngineConfig(n_drones=n, seed=1, fidelity=fidelity, geofence=WIDE_FENCE,
                           time_limit_s=10 * show_s)
     engine = Engine(config)
     home = engine.home_positions
-    for i in range(n):
-        engine.submit(Takeoff(drone=i, altitude_m=10.0))
-    for i in range(n):
-        x, y, _ = 1.5 * home[i]
-        engine.submit(Goto(drone=i, x_m=float(x), y_m=float(y), z_m=12.0, speed_mps=4.0))
+    hover = home + [0.0, 0.0, TAKEOFF_ALTITUDE_M]
+    target = 1.5 * home + [0.0, 0.0, GRID_ALTITUDE_M]
+    move = target - hover
+    speed = axis_limited_speed(move / np.linalg.norm(move, axis=1, keepdims=True), CRUISE_MPS,
+                               config.limits)
+    commands = [Takeoff(drone=i, altitude_m=TAKEOFF_ALTITUDE_M) for i in range(n)]
+    commands += [Goto(drone=i, x_m=x, y_m=y, z_m=z, speed_mps=v)
+                 for i, ((x, y, z), v) in enumerate(zip(target.tolist(), speed.tolist(),
+                                                        strict=True))]
+    submitted = {_submit_accepted(engine, command): command for command in commands}
     totals = _instrument(engine)
     start = time.perf_counter()
     engine.advance(show_s)
     wall = time.perf_counter() - start
+    _check_all_flown(engine, submitted)
     parts = {k: round(v / wall, 3) for k, v in totals.items()}
     parts["engine_rest"] = round(1.0 - sum(parts.values()), 3)
     flying = int(np.count_nonzero(engine.fleet.pos[:, 2] > 5.0))
+    arrived = int(np.count_nonzero(np.linalg.norm(engine.fleet.pos - target, axis=1) < 0.1))
     return {"bench": "sim", "fidelity": fidelity, "n_drones": n, "sim_s": show_s,
             "wall_s": round(wall, 3), "realtime_factor": round(show_s / wall, 2),
             "physics_rate_hz": 1.0 / engine.dt_s, "frame_s": engine.link.frame_s,
-            "drones_airborne_at_end": flying, "wall_share": parts,
+            "drones_airborne_at_end": flying,
+            "drones_at_target_at_end": arrived, "wall_share": parts,
             "engine_overhead_share": round(1.0 - parts["physics"] - parts["setpoints"], 3)}
 
 

@@ -1,0 +1,41 @@
+"""bench/sim.py flies the workload its docstring describes: every command accepted, and a
+refused command stops the benchmark instead of printing a figure."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+from client_api.protocol import Goto
+from server.sim.config import EngineConfig
+from server.sim.engine import Engine
+
+BENCH = Path(__file__).resolve().parents[2] / "bench"
+
+
+@pytest.fixture(scope="module")
+def bench_sim():
+    sys.path.insert(0, str(BENCH))
+    try:
+        spec = importlib.util.spec_from_file_location("bench_sim", BENCH / "sim.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        yield module
+    finally:
+        sys.path.remove(str(BENCH))
+
+
+@pytest.mark.parametrize("n", [1, 10, 100])
+def test_every_command_of_the_workload_is_flown(bench_sim, n):
+    line = bench_sim._engine_run_once("kinematic", n, show_s=15.0)
+    assert line["drones_at_target_at_end"] == n
+
+
+def test_a_refused_command_stops_the_benchmark(bench_sim):
+    engine = Engine(EngineConfig(n_drones=1))
+    too_fast_before_takeoff = Goto(drone=0, x_m=1.0, y_m=0.0, z_m=5.0, speed_mps=2.0)
+    with pytest.raises(SystemExit, match="drone 0's Goto failed"):
+        bench_sim._submit_accepted(engine, too_fast_before_takeoff)
