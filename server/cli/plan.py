@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     from planner.trajectories.methods import METHODS
 
     p = sub.add_parser("plan", help="plan a transition (or a whole show) and its script",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=__doc__)
     p.add_argument("files", type=Path, nargs="+", metavar="FILE",
                    help="START.json TARGET.json (formations), or one SHOW.json")
     p.add_argument("--method", choices=METHODS, help="planning method (default: capt, or the "

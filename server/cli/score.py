@@ -1,8 +1,12 @@
 """``showlab score RECORDING.npz``: score a recorded show and write its report.json.
 
-Prints the short summary and writes the report (default: ``report.json`` beside the
-recording).  Exit status 0 when the report was written (whether the show passed or not),
-2 for a missing or unreadable recording or bad options.
+Prints the short summary and writes the report beside the recording: ``report.json`` when
+there is none yet, else under a new name (``report-2.json``, ``report-3.json``, ...) so that the
+report of the run is never replaced by a re-score with other parameters; ``--overwrite``
+replaces ``report.json``, ``--out PATH`` writes exactly there.
+
+Exit status: 0 when the show passed (max P_coll below epsilon), 1 when it failed, 2 for a
+missing or unreadable recording or bad options (no report is written then).
 """
 
 from __future__ import annotations
@@ -17,7 +21,9 @@ from planner.limits import ScoringParams
 from planner.recording import Recording
 from planner.report import build_report
 
+EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+REPORT_NAME = "report.json"
 
 #: Command-line option -> ScoringParams field.
 _PARAM_OPTIONS = {
@@ -33,7 +39,7 @@ _PARAM_OPTIONS = {
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("score", help="score a recording: P_coll, makespan, report.json",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=__doc__)
     p.add_argument("recording", type=Path, help="a recording saved by showlab (.npz)")
     p.add_argument("--d-safe", type=float, metavar="M", help="safe distance d_safe, m (1.0)")
     p.add_argument("--sigma", type=float, metavar="M", help="seed-model sigma, m (0.1)")
@@ -44,7 +50,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="position error std per axis for the Gaussian model, m (0.02)")
     p.add_argument("--tolerance", type=float, metavar="M",
                    help="completion tolerance to the targets, m (0.5)")
-    p.add_argument("--out", type=Path, help="report path (default: report.json beside it)")
+    p.add_argument("--out", type=Path,
+                   help="report path (default: report.json beside the recording, or the next "
+                   "free report-N.json when that exists)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace report.json beside the recording")
     p.set_defaults(func=score)
 
 
@@ -58,6 +68,18 @@ def params_from_args(args: argparse.Namespace) -> ScoringParams:
         err = exc.errors()[0]
         option = next(o for o, f in _PARAM_OPTIONS.items() if f == err["loc"][0])
         raise ValueError(f"--{option.replace('_', '-')}: {err['msg']}") from None
+
+
+def default_report_path(recording: Path, overwrite: bool = False) -> Path:
+    """``report.json`` beside ``recording`` if it is free (or ``overwrite``), else the first free
+    ``report-N.json``, N = 2, 3, ..."""
+    first = recording.with_name(REPORT_NAME)
+    if overwrite or not first.exists():
+        return first
+    n = 2
+    while (candidate := first.with_name(f"{first.stem}-{n}{first.suffix}")).exists():
+        n += 1
+    return candidate
 
 
 def score(args: argparse.Namespace) -> int:
@@ -76,7 +98,10 @@ def score(args: argparse.Namespace) -> int:
         message = str(exc) if str(path) in str(exc) else f"{path}: {exc}"
         print(f"showlab score: not a Showlab recording: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    out: Path = args.out or path.with_name("report.json")
+    if args.out is not None and args.overwrite:
+        print("showlab score: give --out or --overwrite, not both", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out: Path = args.out or default_report_path(path, args.overwrite)
     if not out.parent.is_dir():
         print(f"showlab score: output folder does not exist: {out.parent}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -85,4 +110,4 @@ def score(args: argparse.Namespace) -> int:
     for line in report.summary_lines():
         print(line)
     print(f"report: {out}")
-    return 0
+    return 0 if report.p_coll_ok else EXIT_FAILED

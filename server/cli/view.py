@@ -20,7 +20,7 @@ EXIT_BAD_INPUT = 2
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("view", help="open a recording, plan or formation in the 3D viewer",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=__doc__)
     p.add_argument("show", type=Path, help="RECORDING.npz, PLAN.json or FORMATION.json")
     p.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
     p.add_argument("--host", default="127.0.0.1",

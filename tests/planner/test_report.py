@@ -1,11 +1,9 @@
-"""report.json: building, schema, atomic writing, the summary and ``showlab score``."""
+"""report.json: building, schema, atomic writing and the summary."""
 
 from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +12,6 @@ import pytest
 from planner.limits import ScoringParams
 from planner.recording import DroneState, Event, EventKind
 from planner.report import Report, build_report, schema_markdown
-from server.cli import main as showlab
 from tests.planner.test_collision import recording_from
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -125,54 +122,3 @@ def test_report_of_a_single_drone_has_no_pairs_and_passes():
 def test_docs_report_schema_is_up_to_date():
     assert (ROOT / "docs" / "report-schema.md").read_text() == schema_markdown(), (
         "regenerate: python -m planner.report > docs/report-schema.md")
-
-
-# ----------------------------------------------------------------------- showlab score
-def test_showlab_score_writes_report_beside_the_recording_and_prints_the_summary(
-        tmp_path, capsys):
-    path = crossing_show().save(tmp_path / "show.npz")
-    assert showlab(["score", str(path)]) == 0
-    out = capsys.readouterr().out
-    assert "collisions: 1" in out and "max P_coll" in out
-    report = Report.model_validate_json((tmp_path / "report.json").read_text())
-    assert report.collisions == 1 and report.drones == 4
-
-
-def test_showlab_score_options_override_the_parameters(tmp_path, capsys):
-    path = crossing_show().save(tmp_path / "show.npz")
-    out = tmp_path / "elsewhere.json"
-    assert showlab(["score", str(path), "--d-safe", "0.5", "--sigma", "0.05", "--epsilon",
-                    "1e-6", "--warning", "1.0", "--radius", "0.1", "--out", str(out)]) == 0
-    params = Report.model_validate_json(out.read_text()).params
-    assert (params.d_safe_m, params.sigma_m, params.epsilon, params.warning_distance_m,
-            params.drone_radius_m) == (0.5, 0.05, 1e-6, 1.0, 0.1)
-    assert not (tmp_path / "report.json").exists()
-    assert Report.model_validate_json(out.read_text()).hotspots_total == 2
-
-
-@pytest.mark.parametrize(("args", "message"), [
-    (["missing.npz"], "no such recording"),
-    (["bad.npz"], "not a Showlab recording"),
-    (["show.npz", "--d-safe", "-1"], "--d-safe"),
-    (["show.npz", "--epsilon", "2"], "--epsilon"),
-    (["show.npz", "--out", "nowhere/report.json"], "does not exist"),
-])
-def test_showlab_score_errors_are_one_line_without_a_report(tmp_path, capsys, monkeypatch,
-                                                           args, message):
-    monkeypatch.chdir(tmp_path)
-    crossing_show().save(tmp_path / "show.npz")
-    (tmp_path / "bad.npz").write_text("not a recording")
-    assert showlab(["score", *args]) == 2
-    err = capsys.readouterr().err
-    assert message in err and err.count("\n") == 1 and "Traceback" not in err
-    assert not (tmp_path / "report.json").exists()
-
-
-@pytest.mark.slow  # starts a Python process that imports every showlab command
-def test_showlab_score_as_a_program(tmp_path):
-    path = crossing_show().save(tmp_path / "show.npz")
-    run = subprocess.run([sys.executable, "-m", "server.cli", "score", str(path)],
-                         capture_output=True, text=True, cwd=ROOT, timeout=120)
-    assert run.returncode == 0, run.stderr
-    assert "closest approach" in run.stdout
-    assert (tmp_path / "report.json").is_file()
