@@ -5,6 +5,10 @@ together, with one shared smooth time scaling (minimum-jerk or 7th order), so
 ``p_i(t) = (1 - s(t)) x_i + s(t) g_i``. With the min-sum-of-squares assignment the paper's
 Theorem 3.3 holds: if the start positions are pairwise more than ``2*sqrt(2)*R`` apart and so
 are the goals, no two drones ever come closer than ``2R``.
+
+CAPT keeps whatever its sets allow; given a distance to keep (``d_safe_m``) it checks its exact
+closest approach (:func:`~planner.trajectories.plan.closest_approach`) and refuses a plan that
+comes closer, naming the spacing the formations would need.
 """
 
 from __future__ import annotations
@@ -13,7 +17,11 @@ import numpy as np
 
 from planner.limits import DroneLimits
 from planner.trajectories.goals import assign_goals
-from planner.trajectories.plan import Plan, from_moves
+from planner.trajectories.plan import Plan, closest_approach, from_moves
+
+#: Spread formations this much wider than Theorem 3.3 needs, so that a flown show (which
+#: tracks the plan within centimetres) still keeps the distance.
+SPREAD_MARGIN = 1.03
 
 
 def capt_clearance_m(starts: np.ndarray, goals: np.ndarray) -> float:
@@ -36,7 +44,7 @@ def _min_spacing(points: np.ndarray) -> float:
 
 
 def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
-                          limits: DroneLimits | None = None, *,
+                          limits: DroneLimits | None = None, *, d_safe_m: float | None = None,
                           assignment: str = "min_sum_squares", extra: str = "hold",
                           scaling: str = "min_jerk", t0_s: float = 0.0) -> Plan:
     """Plan a CAPT transition from ``starts`` (N, 3) to the goal set ``goals`` (M, 3).
@@ -44,7 +52,11 @@ def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
     The duration is the shortest that keeps every drone within ``limits`` (speed per axis and
     acceleration, for the chosen ``scaling``). Drones without a goal (M < N) hold still, or
     land below their start with ``extra="land"``.
-    ``meta`` records the assignment (``goal_of``) and the guaranteed clearance.
+    ``d_safe_m`` None keeps what the sets allow; a distance (m) makes it a requirement:
+    ValueError when the plan's exact closest approach is below it, naming both distances and
+    the formation spacing that would do (``sqrt(2) * d_safe_m``, Theorem 3.3).
+    ``meta`` records the assignment (``goal_of``), the exact ``min_separation_m`` and the
+    guaranteed clearance.
     """
     limits = limits or DroneLimits()
     goal_of, targets = assign_goals(starts, goals, assignment, extra)
@@ -54,5 +66,69 @@ def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
     clearance = capt_clearance_m(starts, targets)
     if assignment == "min_sum_squares" and np.isfinite(clearance):
         meta["guaranteed_clearance_m"] = clearance
-    return from_moves(positions, limits, scaling=scaling, t0_s=t0_s, targets=targets,
+    plan = from_moves(positions, limits, scaling=scaling, t0_s=t0_s, targets=targets,
                       method="capt", meta=meta)
+    kept, pair = closest_approach(plan)
+    if np.isfinite(kept):
+        plan.meta["min_separation_m"] = kept
+    if d_safe_m is not None and kept < d_safe_m:
+        raise ValueError(
+            f"capt: drones {pair[0]} and {pair[1]} come {kept:.3f} m apart, but the plan must "
+            f"keep {d_safe_m:.3f} m; space both formations at least "
+            f"{np.sqrt(2.0) * d_safe_m:.2f} m apart (showlab formation --spacing), or use "
+            "method 'auto' or 'staged'")
+    return plan
+
+
+def spread_about_base(points: np.ndarray, spacing_m: float) -> tuple[np.ndarray, float]:
+    """``points`` (N, 3) scaled about their bottom centre (mean x, y; lowest z) so that the
+    closest pair is at least ``spacing_m`` apart; returns the points and the factor (1.0 when
+    they already are). Nobody goes lower than the lowest point.
+
+    A uniform scaling flown by every drone together with one shared time scaling only ever
+    moves each pair apart (their offset grows by ``1 + s (factor - 1)``), so flying from the
+    formation to its spread copy, or back, keeps every pair at least as far apart as in the
+    formation.
+    """
+    factor = max(1.0, spacing_m / _min_spacing(points)) if len(points) > 1 else 1.0
+    centre = np.array([*points[:, :2].mean(axis=0), points[:, 2].min()])
+    return centre + factor * (points - centre), float(factor)
+
+
+def spread_synchronized(starts: np.ndarray, goals: np.ndarray,
+                        limits: DroneLimits | None = None, *, d_safe_m: float,
+                        assignment: str = "min_sum_squares", extra: str = "hold",
+                        scaling: str = "min_jerk") -> Plan:
+    """CAPT between spread copies: every drone flies together in three straight segments —
+    the starts spread out about their base, CAPT to the spread goals, the goals gathered in.
+
+    Each set is spread just enough (``sqrt(2) * d_safe_m`` times :data:`SPREAD_MARGIN`) for
+    Theorem 3.3 to guarantee ``d_safe_m`` in the middle segment; spreading and gathering keep
+    the formations' own spacing, so when both sets are at least ``d_safe_m`` apart the plan
+    keeps ``d_safe_m`` throughout (checked exactly: ValueError otherwise). Used by ``auto``
+    when plain CAPT comes too close; ``meta["spread_factors"]`` gives both factors.
+    """
+    limits = limits or DroneLimits()
+    starts = np.asarray(starts, dtype=np.float64)
+    goals = np.asarray(goals, dtype=np.float64)
+    need = np.sqrt(2.0) * d_safe_m * SPREAD_MARGIN
+    wide_starts, f_start = spread_about_base(starts, need)
+    wide_goals, f_goal = spread_about_base(goals, need)
+    goal_of, wide_targets = assign_goals(wide_starts, wide_goals, assignment, extra)
+    held = goal_of < 0
+    targets = np.where(held[:, None], wide_targets, goals[np.maximum(goal_of, 0)])
+    if held.any():  # drones without a goal come back below or to their start, as extra says
+        targets[held] = starts[held] if extra == "hold" else np.c_[starts[held, :2],
+                                                                   np.zeros(held.sum())]
+    positions = np.stack([starts, wide_starts, wide_targets, targets], axis=1)
+    meta = {"goal_of": goal_of.tolist(), "assignment": assignment, "scaling": scaling,
+            "spread_factors": [f_start, f_goal]}
+    plan = from_moves(positions, limits, scaling=scaling, targets=targets, method="spread",
+                      meta=meta)
+    kept, pair = closest_approach(plan)
+    if kept < d_safe_m:
+        raise ValueError(f"spread: drones {pair[0]} and {pair[1]} come {kept:.3f} m apart, but "
+                         f"the plan must keep {d_safe_m:.3f} m; are both formations at least "
+                         f"{d_safe_m:.2f} m apart?")
+    plan.meta["min_separation_m"] = kept
+    return plan

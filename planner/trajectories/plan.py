@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from planner.atomic import write_atomic
+from planner.collision import pairwise_closest_approach
 from planner.leds import EFFECT_CODE, EFFECTS, effect_phase, shown_colors
 from planner.limits import DroneLimits
 from planner.recording import DroneState, Recording
@@ -289,12 +290,18 @@ class Plan:
         except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"{path} is not a Showlab plan (.json): {exc}") from exc
 
-    def to_script(self, path: str | Path, **options: Any) -> Path:
-        """Write a runnable client_api script flying this plan (see :mod:`.script`; options
-        go to :func:`~planner.trajectories.script.write_script`)."""
-        from planner.trajectories.script import write_script
 
-        return write_script(self, path, **options)
+def closest_approach(plan: Plan) -> tuple[float, tuple[int, int]]:
+    """The exact closest approach of any pair over ``plan`` (metres) and that pair.
+
+    Exact because every segment shares one scaling (relative motion is a straight line).
+    ``(inf, (-1, -1))`` for a single drone.
+    """
+    if plan.n_drones < 2 or plan.n_waypoints < 2:
+        return float("inf"), (-1, -1)
+    t = np.arange(plan.n_waypoints, dtype=np.float64)
+    found = pairwise_closest_approach(t, plan.positions.transpose(1, 0, 2), 1e-3)
+    return float(found.min_separation_m), tuple(int(k) for k in found.min_pair)
 
 
 def from_moves(positions: np.ndarray, limits: DroneLimits, *, scaling: str = "min_jerk",

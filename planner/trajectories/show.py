@@ -1,21 +1,24 @@
-"""Whole shows: a sequence of formations with hold times and LED keyframes, planned end to end.
+"""Whole flights: from the home grid, through formations held in turn, back down to it.
 
 A show file (JSON, :class:`ShowSpec`) lists steps; each step names a Formation JSON file (a path
 relative to the show file), how long to hold it and optional LED keyframes. :func:`plan_show`
-turns it into one :class:`~planner.trajectories.plan.Plan`:
+turns it into one :class:`~planner.trajectories.plan.Plan` (``showlab plan A.json B.json`` is
+the two-step show "A, then B"):
 
-1. every drone takes off vertically from its place on the simulator's ground grid
-   (:func:`ground_grid`, the same grid as ``EngineConfig.home_positions``) to the climb
-   altitude (the grid spacing keeps the climbing drones apart);
-2. each formation is reached by a transition planned with the chosen method, then held;
+1. every drone takes off vertically from its place on the simulator's home grid
+   (:func:`planner.ground.ground_grid`, the same grid as ``EngineConfig.home_positions``) to
+   the climb altitude (the grid spacing keeps the climbing drones apart);
+2. each formation is reached by a transition planned with the step's method, then held;
    on arrival the drones take the formation's colours (per assigned point);
-3. a last transition brings the drones back over the grid, and they land vertically.
+3. a last transition (``landing_method``, default ``auto``: all drones together when CAPT keeps
+   the distance, else staged) brings the drones back over the grid, and they land vertically.
+
+:func:`flight_plan` does steps 1 and 3 around any airborne plan.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -23,26 +26,16 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from planner.formations import Formation
+from planner.ground import HOME_SPACING_M, ground_grid
+from planner.io import load_formation
 from planner.leds import EFFECTS
 from planner.limits import DroneLimits
+from planner.trajectories.methods import METHODS, plan_transition
 from planner.trajectories.plan import WHITE, Plan, concatenate, from_moves
 
-GRID_SPACING_M = 2.0
 CLIMB_ALTITUDE_M = 5.0
-
-
-def ground_grid(n: int, spacing_m: float = GRID_SPACING_M) -> np.ndarray:
-    """(N, 3) landed start positions: a square grid centred at the origin, row-major.
-
-    Drone ``i`` is in row ``i // cols`` (along y), column ``i % cols`` (along x),
-    ``cols = ceil(sqrt(N))``, z = 0 — the simulator's home positions.
-    """
-    cols = math.ceil(math.sqrt(n))
-    rows = math.ceil(n / cols)
-    i = np.arange(n)
-    x = (i % cols - (cols - 1) / 2.0) * spacing_m
-    y = (i // cols - (rows - 1) / 2.0) * spacing_m
-    return np.stack([x, y, np.zeros(n)], axis=1)
+#: Default method of every transition (see :mod:`planner.trajectories.methods`).
+DEFAULT_METHOD = "auto"
 
 
 def vertical_move(starts: np.ndarray, altitudes_m: np.ndarray | float, limits: DroneLimits,
@@ -60,29 +53,45 @@ def hold(positions: np.ndarray, duration_s: float, limits: DroneLimits) -> Plan:
                 method="hold", limits=limits, meta={"goal_of": list(range(len(positions)))})
 
 
-def flight_plan(plan: Plan, *, method: str = "staged", grid_spacing_m: float = GRID_SPACING_M,
-                climb_altitude_m: float = CLIMB_ALTITUDE_M, **options: Any) -> Plan:
-    """``plan`` made flyable from the ground: takeoff from the ground grid to the climb
-    altitude, a move (planned with ``method`` and ``options``, default ``staged``, which keeps
-    the scoring's separation) to the plan's start, the plan, a move back over the grid, and a
-    vertical landing (``targets`` become the landing places). Drones are renumbered so that
-    grid drone ``k`` flies the plan path the lead-in's assignment gave it (the drones are
-    interchangeable)."""
-    from planner.trajectories.methods import plan_transition
+def transition_note(to: str, move: Plan) -> dict[str, Any]:
+    """What a flight's ``meta["transitions"]`` says of one planned move."""
+    note = {"to": to, "method": move.method, "duration_s": move.duration_s}
+    for key in ("chosen_because", "min_separation_m"):
+        if key in move.meta:
+            note[key] = move.meta[key]
+    return note
 
+
+def landing(here: np.ndarray, over_home: np.ndarray, limits: DroneLimits, method: str,
+            **options: Any) -> list[Plan]:
+    """``[back, down]``: a transition from ``here`` (N, 3) to ``over_home`` (the home grid at
+    the climb altitude) planned with ``method``, then every drone straight down together."""
+    back = plan_transition(method, here, over_home, limits, **options)
+    return [back, vertical_move(back.ends, 0.0, limits, "landing")]
+
+
+def flight_plan(plan: Plan, *, method: str = DEFAULT_METHOD,
+                grid_spacing_m: float = HOME_SPACING_M,
+                climb_altitude_m: float = CLIMB_ALTITUDE_M, **options: Any) -> Plan:
+    """``plan`` made flyable from the ground: takeoff from the home grid to the climb
+    altitude, a move (planned with ``method`` and ``options``, default ``auto``, which keeps
+    the scoring's separation) to the plan's start, the plan, the :func:`landing` (same method);
+    ``targets`` become the landing places. Drones are renumbered so that grid drone ``k``
+    flies the plan path the lead-in's assignment gave it (the drones are interchangeable)."""
     limits = plan.limits
-    ground = ground_grid(plan.n_drones, grid_spacing_m)
-    takeoff = vertical_move(ground, climb_altitude_m, limits, "takeoff")
+    takeoff = vertical_move(ground_grid(plan.n_drones, grid_spacing_m), climb_altitude_m,
+                            limits, "takeoff")
     lead_in = plan_transition(method, takeoff.ends, plan.starts, limits, **options)
     flown = plan.permuted(np.asarray(lead_in.meta["goal_of"]))
-    back = plan_transition(method, flown.ends, takeoff.ends, limits, **options)
-    landing = vertical_move(back.ends, 0.0, limits, "landing")
-    whole = concatenate([takeoff, lead_in, flown, back, landing])
-    whole.targets = landing.ends
+    back, down = landing(flown.ends, takeoff.ends, limits, method, **options)
+    whole = concatenate([takeoff, lead_in, flown, back, down])
+    whole.targets = down.ends
     whole.method = plan.method
     begins = takeoff.duration_s + lead_in.duration_s
     whole.meta = {"flight_of": plan.meta, "plan_starts_at_s": begins,
-                  "plan_ends_at_s": begins + plan.duration_s}
+                  "plan_ends_at_s": begins + plan.duration_s,
+                  "transitions": [transition_note("plan start", lead_in),
+                                  transition_note("home grid", back)]}
     return whole
 
 
@@ -107,7 +116,8 @@ class LedKeyframe(BaseModel):
 
 
 class ShowStep(BaseModel):
-    """Fly to ``formation`` (a Formation JSON path), hold it ``hold_s`` seconds."""
+    """Fly to ``formation`` (a Formation JSON path) with ``method`` (default the show's), hold
+    it ``hold_s`` seconds."""
 
     model_config = ConfigDict(extra="forbid")
 
@@ -115,6 +125,9 @@ class ShowStep(BaseModel):
     hold_s: float = Field(2.0, ge=0)
     leds: list[LedKeyframe] = []
     method: str | None = None
+
+    def model_post_init(self, _context: Any) -> None:
+        _check_method(self.method)
 
 
 class ShowSpec(BaseModel):
@@ -125,10 +138,17 @@ class ShowSpec(BaseModel):
     name: str = "show"
     drones: int | None = Field(None, ge=1, description="default: the first formation's size")
     steps: list[ShowStep] = Field(min_length=1)
-    method: str = "capt"
+    method: str = Field(DEFAULT_METHOD, description="method of every transition a step does "
+                        "not name")
+    landing_method: str = Field(DEFAULT_METHOD, description="method of the move from the last "
+                                "formation back over the home grid")
     climb_altitude_m: float = Field(CLIMB_ALTITUDE_M, gt=0)
-    grid_spacing_m: float = Field(GRID_SPACING_M, gt=0)
+    grid_spacing_m: float = Field(HOME_SPACING_M, gt=0)
     base_dir: str = Field(".", description="folder formation paths are relative to")
+
+    def model_post_init(self, _context: Any) -> None:
+        _check_method(self.method)
+        _check_method(self.landing_method)
 
     @classmethod
     def load(cls, path: str | Path) -> ShowSpec:
@@ -153,21 +173,23 @@ class ShowSpec(BaseModel):
 
     def formations(self) -> list[Formation]:
         """Load every step's formation (paths relative to ``base_dir``)."""
-        from planner.io import load_formation
-
         return [load_formation(Path(self.base_dir) / step.formation) for step in self.steps]
+
+
+def _check_method(name: str | None) -> None:
+    if name is not None and name not in METHODS:
+        raise ValueError(f"unknown planning method {name!r}; choose one of {', '.join(METHODS)}")
 
 
 def plan_show(show: ShowSpec | str | Path, method: str | None = None,
               limits: DroneLimits | None = None, **options: Any) -> Plan:
     """Plan a whole show (see the module docstring) and return it as one Plan.
 
-    ``method`` overrides the show's default (a step's own ``method`` wins over both);
-    ``options`` go to every transition (e.g. ``d_safe_m``). The plan's ``targets`` are the
-    landing places; ``meta["formation_times_s"]`` lists when each formation is reached.
+    ``method`` overrides the show's default (a step's own ``method`` wins over both; the
+    landing keeps ``landing_method``); ``options`` go to every transition (e.g. ``d_safe_m``).
+    The plan's ``targets`` are the landing places; ``meta["formation_times_s"]`` lists when
+    each formation is reached, ``meta["transitions"]`` how each move was planned.
     """
-    from planner.trajectories.methods import plan_transition
-
     spec = show if isinstance(show, ShowSpec) else ShowSpec.load(show)
     limits = limits or DroneLimits()
     formations = spec.formations()
@@ -177,10 +199,11 @@ def plan_show(show: ShowSpec | str | Path, method: str | None = None,
     parts, t_now, here = [takeoff], takeoff.duration_s, takeoff.ends
     colors = np.full((n, 3), WHITE, dtype=np.uint8)
     keys: list[tuple[float, np.ndarray, str]] = [(0.0, colors, "solid")]
-    arrivals = []
+    arrivals, notes = [], []
     for step, formation in zip(spec.steps, formations, strict=True):
         move = plan_transition(step.method or method or spec.method, here, formation.points,
                                limits, **options)
+        notes.append(transition_note(formation.name, move))
         t_now += move.duration_s
         arrivals.append(t_now)
         goal_of = np.asarray(move.meta["goal_of"])
@@ -195,15 +218,15 @@ def plan_show(show: ShowSpec | str | Path, method: str | None = None,
             parts.append(hold(move.ends, step.hold_s, limits))
             t_now += step.hold_s
         here = move.ends
-    back = plan_transition(method or spec.method, here, takeoff.ends, limits, **options)
-    landing = vertical_move(back.ends, 0.0, limits, "landing")
+    back, down = landing(here, takeoff.ends, limits, spec.landing_method, **options)
+    notes.append(transition_note("home grid", back))
     keys.append((t_now + back.duration_s, np.full((n, 3), WHITE, dtype=np.uint8), "solid"))
-    whole = concatenate([*parts, back, landing])
+    whole = concatenate([*parts, back, down])
     keys.sort(key=lambda k: k[0])
     whole = whole.with_leds(np.array([k[0] for k in keys]), np.stack([k[1] for k in keys]),
                             tuple(k[2] for k in keys))
-    whole.targets = landing.ends
-    whole.method = method or spec.method
+    whole.targets = down.ends
+    whole.method = "+".join(dict.fromkeys(note["method"] for note in notes))
     whole.meta = {"show": spec.name, "formation_times_s": arrivals,
-                  "formations": [f.name for f in formations]}
+                  "formations": [f.name for f in formations], "transitions": notes}
     return whole

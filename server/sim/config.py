@@ -7,7 +7,6 @@ a plain ``python script.py`` sets. Units are SI and named (``_s``, ``_m``, ``_hz
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from typing import Literal
@@ -15,6 +14,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from planner.ground import HOME_SPACING_M, ground_grid
 from planner.limits import DroneLimits, Geofence
 
 Fidelity = Literal["dynamic", "kinematic"]
@@ -97,7 +97,9 @@ class EngineConfig(_Settings):
     link: LinkConfig = LinkConfig()
     disturbances: DisturbanceConfig = DisturbanceConfig()
     collision_radius_m: float = Field(0.15, gt=0)
-    grid_spacing_m: float = Field(2.0, gt=0, description="spacing of the landed start grid")
+    grid_spacing_m: float = Field(
+        HOME_SPACING_M, gt=0, description="spacing of the landed start grid (off the 2 m "
+        "warning distance, wide enough for a safe synchronized takeoff)")
     ground_impact_mps: float = Field(
         3.0, gt=0, description="touching the ground faster than this is a ground impact")
     realtime_factor: float | None = Field(
@@ -126,18 +128,10 @@ class EngineConfig(_Settings):
         return self.link.failsafe_timeout(self.n_drones)
 
     def home_positions(self) -> np.ndarray:
-        """(N,3) f64 start positions: a landed square grid centred at the origin, row-major.
-
-        Drone ``i`` sits in row ``i // cols``, column ``i % cols`` with
-        ``cols = ceil(sqrt(N))``; rows run along y, columns along x; z is 0.
-        """
-        n = self.n_drones
-        cols = math.ceil(math.sqrt(n))
-        rows = math.ceil(n / cols)
-        i = np.arange(n)
-        x = (i % cols - (cols - 1) / 2.0) * self.grid_spacing_m
-        y = (i // cols - (rows - 1) / 2.0) * self.grid_spacing_m
-        return np.stack([x, y, np.zeros(n)], axis=1)
+        """(N,3) f64 start positions: the planner's home grid
+        (:func:`planner.ground.ground_grid`) at ``grid_spacing_m``: a landed
+        square grid centred at the origin, row-major (rows along y, columns along x, z = 0)."""
+        return ground_grid(self.n_drones, self.grid_spacing_m)
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None, **overrides: object

@@ -39,7 +39,7 @@ def show_files(tmp_path):
 def test_plan_show_takes_off_visits_every_formation_and_lands(show_files):
     plan = plan_show(show_files / "show.json")
     n = 9
-    np.testing.assert_allclose(plan.starts, ground_grid(n, 2.0))
+    np.testing.assert_allclose(plan.starts, ground_grid(n))
     assert np.all(plan.ends[:, 2] == 0.0)
     np.testing.assert_allclose(plan.targets, plan.ends)
     arrive_ring, arrive_line = plan.meta["formation_times_s"]
@@ -66,7 +66,7 @@ def test_plan_show_with_other_methods_keeps_d_safe(show_files, method):
     plan = plan_show(show_files / "show.json", method=method, d_safe_m=1.0)
     rec = plan.sample(25)
     assert pairwise_closest_approach(rec.t, rec.pos, 0.999).min_separation_m >= 0.999
-    assert plan.method == method
+    assert [note["method"] for note in plan.meta["transitions"][:2]] == [method, method]
 
 
 def test_show_spec_errors_name_the_problem(tmp_path):
@@ -93,8 +93,9 @@ def test_showlab_plan_writes_the_four_outputs(show_files, capsys):
     assert plan.n_drones == rec.n_drones == report["drones"] == 9
     np.testing.assert_allclose(rec.pos[-1], plan.targets, atol=1e-4)
     assert report["completed"] is True and report["not_completed"] == []
-    # CAPT's guarantee holds in the scored recording
-    assert report["min_separation_m"] >= plan.meta["guaranteed_clearance_m"] * (1 - 1e-4)
+    # The START -> TARGET move is CAPT's, and the whole flight keeps what the scoring needs.
+    assert plan.meta["transitions"][1]["method"] == "capt"
+    assert report["min_separation_m"] >= 1.644 and report["p_coll_ok"]
     compile((out / "show.py").read_text(), "show.py", "exec")
     printed = capsys.readouterr().out
     assert "show.py" in printed

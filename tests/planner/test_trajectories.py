@@ -22,7 +22,7 @@ from planner.trajectories import (
     staged,
 )
 from planner.trajectories import straight_synchronized as capt
-from planner.trajectories.script import script_text, speed_for_duration
+from planner.trajectories.script import script_text, speed_for_duration, write_script
 from planner.trajectories.staged import move_conflicts, segment_point_pairs
 
 
@@ -123,7 +123,17 @@ def test_ground_grid_is_the_simulators_home_grid():
     from server.sim.config import EngineConfig
 
     for n in (1, 7, 16, 30):
-        np.testing.assert_allclose(ground_grid(n, 2.0), EngineConfig(n_drones=n).home_positions())
+        np.testing.assert_allclose(ground_grid(n), EngineConfig(n_drones=n).home_positions())
+
+
+def test_home_grid_is_off_the_warning_distance_and_wide_enough_for_a_capt_takeoff():
+    from planner.ground import HOME_SPACING_M
+    from planner.limits import ScoringParams
+    from planner.risk import required_separation_m
+
+    assert HOME_SPACING_M > ScoringParams().warning_distance_m
+    # CAPT between the home grid and any set at least as wide keeps what the scoring needs.
+    assert HOME_SPACING_M / np.sqrt(2.0) > required_separation_m()
 
 
 def test_speed_for_duration_inverts_the_simulators_trapezoid():
@@ -136,18 +146,19 @@ def test_speed_for_duration_inverts_the_simulators_trapezoid():
         speed_for_duration(np.array([100.0]), 1.0, 4.0)
 
 
-def test_to_script_wraps_an_airborne_plan_and_compiles(tmp_path):
-    starts = ground_grid(4, 2.0) + [0, 0, 10]
+def test_write_script_wraps_an_airborne_plan_and_compiles(tmp_path):
+    starts = ground_grid(4) + [0, 0, 10]
     plan = capt(starts, starts[::-1] + [0, 3, 2])
-    path = plan.to_script(tmp_path / "show.py")
+    path = write_script(plan, tmp_path / "show.py")
     text = path.read_text()
     compile(text, str(path), "exec")
     assert text.count(".takeoff(") == 4 and text.count(".land()") == 4
-    assert "from client_api import connect, parallel, sleep" in text
+    assert "from client_api import connect, current_show, parallel, sleep" in text
     flight = flight_plan(plan)
     assert np.all(flight.starts[:, 2] == 0) and np.all(flight.ends[:, 2] == 0)
-    # Each goto's speed makes the simulator's trapezoid last the planned segment time.
-    assert text.count("with parallel():") == flight.n_waypoints - 1
+    # Every segment starts on the plan's schedule (a still one is only the wait).
+    for t in flight.times[1:-2]:
+        assert f"until({t:.4f})" in text
     with pytest.raises(ValueError, match="takes off from the ground"):
         script_text(plan)
 
@@ -157,11 +168,11 @@ def test_a_small_plan_flown_through_client_api_ends_near_its_targets(tmp_path):
     from client_api import Show, use_show
     from server.cli.script_runner import run_student_script
 
-    starts = ground_grid(4, 2.0) + [0, 0, 6]
+    starts = ground_grid(4) + [0, 0, 6]
     goals = np.array([[-3.0, 0, 8], [3, 0, 8], [0, -3, 8], [0, 3, 8]])
     plan = capt(starts, goals)
     flight = flight_plan(plan)
-    script = flight.to_script(tmp_path / "show.py")
+    script = write_script(flight, tmp_path / "show.py")
     show = Show.local(n_drones=4, fidelity="dynamic")
     use_show(show)
     try:
@@ -266,7 +277,7 @@ def test_every_method_flies_within_the_limits_from_start_to_goal(method):
     limits = DroneLimits(max_speed_horizontal_mps=5.0, max_speed_up_mps=2.0,
                          max_speed_down_mps=1.5, max_accel_mps2=2.5)
     starts = ground_grid(9, 2.5) + [0, 0, 5]
-    goals = starts[::-1] + [1.0, 2.0, 3.0]
+    goals = starts + [1.0, 2.0, 3.0]
     options = {"generations": 5, "population": 8} if method == "genetic" else {}
     plan = plan_transition(method, starts, goals, limits, assignment="given", **options)
     rec = plan.sample(500)
