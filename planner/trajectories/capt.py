@@ -34,6 +34,12 @@ def capt_clearance_m(starts: np.ndarray, goals: np.ndarray) -> float:
     return spacing / np.sqrt(2.0)
 
 
+def capt_spacing_m(d_safe_m: float) -> float:
+    """The spacing of both sets (m, rounded up to the centimetre) for which CAPT keeps
+    ``d_safe_m``: ``sqrt(2) * d_safe_m`` (Theorem 3.3)."""
+    return float(np.ceil(np.sqrt(2.0) * d_safe_m * 100.0) / 100.0)
+
+
 def _min_spacing(points: np.ndarray) -> float:
     from scipy.spatial import cKDTree
 
@@ -54,7 +60,7 @@ def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
     land below their start with ``extra="land"``.
     ``d_safe_m`` None keeps what the sets allow; a distance (m) makes it a requirement:
     ValueError when the plan's exact closest approach is below it, naming both distances and
-    the formation spacing that would do (``sqrt(2) * d_safe_m``, Theorem 3.3).
+    the formation spacing that would do (:func:`capt_spacing_m`).
     ``meta`` records the assignment (``goal_of``), the exact ``min_separation_m`` and the
     guaranteed clearance.
     """
@@ -75,7 +81,7 @@ def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
         raise ValueError(
             f"capt: drones {pair[0]} and {pair[1]} come {kept:.3f} m apart, but the plan must "
             f"keep {d_safe_m:.3f} m; space both formations at least "
-            f"{np.sqrt(2.0) * d_safe_m:.2f} m apart (showlab formation --spacing), or use "
+            f"{capt_spacing_m(d_safe_m):.2f} m apart (showlab formation --spacing), or use "
             "method 'auto' or 'staged'")
     return plan
 

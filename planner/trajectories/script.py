@@ -4,11 +4,15 @@ The script connects to every drone, sets the LED keyframes (one that falls insid
 segment is set when that segment starts) and flies each segment of the plan as one
 ``with parallel():`` block of ``goto`` calls; before each segment it waits until the segment's
 planned start (``until(t)``, show time measured from the script's start), so the flight keeps
-the plan's schedule and ends when the plan does. The simulator times a ``goto`` with a
-trapezoidal profile (:mod:`planner.profiles`, path acceleration ``max_accel_mps2``); each speed
-is chosen so that the drone's ``goto`` lasts exactly its planned segment time (the shape of
-the speed profile differs from the plan's smooth scaling; the waypoints and their times do
-not). Takeoff and landing run at the simulator's vertical speed limits, quicker than the plan's
+the plan's schedule and ends when the plan does.
+
+The simulator times a ``goto`` with a trapezoidal profile (:mod:`planner.profiles`, path
+acceleration ``max_accel_mps2``); the script picks each speed when the segment starts, from
+the time left until its planned end (the formula of :func:`speed_for_duration`, capped at the
+limit along the move), so a segment that starts late (the radio's delay) still ends on
+schedule and lateness never adds up. The shape of the speed profile differs from the plan's
+smooth scaling; the waypoints, their times and the straight paths between them do not.
+Takeoff and landing run at the simulator's vertical speed limits, quicker than the plan's
 smooth climb and descent: the script starts them late by the difference, so the drones reach
 the climb altitude, and the ground, at the planned times.
 
@@ -98,17 +102,35 @@ def script_text(plan: Plan, file_name: str = "show.py") -> str:
         f"Fly it: showlab run {file_name} --drones {n}",
         '"""',
         "",
+        "import math",
+        "",
         "from client_api import connect, current_show, parallel, sleep",
         "",
+        f"ACCEL = {accel!r}  # m/s^2: the path acceleration the simulator flies a goto with",
         f"drones = [connect(i) for i in range({n})]",
         "show = current_show()",
         "t0 = show.time_s",
         "",
         "",
+        "def left(t_s):",
+        '    """Seconds from now until t_s seconds into the plan."""',
+        "    return t0 + t_s - show.time_s",
+        "",
+        "",
         "def until(t_s):",
         '    """Wait until t_s seconds into the plan, so every segment starts on schedule."""',
-        "    if t0 + t_s > show.time_s:",
-        "        sleep(t0 + t_s - show.time_s)",
+        "    if left(t_s) > 0:",
+        "        sleep(left(t_s))",
+        "",
+        "",
+        "def speed(length_m, seconds, cap_mps):",
+        '    """Cruise speed (m/s) making a rest-to-rest goto of length_m last seconds, at most',
+        "    cap_mps (the limit along its direction): a segment that starts late (the radio's",
+        '    delay) is flown a little faster and still ends on schedule."""',
+        "    disc = ACCEL * ACCEL * seconds * seconds - 4.0 * ACCEL * length_m",
+        "    if seconds <= 0 or disc <= 0:",
+        "        return cap_mps",
+        "    return min(0.5 * (ACCEL * seconds - math.sqrt(disc)), cap_mps)",
         "",
         "",
     ]
@@ -134,10 +156,12 @@ def script_text(plan: Plan, file_name: str = "show.py") -> str:
         if np.any(speed > cap * (1.0 + 1e-6)):
             raise ValueError(f"segment {k} cannot be flown in {hi - lo:.3f} s within the "
                              "drone speed limits")
-        out += ["with parallel():", *body]
-        for i, v in zip(moving.tolist(), speed.tolist(), strict=True):
+        out += [f"seconds = left({hi:.4f})", "with parallel():", *body]
+        for i, length_m, v_max in zip(moving.tolist(), length[moving].tolist(), cap.tolist(),
+                                      strict=True):
             x, y, z = pos[i, k + 1].tolist()
-            out.append(f"    drones[{i}].goto({x:.4f}, {y:.4f}, {z:.4f}, speed={v:.6f})")
+            out.append(f"    drones[{i}].goto({x:.4f}, {y:.4f}, {z:.4f}, "
+                       f"speed=speed({length_m:.4f}, seconds, {v_max:.4f}))")
     descent_s = _vertical_s(plan, last, limits.max_speed_down_mps)
     body = _led_lines(plan, times[last], np.inf, "    ")
     out += [f"# landing: {times[last]:.2f} s -> {times[-1]:.2f} s (the descent takes "

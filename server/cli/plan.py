@@ -23,7 +23,6 @@ bad input.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import tempfile
 from pathlib import Path
@@ -120,7 +119,9 @@ def flight_lines(plan) -> list[str]:
     """How the flight was planned: one line per transition, then the whole duration."""
     lines = []
     for note in plan.meta.get("transitions", []):
-        why = f" ({note['chosen_because']})" if "chosen_because" in note else ""
+        why = (f" ({note['chosen_because']})" if "chosen_because" in note else
+               f" (keeps {note['min_separation_m']:.3f} m)" if "min_separation_m" in note
+               else "")
         lines.append(f"  to {note['to']}: {note['method']}, {note['duration_s']:.1f} s{why}")
     return [f"flight: takeoff, {len(lines)} transitions, landing; {plan.duration_s:.1f} s "
             f"from takeoff to touchdown", *lines]
@@ -128,6 +129,8 @@ def flight_lines(plan) -> list[str]:
 
 def failures(report, keep_m: float, required_m: float) -> list[str]:
     """What is wrong with a planned flight's ``report`` and what to change (empty: it passes)."""
+    from planner.trajectories.capt import capt_spacing_m
+
     problems = []
     if report.collisions or not report.p_coll_ok:
         sep = report.min_separation_m or 0.0
@@ -135,7 +138,7 @@ def failures(report, keep_m: float, required_m: float) -> list[str]:
         fix = (f"--keep {keep_m:g} is below the {required_m:.2f} m the scoring needs: drop "
                "--keep" if keep_m < required_m else
                f"use --method auto or staged, or space the formations at least "
-               f"{math.sqrt(2.0) * required_m:.2f} m apart (showlab formation --spacing)")
+               f"{capt_spacing_m(required_m):.2f} m apart (showlab formation --spacing)")
         problems.append(f"drones {pair[0]} and {pair[1]} come {sep:.3f} m apart, closer than "
                         f"the {required_m:.2f} m the scoring needs (max P_coll "
                         f"{report.max_p_coll:.3g} >= epsilon); {fix}" if pair else
