@@ -3,7 +3,8 @@
 Grid (2 m, z = 5 m) -> ring (2 m spacing, z = 8 m), and grid -> shuffled grid with the given
 assignment (every drone crossing others), N = 16, 50, 100. Prints one JSON line per method and
 case: planning seconds, the ratio to CAPT's time in the same run, the plan's flight time and its
-exact minimum separation.
+exact minimum separation, or ``refused`` with the method's reason when it cannot keep the
+distance the scoring needs (every method keeps it or refuses).
 
     .venv/bin/python bench/trajectories.py [--sizes 16 50 100]
 """
@@ -19,7 +20,7 @@ import numpy as np
 from planner.collision import pairwise_closest_approach
 from planner.trajectories import ground_grid, plan_transition
 
-METHODS = ("capt", "staged", "astar", "genetic")
+METHODS = ("capt", "auto", "staged", "astar", "genetic")
 
 
 def ring(n: int, spacing_m: float, z_m: float) -> np.ndarray:
@@ -42,9 +43,17 @@ def main() -> None:
             for method in METHODS:
                 opts = {"assignment": "given"} if case == "shuffle" else {}
                 t0 = time.perf_counter()
-                plan = plan_transition(method, starts, goals, **opts)
+                try:
+                    plan = plan_transition(method, starts, goals, **opts)
+                except ValueError as exc:
+                    plan, refused = None, str(exc)
                 seconds = time.perf_counter() - t0
                 capt_s = capt_s or seconds
+                if plan is None:
+                    print(json.dumps({"bench": "trajectories", "n": n, "case": case,
+                                      "method": method, "seconds": round(seconds, 4),
+                                      "refused": refused}), flush=True)
+                    continue
                 rec = plan.sample(25)
                 sep = pairwise_closest_approach(rec.t, rec.pos, 2.0).min_separation_m
                 print(json.dumps({

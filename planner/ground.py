@@ -18,6 +18,13 @@ import numpy as np
 HOME_SPACING_M = 2.5
 
 
+def grid_half_extent_m(n: int, spacing_m: float = HOME_SPACING_M) -> tuple[float, float]:
+    """``(x, y)`` half-widths (m) of :func:`ground_grid` ``(n, spacing_m)`` about the origin."""
+    cols = max(math.ceil(math.sqrt(n)), 1)
+    rows = max(math.ceil(n / cols), 1)
+    return (cols - 1) / 2.0 * spacing_m, (rows - 1) / 2.0 * spacing_m
+
+
 def ground_grid(n: int, spacing_m: float = HOME_SPACING_M) -> np.ndarray:
     """(N, 3) landed positions (metres): a square grid centred at the origin, row-major.
 

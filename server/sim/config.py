@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from planner.ground import HOME_SPACING_M, ground_grid
+from planner.ground import HOME_SPACING_M, grid_half_extent_m, ground_grid
 from planner.limits import DroneLimits, Geofence
 
 Fidelity = Literal["dynamic", "kinematic"]
@@ -113,6 +113,17 @@ class EngineConfig(_Settings):
             raise ValueError(f"record_rate_hz {self.record_rate_hz:g} is faster than the physics "
                              f"({1.0 / self.physics_dt_s:g} Hz); samples are taken at physics "
                              "steps, so record at most that often")
+        return self
+
+    @model_validator(mode="after")
+    def _home_grid_inside_the_geofence(self) -> EngineConfig:
+        half_x, half_y = grid_half_extent_m(self.n_drones, self.grid_spacing_m)
+        (x0, y0, _), (x1, y1, _) = self.geofence.min_xyz, self.geofence.max_xyz
+        if -half_x < x0 or half_x > x1 or -half_y < y0 or half_y > y1:
+            raise ValueError(
+                f"the home grid of {self.n_drones} drones {self.grid_spacing_m:g} m apart spans "
+                f"x +-{half_x:g} m, y +-{half_y:g} m, outside the geofence x {x0:g}..{x1:g} m, "
+                f"y {y0:g}..{y1:g} m; widen the geofence or fly fewer drones")
         return self
 
     @property
