@@ -1,5 +1,6 @@
 """The ``show.py`` that ``showlab plan`` writes flies the plan's flight: the same duration, the
-drones at every waypoint when the plan has them there, and on the planned path in between."""
+drones at every waypoint when the plan has them there, and on the planned path in between.
+So does the script of any airborne plan (wrapped in a flight by ``write_script``)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 from planner.recording import Recording
-from planner.trajectories import Plan
+from planner.trajectories import Plan, flight_plan, ground_grid, straight_synchronized, write_script
 from server.cli import main
 
 #: Per fidelity, how far a flown drone may be from the plan at a waypoint time, and off the
@@ -72,3 +73,13 @@ def test_show_py_flies_the_plans_flight(planned, fidelity):
     plan = Plan.load(planned / "plan.json")
     _check_flown(plan, Recording.load(planned / "recording.npz"),
                  _fly(planned / "show.py", plan.n_drones, fidelity), TOLERANCE_M[fidelity])
+
+
+def test_the_script_of_an_airborne_plan_flies_its_flight(tmp_path):
+    starts = ground_grid(4) + [0, 0, 6]
+    goals = np.array([[-3.0, 0, 8], [3, 0, 8], [0, -3, 8], [0, 3, 8]])
+    plan = straight_synchronized(starts, goals)
+    flight = flight_plan(plan)
+    script = write_script(plan, tmp_path / "show.py")
+    _check_flown(flight, flight.sample(25), _fly(script, 4, "kinematic"),
+                 TOLERANCE_M["kinematic"])

@@ -163,35 +163,6 @@ def test_write_script_wraps_an_airborne_plan_and_compiles(tmp_path):
         script_text(plan)
 
 
-@pytest.mark.slow
-def test_a_small_plan_flown_through_client_api_ends_near_its_targets(tmp_path):
-    from client_api import Show, use_show
-    from server.cli.script_runner import run_student_script
-
-    starts = ground_grid(4) + [0, 0, 6]
-    goals = np.array([[-3.0, 0, 8], [3, 0, 8], [0, -3, 8], [0, 3, 8]])
-    plan = capt(starts, goals)
-    flight = flight_plan(plan)
-    script = write_script(flight, tmp_path / "show.py")
-    show = Show.local(n_drones=4, fidelity="dynamic")
-    use_show(show)
-    try:
-        outcome = run_student_script(script)
-    finally:
-        use_show(None)
-    assert outcome.ok, outcome.traceback_text
-    rec = show.finish()
-    assert not rec.crashed_ids()
-    # When the plan should be at its targets (mid-flight) the flown drones are near them ...
-    at = np.searchsorted(rec.t, flight.meta["plan_ends_at_s"])
-    window = slice(max(at - 50, 0), min(at + 50, rec.n_samples))
-    gaps = np.linalg.norm(rec.pos[window] - flight.state_at(
-        np.array([flight.meta["plan_ends_at_s"]]))[0][0][None], axis=2).min(axis=0)
-    assert gaps.max() < 0.5
-    # ... and they land on the grid where the plan lands them.
-    np.testing.assert_allclose(rec.pos[-1, :, :2], flight.ends[:, :2], atol=0.3)
-
-
 # ---------------------------------------------------------------- staged
 def _crossing_case():
     """Four drones in two crossing pairs whose straight lines meet at the same moment."""
