@@ -1,8 +1,7 @@
 """Show files: formations, recordings and plans on disk.
 
-* Formation JSON (native): ``{"format": "showlab-formation", "version": 1, "name",
-  "points": [[x, y, z], ...] (metres), "colors": [[r, g, b], ...]}``; files without the
-  format tag but with ``points`` and ``colors`` are read too.
+* Formation JSON: :mod:`planner.formation_files` (re-exported here), kept apart so that the
+  planner can read formations without importing this module, which reads plans.
 * Recording JSON: :meth:`Recording.to_json_dict` (the ``.npz`` is :meth:`Recording.save`).
 * Skybrush CSV ZIP: one ``<name>.csv`` per drone with the header
   ``Time [msec],x [m],y [m],z [m],Red,Green,Blue``; times in integer milliseconds, positions
@@ -26,10 +25,25 @@ from typing import Any, Protocol
 import numpy as np
 
 from planner.atomic import write_atomic
-from planner.formations.base import Formation
+from planner.formation_files import (
+    FORMATION_FORMAT,
+    FORMATION_VERSION,
+    formation_from_json_dict,
+    formation_to_json_dict,
+    load_formation,
+    read_json,
+    save_formation,
+)
 from planner.recording import DroneState, Recording
+from planner.trajectories.plan import PLAN_FORMAT, Plan
 
-FORMATION_FORMAT, FORMATION_VERSION = "showlab-formation", 1
+__all__ = [
+    "EXPORT_FORMATS", "FORMATION_FORMAT", "FORMATION_VERSION", "as_recording", "drone_names",
+    "export_show", "export_skybrush_csv", "formation_from_json_dict", "formation_to_json_dict",
+    "import_skybrush_csv", "load_formation", "load_recording_json", "load_show",
+    "save_formation", "save_recording_json",
+]
+
 SKYBRUSH_HEADER = ("Time [msec]", "x [m]", "y [m]", "z [m]", "Red", "Green", "Blue")
 EXPORT_FORMATS: tuple[str, ...] = ("skybrush-csv", "json")
 #: Imported Skybrush drones at or below this height are marked LANDED, above it FLYING.
@@ -43,47 +57,6 @@ class Samplable(Protocol):
 
 
 Show = Recording | Samplable
-
-
-def _read_json(path: Path, what: str) -> Any:
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path} is not a {what} JSON file: {exc}") from exc
-
-
-# ------------------------------------------------------------------------- formations
-def formation_to_json_dict(f: Formation) -> dict[str, Any]:
-    return {"format": FORMATION_FORMAT, "version": FORMATION_VERSION, "name": f.name,
-            "points": f.points.tolist(), "colors": f.colors.tolist()}
-
-
-def formation_from_json_dict(d: Any) -> Formation:
-    if not isinstance(d, dict) or not {"points", "colors"} <= d.keys():
-        raise ValueError("a formation JSON object needs \"points\" and \"colors\"")
-    if d.get("format", FORMATION_FORMAT) != FORMATION_FORMAT:
-        raise ValueError(f"not a formation: format {d.get('format')!r}")
-    if d.get("version", FORMATION_VERSION) != FORMATION_VERSION:
-        raise ValueError(f"formation version {d.get('version')!r} is not supported "
-                         f"(this Showlab reads version {FORMATION_VERSION})")
-    return Formation(str(d.get("name", "formation")), np.asarray(d["points"], dtype=np.float64),
-                     np.asarray(d["colors"]))
-
-
-def save_formation(f: Formation, path: str | Path) -> Path:
-    """Write a formation as JSON (atomically)."""
-    text = json.dumps(formation_to_json_dict(f))
-    return write_atomic(Path(path), lambda p: p.write_text(text, encoding="utf-8"))
-
-
-def load_formation(path: str | Path) -> Formation:
-    """Read a formation JSON file; ValueError naming the file if it is not one."""
-    path = Path(path)
-    doc = _read_json(path, "formation")
-    try:
-        return formation_from_json_dict(doc)
-    except (ValueError, TypeError) as exc:
-        raise ValueError(f"{path}: {exc}") from exc
 
 
 # ------------------------------------------------------------------------- recordings
@@ -105,7 +78,7 @@ def save_recording_json(show: Show, path: str | Path) -> Path:
 
 def load_recording_json(path: str | Path) -> Recording:
     path = Path(path)
-    return _recording_from_json(path, _read_json(path, "recording"))
+    return _recording_from_json(path, read_json(path, "recording"))
 
 
 def _recording_from_json(path: Path, d: Any) -> Recording:
@@ -213,9 +186,7 @@ def load_show(path: str | Path) -> Recording:
         with zipfile.ZipFile(path) as zf:
             is_npz = any(m.endswith(".npy") for m in zf.namelist())
         return Recording.load(path) if is_npz else import_skybrush_csv(path)
-    doc = _read_json(path, "recording or plan")
-    from planner.trajectories.plan import PLAN_FORMAT, Plan
-
+    doc = read_json(path, "recording or plan")
     if isinstance(doc, dict) and doc.get("format") == PLAN_FORMAT:
         try:
             return Plan.from_json_dict(doc).to_recording()

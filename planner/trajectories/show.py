@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from planner.formation_files import load_formation
 from planner.formations import Formation
 from planner.ground import HOME_SPACING_M, ground_grid
-from planner.io import load_formation
 from planner.leds import EFFECTS
 from planner.limits import DroneLimits
 from planner.trajectories.methods import METHODS, plan_transition

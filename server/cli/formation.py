@@ -129,7 +129,7 @@ def _build(args: argparse.Namespace) -> Any:
 
 
 def formation(args: argparse.Namespace) -> int:
-    from planner.io import save_formation
+    from planner.formation_files import save_formation
 
     try:
         f = _build(args)

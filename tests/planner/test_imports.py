@@ -64,3 +64,27 @@ def test_the_graph_is_read_from_the_source():
     """The checker sees a lazy import (what hid the old ring) as an import."""
     graph = _graph()
     assert "plan" in graph["script"] and "show" in graph["script"]
+
+
+def _lazy_planner_imports(path: Path) -> list[str]:
+    """``planner.*`` modules imported inside a function or method of ``path``."""
+    lazy = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            for inner in ast.walk(node):
+                if isinstance(inner, ast.ImportFrom) and (inner.module or "").startswith("planner"):
+                    lazy.append(f"{path.name}:{inner.lineno} {inner.module}")
+    return lazy
+
+
+def test_no_planner_import_is_put_off_to_hide_a_cycle():
+    """Plans, methods, shows, scripts and the file layer import each other at the top: the
+    formation reader sits below the planner and the show-file layer (planner.io) above it."""
+    files = [*PACKAGE.glob("*.py"), PACKAGE.parent / "io.py", PACKAGE.parent / "formation_files.py"]
+    assert [hit for f in files for hit in _lazy_planner_imports(f)] == []
+    assert not any("planner.io" in (_imports_any(f)) for f in PACKAGE.glob("*.py"))
+
+
+def _imports_any(path: Path) -> set[str]:
+    return {node.module for node in ast.walk(ast.parse(path.read_text()))
+            if isinstance(node, ast.ImportFrom) and node.module}
