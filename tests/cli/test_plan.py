@@ -82,7 +82,7 @@ def test_every_file_describes_one_flight(formations, tmp_path, capsys):
     assert rec.duration_s == pytest.approx(duration)
     assert report["duration_s"] == pytest.approx(duration)
     assert exported.duration_s == pytest.approx(duration, abs=1e-3)
-    assert f"duration {duration:.1f} s" in printed
+    assert f"{duration:.1f} s from takeoff to touchdown" in printed
     assert f"{duration:.1f} s planned" in script
     # The flight starts and ends on the simulator's home grid, in every file.
     from server.sim.config import EngineConfig
