@@ -1,7 +1,9 @@
 """``showlab export RECORDING_OR_PLAN --format skybrush-csv|json --out PATH``: a show file.
 
 The input is a recording (``.npz`` or JSON) or a plan JSON (sampled into a recording), told
-apart by content. ``skybrush-csv`` writes the Skybrush CSV ZIP (one ``<name>.csv`` per drone,
+apart by content; a plan from ``showlab plan`` is its whole flight, takeoff to touchdown, the
+same flight and duration as its ``recording.npz`` and ``show.py``. ``skybrush-csv`` writes
+the Skybrush CSV ZIP (one ``<name>.csv`` per drone,
 ``Time [msec],x [m],y [m],z [m],Red,Green,Blue``); ``json`` writes the recording as JSON.
 Nothing is written if the export fails. Exit status 0 on success, 2 for bad input.
 """
