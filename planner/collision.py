@@ -24,6 +24,11 @@ module gets the same answer far below that:
 * **Narrow phase.**  The surviving (pair, interval) leaves are solved exactly, vectorized, and
   each pair keeps its smallest distance (the earliest on ties).
 
+**Parked pairs.**  A pair whose drones are both parked (on the ground, motors off) over an
+interval is not scored there: ``parked`` (T, N) marks drone-intervals, and a pair-box whose
+drones are both parked throughout it is dropped at every level, so a show's home grid costs
+nothing and never shows up as a near miss.  The airborne part stays exact.
+
 The global minimum separation over *all* pairs is the smallest record when any pair came
 within ``within_m``; otherwise a second scan with a cutoff just above the smallest sampled
 nearest-pair distance (an achieved distance, so the minimum is below it) finds it, exactly.
@@ -146,6 +151,24 @@ def _boxes(P: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
+def _parked_boxes(parked: np.ndarray, size: int) -> np.ndarray:
+    """(boxes, n) bool: drones parked on every interval of each box of ``size`` intervals of
+    ``parked`` (m, n), boxes as in :func:`_boxes`."""
+    m = parked.shape[0]
+    return np.stack([parked[k0:k0 + size].all(axis=0) for k0 in range(0, max(m, 1), size)])
+
+
+def _parked_pyramid(parked: np.ndarray) -> list[np.ndarray]:
+    """:func:`_parked_boxes` for every level of :func:`_pyramid` (level 0: one per interval)."""
+    levels = [parked]
+    while parked.shape[0] > 1:
+        if parked.shape[0] % 2:
+            parked = np.concatenate([parked, parked[-1:]])
+        parked = parked[0::2] & parked[1::2]
+        levels.append(parked)
+    return levels
+
+
 def _largest_diameter(lo: np.ndarray, hi: np.ndarray) -> float:
     ext = (hi - lo).astype(np.float64)
     return float(np.sqrt((ext ** 2).sum(axis=-1)).max(initial=0.0))
@@ -203,11 +226,13 @@ class _WindowScan:
     within_m (or set a first one), and solves those exactly.
 
     ``P`` (m+1, n, 3) positions of the window's drones (global ids ``ids``), ``alive``
-    (m+1, n) whether each may be scored on the interval starting at that sample."""
+    (m+1, n) whether each may be scored on the interval starting at that sample, ``parked``
+    (m, n) whether it is parked on that interval (a pair both parked there is not scored)."""
 
-    def __init__(self, t: np.ndarray, P: np.ndarray, alive: np.ndarray, ids: np.ndarray,
-                 n_total: int, records: _PairRecords, within_m: float) -> None:
+    def __init__(self, t: np.ndarray, P: np.ndarray, alive: np.ndarray, parked: np.ndarray,
+                 ids: np.ndarray, n_total: int, records: _PairRecords, within_m: float) -> None:
         self.t, self.P, self.alive, self.ids, self.n_total = t, P, alive, ids, n_total
+        self.parked = parked
         self.records, self.within = records, within_m
         self.examined = 0
 
@@ -230,7 +255,8 @@ class _WindowScan:
         q = np.concatenate([np.full(p[0].size, k, dtype=np.intp) for k, p in enumerate(parts)])
         a = np.concatenate([p[0] for p in parts])
         b = np.concatenate([p[1] for p in parts])
-        keep = self._worth(_box_gap_sq(lo, hi, q, a, b), a, b)
+        parked = _parked_boxes(self.parked, 1 << level)
+        keep = self._worth(_box_gap_sq(lo, hi, q, a, b), a, b) & ~(parked[q, a] & parked[q, b])
         a, b, q = a[keep], b[keep], q[keep]
         if level > 0 and a.size:
             a, b, q = self._chord_filter(a, b, q, level)
@@ -241,6 +267,7 @@ class _WindowScan:
         remap = np.zeros(P.shape[1], dtype=np.intp)
         remap[drones] = np.arange(drones.size)
         self.ids, self.alive, self.P = self.ids[drones], self.alive[:, drones], P[:, drones]
+        self.parked = self.parked[:, drones]
         return self._descend(_pyramid(self.P), level, (remap[a], remap[b], q))
 
     def _broad(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -289,6 +316,7 @@ class _WindowScan:
         """Refine pair-boxes (already tested at ``level``) down to single intervals, then
         solve those."""
         a, b, q = nodes
+        parked_levels = _parked_pyramid(self.parked)
         while level > 0 and a.size:
             n_child = levels[level - 1][0].shape[0]
             a, b = np.repeat(a, 2), np.repeat(b, 2)
@@ -297,10 +325,13 @@ class _WindowScan:
             a, b, q = a[valid], b[valid], q[valid]
             level -= 1
             lo, hi = levels[level]
-            keep = self._worth(_box_gap_sq(lo, hi, q, a, b), a, b)
+            parked = parked_levels[level]
+            keep = (self._worth(_box_gap_sq(lo, hi, q, a, b), a, b)
+                    & ~(parked[q, a] & parked[q, b]))
             a, b, q = a[keep], b[keep], q[keep]
-        both_alive = self.alive[q, a] & self.alive[q, b]
-        a, b, q = a[both_alive], b[both_alive], q[both_alive]
+        scored = (self.alive[q, a] & self.alive[q, b]
+                  & ~(self.parked[q, a] & self.parked[q, b]))
+        a, b, q = a[scored], b[scored], q[scored]
         self.examined += int(a.size)
         P = self.P
         d, frac = segment_closest_approach(
@@ -313,14 +344,20 @@ class _WindowScan:
         return e, e, e, np.zeros(0), np.zeros(0)
 
 
-def _sampled_min_separation(pos: np.ndarray, alive: np.ndarray, every: int) -> float:
-    """Smallest nearest-pair distance over the frames 0, every, 2*every, ... (an achieved
-    distance, so an upper bound of the continuous minimum); inf if no frame has two drones."""
+def _sampled_min_separation(pos: np.ndarray, alive: np.ndarray, parked: np.ndarray,
+                            every: int) -> float:
+    """Smallest distance of a scored pair (see :func:`pairwise_closest_approach`) at the
+    first frame of each run of ``every`` frames that starts an interval with a scored pair (an
+    achieved distance, so an upper bound of the continuous minimum); inf if there is none."""
+    alive, parked = alive[:-1], parked[:-1]
+    has_pair = (alive.sum(axis=1) >= 2) & (alive & ~parked).any(axis=1)
+    frames = np.flatnonzero(has_pair)
+    frames = frames[np.unique(frames // every, return_index=True)[1]]
     best = np.inf
-    for k in range(0, pos.shape[0], every):
+    for k in frames.tolist():
         p = pos[k, alive[k]].astype(np.float64)
-        if p.shape[0] >= 2:
-            best = min(best, float(cKDTree(p).query(p, k=2)[0][:, 1].min()))
+        moving = ~parked[k, alive[k]]
+        best = min(best, float(cKDTree(p).query(p[moving], k=2)[0][:, 1].min()))
     return best
 
 
@@ -336,14 +373,18 @@ def _first_minimum_per_pair(key: np.ndarray, d: np.ndarray, t: np.ndarray,
 
 
 def pairwise_closest_approach(
-    t: np.ndarray, pos: np.ndarray, within_m: float, alive: np.ndarray | None = None
+    t: np.ndarray, pos: np.ndarray, within_m: float, alive: np.ndarray | None = None,
+    parked: np.ndarray | None = None,
 ) -> PairApproaches:
     """Every pair of drones that came closer than ``within_m`` metres, exactly.
 
     ``t`` (T,) seconds, strictly increasing; ``pos`` (T, N, 3) metres (float32 or float64 are
     used as they are, anything else becomes float64);
     ``alive`` (T, N) bool or None (all alive): interval ``[t[k], t[k+1]]`` of a pair is scored
-    only when both drones are alive at ``t[k]`` (a crash is scored; the wreck afterwards is not).
+    only when both drones are alive at ``t[k]`` (a crash is scored; the wreck afterwards is not);
+    ``parked`` (T, N) bool or None (nobody): interval ``k`` of a pair is not scored when both
+    drones are parked on it (``parked[k]``; see :func:`parked_mask`), since two drones standing
+    on the ground with their motors off cannot collide.
     """
     t = np.asarray(t, dtype=np.float64)
     pos = np.asarray(pos)
@@ -357,17 +398,21 @@ def pairwise_closest_approach(
     alive = np.ones((n_samples, n), dtype=bool) if alive is None else np.asarray(alive, bool)
     if alive.shape != (n_samples, n):
         raise ValueError(f"alive must have shape {(n_samples, n)}, got {alive.shape}")
+    parked = np.zeros((n_samples, n), dtype=bool) if parked is None else np.asarray(parked, bool)
+    if parked.shape != (n_samples, n):
+        raise ValueError(f"parked must have shape {(n_samples, n)}, got {parked.shape}")
     if n_samples == 1:  # a single sample: one interval of zero length
-        t, pos, alive = np.array([t[0], t[0]]), np.repeat(pos, 2, axis=0), np.repeat(alive, 2, 0)
+        t, pos = np.array([t[0], t[0]]), np.repeat(pos, 2, axis=0)
+        alive, parked = np.repeat(alive, 2, axis=0), np.repeat(parked, 2, axis=0)
         n_samples = 2
     global_min = (np.inf, (-1, -1), np.nan, np.full(3, np.nan))
-    records, examined = _scan(t, pos, alive, within_m)
+    records, examined = _scan(t, pos, alive, parked, within_m)
     if records.key.size == 0:
         # Nobody came within within_m: one more pass, with a cutoff just above the smallest
         # sampled nearest-pair distance, finds the global minimum exactly.
-        bound = _sampled_min_separation(pos, alive, WINDOW_INTERVALS)
+        bound = _sampled_min_separation(pos, alive, parked, WINDOW_INTERVALS)
         if np.isfinite(bound):
-            deeper, more = _scan(t, pos, alive, bound * (1 + 1e-9) + 1e-12)
+            deeper, more = _scan(t, pos, alive, parked, bound * (1 + 1e-9) + 1e-12)
             examined += more
             if deeper.key.size:
                 k = int(np.argmin(deeper.d))
@@ -387,7 +432,7 @@ def pairwise_closest_approach(
         min_place_m=np.asarray(place_glob, dtype=np.float64), within_m=float(within_m))
 
 
-def _scan(t: np.ndarray, pos: np.ndarray, alive: np.ndarray,
+def _scan(t: np.ndarray, pos: np.ndarray, alive: np.ndarray, parked: np.ndarray,
           within_m: float) -> tuple[_PairRecords, int]:
     """Every pair's exact closest approach below within_m, window by window; also returns
     the number of narrow-phase pair-intervals solved."""
@@ -402,11 +447,12 @@ def _scan(t: np.ndarray, pos: np.ndarray, alive: np.ndarray,
         else:
             active = np.flatnonzero(any_alive)
             P = pos[k0:k1 + 1, active]
-        if active.size < 2:
+        win_parked = parked[k0:k1, active]
+        if active.size < 2 or win_parked.all():
             continue
         win_alive = np.zeros((k1 + 1 - k0, active.size), dtype=bool)
         win_alive[:-1] = alive[k0:k1, active]
-        scan = _WindowScan(t[k0:k1 + 1], P, win_alive, active, n, records, within_m)
+        scan = _WindowScan(t[k0:k1 + 1], P, win_alive, win_parked, active, n, records, within_m)
         a, b, q, d, frac = scan.run()
         examined += scan.examined
         near = d < within_m
@@ -428,16 +474,29 @@ def alive_mask(recording: Recording) -> np.ndarray:
     return recording.state != DroneState.CRASHED
 
 
+def parked_mask(recording: Recording) -> np.ndarray:
+    """(T, N) bool: True on the intervals a drone stands on the ground with its motors off
+    (LANDED at both ends; the last sample: LANDED there)."""
+    landed = recording.state == DroneState.LANDED
+    parked = landed.copy()
+    parked[:-1] &= landed[1:]
+    return parked
+
+
 def closest_approach(recording: Recording, within_m: float) -> PairApproaches:
-    """:func:`pairwise_closest_approach` on a recording; crashed drones drop out after the crash."""
-    return pairwise_closest_approach(recording.t, recording.pos, within_m, alive_mask(recording))
+    """:func:`pairwise_closest_approach` on a recording; crashed drones drop out after the
+    crash, and pairs of parked drones (both LANDED) are not scored."""
+    return pairwise_closest_approach(recording.t, recording.pos, within_m, alive_mask(recording),
+                                     parked_mask(recording))
 
 
 def min_separation_timeline(t: np.ndarray, pos: np.ndarray, samples: np.ndarray | None = None,
-                            alive: np.ndarray | None = None) -> np.ndarray:
+                            alive: np.ndarray | None = None,
+                            parked: np.ndarray | None = None) -> np.ndarray:
     """Nearest-pair distance (metres) at each sample (or at the sample indices ``samples``)
-    among the alive drones; ``inf`` where fewer than two are alive.  ``t`` (T,) is accepted
-    for symmetry with the other functions (the value is per sample).
+    among the alive drones, leaving out pairs both ``parked`` there (as
+    :func:`pairwise_closest_approach` does); ``inf`` where no pair is left.  ``t`` (T,) is
+    accepted for symmetry with the other functions (the value is per sample).
 
     One KD-tree per frame, searched with ``query_pairs`` at a radius guessed from the previous
     frame (doubled until a pair is found), which is exact and much cheaper than k-NN queries."""
@@ -448,12 +507,15 @@ def min_separation_timeline(t: np.ndarray, pos: np.ndarray, samples: np.ndarray 
     out = np.full(idx.size, np.inf)
     guess = 1.0
     for row, k in enumerate(idx):
-        p = (pos[k] if alive is None else pos[k, alive[k]]).astype(np.float64)
-        if p.shape[0] < 2:
+        here = np.ones(pos.shape[1], dtype=bool) if alive is None else alive[k]
+        p = pos[k, here].astype(np.float64)
+        still = np.zeros(p.shape[0], dtype=bool) if parked is None else parked[k, here]
+        if p.shape[0] < 2 or still.all():
             continue
         tree = cKDTree(p)
         while True:
             pairs = tree.query_pairs(guess, output_type="ndarray")
+            pairs = pairs[~(still[pairs[:, 0]] & still[pairs[:, 1]])]
             if len(pairs):
                 break
             guess *= 2.0

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.collision import PairApproaches, min_separation_timeline
+from planner.collision import PairApproaches, min_separation_timeline, parked_mask
 from planner.limits import DroneLimits, ScoringParams
 from planner.recording import DroneState, Recording
 from planner.risk import log10_p_coll_gaussian, p_coll_seed
@@ -260,7 +260,8 @@ def timeline(recording: Recording, approaches: PairApproaches,
     starts = np.unique(np.linspace(0, n_samples, min(max_points, n_samples),
                                    endpoint=False).astype(np.intp))
     alive = recording.state != DroneState.CRASHED
-    sep = min_separation_timeline(recording.t, recording.pos, starts, alive)
+    sep = min_separation_timeline(recording.t, recording.pos, starts, alive,
+                                  parked_mask(recording))
     bin_of_approach = np.searchsorted(recording.t[starts], approaches.t_s, side="right") - 1
     np.minimum.at(sep, np.maximum(bin_of_approach, 0), approaches.d_min_m)
     speed_max = np.maximum.reduceat(metrics.speed_max_per_sample_mps, starts)

@@ -33,19 +33,22 @@ def recording_from(t, pos, vel=None, state=None, **kw) -> Recording:
     return Recording(t=t, pos=pos, vel=vel, led=np.zeros((n_samples, n, 3)), state=state, **kw)
 
 
-def brute_force(t, pos, within, alive=None):
+def brute_force(t, pos, within, alive=None, parked=None):
     """Every pair on every interval in closed form: ({(i, j): d_min < within}, global min)."""
     p = np.asarray(pos, np.float32).astype(np.float64)  # the same float32 data the scorer sees
     n_samples, n = p.shape[:2]
     if n_samples == 1:
         p = np.repeat(p, 2, axis=0)
         alive = None if alive is None else np.repeat(alive, 2, axis=0)
+        parked = None if parked is None else np.repeat(parked, 2, axis=0)
     alive = np.ones(p.shape[:2], bool) if alive is None else alive
+    parked = np.zeros(p.shape[:2], bool) if parked is None else parked
     close, best = {}, np.inf
     for i in range(n):
         for j in range(i + 1, n):
             d, _ = segment_closest_approach(p[:-1, i], p[1:, i], p[:-1, j], p[1:, j])
-            d = np.where(alive[:-1, i] & alive[:-1, j], d, np.inf)
+            scored = alive[:-1, i] & alive[:-1, j] & ~(parked[:-1, i] & parked[:-1, j])
+            d = np.where(scored, d, np.inf)
             best = min(best, d.min())
             if d.min() < within:
                 close[(i, j)] = d.min()
@@ -55,7 +58,8 @@ def brute_force(t, pos, within, alive=None):
 @st.composite
 def random_shows(draw):
     """Small random shows: random walks of varied step scale, some drones packed together,
-    irregular sample times, optionally drones that drop out (crashed)."""
+    irregular sample times, optionally drones that drop out (crashed), optionally drones
+    parked before a take-off sample and after a touch-down sample of their own."""
     seed = draw(st.integers(0, 2 ** 32 - 1))
     rng = np.random.default_rng(seed)
     n_samples = draw(st.integers(1, 3 * WINDOW_INTERVALS + 5))
@@ -69,16 +73,21 @@ def random_shows(draw):
     if draw(st.booleans()):
         crash_at = rng.integers(0, n_samples + 1, n)
         alive = np.arange(n_samples)[:, None] < crash_at[None, :]
+    parked = None
+    if draw(st.booleans()):
+        up, down = np.sort(rng.integers(0, n_samples + 1, (2, n)), axis=0)
+        k = np.arange(n_samples)[:, None]
+        parked = (k < up[None, :]) | (k >= down[None, :])
     within = draw(st.sampled_from([0.3, 1.0, 2.0, 6.0]))
-    return t, pos.astype(np.float32), alive, within
+    return t, pos.astype(np.float32), alive, parked, within
 
 
 @settings(max_examples=150, deadline=None)
 @given(random_shows())
 def test_equals_brute_force_closed_form_over_all_pairs_and_intervals(show):
-    t, pos, alive, within = show
-    got = pairwise_closest_approach(t, pos, within, alive)
-    close, best = brute_force(t, pos, within, alive)
+    t, pos, alive, parked, within = show
+    got = pairwise_closest_approach(t, pos, within, alive, parked)
+    close, best = brute_force(t, pos, within, alive, parked)
     assert {(int(i), int(j)) for i, j in zip(got.i, got.j, strict=True)} == set(close)
     for i, j, d in zip(got.i, got.j, got.d_min_m, strict=True):
         assert d == pytest.approx(close[(int(i), int(j))], abs=1e-9)
@@ -92,7 +101,7 @@ def test_equals_brute_force_closed_form_over_all_pairs_and_intervals(show):
 @settings(max_examples=40, deadline=None)
 @given(random_shows())
 def test_equals_fine_resampling_within_its_error_bound(show):
-    t, pos, _, within = show
+    t, pos, _, _, within = show
     if len(t) < 2:
         return
     got = pairwise_closest_approach(t, pos, within)
@@ -176,6 +185,35 @@ def test_wreck_does_not_keep_making_hotspots_but_the_crash_counts():
     assert got.t_s[0] == pytest.approx(1.0)
 
 
+def test_drones_parked_side_by_side_are_not_scored_but_a_take_off_beside_them_is():
+    # Drones 0 and 1 stand 0.5 m apart, motors off, the whole show; drone 2 stands 0.8 m from
+    # drone 1 and takes off straight up at t = 2 s (LANDED until then).
+    t = np.arange(0.0, 4.01, 0.5)
+    pos = np.zeros((t.size, 3, 3))
+    pos[:, 1, 0], pos[:, 2, 0] = 0.5, 1.3
+    pos[:, 2, 2] = np.maximum(t - 2.0, 0.0)
+    state = np.full((t.size, 3), DroneState.LANDED)
+    state[t >= 2.0, 2] = DroneState.FLYING
+    rec = recording_from(t, pos, state=state)
+    got = closest_approach(rec, within_m=1.0)
+    assert [(int(i), int(j)) for i, j in zip(got.i, got.j, strict=True)] == [(1, 2)]
+    assert got.d_min_m[0] == pytest.approx(0.8)
+    assert got.min_separation_m == pytest.approx(0.8) and got.min_pair == (1, 2)
+    # the interval into the take-off (LANDED -> FLYING) is already scored: it starts at 1.5 s
+    assert got.t_s[0] == pytest.approx(1.5)
+    assert np.isinf(min_separation_timeline(t, pos, np.array([0]), None,
+                                            np.ones((t.size, 3), bool))[0])
+
+
+def test_only_parked_drones_have_no_scored_pair_at_all():
+    t = np.arange(0.0, 2.01, 0.5)
+    pos = np.zeros((t.size, 2, 3))
+    pos[:, 1, 0] = 0.3
+    rec = recording_from(t, pos, state=np.full((t.size, 2), DroneState.LANDED))
+    got = closest_approach(rec, within_m=2.0)
+    assert len(got) == 0 and got.min_separation_m == np.inf and got.min_pair == (-1, -1)
+
+
 def test_single_sample_recording_scores_the_sample():
     got = pairwise_closest_approach([0.0], [[[0, 0, 0], [0.5, 0, 0], [9, 0, 0]]], 1.0)
     assert len(got) == 1 and got.d_min_m[0] == pytest.approx(0.5)
@@ -220,13 +258,16 @@ def test_many_drones_hovering_on_a_grid_match_a_kdtree_and_never_allocate_n_squa
 @settings(max_examples=30, deadline=None)
 @given(random_shows())
 def test_min_separation_timeline_is_the_nearest_pair_per_sample(show):
-    t, pos, alive, _ = show
-    got = min_separation_timeline(t, pos, alive=alive)
+    t, pos, alive, parked, _ = show
+    got = min_separation_timeline(t, pos, alive=alive, parked=parked)
     for k in range(len(t)):
-        p = pos[k] if alive is None else pos[k, alive[k]]
-        if len(p) < 2:
+        here = np.ones(pos.shape[1], bool) if alive is None else alive[k]
+        p = pos[k, here].astype(np.float64)
+        still = np.zeros(len(p), bool) if parked is None else parked[k, here]
+        pair = np.triu_indices(len(p), 1)
+        scored = ~(still[pair[0]] & still[pair[1]])
+        if not scored.any():
             assert got[k] == np.inf
         else:
-            p = p.astype(np.float64)
-            expect = np.linalg.norm(p[:, None] - p[None], axis=-1)[np.triu_indices(len(p), 1)]
+            expect = np.linalg.norm(p[:, None] - p[None], axis=-1)[pair][scored]
             assert got[k] == pytest.approx(expect.min(), abs=1e-9)
