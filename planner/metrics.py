@@ -11,10 +11,10 @@ Definitions (SI units throughout):
   samples, as everywhere in scoring); **makespan** ``J`` is the longest path length.
 * **mission time**: from the start of the first interval in which any drone moves faster than
   :data:`MOVING_SPEED_MPS` to the end of the last such interval.
-* **acceleration** ``(v[k+1] - v[k]) / dt`` and **jerk** (the difference of consecutive
-  accelerations over the mean interval), both from the recorded velocity; the maximum
-  acceleration is taken over intervals where the drone is airborne at both ends (not LANDED,
-  not CRASHED), so a touchdown is not counted as a manoeuvre.
+* **speed and acceleration extremes** against the limits: see :mod:`planner.envelope`
+  (from the recorded velocity; acceleration sustained over a window and over one interval).
+* **jerk**: the difference of consecutive accelerations ``(v[k+1] - v[k]) / dt`` over the
+  mean interval, from the recorded velocity.
 * **smoothness**: the squared-jerk integral ``sum |jerk|^2 dt`` per drone, m^2/s^5, averaged
   over drones (lower is smoother; minimum-jerk trajectories minimise exactly this).
 * **energy**: see :class:`EnergyModel`.
@@ -23,12 +23,14 @@ Definitions (SI units throughout):
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
 from planner.collision import PairApproaches, min_separation_timeline, parked_mask
+from planner.envelope import Envelope, envelope
 from planner.limits import DroneLimits, ScoringParams
 from planner.recording import DroneState, Recording
 from planner.risk import log10_p_coll_gaussian, p_coll_seed
@@ -39,14 +41,6 @@ MOVING_SPEED_MPS = 0.1
 _CHUNK_ELEMENTS = 2_000_000
 STANDARD_GRAVITY_MPS2 = 9.80665
 DEFAULT_LIMITS = DroneLimits()
-#: How far a *flown* drone may exceed its limits before the report says it broke them. The
-#: limits bound the commanded setpoints; a quadrotor tracking them overshoots a little: its
-#: speed by under 5 %, and its acceleration for ~0.1-0.2 s after each step of the trapezoid's
-#: acceleration while it tilts — under 1.8x on a straight goto (asserted in
-#: tests/sim/test_vehicles.py), about 1.84x at a 90-degree corner (examples/lit_square.py).
-#: A sampled plan meets the limits themselves.
-SPEED_TRACKING_ALLOWANCE = 1.05
-ACCEL_TRACKING_ALLOWANCE = 2.0
 
 
 @dataclass(frozen=True)
@@ -90,12 +84,22 @@ class FlightMetrics:
     max_horizontal_speed_mps: float
     max_climb_mps: float
     max_descent_mps: float
-    max_accel_mps2: float
-    speed_ok: bool  # horizontal, climb and descent speeds within DroneLimits (+ allowance)
-    accel_ok: bool  # acceleration within DroneLimits (+ the tracking allowance)
+    max_accel_mps2: float  # sustained: mean over planner.envelope.ACCEL_WINDOW_S
+    peak_accel_mps2: float  # over one sample interval
     mean_squared_jerk_integral: float  # m^2/s^5, mean over drones
     energy_wh: np.ndarray  # (N,)
     speed_max_per_sample_mps: np.ndarray  # (T,) fastest alive drone at each sample
+    envelope: Envelope  # the limit checks, per drone
+
+    @property
+    def speed_ok(self) -> bool:
+        """Horizontal, climb and descent speeds within DroneLimits (+ the allowance)."""
+        return self.envelope.speed_ok
+
+    @property
+    def accel_ok(self) -> bool:
+        """Sustained and peak acceleration within DroneLimits (+ their allowances)."""
+        return self.envelope.accel_ok
 
 
 def _time_chunks(n_samples: int, n_drones: int) -> Iterator[tuple[int, int]]:
@@ -126,7 +130,6 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
     energy_j = np.zeros(n)
     moving = np.zeros(max(n_samples - 1, 0), dtype=bool)
     speed_max = np.zeros(n_samples)
-    max_h = max_up = max_down = max_acc = 0.0
     for k0, k1 in _time_chunks(n_samples, n):
         pos, vel = recording.pos[k0:k1], recording.vel[k0:k1]
         state = recording.state[k0:k1]
@@ -135,9 +138,6 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
             vel = np.where(crashed[..., None], np.float32(0), vel)
         speed = _norm(vel)
         speed_max[k0:k1] = speed.max(axis=1, initial=0.0)
-        max_h = max(max_h, float(np.hypot(vel[..., 0], vel[..., 1]).max(initial=0.0)))
-        max_up = max(max_up, float(vel[..., 2].max(initial=0.0)))
-        max_down = max(max_down, float((-vel[..., 2]).max(initial=0.0)))
         dt = np.diff(t[k0:k1]).astype(np.float32)
         if dt.size == 0:
             continue
@@ -150,20 +150,12 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
         power = energy.power_w(vel[:own], speed[:own]) * motors_on
         energy_j += np.einsum("tn,t->n", power, dt[:own], dtype=np.float64)
         acc = np.diff(vel, axis=0) / dt[:, None, None]
-        # Acceleration counts only while airborne at both ends: touching down (or being put
-        # down on the ground) stops a drone in one sample, which is contact, not flight.
-        airborne = ~crashed & (state != DroneState.LANDED)
-        max_acc = max(max_acc, float(np.where(airborne[1:] & airborne[:-1], _norm(acc),
-                                              np.float32(0)).max(initial=0.0)))
         if dt.size >= 2:
             dt_mid = 0.5 * (dt[1:] + dt[:-1])
             jerk = np.diff(acc, axis=0) / dt_mid[:, None, None]
             jerk_sq += np.einsum("tn,t->n", _norm(jerk) ** 2, dt_mid, dtype=np.float64)
     hits = np.flatnonzero(moving)
-    allowance = SPEED_TRACKING_ALLOWANCE
-    speed_ok = (max_h <= limits.max_speed_horizontal_mps * allowance
-                and max_up <= limits.max_speed_up_mps * allowance
-                and max_down <= limits.max_speed_down_mps * allowance)
+    env = envelope(recording, limits)
     return FlightMetrics(
         path_length_m=path,
         makespan_m=float(path.max(initial=0.0)),
@@ -171,12 +163,13 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
         mean_distance_m=float(path.mean()) if n else 0.0,
         mission_time_s=float(t[hits[-1] + 1] - t[hits[0]]) if hits.size else 0.0,
         max_speed_mps=float(speed_max.max(initial=0.0)),
-        max_horizontal_speed_mps=max_h, max_climb_mps=max_up, max_descent_mps=max_down,
-        max_accel_mps2=max_acc, speed_ok=speed_ok,
-        accel_ok=max_acc <= limits.max_accel_mps2 * ACCEL_TRACKING_ALLOWANCE,
+        max_horizontal_speed_mps=env.horizontal.peak, max_climb_mps=env.climb.peak,
+        max_descent_mps=env.descent.peak, max_accel_mps2=env.sustained_accel.peak,
+        peak_accel_mps2=env.peak_accel.peak,
         mean_squared_jerk_integral=float(jerk_sq.mean()) if n else 0.0,
         energy_wh=energy_j / 3600.0,
         speed_max_per_sample_mps=speed_max,
+        envelope=env,
     )
 
 
@@ -206,9 +199,29 @@ def completion(recording: Recording, tolerance_m: float,
     return Completion(not missing, missing, dist)
 
 
+#: Hotspot classes, most severe first: contact (``d_min <= 2 * drone_radius``), inside the
+#: seed model's cap (``d_min <= d_safe``), closer than the warning distance.
+Severity = Literal["collision", "below_d_safe", "below_warning"]
+HOTSPOT_SEVERITIES: tuple[Severity, ...] = get_args(Severity)
+#: How each class reads for people.
+SEVERITY_LABELS = {
+    "collision": "collision",
+    "below_d_safe": "closer than d_safe",
+    "below_warning": "closer than the warning distance",
+}
+
+
+def hotspot_severity(d_min_m: np.ndarray, params: ScoringParams) -> np.ndarray:
+    """(k,) index into :data:`HOTSPOT_SEVERITIES` of each distance (m) below the warning
+    distance: 0 contact, 1 at or below d_safe, 2 otherwise."""
+    d = np.asarray(d_min_m, dtype=np.float64)
+    return np.where(d <= 2.0 * params.drone_radius_m, 0, np.where(d <= params.d_safe_m, 1, 2))
+
+
 @dataclass(frozen=True)
 class Hotspot:
-    """A pair closer than the warning distance: where and when, how close, how risky."""
+    """A pair closer than the warning distance: where and when, how close, how risky, and its
+    class (one of :data:`HOTSPOT_SEVERITIES`)."""
 
     i: int
     j: int
@@ -217,21 +230,30 @@ class Hotspot:
     distance_m: float
     p_coll: float
     log10_p_coll_gaussian: float
+    severity: Severity
 
 
 def hotspots(approaches: PairApproaches, params: ScoringParams,
-             limit: int | None = None) -> list[Hotspot]:
-    """Pairs with d_min below ``params.warning_distance_m``, riskiest first (seed P_coll
-    descending, ties by distance), at most ``limit`` of them."""
+             limit: int | None = None,
+             collided: Iterable[tuple[int, int]] = ()) -> list[Hotspot]:
+    """Pairs with d_min below ``params.warning_distance_m``, most severe first: by class
+    (collision, below d_safe, below the warning distance), then closest first, then
+    earliest; at most ``limit`` of them.  ``collided``: pairs (i < j) the simulator saw
+    collide (a COLLISION event), which are collisions whatever their sampled distance."""
     near = approaches.d_min_m < params.warning_distance_m
     d = approaches.d_min_m[near]
     p = p_coll_seed(d, params)
     log_g = log10_p_coll_gaussian(d, params)
-    order = np.lexsort((d, -p))[:limit]
     i, j, t, place = (approaches.i[near], approaches.j[near], approaches.t_s[near],
                       approaches.place_m[near])
+    rank = hotspot_severity(d, params)
+    hit = {(min(a, b), max(a, b)) for a, b in collided}
+    if hit:
+        rank[[(int(a), int(b)) in hit for a, b in zip(i, j, strict=True)]] = 0
+    order = np.lexsort((t, d, rank))[:limit]
     return [Hotspot(int(i[k]), int(j[k]), float(t[k]), tuple(float(x) for x in place[k]),
-                    float(d[k]), float(p[k]), float(log_g[k])) for k in order]
+                    float(d[k]), float(p[k]), float(log_g[k]), HOTSPOT_SEVERITIES[rank[k]])
+            for k in order]
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,22 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from planner.atomic import write_atomic
 from planner.collision import closest_approach
+from planner.envelope import (
+    ACCEL_WINDOW_S,
+    PEAK_ACCEL_ALLOWANCE,
+    SPEED_TRACKING_ALLOWANCE,
+    SUSTAINED_ACCEL_ALLOWANCE,
+)
+from planner.findings import WARNING_CODES, Outcome, findings, script_outcome
 from planner.limits import DroneLimits, ScoringParams
-from planner.metrics import completion, flight_metrics, hotspots, timeline
+from planner.metrics import (
+    SEVERITY_LABELS,
+    Severity,
+    completion,
+    flight_metrics,
+    hotspots,
+    timeline,
+)
 from planner.recording import EventKind, Recording
 from planner.risk import (
     SEED_CAP_NOTE,
@@ -25,8 +39,9 @@ from planner.risk import (
     max_p_coll,
     required_separation_m,
 )
+from planner.summary import summary_lines
 
-REPORT_SCHEMA_VERSION = 1
+REPORT_SCHEMA_VERSION = 2
 #: Hotspots listed in the report at most (the count of all of them is ``hotspots_total``).
 MAX_HOTSPOTS = 1000
 DEFAULT_PARAMS = ScoringParams()
@@ -42,11 +57,14 @@ class ParamsUsed(ScoringParams):
 
 
 class HotspotModel(BaseModel):
-    """A pair that came closer than the warning distance."""
+    """A pair that came closer than the warning distance, and how severe that was."""
 
     model_config = ConfigDict(frozen=True)
 
     pair: tuple[int, int] = Field(description="drone ids (i < j)")
+    severity: Severity = Field(
+        description="collision: d <= 2 drone_radius (contact); below_d_safe: d <= d_safe; "
+                    "below_warning: d < warning_distance")
     t_s: float = Field(description="time of the closest approach, s")
     place_m: tuple[float, float, float] = Field(
         description="midpoint of the pair at that time, m (x east, y north, z up)")
@@ -57,9 +75,10 @@ class HotspotModel(BaseModel):
                                          "deep tail")
 
     def describe(self) -> str:
-        """One line for people: which drones, how close, when."""
+        """One line for people: its class, which drones, how close, when."""
         i, j = self.pair
-        return f"drones {i} and {j}: {self.distance_m:.2f} m apart at t = {self.t_s:.2f} s"
+        return (f"{SEVERITY_LABELS[self.severity]}: drones {i} and {j}, "
+                f"{self.distance_m:.2f} m apart at t = {self.t_s:.2f} s")
 
 
 class TimelineModel(BaseModel):
@@ -73,6 +92,29 @@ class TimelineModel(BaseModel):
     speed_p50_mps: list[float] = Field(description="median speed of alive drones, m/s")
     speed_p90_mps: list[float] = Field(description="90th-percentile speed, m/s")
     speed_max_mps: list[float] = Field(description="largest speed within the bin, m/s")
+
+
+class ScriptModel(BaseModel):
+    """How the script that flew the show ended."""
+
+    model_config = ConfigDict(frozen=True)
+
+    name: str | None = Field(description="the script's file name")
+    outcome: Outcome = Field(
+        description="ok; error (an exception); timeout (stopped for running too long); "
+                    "time_limit (the show reached its time limit)")
+    message: str | None = Field(description="what went wrong (null when ok)")
+
+
+class WarningModel(BaseModel):
+    """Something about the show a person (or a grader) must know."""
+
+    model_config = ConfigDict(frozen=True)
+
+    code: str = Field(description="one of: " + "; ".join(
+        f"{code}: {meaning}" for code, meaning in WARNING_CODES.items()))
+    message: str = Field(description="one sentence for people")
+    drones: list[int] = Field(description="the drones concerned (empty: the whole show)")
 
 
 class Report(BaseModel):
@@ -90,11 +132,19 @@ class Report(BaseModel):
     max_horizontal_speed_mps: float = Field(description="largest horizontal speed, m/s")
     max_climb_mps: float = Field(description="largest upward speed, m/s")
     max_descent_mps: float = Field(description="largest downward speed, m/s")
-    max_accel_mps2: float = Field(description="largest acceleration (from recorded velocity)")
+    max_accel_mps2: float = Field(
+        description=f"largest sustained acceleration: the mean over {ACCEL_WINDOW_S:g} s of "
+                    f"recorded velocity, airborne throughout, m/s^2")
+    peak_accel_mps2: float = Field(
+        description="largest acceleration over one sample interval of recorded velocity, "
+                    "airborne at both ends, m/s^2")
     speed_within_limits: bool = Field(
-        description="horizontal/climb/descent within DroneLimits (flown: +5 % tracking allowance)")
+        description=f"horizontal/climb/descent speeds within DroneLimits (x "
+                    f"{SPEED_TRACKING_ALLOWANCE:g}: tracking allowance)")
     accel_within_limits: bool = Field(
-        description="max_accel_mps2 within DroneLimits (flown: 2x tracking allowance)")
+        description=f"max_accel_mps2 within {SUSTAINED_ACCEL_ALLOWANCE:g}x and "
+                    f"peak_accel_mps2 within {PEAK_ACCEL_ALLOWANCE:g}x DroneLimits' "
+                    f"max_accel_mps2 (see planner/envelope.py)")
     smoothness_jerk_m2ps5: float = Field(
         description="mean over drones of the squared-jerk integral, m^2/s^5 (lower: smoother)")
     energy_wh_total: float = Field(description="energy estimate of all drones, Wh")
@@ -119,7 +169,9 @@ class Report(BaseModel):
                     "(null when the show has no targets)")
     not_completed: list[int] = Field(description="drones that did not reach their target")
     hotspots: list[HotspotModel] = Field(
-        description=f"pairs closer than the warning distance, riskiest first "
+        description=f"pairs closer than the warning distance (pairs of parked drones, both "
+                    f"LANDED, left out), most severe first: collisions, then below d_safe, "
+                    f"then below the warning distance, closest first in each "
                     f"(at most {MAX_HOTSPOTS})")
     hotspots_total: int = Field(description="number of pairs closer than the warning distance")
     pairs_examined: int = Field(description="narrow-phase pair-intervals solved exactly")
@@ -128,6 +180,11 @@ class Report(BaseModel):
     limits: DroneLimits = Field(description="the flight envelope speeds were checked against")
     link: dict[str, float] | None = Field(
         description="link totals over drones (latency_mean_s: mean), null without a radio link")
+    script: ScriptModel | None = Field(
+        description="how the script ended; null when the recording did not come from a "
+                    "script (a sampled plan)")
+    warnings: list[WarningModel] = Field(
+        description="what went wrong, most serious first (empty: nothing)")
 
     def write(self, path: str | Path) -> Path:
         """Write the report as JSON atomically (a ``.partial`` file beside it, then rename)."""
@@ -135,42 +192,8 @@ class Report(BaseModel):
         return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
     def summary_lines(self) -> list[str]:
-        """A short human summary: drones, duration, collisions, closest approach, P_coll
-        pass/fail, makespan, completion and link losses."""
-        lines = [f"drones: {self.drones}, duration {self.duration_s:.1f} s, "
-                 f"mission time {self.mission_time_s:.1f} s",
-                 f"collisions: {self.collisions}"
-                 + (f" (crashed drones: {_ids(self.crashed)})" if self.crashed else "")]
-        if self.min_separation_m is not None:
-            i, j = self.min_separation_pair
-            lines.append(f"closest approach: {self.min_separation_m:.3f} m "
-                         f"(drones {i} and {j} at t = {self.min_separation_t_s:.2f} s)")
-        else:
-            lines.append("closest approach: none (a single drone has no pairs)")
-        verdict = "PASS" if self.p_coll_ok else "FAIL"
-        lines.append(f"max P_coll: {self.max_p_coll:.3g} (epsilon {self.params.epsilon:g}) "
-                     f"{verdict}; Gaussian model: {_fmt_log10(self.log10_max_p_coll_gaussian)}")
-        lines.append(f"makespan: {self.makespan_m:.1f} m, total distance "
-                     f"{self.total_distance_m:.1f} m")
-        if self.completed is not None:
-            lines.append("completion: all drones on target" if self.completed else
-                         f"completion: {len(self.not_completed)} drone(s) off target "
-                         f"({_ids(self.not_completed)})")
-        if self.link is not None:
-            lines.append(f"link: {self.link.get('lost', 0):.0f} packets lost, "
-                         f"{self.link.get('failed', 0):.0f} commands failed")
-        return lines
-
-
-def _ids(ids: list[int], show: int = 10) -> str:
-    more = f", ... ({len(ids)} in all)" if len(ids) > show else ""
-    return ", ".join(str(i) for i in ids[:show]) + more
-
-
-def _fmt_log10(value: float | None) -> str:
-    if value is None or value == -math.inf:
-        return "0"
-    return f"{10 ** value:.3g}" if value > -300 else f"1e{value:.0f}"
+        """A short human summary (see :mod:`planner.summary`)."""
+        return summary_lines(self)
 
 
 def _finite(x: float) -> float | None:
@@ -193,13 +216,15 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
     approaches = closest_approach(recording, within)
     m = flight_metrics(recording, limits)
     done = completion(recording, params.completion_tolerance_m, targets)
-    spots = hotspots(approaches, params, MAX_HOTSPOTS)
+    spots = hotspots(approaches, params, MAX_HOTSPOTS,
+                     [e.drones[:2] for e in recording.events_of(EventKind.COLLISION)])
     risk = max_p_coll(np.array([approaches.min_separation_m]),
                       np.array([approaches.min_pair[0]]), np.array([approaches.min_pair[1]]),
                       params)
     log_g = float(log10_p_coll_gaussian(risk.d_min_m, params)) if math.isfinite(
         risk.d_min_m) else None
     tl = timeline(recording, approaches, m)
+    script = script_outcome(recording.meta)
     has_pair = math.isfinite(approaches.min_separation_m)
     return Report(
         drones=recording.n_drones, samples=recording.n_samples, duration_s=recording.duration_s,
@@ -207,7 +232,8 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
         total_distance_m=m.total_distance_m, mean_distance_m=m.mean_distance_m,
         max_speed_mps=m.max_speed_mps, max_horizontal_speed_mps=m.max_horizontal_speed_mps,
         max_climb_mps=m.max_climb_mps, max_descent_mps=m.max_descent_mps,
-        max_accel_mps2=m.max_accel_mps2, speed_within_limits=m.speed_ok,
+        max_accel_mps2=m.max_accel_mps2, peak_accel_mps2=m.peak_accel_mps2,
+        speed_within_limits=m.speed_ok,
         accel_within_limits=m.accel_ok, smoothness_jerk_m2ps5=m.mean_squared_jerk_integral,
         energy_wh_total=float(m.energy_wh.sum()), energy_wh_max=float(m.energy_wh.max(initial=0)),
         min_separation_m=_finite(approaches.min_separation_m),
@@ -222,7 +248,8 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
         hotspots=[HotspotModel(pair=(h.i, h.j), t_s=h.t_s, place_m=h.place_m,
                                distance_m=h.distance_m, p_coll=h.p_coll,
                                p_coll_gaussian=10.0 ** h.log10_p_coll_gaussian,
-                               log10_p_coll_gaussian=h.log10_p_coll_gaussian) for h in spots],
+                               log10_p_coll_gaussian=h.log10_p_coll_gaussian,
+                               severity=h.severity) for h in spots],
         hotspots_total=int(np.count_nonzero(approaches.d_min_m < params.warning_distance_m)),
         pairs_examined=approaches.pairs_examined,
         timeline=TimelineModel(t_s=tl.t_s.tolist(),
@@ -234,6 +261,10 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
             params)),
         limits=limits,
         link=link_totals(recording),
+        script=None if script is None else ScriptModel(
+            name=script.name, outcome=script.outcome, message=script.message),
+        warnings=[WarningModel(code=f.code, message=f.message, drones=f.drones)
+                  for f in findings(recording, m.envelope, script)],
     )
 
 

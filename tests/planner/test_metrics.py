@@ -65,12 +65,10 @@ def test_max_acceleration_of_a_constant_acceleration_run():
     pos[:, 0, 0] = 1.5 * t ** 2
     m = flight_metrics(recording_from(t, pos, vel=vel))
     assert m.max_accel_mps2 == pytest.approx(3.0, rel=1e-4)
+    assert m.peak_accel_mps2 == pytest.approx(3.0, rel=1e-4)
     assert m.accel_ok
-    # a flown drone's brief overshoot (6 m/s^2 against 4) is within the tracking allowance
-    m_overshoot = flight_metrics(recording_from(t, 2 * pos, vel=2 * vel))
-    assert m_overshoot.max_accel_mps2 == pytest.approx(6.0, rel=1e-4) and m_overshoot.accel_ok
     m_fast = flight_metrics(recording_from(t, 3 * pos, vel=3 * vel))
-    assert m_fast.max_accel_mps2 == pytest.approx(9.0, rel=1e-4) and not m_fast.accel_ok  # > 8
+    assert m_fast.max_accel_mps2 == pytest.approx(9.0, rel=1e-4) and not m_fast.accel_ok
 
 
 def test_jerk_figure_is_zero_for_constant_velocity_and_larger_for_an_abrupt_stop():
@@ -177,10 +175,34 @@ def test_hotspots_are_the_pairs_within_the_warning_distance_riskiest_first():
     rec = _hovering_pairs_recording()
     spots = hotspots(closest_approach(rec, params.warning_distance_m), params)
     assert [(h.i, h.j) for h in spots] == [(0, 1), (2, 3), (4, 5)]
+    assert [h.severity for h in spots] == ["below_d_safe", "below_warning", "below_warning"]
     assert [h.distance_m for h in spots] == pytest.approx([0.5, 1.5, 1.9], abs=1e-5)  # float32
     assert spots[0].p_coll == 1.0 and spots[0].p_coll > spots[1].p_coll > spots[2].p_coll
     assert spots[0].place_m == pytest.approx((0.25, 0.0, 10.0), abs=1e-6)
     assert len(hotspots(closest_approach(rec, 2.0), params, limit=2)) == 2
+
+
+def test_hotspots_are_ordered_by_class_collisions_first_and_parked_pairs_are_none():
+    # (0, 1) touch at 0.25 m late in the show; (2, 3) pass at 1.85 m early; (4, 5) at 0.9 m;
+    # (6, 7) the simulator saw collide although their samples keep 0.4 m; (8, 9) stand
+    # 0.5 m apart on the ground, motors off, the whole show.
+    t = np.linspace(0, 4, 41)
+    gaps = [0.25, 1.85, 0.9, 0.4, 0.5]
+    base = np.array([[20.0 * k, 0, 10] for k in range(5)])
+    pts = np.concatenate([np.stack([b, b + [g, 0, 0]]) for b, g in zip(base, gaps, strict=True)])
+    pos = np.repeat(pts[None], len(t), axis=0)
+    pos[:, 8:, 2] = 0.0
+    pos[:30, 0, 0] -= 5.0  # the collision pair only meets at t = 3 s
+    state = np.full((len(t), 10), DroneState.FLYING)
+    state[:, 8:] = DroneState.LANDED
+    rec = recording_from(t, pos, state=state)
+    params = ScoringParams()
+    spots = hotspots(closest_approach(rec, params.warning_distance_m), params,
+                     collided=[(7, 6)])
+    assert [((h.i, h.j), h.severity) for h in spots] == [
+        ((0, 1), "collision"), ((6, 7), "collision"), ((4, 5), "below_d_safe"),
+        ((2, 3), "below_warning")]
+    assert spots[0].t_s == pytest.approx(3.0)
 
 
 def test_timeline_is_downsampled_and_shows_a_dip_between_samples():

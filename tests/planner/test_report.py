@@ -113,13 +113,134 @@ def test_summary_names_the_verdict_the_closest_pair_and_the_link():
     assert "3 packets lost" in text and "off target" in text
 
 
+def test_summary_numbers_read_as_a_person_writes_them():
+    rec = crossing_show()
+    rec.state[-1, 3] = DroneState.FLYING  # only drone 2 ends crashed
+    text = "\n".join(build_report(rec).summary_lines())
+    assert "(1 drone crashed: 2)" in text and "drone(s)" not in text
+    assert "completion: 2 drones off target (drones 0 and 2)" in text
+    assert "closest approach: 0.00 m" in text and "longest flight 10.0 m" in text
+    assert "makespan" not in text and "1 command failed" in text
+    far = crossing_show()
+    far.pos[:, 1, 2] += 40.0  # the near miss is now 40 m away ...
+    far.pos[:, 3, 0] += 9.0  # ... and 2 and 3 never meet: closest 9 m, P_gauss ~ 1e-45000
+    far.events.clear()
+    far.state[:] = DroneState.FLYING
+    report = build_report(far)
+    assert report.log10_max_p_coll_gaussian < -300
+    line = next(x for x in report.summary_lines() if x.startswith("max P_coll"))
+    assert line.endswith("Gaussian model: < 1e-300") and "PASS" in line
+    assert "hotspots: none" in report.summary_lines()
+
+
+def test_hotspots_are_ordered_by_severity_and_labelled_by_class():
+    report = build_report(crossing_show())
+    assert [(h.pair, h.severity) for h in report.hotspots] == [((2, 3), "collision"),
+                                                               ((0, 1), "below_d_safe")]
+    assert report.hotspots[0].describe().startswith("collision: drones 2 and 3")
+    assert report.hotspots[1].describe().startswith("closer than d_safe: drones 0 and 1")
+
+
+def test_parked_drones_on_a_tight_home_grid_are_no_risk():
+    # Nine drones parked 1 m apart (closer than d_safe) for 2 s, then drone 4 takes off
+    # straight up: the grid neither fails the show nor makes hotspots; the climb past its
+    # neighbours does.
+    t = np.arange(0, 4.01, 0.1)
+    grid = np.array([[x, y, 0.0] for x in range(3) for y in range(3)], dtype=float)
+    pos = np.repeat(grid[None], t.size, axis=0)
+    pos[:, 4, 2] = np.maximum(0.0, t - 2.0) * 2.0
+    state = np.full((t.size, 9), DroneState.LANDED)
+    state[t >= 2.0, 4] = DroneState.FLYING
+    report = build_report(recording_from(t, pos, state=state))
+    assert {h.pair for h in report.hotspots} == {(1, 4), (3, 4), (4, 5), (4, 7), (0, 4),
+                                                 (2, 4), (4, 6), (4, 8)}
+    assert report.min_separation_m == pytest.approx(1.0) and 4 in report.min_separation_pair
+    parked = recording_from(t, np.repeat(grid[None], t.size, axis=0),
+                            state=np.full((t.size, 9), DroneState.LANDED))
+    quiet = build_report(parked)
+    assert quiet.hotspots == [] and quiet.p_coll_ok and quiet.min_separation_m is None
+
+
+def _codes(report):
+    return [w.code for w in report.warnings]
+
+
+def test_script_outcome_is_read_from_both_meta_forms_and_absent_for_a_plan():
+    rec = crossing_show()
+    assert build_report(rec).script is None
+    rec.meta["script"] = {"name": "show.py", "outcome": "error",
+                          "message": "ZeroDivisionError: division by zero"}
+    report = build_report(rec)
+    assert report.script.outcome == "error" and report.script.name == "show.py"
+    assert _codes(report)[0] == "script_error"
+    assert "ZeroDivisionError" in report.warnings[0].message
+    assert "script: show.py stopped with an error: ZeroDivisionError" in "\n".join(
+        report.summary_lines())
+    old = crossing_show()
+    old.meta.update(script="old.py", script_outcome="ValueError: bad")
+    assert build_report(old).script.model_dump() == {"name": "old.py", "outcome": "error",
+                                                     "message": "ValueError: bad"}
+    old.meta["script_outcome"] = "ok"
+    assert build_report(old).script.outcome == "ok"
+    assert "script_error" not in _codes(build_report(old))
+
+
+def test_every_warning_code_comes_from_the_recording():
+    rec = crossing_show()
+    rec.meta["script"] = {"name": "s.py", "outcome": "time_limit", "message": None}
+    rec.events += [Event(EventKind.LINK_LOSS, 3.0, (1,), {"silent_s": 2.5}),
+                   Event(EventKind.FAILSAFE, 3.0, (1,)),
+                   Event(EventKind.GEOFENCE_BREACH, 4.0, (0,)),
+                   Event(EventKind.TIME_LIMIT, 10.0, (), {"time_limit_s": 10.0}),
+                   Event(EventKind.AUTO_LAND, 9.0, (0, 1))]
+    report = build_report(rec)
+    assert _codes(report) == ["time_limit", "collision", "crashed", "not_landed",
+                              "auto_landed", "failsafe", "link_lost", "commands_failed",
+                              "geofence", "limits_exceeded"]
+    by_code = {w.code: w for w in report.warnings}
+    assert by_code["not_landed"].drones == [0, 1] and "land()" in by_code["not_landed"].message
+    assert by_code["link_lost"].drones == [1] and "2.5 s" in by_code["link_lost"].message
+    assert by_code["auto_landed"].drones == [0, 1]
+    assert by_code["time_limit"].message.startswith("the show reached its time limit of 10 s")
+    assert by_code["limits_exceeded"].drones == [3]  # stopped dead at the crash
+    text = "\n".join(report.summary_lines())
+    assert "10 warnings:" in text and "  geofence: drone 0 left the geofence" in text
+
+
+def test_a_saved_recording_scores_the_same_report(tmp_path):
+    rec = crossing_show()
+    rec.meta["script"] = {"name": "s.py", "outcome": "ok", "message": None}
+    rec.events.append(Event(EventKind.FAILSAFE, 3.0, (1,)))
+    loaded = type(rec).load(rec.save(tmp_path / "r.npz"))
+    assert build_report(loaded) == build_report(rec)
+
+
+def test_forgetting_land_is_a_warning_of_a_real_flight():
+    from client_api import Show
+    from client_api.show import use_show
+
+    show = Show.local(2, fidelity="kinematic")
+    use_show(show)
+    try:
+        show.connect(0).takeoff(2.0)
+        recording = show.finish()
+    finally:
+        use_show(None)
+    recording.meta["script"] = {"name": "hover.py", "outcome": "ok", "message": None}
+    report = build_report(recording)
+    assert _codes(report) == ["not_landed"] and report.warnings[0].drones == [0]
+    assert "not_landed: drone 0 still in the air" in "\n".join(report.summary_lines())
+
+
 def test_report_of_a_single_drone_has_no_pairs_and_passes():
     t = np.arange(5) / 5.0
-    report = build_report(recording_from(t, np.zeros((5, 1, 3))))
+    report = build_report(recording_from(t, np.zeros((5, 1, 3)),
+                                         state=np.full((5, 1), DroneState.LANDED)))
     assert report.min_separation_m is None and report.min_separation_pair is None
     assert report.p_coll_ok and report.hotspots == [] and report.link is None
     assert report.timeline.min_separation_m == [None] * 5
     assert "closest approach: none" in "\n".join(report.summary_lines())
+    assert report.warnings == [] and "warnings: none" in report.summary_lines()
 
 
 def test_docs_report_schema_is_up_to_date():

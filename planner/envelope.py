@@ -1,0 +1,173 @@
+"""Did the drones keep their flight envelope?  Speed and acceleration checks of a recording.
+
+Everything is judged from the recorded velocities (what the drone did), per drone:
+
+* **speeds**: horizontal ``|(v_x, v_y)|``, climb ``v_z`` and descent ``-v_z`` at every sample,
+  against ``DroneLimits`` times :data:`SPEED_TRACKING_ALLOWANCE`.
+* **sustained acceleration**: ``|v(t_k+w) - v(t_k)| / (t_k+w - t_k)``, the mean acceleration
+  over windows of about :data:`ACCEL_WINDOW_S` (``w`` samples), airborne (neither LANDED nor
+  CRASHED) at every sample of the window.  A mean acceleration never exceeds the largest
+  instantaneous one, so a show that keeps its limits passes whatever the sample rate, and
+  the window averages out what one sample interval would amplify: the rigid-body model's
+  tracking overshoot (its acceleration peaks for ~0.1-0.2 s after each step of a trapezoid's
+  acceleration while it tilts) and the kinematic model's velocity, exact only to
+  ``max_accel * physics_dt`` across a phase corner of its trapezoid.  Limit: ``max_accel``
+  times :data:`SUSTAINED_ACCEL_ALLOWANCE`.
+* **peak acceleration**: the same over one sample interval, against ``max_accel`` times
+  :data:`PEAK_ACCEL_ALLOWANCE`: catches velocity jumps (a bounce, a teleport) that a window
+  would dilute.
+
+Measured (examples and tests/planner/test_envelope.py, 25 Hz recordings): the rigid-body model
+stays below 1.4x the limit sustained (90-degree corners; 1.3x on straight gotos, asserted in
+tests/sim/test_vehicles.py) and 2.1x at peak; the kinematic model below 1.1x sustained and
+2.3x at peak.  A sampled plan meets the limits themselves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.limits import DroneLimits
+from planner.recording import DroneState, Recording
+
+#: A flown drone's speed may exceed its limit by this factor (it tracks the setpoint to 5 %).
+SPEED_TRACKING_ALLOWANCE = 1.05
+#: Length of the window over which sustained acceleration is judged, s.
+ACCEL_WINDOW_S = 0.5
+#: Sustained acceleration may exceed ``max_accel_mps2`` by this factor.
+SUSTAINED_ACCEL_ALLOWANCE = 1.5
+#: Acceleration over one sample interval may exceed ``max_accel_mps2`` by this factor.
+PEAK_ACCEL_ALLOWANCE = 2.5
+#: Elements (samples x drones) processed per time chunk.
+_CHUNK_ELEMENTS = 2_000_000
+
+
+@dataclass(frozen=True)
+class LimitCheck:
+    """One limit and each drone's largest value of what it bounds.
+
+    ``limit`` is the DroneLimits value, ``allowed`` the limit times its allowance (same
+    unit); ``peak_per_drone`` (N,) the largest value per drone."""
+
+    key: str  # the DroneLimits field
+    name: str  # for people: "horizontal speed"
+    unit: str
+    limit: float
+    allowed: float
+    peak_per_drone: np.ndarray
+
+    @property
+    def peak(self) -> float:
+        return float(self.peak_per_drone.max(initial=0.0))
+
+    @property
+    def offenders(self) -> list[int]:
+        """Drones over ``allowed``."""
+        return [int(i) for i in np.flatnonzero(self.peak_per_drone > self.allowed)]
+
+    @property
+    def ok(self) -> bool:
+        return self.peak <= self.allowed
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """The limit checks of one recording, in the order speeds, then accelerations."""
+
+    horizontal: LimitCheck
+    climb: LimitCheck
+    descent: LimitCheck
+    sustained_accel: LimitCheck
+    peak_accel: LimitCheck
+
+    @property
+    def checks(self) -> tuple[LimitCheck, ...]:
+        return (self.horizontal, self.climb, self.descent, self.sustained_accel,
+                self.peak_accel)
+
+    @property
+    def speed_ok(self) -> bool:
+        return self.horizontal.ok and self.climb.ok and self.descent.ok
+
+    @property
+    def accel_ok(self) -> bool:
+        return self.sustained_accel.ok and self.peak_accel.ok
+
+
+def window_samples(t: np.ndarray, window_s: float = ACCEL_WINDOW_S) -> int:
+    """Samples spanned by a window of about ``window_s`` at the recording's median interval
+    (at least 1, at most the recording's intervals; 0 for a single sample)."""
+    if t.size < 2:
+        return 0
+    return int(min(t.size - 1, max(1, round(window_s / float(np.median(np.diff(t)))))))
+
+
+def _chunks(n_samples: int, n_drones: int, overlap: int) -> Iterator[tuple[int, int]]:
+    """Sample ranges [k0, k1) covering 0..n_samples, each next one starting ``overlap``
+    samples before the last one ended, so every span of ``overlap`` intervals lies inside
+    one range."""
+    step = max(overlap + 2, _CHUNK_ELEMENTS // max(n_drones, 1))
+    k0 = 0
+    while True:
+        k1 = min(n_samples, k0 + step)
+        yield k0, k1
+        if k1 >= n_samples:
+            return
+        k0 = k1 - overlap
+
+
+def _max_mean_accel(t: np.ndarray, vel: np.ndarray, grounded: np.ndarray, w: int) -> np.ndarray:
+    """(N,) largest ``|v[k+w] - v[k]| / (t[k+w] - t[k])`` over windows with no grounded
+    sample (m/s^2), for velocities ``vel`` (T', N, 3) at times ``t`` (T',)."""
+    n = vel.shape[1]
+    if vel.shape[0] <= w:
+        return np.zeros(n)
+    seen = np.zeros((grounded.shape[0] + 1, n), dtype=np.int32)
+    np.cumsum(grounded, axis=0, out=seen[1:])
+    flying = seen[w + 1:] - seen[:-(w + 1)] == 0
+    dv = vel[w:] - vel[:-w]
+    acc = np.sqrt((dv.astype(np.float64) ** 2).sum(axis=2)) / (t[w:] - t[:-w])[:, None]
+    return np.where(flying, acc, 0.0).max(axis=0, initial=0.0)
+
+
+def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
+    """The speed and acceleration checks of a recording (see the module docstring).
+    Samples of a crashed drone are left out (a falling wreck is not flying)."""
+    n, n_samples, t = recording.n_drones, recording.n_samples, recording.t
+    w = window_samples(t)
+    peaks = np.zeros((5, n))  # horizontal, climb, descent, sustained, peak accel
+    for k0, k1 in _chunks(n_samples, n, max(w, 1)):
+        vel = recording.vel[k0:k1]
+        state = recording.state[k0:k1]
+        crashed = state == DroneState.CRASHED
+        if crashed.any():
+            vel = np.where(crashed[..., None], np.float32(0), vel)
+        np.maximum(peaks[0], np.hypot(vel[..., 0], vel[..., 1]).max(axis=0), out=peaks[0])
+        np.maximum(peaks[1], vel[..., 2].max(axis=0), out=peaks[1])
+        np.maximum(peaks[2], (-vel[..., 2]).max(axis=0), out=peaks[2])
+        # Touching down (or being put down) stops a drone in one sample: contact, not flight.
+        grounded = crashed | (state == DroneState.LANDED)
+        if w:
+            np.maximum(peaks[3], _max_mean_accel(t[k0:k1], vel, grounded, w), out=peaks[3])
+            np.maximum(peaks[4], _max_mean_accel(t[k0:k1], vel, grounded, 1), out=peaks[4])
+    a = limits.max_accel_mps2
+
+    def check(row: int, key: str, name: str, unit: str, limit: float,
+              allowance: float) -> LimitCheck:
+        return LimitCheck(key, name, unit, limit, limit * allowance, peaks[row])
+
+    return Envelope(
+        check(0, "max_speed_horizontal_mps", "horizontal speed", "m/s",
+              limits.max_speed_horizontal_mps, SPEED_TRACKING_ALLOWANCE),
+        check(1, "max_speed_up_mps", "climb speed", "m/s", limits.max_speed_up_mps,
+              SPEED_TRACKING_ALLOWANCE),
+        check(2, "max_speed_down_mps", "descent speed", "m/s", limits.max_speed_down_mps,
+              SPEED_TRACKING_ALLOWANCE),
+        check(3, "max_accel_mps2", f"acceleration (mean over {ACCEL_WINDOW_S:g} s)", "m/s^2",
+              a, SUSTAINED_ACCEL_ALLOWANCE),
+        check(4, "max_accel_mps2", "acceleration (over one sample interval)", "m/s^2", a,
+              PEAK_ACCEL_ALLOWANCE),
+    )
