@@ -17,10 +17,11 @@ Everything is judged from the recorded velocities (what the drone did), per dron
   :data:`PEAK_ACCEL_ALLOWANCE`: catches velocity jumps (a bounce, a teleport) that a window
   would dilute.
 
-Measured (examples and tests/planner/test_envelope.py, 25 Hz recordings): the rigid-body model
-stays below 1.4x the limit sustained (90-degree corners; 1.3x on straight gotos, asserted in
-tests/sim/test_vehicles.py) and 2.1x at peak; the kinematic model below 1.1x sustained and
-2.3x at peak.  A sampled plan meets the limits themselves.
+Measured on the flight of tests/planner/test_envelope.py (25 Hz; square corners, climbs, 8 m/s
+dashes, a goto replaced in mid-flight): the rigid-body model reaches 1.42x the limit sustained
+(at 90-degree corners; below 1.3x on straight gotos, asserted in tests/sim/test_vehicles.py)
+and 2.09x at peak; the kinematic model 1.10x sustained and 2.29x at peak.  A sampled plan
+meets the limits themselves.
 """
 
 from __future__ import annotations
