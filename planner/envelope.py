@@ -120,18 +120,18 @@ def _chunks(n_samples: int, n_drones: int, overlap: int) -> Iterator[tuple[int, 
         k0 = k1 - overlap
 
 
-def _max_mean_accel(t: np.ndarray, vel: np.ndarray, grounded: np.ndarray, w: int) -> np.ndarray:
-    """(N,) largest ``|v[k+w] - v[k]| / (t[k+w] - t[k])`` over windows with no grounded
-    sample (m/s^2), for velocities ``vel`` (T', N, 3) at times ``t`` (T',)."""
+def _max_mean_accel(t: np.ndarray, vel: np.ndarray, seen: np.ndarray, w: int) -> np.ndarray:
+    """(N,) largest ``|v[k+w] - v[k]| / (t[k+w] - t[k])`` (m/s^2, float32 arithmetic) over
+    windows with no grounded sample, for velocities ``vel`` (T', N, 3) at times ``t`` (T',);
+    ``seen`` (T'+1, N) counts the grounded samples before each sample (a cumulative sum)."""
     n = vel.shape[1]
     if vel.shape[0] <= w:
         return np.zeros(n)
-    seen = np.zeros((grounded.shape[0] + 1, n), dtype=np.int32)
-    np.cumsum(grounded, axis=0, out=seen[1:])
-    flying = seen[w + 1:] - seen[:-(w + 1)] == 0
+    flying = seen[w + 1:] == seen[:-(w + 1)]
     dv = vel[w:] - vel[:-w]
-    acc = np.sqrt((dv.astype(np.float64) ** 2).sum(axis=2)) / (t[w:] - t[:-w])[:, None]
-    return np.where(flying, acc, 0.0).max(axis=0, initial=0.0)
+    acc = np.sqrt(dv[..., 0] ** 2 + dv[..., 1] ** 2 + dv[..., 2] ** 2)
+    acc *= (1.0 / (t[w:] - t[:-w])).astype(np.float32)[:, None]
+    return np.where(flying, acc, np.float32(0)).max(axis=0, initial=0.0).astype(np.float64)
 
 
 def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
@@ -152,8 +152,10 @@ def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
         # Touching down (or being put down) stops a drone in one sample: contact, not flight.
         grounded = crashed | (state == DroneState.LANDED)
         if w:
-            np.maximum(peaks[3], _max_mean_accel(t[k0:k1], vel, grounded, w), out=peaks[3])
-            np.maximum(peaks[4], _max_mean_accel(t[k0:k1], vel, grounded, 1), out=peaks[4])
+            seen = np.zeros((grounded.shape[0] + 1, n), dtype=np.int32)
+            np.cumsum(grounded, axis=0, out=seen[1:])
+            np.maximum(peaks[3], _max_mean_accel(t[k0:k1], vel, seen, w), out=peaks[3])
+            np.maximum(peaks[4], _max_mean_accel(t[k0:k1], vel, seen, 1), out=peaks[4])
     a = limits.max_accel_mps2
 
     def check(row: int, key: str, name: str, unit: str, limit: float,
