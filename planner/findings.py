@@ -160,12 +160,11 @@ def _link_findings(recording: Recording) -> list[Finding]:
 
 
 def _limit_finding(check: LimitCheck) -> Finding:
-    over = check.peak / check.limit - 1.0
     return Finding("limits_exceeded",
-                   f"{check.name} reached {check.peak:.3g} {check.unit}, {over:.0%} over the "
-                   f"limit of {check.limit:g} {check.unit} (allowed up to "
-                   f"{check.allowed:.3g} {check.unit}; {ids_text(check.offenders)})",
-                   check.offenders)
+                   f"{check.name} reached {check.peak:.3g} {check.unit}, "
+                   f"{check.peak / check.limit:.3g}x the limit of {check.limit:g} {check.unit} "
+                   f"(at most {check.allowed / check.limit:g}x passes; "
+                   f"{ids_text(check.offenders)})", check.offenders)
 
 
 def findings(recording: Recording, envelope: Envelope,

@@ -193,6 +193,7 @@ def test_every_warning_code_comes_from_the_recording():
                    Event(EventKind.GEOFENCE_BREACH, 4.0, (0,)),
                    Event(EventKind.TIME_LIMIT, 10.0, (), {"time_limit_s": 10.0}),
                    Event(EventKind.AUTO_LAND, 9.0, (0, 1))]
+    rec.vel[50:, 0, 0] += 1.5  # drone 0's velocity jumps by 1.5 m/s in 0.1 s: 15 m/s^2
     report = build_report(rec)
     assert _codes(report) == ["time_limit", "collision", "crashed", "not_landed",
                               "auto_landed", "failsafe", "link_lost", "commands_failed",
@@ -202,7 +203,10 @@ def test_every_warning_code_comes_from_the_recording():
     assert by_code["link_lost"].drones == [1] and "2.5 s" in by_code["link_lost"].message
     assert by_code["auto_landed"].drones == [0, 1]
     assert by_code["time_limit"].message.startswith("the show reached its time limit of 10 s")
-    assert by_code["limits_exceeded"].drones == [3]  # stopped dead at the crash
+    assert by_code["limits_exceeded"].drones == [0]
+    assert by_code["limits_exceeded"].message == (
+        "acceleration (over one sample interval) reached 15 m/s^2, 3.75x the limit of "
+        "4 m/s^2 (at most 2.5x passes; drone 0)")
     text = "\n".join(report.summary_lines())
     assert "10 warnings:" in text and "  geofence: drone 0 left the geofence" in text
 
