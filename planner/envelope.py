@@ -26,11 +26,11 @@ meets the limits themselves.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
+from planner.chunks import time_chunks
 from planner.limits import DroneLimits
 from planner.recording import DroneState, Recording
 
@@ -42,8 +42,6 @@ ACCEL_WINDOW_S = 0.5
 SUSTAINED_ACCEL_ALLOWANCE = 1.5
 #: Acceleration over one sample interval may exceed ``max_accel_mps2`` by this factor.
 PEAK_ACCEL_ALLOWANCE = 2.5
-#: Elements (samples x drones) processed per time chunk.
-_CHUNK_ELEMENTS = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -106,20 +104,6 @@ def window_samples(t: np.ndarray, window_s: float = ACCEL_WINDOW_S) -> int:
     return int(min(t.size - 1, max(1, round(window_s / float(np.median(np.diff(t)))))))
 
 
-def _chunks(n_samples: int, n_drones: int, overlap: int) -> Iterator[tuple[int, int]]:
-    """Sample ranges [k0, k1) covering 0..n_samples, each next one starting ``overlap``
-    samples before the last one ended, so every span of ``overlap`` intervals lies inside
-    one range."""
-    step = max(overlap + 2, _CHUNK_ELEMENTS // max(n_drones, 1))
-    k0 = 0
-    while True:
-        k1 = min(n_samples, k0 + step)
-        yield k0, k1
-        if k1 >= n_samples:
-            return
-        k0 = k1 - overlap
-
-
 def _max_mean_accel(t: np.ndarray, vel: np.ndarray, seen: np.ndarray, w: int) -> np.ndarray:
     """(N,) largest ``|v[k+w] - v[k]| / (t[k+w] - t[k])`` (m/s^2, float32 arithmetic) over
     windows with no grounded sample, for velocities ``vel`` (T', N, 3) at times ``t`` (T',);
@@ -140,7 +124,7 @@ def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
     n, n_samples, t = recording.n_drones, recording.n_samples, recording.t
     w = window_samples(t)
     peaks = np.zeros((5, n))  # horizontal, climb, descent, sustained, peak accel
-    for k0, k1 in _chunks(n_samples, n, max(w, 1)):
+    for k0, k1 in time_chunks(n_samples, n, max(w, 1)):
         vel = recording.vel[k0:k1]
         state = recording.state[k0:k1]
         crashed = state == DroneState.CRASHED

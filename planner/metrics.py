@@ -23,12 +23,13 @@ Definitions (SI units throughout):
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal, get_args
 
 import numpy as np
 
+from planner.chunks import time_chunks
 from planner.collision import PairApproaches, min_separation_timeline, parked_mask
 from planner.envelope import Envelope, envelope
 from planner.limits import DroneLimits, ScoringParams
@@ -37,8 +38,6 @@ from planner.risk import log10_p_coll_gaussian, p_coll_seed
 
 #: A drone faster than this (m/s) between two samples counts as moving (for mission time).
 MOVING_SPEED_MPS = 0.1
-#: Elements (samples x drones) processed per time chunk.
-_CHUNK_ELEMENTS = 2_000_000
 STANDARD_GRAVITY_MPS2 = 9.80665
 DEFAULT_LIMITS = DroneLimits()
 
@@ -102,19 +101,6 @@ class FlightMetrics:
         return self.envelope.accel_ok
 
 
-def _time_chunks(n_samples: int, n_drones: int) -> Iterator[tuple[int, int]]:
-    """Sample ranges [k0, k1) covering 0..n_samples; consecutive ranges share two samples,
-    so every interval and every three-sample (jerk) stencil lies wholly inside one range."""
-    step = max(3, _CHUNK_ELEMENTS // max(n_drones, 1))
-    k0 = 0
-    while True:
-        k1 = min(n_samples, k0 + step)
-        yield k0, k1
-        if k1 >= n_samples:
-            return
-        k0 = k1 - 2
-
-
 def _norm(v: np.ndarray) -> np.ndarray:
     """Euclidean norm over the last axis (size 3), float32 in, float32 out."""
     return np.sqrt(v[..., 0] ** 2 + v[..., 1] ** 2 + v[..., 2] ** 2)
@@ -130,7 +116,8 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
     energy_j = np.zeros(n)
     moving = np.zeros(max(n_samples - 1, 0), dtype=bool)
     speed_max = np.zeros(n_samples)
-    for k0, k1 in _time_chunks(n_samples, n):
+    # Consecutive chunks share two samples: every interval and jerk stencil lies in one.
+    for k0, k1 in time_chunks(n_samples, n, 2):
         pos, vel = recording.pos[k0:k1], recording.vel[k0:k1]
         state = recording.state[k0:k1]
         crashed = state == DroneState.CRASHED

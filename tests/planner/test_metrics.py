@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import planner.metrics as metrics
+import planner.chunks as chunks
 from planner.collision import closest_approach
 from planner.limits import DroneLimits, ScoringParams
 from planner.metrics import (
@@ -134,11 +134,12 @@ def test_chunked_pass_equals_a_single_chunk(monkeypatch):
     state[250:, 5] = DroneState.CRASHED
     rec = recording_from(t, pos, state=state)
     whole = flight_metrics(rec)
-    monkeypatch.setattr(metrics, "_CHUNK_ELEMENTS", 7 * 11)  # 11 samples per chunk
+    monkeypatch.setattr(chunks, "CHUNK_ELEMENTS", 7 * 11)  # 11 samples per chunk (or w + 2)
     chunked = flight_metrics(rec)
     for name in ("path_length_m", "energy_wh", "speed_max_per_sample_mps"):
         np.testing.assert_allclose(getattr(chunked, name), getattr(whole, name), rtol=1e-5)
-    for name in ("mission_time_s", "max_accel_mps2", "mean_squared_jerk_integral"):
+    for name in ("mission_time_s", "max_accel_mps2", "peak_accel_mps2",
+                 "max_horizontal_speed_mps", "max_climb_mps", "mean_squared_jerk_integral"):
         assert getattr(chunked, name) == pytest.approx(getattr(whole, name), rel=1e-5)
 
 
