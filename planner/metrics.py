@@ -89,16 +89,8 @@ class FlightMetrics:
     energy_wh: np.ndarray  # (N,)
     speed_max_per_sample_mps: np.ndarray  # (T,) fastest alive drone at each sample
     envelope: Envelope  # the limit checks, per drone
-
-    @property
-    def speed_ok(self) -> bool:
-        """Horizontal, climb and descent speeds within DroneLimits (+ the allowance)."""
-        return self.envelope.speed_ok
-
-    @property
-    def accel_ok(self) -> bool:
-        """Sustained and peak acceleration within DroneLimits (+ their allowances)."""
-        return self.envelope.accel_ok
+    speed_ok: bool  # horizontal, climb and descent speeds within DroneLimits (+ allowance)
+    accel_ok: bool  # sustained and peak acceleration within DroneLimits (+ allowances)
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
@@ -156,7 +148,7 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
         mean_squared_jerk_integral=float(jerk_sq.mean()) if n else 0.0,
         energy_wh=energy_j / 3600.0,
         speed_max_per_sample_mps=speed_max,
-        envelope=env,
+        envelope=env, speed_ok=env.speed_ok, accel_ok=env.accel_ok,
     )
 
 
