@@ -7,10 +7,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from importlib.metadata import PackageNotFoundError, version
 
 from server.cli.help_text import CommandParser
+
+#: Exit status after the reader of stdout closed it (128 + SIGPIPE, as a shell reports it).
+EXIT_BROKEN_PIPE = 141
 
 #: Sub-command modules under server.cli, in the order ``showlab --help`` lists them.
 COMMANDS = ("run", "score", "view", "plan", "formation", "export")
@@ -41,7 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except BrokenPipeError:
+        # the reader of our output went away (`showlab plan ... | head`): stop quietly, as
+        # Unix tools do; stdout is pointed at devnull so the interpreter's final flush is silent
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

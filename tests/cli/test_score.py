@@ -1,5 +1,6 @@
 """``showlab score``: the report beside the recording (never replacing the run's own), the
-options, the exit status (passed or not) and one-line errors; bare ``showlab`` and its help."""
+options, the exit status (passed or not) and one-line errors; bare ``showlab``, its help and
+a closed stdout."""
 
 from __future__ import annotations
 
@@ -107,3 +108,13 @@ def test_showlab_as_a_program_bare_version_help_and_score(tmp_path):
     scored = program("score", str(crossing_show().save(tmp_path / "show.npz")))
     assert scored.returncode == 1, scored.stderr
     assert "closest approach" in scored.stdout and (tmp_path / "report.json").is_file()
+
+
+@pytest.mark.slow  # starts a Python process that imports every showlab command
+def test_a_reader_that_goes_away_stops_showlab_quietly(tmp_path):
+    path = crossing_show().save(tmp_path / "show.npz")
+    process = subprocess.Popen([sys.executable, "-m", "server.cli", "score", str(path)],
+                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.close()  # like `showlab score ... | head -0`: nobody reads the summary
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 141 and b"Traceback" not in err, err.decode()
