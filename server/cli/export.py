@@ -34,6 +34,7 @@ def export(args: argparse.Namespace) -> int:
 
     try:
         rec = load_show(args.input)
+        args.out.parent.mkdir(parents=True, exist_ok=True)
         export_show(rec, args.out, args.format)
     except (ValueError, OSError) as exc:
         print(f"showlab export: {exc}", file=sys.stderr)

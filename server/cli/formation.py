@@ -137,6 +137,7 @@ def formation(args: argparse.Namespace) -> int:
         if low < 0:
             raise ValueError(f"the formation reaches {low:.1f} m below ground; raise it with "
                              f"--center X,Y,Z (its height is {np.ptp(f.points[:, 2]):.1f} m)")
+        args.out.parent.mkdir(parents=True, exist_ok=True)
         save_formation(f, args.out)
     except (ValueError, OSError) as exc:
         print(f"showlab formation: {exc}", file=sys.stderr)
