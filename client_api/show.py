@@ -44,8 +44,15 @@ class CommandHandle:
         return status
 
     def done(self) -> bool:
-        """True once the command has finished; raises its error if it failed."""
+        """True once the command has finished; raises its error if it failed.
+
+        Asking costs what a telemetry read of the drone costs (the ground station learns of
+        completion from the drone's reports), so ``while not h.done(): ...`` makes progress.
+        """
         status = self.status
+        if status.phase not in (Phase.DONE, Phase.FAILED):
+            self.show.transport.telemetry(self.drone)
+            status = self.status
         if status.phase is Phase.FAILED:
             self.show._observed(self)
             raise error_from_wire(status.error)
@@ -171,10 +178,14 @@ class Show:
             handles, self._parallel_handles = self._parallel_handles, []
             self._wait_all(handles)
 
-    def finish(self):
-        """Run the show until every drone is idle or the time limit; return its Recording."""
+    def finish(self, land_reason: str | None = None):
+        """Run the show until every drone is idle or the time limit; return its Recording.
+
+        ``land_reason`` (the script stopped early: why) makes the show first land every drone
+        still flying, recorded as an ``auto_land`` event.
+        """
         if self._finished is None:
-            self._finished = self.transport.finish()
+            self._finished = self.transport.finish(land_reason)
         return self._finished
 
     # ------------------------------------------------------- command plumbing

@@ -72,6 +72,7 @@ class EventKind:
     GEOFENCE_BREACH = "geofence_breach"
     SCRIPT_ERROR = "script_error"
     TIME_LIMIT = "time_limit"
+    AUTO_LAND = "auto_land"  # the show landed these drones after its script stopped early
 
 
 @dataclass(frozen=True)

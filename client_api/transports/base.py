@@ -53,10 +53,14 @@ class Transport(ABC):
 
     @abstractmethod
     def telemetry(self, drone: int) -> Telemetry:
-        """The last report the ground station heard from ``drone``."""
+        """A report of ``drone`` the script has not read yet, as a real read takes a round
+        trip: at once if the ground station has heard from the drone since the last read, else
+        after show time runs to its next report (at most one TDMA frame plus the latency).
+        Raises :class:`~client_api.errors.ShowTimeLimitError` at the time limit."""
 
     @abstractmethod
-    def finish(self):
+    def finish(self, land_reason: str | None = None):
         """End the script's part: run until every drone is idle or the time limit, and return
         the show's :class:`~planner.recording.Recording` (None where the recording stays on
-        the server)."""
+        the server). With ``land_reason`` (the script stopped early) the show first lands
+        every drone still flying and records an ``auto_land`` event with that reason."""

@@ -59,10 +59,12 @@ class LocalTransport(Transport):
         self._raise_if_time_limit()
 
     def telemetry(self, drone: int) -> Telemetry:
-        return self.engine.telemetry(drone)
+        report = self.engine.read_telemetry(drone)
+        self._raise_if_time_limit()  # else a polling loop would spin at the limit for ever
+        return report
 
-    def finish(self):
-        return self.engine.finish()
+    def finish(self, land_reason: str | None = None):
+        return self.engine.finish(land_reason)
 
     def _raise_if_time_limit(self) -> None:
         if self.engine.time_limit_reached:

@@ -45,8 +45,11 @@ from server.sim.recorder import Frame, LedState, Recorder
 from server.sim.setpoints import SetpointTracks
 from server.sim.vehicles import DynamicFleet, Fleet, KinematicFleet
 
-# What each drone is running (``Engine._kind``); 0 = nothing (landed or hovering).
-_IDLE, _TAKEOFF, _GOTO, _LAND, _FS_HOVER, _FS_LAND = range(6)
+# What each drone is running (``Engine._kind``); 0 = nothing (landed or hovering). A failsafe
+# and the show's own landing (``land_everyone``) each hover first, then land.
+_IDLE, _TAKEOFF, _GOTO, _LAND, _FS_HOVER, _FS_LAND, _AUTO_HOLD, _AUTO_LAND = range(8)
+#: What each hover is followed by.
+_DESCENT_AFTER = ((_FS_HOVER, _FS_LAND), (_AUTO_HOLD, _AUTO_LAND))
 # The state while a command runs, by what runs (only commands: takeoff, goto, land)
 _STATE_WHILE = np.array([DroneState.FLYING, DroneState.TAKING_OFF, DroneState.FLYING,
                          DroneState.LANDING], dtype=np.uint8)
@@ -54,6 +57,9 @@ _STATE_NAMES = {int(s): s.name.lower() for s in DroneState}
 _FAILSAFE_CHECK_S = 0.1  # silence is checked this often (show time)
 _TIME_EPS_S = 1e-9
 _MAX_BEHIND_S = 0.25  # realtime pacing: how far behind the wall clock before re-anchoring
+#: The show's own landing (``Engine.land_everyone``) holds drones this long, seconds, so they
+#: brake where they are before descending.
+AUTO_LAND_HOLD_S = 1.0
 
 FrameListener = Callable[[Frame], None]
 
@@ -148,6 +154,8 @@ class Engine:
         self._wall_start: float | None = None
         self._recording: Recording | None = None
         self._time_limit_noted = False
+        self._stop_s = config.time_limit_s  # the limit, extended only for the show's landing
+        self._last_read_s = np.full(n, -np.inf)  # sampled_at_s of the report each last read gave
         self._sample()
 
     def _make_fleet(self, wind_seed: int, noise_seed: int) -> Fleet:
@@ -183,13 +191,33 @@ class Engine:
                          state=_STATE_NAMES[int(b.state[drone])], sampled_at_s=sampled,
                          age_s=self.time_s - sampled)
 
+    def read_telemetry(self, drone: int) -> Telemetry:
+        """A script's telemetry read: a report of ``drone`` it has not read yet.
+
+        When the ground station has heard from ``drone`` since its last read, the read returns
+        at once; else show time runs until the drone's next report arrives (its next TDMA slot
+        plus the latency, so at most one frame plus the latency; a lost report ends the wait
+        with the old one, older). A polling loop therefore makes progress as on a real swarm,
+        and reading every drone of a big show in one go costs about one frame, not one each.
+        """
+        telemetry = self.telemetry(drone)
+        board_s = self.link.board.sampled_s
+        last_s = self._last_read_s[drone]
+        if board_s[drone] <= last_s:
+            self.run_until(lambda: board_s[drone] > last_s,
+                           timeout_s=self.link.frame_s + self.link.latency_s)
+            telemetry = self.telemetry(drone)
+        self._last_read_s[drone] = telemetry.sampled_at_s
+        return telemetry
+
     def add_frame_listener(self, listener: FrameListener) -> None:
         """Call ``listener(frame)`` at the record rate from now on (for a live viewer)."""
         self._listeners.append(listener)
 
     @property
     def time_limit_reached(self) -> bool:
-        return self.time_s >= self.config.time_limit_s - _TIME_EPS_S
+        """Show time has reached the limit (or, during the show's landing, its extension)."""
+        return self.time_s >= self._stop_s - _TIME_EPS_S
 
     def is_idle(self) -> bool:
         """Every drone landed, hovering with nothing queued, or crashed and down; no packet in
@@ -216,9 +244,57 @@ class Engine:
             raise ValueError(f"advance needs a finite time >= 0 s, got {seconds!r}")
         self.run_until(lambda: False, timeout_s=seconds)
 
-    def finish(self) -> Recording:
-        """Run until idle or the time limit, stop taking commands, and return the recording."""
+    def land_everyone(self, reason: str) -> np.ndarray:
+        """Land every drone still flying, now: the show's own landing when its script stopped
+        early (an error, a wall-clock or the time limit). Returns their ids (sorted).
+
+        The ground station stops taking commands and fails every outstanding one; commands
+        waiting on board are dropped. Each drone that is armed (flying, taking off or landing;
+        not crashed, not in failsafe, which lands on its own) holds where it is for
+        ``AUTO_LAND_HOLD_S``, then descends straight down at the descent limit and stops its
+        motors on the ground (state ``landing`` meanwhile). One ``auto_land`` event names the
+        drones, with ``reason``. The landing may run past the time limit: the limit is extended
+        by a bound on the time the slowest drone needs to come down.
+        """
+        t_s = self.time_s
+        self.station.fail_everything(
+            ErrorCode.TIME_LIMIT,
+            f"the show is landing every drone ({reason}); commands can no longer be sent", t_s)
+        for d in self.onboard.drones():
+            self.onboard.clear(d)
+        ids = np.flatnonzero(self.armed & ~self.fleet.crashed & ~self.failsafe)
+        if not ids.size:
+            return ids
+        here = self.fleet.pos[ids].copy()
+        self.tracks.hold(ids, here, t_s)
+        self._kind[ids] = _AUTO_HOLD
+        self.state[ids] = DroneState.LANDING
+        self._set_end(ids, np.full(ids.size, t_s + AUTO_LAND_HOLD_S))
+        self._stop_s = max(self._stop_s, t_s + self._landing_bound_s())
+        self.events.append(Event(EventKind.AUTO_LAND, t_s, tuple(ids.tolist()),
+                                 {"reason": reason}))
+        return ids
+
+    def _landing_bound_s(self) -> float:
+        """Seconds within which every airborne drone is down: a hover (the show's or a
+        failsafe's), the descent from the highest drone at the descent limit with its ramps,
+        and a crashed drone's free fall from there; doubled, plus a second."""
+        lim = self.config.limits
+        z = float(self.fleet.pos[:, 2].max(initial=0.0))
+        descent_s = (z / lim.max_speed_down_mps + lim.max_speed_down_mps / lim.max_accel_mps2
+                     + math.sqrt(2.0 * z / 9.81))
+        hover_s = max(AUTO_LAND_HOLD_S, self.config.link.failsafe_hover_s)
+        return 2.0 * (hover_s + descent_s) + 1.0
+
+    def finish(self, land_reason: str | None = None) -> Recording:
+        """Run until idle or the time limit, stop taking commands, and return the recording.
+
+        With ``land_reason`` (the script stopped early), :meth:`land_everyone` first lands
+        the drones still flying.
+        """
         if self._recording is None:
+            if land_reason is not None:
+                self.land_everyone(land_reason)
             idle = self.run_until(self.is_idle)
             if self.recorder.last_t_s < self.time_s:
                 self._sample()  # the final state, off the sampling grid
@@ -319,19 +395,20 @@ class Engine:
         kinds = self._kind[done]
         commands = done[kinds <= _LAND]
         self.completed_seq[commands] = self._running_seq[commands]
-        touched_down = done[(kinds == _LAND) | (kinds == _FS_LAND)]
+        touched_down = done[(kinds == _LAND) | (kinds == _FS_LAND) | (kinds == _AUTO_LAND)]
         self.armed[touched_down] = False
         self.state[touched_down] = DroneState.LANDED
         self.state[done[(kinds == _TAKEOFF) | (kinds == _GOTO)]] = DroneState.FLYING
         self._kind[done] = _IDLE
-        hovered = done[kinds == _FS_HOVER]
-        if hovered.size:
-            start = self.tracks.goal[hovered]
-            goal = start.copy()
-            goal[:, 2] = 0.0
-            self._begin(hovered, start, goal, np.full(hovered.size,
-                        self.config.limits.max_speed_down_mps),
-                        np.full(hovered.size, _FS_LAND, dtype=np.uint8), t_s)
+        for hover, descent in _DESCENT_AFTER:
+            hovered = done[kinds == hover]
+            if hovered.size:
+                start = self.tracks.goal[hovered]
+                goal = start.copy()
+                goal[:, 2] = 0.0
+                self._begin(hovered, start, goal, np.full(hovered.size,
+                            self.config.limits.max_speed_down_mps),
+                            np.full(hovered.size, descent, dtype=np.uint8), t_s)
 
     def _arrive(self, packets: list[CommandPacket]) -> None:
         """Drones take in the command packets that reached them (in the order they arrived);
