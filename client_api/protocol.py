@@ -106,3 +106,12 @@ class Telemetry(_Message):
     state: str
     sampled_at_s: float
     age_s: float
+
+    def __getattr__(self, name: str):
+        """An unknown attribute: the error names the fields there are (and Python adds its
+        ``Did you mean`` from ``name``/``obj``)."""
+        if name.startswith("_"):
+            return super().__getattr__(name)  # pydantic's private attributes
+        raise AttributeError(
+            f"'Telemetry' object has no attribute {name!r}; it has "
+            f"{', '.join(type(self).model_fields)}", name=name, obj=self)

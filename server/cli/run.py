@@ -2,7 +2,10 @@
 
 Writes ``OUT/recording.npz`` and ``OUT/report.json`` and prints a short summary. Exit status
 0 when the script ran (even if drones crashed), 1 when the script itself failed (its traceback,
-limited to the student's lines, is printed), 2 for bad options.
+limited to the student's lines, is printed) or was stopped by the show's time limit or the
+wall-clock limit (then the show lands the drones still flying before it ends), 2 for bad
+options. A script that makes no show call for a while (a loop waiting for show time that only
+moves when the script calls the show) gets a message naming the line it is on.
 """
 
 from __future__ import annotations
@@ -12,8 +15,9 @@ import os
 import sys
 from pathlib import Path
 
-from client_api.show import Show, use_show
-from server.cli.script_runner import run_student_script
+from client_api.show import Show
+from server.cli.script_runner import fly_script
+from server.cli.script_watch import DEFAULT_SPIN_WARNING_S
 
 EXIT_SCRIPT_FAILED = 1
 EXIT_BAD_USAGE = 2
@@ -30,6 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--loss", type=float, help="radio packet loss probability, 0..1")
     p.add_argument("--latency-ms", type=float, help="radio latency, milliseconds")
     p.add_argument("--time-limit", type=float, help="show time limit, seconds")
+    p.add_argument("--wall-limit", type=float, metavar="S",
+                   help="stop the script after S seconds of wall-clock time (default: none)")
+    p.add_argument("--spin-warning", type=float, metavar="S", default=DEFAULT_SPIN_WARNING_S,
+                   help="warn when the script has not called the show for S wall-clock seconds "
+                        f"(default {DEFAULT_SPIN_WARNING_S:g}; 0: never)")
     p.add_argument("--out", type=Path, help="output folder (default: runs/SCRIPT_NAME)")
     p.add_argument("--view", action="store_true",
                    help="watch the show live in the browser, then keep it for playback")
@@ -61,6 +70,12 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_USAGE
     try:
         config = _config_from_args(args)
+        if args.wall_limit is not None and not args.wall_limit > 0:
+            raise ValueError(f"--wall-limit must be a positive number of seconds, got "
+                             f"{args.wall_limit:g}")
+        if not args.spin_warning >= 0:
+            raise ValueError(f"--spin-warning must be 0 (never) or a number of seconds, got "
+                             f"{args.spin_warning:g}")
     except ValueError as exc:
         print(f"showlab run: {exc}", file=sys.stderr)
         return EXIT_BAD_USAGE
@@ -68,17 +83,11 @@ def run(args: argparse.Namespace) -> int:
 
     show = Show.from_config(config)
     live = _start_live_view(show, config, args.port) if args.view else None
-    use_show(show)
-    try:
-        outcome = run_student_script(script)
-    finally:
-        use_show(None)
+    flown = fly_script(script, show, wall_limit_s=args.wall_limit,
+                       spin_warning_s=args.spin_warning or None)
+    outcome, recording = flown.outcome, flown.recording
     if not outcome.ok:
         print(f"\nYour script stopped with an error:\n\n{outcome.traceback_text}", file=sys.stderr)
-    recording = show.finish()
-    recording.meta["script"] = script.name
-    recording.meta["script_outcome"] = (
-        "ok" if outcome.ok else f"{outcome.error_type}: {outcome.message}")
 
     from planner.report import build_report
 

@@ -3,21 +3,28 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from planner.recording import Recording
+from planner.recording import DroneState, EventKind, Recording
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 
 
+def python_env() -> dict[str, str]:
+    """The environment of a subprocess that runs this tree's code (not an installed copy)."""
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(
+        p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)}
+
+
 def showlab(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "server.cli", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, env=python_env())
 
 
 @pytest.mark.parametrize(("example", "options", "drones"), [
@@ -102,8 +109,11 @@ def test_a_script_that_never_stops_is_cut_off_and_still_scored(tmp_path):
     assert result.returncode == 1
     assert "ShowTimeLimitError" in result.stderr and "time limit of 15 s" in result.stderr
     assert 'forever.py", line 6' in result.stderr
-    report = json.loads((tmp_path / "o" / "report.json").read_text())
-    assert report["duration_s"] == pytest.approx(15.0, abs=0.5)
+    recording = Recording.load(tmp_path / "o" / "recording.npz")
+    assert recording.meta["script"]["outcome"] == "time_limit"
+    # the show landed the drone after the limit: 1 s hold, 2 m down at 2 m/s
+    assert 15.0 + 2.0 < recording.duration_s < 15.0 + 5.0
+    assert recording.pos[-1, 0, 2] == pytest.approx(0.0, abs=0.05)
 
 
 def test_a_script_that_forgets_to_land_is_still_scored_hovering(tmp_path):
@@ -123,3 +133,111 @@ def test_a_correct_flight_is_reported_within_the_drone_limits(tmp_path):
     assert result.returncode == 0, result.stderr
     report = json.loads((out / "report.json").read_text())
     assert report["speed_within_limits"] and report["accel_within_limits"]
+
+
+# ------------------------------------------------------- the script's end in the recording
+def test_a_script_error_lands_the_other_drones_and_is_in_the_recordings_meta(tmp_path):
+    script = tmp_path / "half.py"
+    script.write_text("from client_api import connect, parallel\n\n"
+                      "with parallel():\n    for i in range(3):\n        connect(i).takeoff(3.0)\n"
+                      "connect(1).land()\nconnect(0).goto(0, 0, 200)\n")
+    result = showlab("run", str(script), "--drones", "3", "--fidelity", "kinematic",
+                     "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert result.returncode == 1
+    recording = Recording.load(tmp_path / "o" / "recording.npz")
+    script_meta = recording.meta["script"]
+    assert script_meta["name"] == "half.py" and script_meta["outcome"] == "error"
+    assert script_meta["message"].startswith("GeofenceError: ")
+    assert "script_outcome" not in recording.meta
+    auto = [e for e in recording.events if e.kind == EventKind.AUTO_LAND]
+    assert len(auto) == 1 and auto[0].drones == (0, 2) and auto[0].data["reason"] == "error"
+    assert recording.state[-1].tolist() == [DroneState.LANDED] * 3
+
+
+def test_a_script_that_ends_normally_is_ok_and_nobody_is_landed_for_it(tmp_path):
+    script = tmp_path / "hover.py"
+    script.write_text("from client_api import connect\nconnect(0).takeoff(2.0)\n")
+    result = showlab("run", str(script), "--fidelity", "kinematic", "--out", str(tmp_path / "o"),
+                     cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    recording = Recording.load(tmp_path / "o" / "recording.npz")
+    assert recording.meta["script"] == {"name": "hover.py", "outcome": "ok", "message": None}
+    assert EventKind.AUTO_LAND not in {e.kind for e in recording.events}
+
+
+# --------------------------------------------------------------- wall clock and spinning
+SPIN = "from client_api import connect\n\nd = connect(0)\nd.takeoff(2.0)\nwhile True:\n    pass\n"
+
+
+def test_the_wall_limit_stops_a_spinning_script_at_its_line_and_lands_the_drone(tmp_path):
+    script = tmp_path / "spin.py"
+    script.write_text(SPIN)
+    result = showlab("run", str(script), "--fidelity", "kinematic", "--wall-limit", "1",
+                     "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert result.returncode == 1
+    assert "more than 1 s of wall-clock time" in result.stderr
+    assert 'spin.py", line 5' in result.stderr or 'spin.py", line 6' in result.stderr
+    recording = Recording.load(tmp_path / "o" / "recording.npz")
+    assert recording.meta["script"]["outcome"] == "timeout"
+    assert recording.state[-1, 0] == DroneState.LANDED
+
+
+def test_a_script_spinning_without_calls_is_told_its_line_and_to_sleep(tmp_path):
+    script = tmp_path / "spin.py"
+    script.write_text(SPIN)
+    result = showlab("run", str(script), "--fidelity", "kinematic", "--spin-warning", "0.3",
+                     "--wall-limit", "2", "--out", str(tmp_path / "o"), cwd=tmp_path)
+    warnings = [line for line in result.stderr.splitlines() if "without calling the show" in line]
+    assert len(warnings) == 1  # once per spell, not every tick
+    assert f"{script.resolve()}:5" in warnings[0] or f"{script.resolve()}:6" in warnings[0]
+    assert "sleep(" in warnings[0]
+
+
+def test_a_script_that_keeps_calling_the_show_gets_no_spin_message(tmp_path):
+    script = tmp_path / "poll.py"
+    script.write_text("from client_api import connect\n\nd = connect(0)\nd.takeoff(2.0)\n"
+                      "d.goto(5, 0, 2, wait=False)\nwhile d.get_position()[0] < 4.5:\n    pass\n"
+                      "d.land()\n")
+    result = showlab("run", str(script), "--spin-warning", "0.2", "--out", str(tmp_path / "o"),
+                     cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "without calling the show" not in result.stderr
+
+
+# ------------------------------------------------------------------------- tracebacks
+def plain_python(script: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(script)], cwd=script.parent, capture_output=True,
+                          text=True, timeout=120, env=python_env())
+
+
+@pytest.mark.parametrize(("source", "hint"), [
+    ("from client_api import connect\nd = connect(0)\nd.gotoo(1, 1, 1)\n",
+     "Did you mean: 'goto'?"),
+    ("from client_api import connect\ndrone = connect(0)\ndron.takeoff()\n",
+     "Did you mean: 'drone'?"),
+    ("from client_api import connect\nprint(connect(0).get_telemetry().position)\n",
+     "Did you mean: 'position_m'?"),
+    ("import numpy as np\nnp.linspace(0, 1, num=-1)\n", "must be non-negative."),
+])
+def test_a_typo_gets_every_hint_plain_python_gives_and_no_dependency_frame(tmp_path, source,
+                                                                           hint):
+    script = tmp_path / "typo.py"
+    script.write_text(source)
+    plain = plain_python(script).stderr.rstrip("\n").splitlines()
+    result = showlab("run", str(script), "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert result.returncode == 1
+    assert plain[-1].endswith(hint)
+    assert plain[-1] in result.stderr.splitlines()  # the same message line, hint included
+    assert f'File "{script.resolve()}", line' in result.stderr
+    for internal in ("site-packages", "pydantic", "client_api/", "server/", "runpy"):
+        assert internal not in result.stderr
+    recording = Recording.load(tmp_path / "o" / "recording.npz")
+    assert recording.meta["script"]["message"].endswith(hint)
+
+
+def test_an_unknown_telemetry_attribute_lists_the_ones_there_are(tmp_path):
+    script = tmp_path / "tel.py"
+    script.write_text("from client_api import connect\nprint(connect(0).get_telemetry().pos)\n")
+    result = showlab("run", str(script), "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert "'Telemetry' object has no attribute 'pos'; it has drone, position_m, velocity_mps," \
+        in result.stderr
