@@ -66,8 +66,6 @@ class ScriptWatch:
         self._started = self._last_call = time.monotonic()
         self._calls = 0
         self._warned_at_call = -1
-        #: True once the wall-clock limit has passed
-        self.expired = False
         self._watcher: threading.Thread | None = None
         # what the watch thread raises in the script: a bare class, so it carries its message
         self._error = type(WallTimeLimitError.__name__, (WallTimeLimitError,),
@@ -86,6 +84,12 @@ class ScriptWatch:
             finally:
                 self._last_call = time.monotonic()
         self._raise_if_expired()
+
+    @property
+    def expired(self) -> bool:
+        """The wall-clock limit has passed."""
+        return (self.wall_limit_s is not None
+                and time.monotonic() - self._started >= self.wall_limit_s)
 
     def _raise_if_expired(self) -> None:
         if self.expired:
@@ -118,8 +122,7 @@ class ScriptWatch:
                 if self._stop.is_set():
                     return
                 now = time.monotonic()
-                if self.wall_limit_s is not None and now - self._started >= self.wall_limit_s:
-                    self.expired = True
+                if self.expired:
                     self._interrupt()
                 elif (self.spin_warning_s is not None and self._warned_at_call != self._calls
                       and now - self._last_call >= self.spin_warning_s):

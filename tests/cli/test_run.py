@@ -125,6 +125,8 @@ def test_a_script_that_forgets_to_land_is_still_scored_hovering(tmp_path):
     recording = Recording.load(tmp_path / "o" / "recording.npz")
     assert recording.pos[-1, 0, 2] == pytest.approx(4.0, abs=0.05)
     assert recording.duration_s < 30  # idle (hovering) ends the show, not the time limit
+    assert recording.meta["script"] == {"name": "hover.py", "outcome": "ok", "message": None}
+    assert EventKind.AUTO_LAND not in {e.kind for e in recording.events}  # ok: not landed
 
 
 def test_a_correct_flight_is_reported_within_the_drone_limits(tmp_path):
@@ -152,17 +154,6 @@ def test_a_script_error_lands_the_other_drones_and_is_in_the_recordings_meta(tmp
     auto = [e for e in recording.events if e.kind == EventKind.AUTO_LAND]
     assert len(auto) == 1 and auto[0].drones == (0, 2) and auto[0].data["reason"] == "error"
     assert recording.state[-1].tolist() == [DroneState.LANDED] * 3
-
-
-def test_a_script_that_ends_normally_is_ok_and_nobody_is_landed_for_it(tmp_path):
-    script = tmp_path / "hover.py"
-    script.write_text("from client_api import connect\nconnect(0).takeoff(2.0)\n")
-    result = showlab("run", str(script), "--fidelity", "kinematic", "--out", str(tmp_path / "o"),
-                     cwd=tmp_path)
-    assert result.returncode == 0, result.stderr
-    recording = Recording.load(tmp_path / "o" / "recording.npz")
-    assert recording.meta["script"] == {"name": "hover.py", "outcome": "ok", "message": None}
-    assert EventKind.AUTO_LAND not in {e.kind for e in recording.events}
 
 
 # --------------------------------------------------------------- wall clock and spinning

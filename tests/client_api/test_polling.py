@@ -33,8 +33,9 @@ def test_a_read_returns_a_new_report_or_waits_for_one():
     first = d.get_telemetry()
     assert show.time_s == pytest.approx(0.1)  # a report arrived since the start: no wait
     second = d.get_telemetry()
-    assert second.sampled_at_s == pytest.approx(first.sampled_at_s + show.transport.engine.link.frame_s)
-    assert show.time_s - 0.1 <= show.transport.engine.link.frame_s + 0.005 + 1e-9
+    frame_s = show.transport.engine.link.frame_s
+    assert second.sampled_at_s == pytest.approx(first.sampled_at_s + frame_s)
+    assert show.time_s - 0.1 <= frame_s + 0.005 + 1e-9
 
 
 def test_reading_every_drone_of_a_1000_drone_show_costs_about_one_frame():
