@@ -62,14 +62,21 @@ class Drone:
             _message(SetLed, drone=self.id, r=r, g=g, b=b, effect=effect, period_s=period), wait)
 
     def get_position(self) -> tuple[float, float, float]:
-        """The last position (x, y, z) metres the drone reported over the radio link.
+        """The position (x, y, z) metres in a report of the drone you have not read yet.
 
-        It is as old as the link makes it: see ``get_telemetry().age_s``.
+        It is as old as the link makes it: see ``get_telemetry().age_s``. Like every read it
+        may take show time (see :meth:`get_telemetry`), so a loop polling it makes progress.
         """
         return self.get_telemetry().position_m
 
     def get_telemetry(self) -> Telemetry:
-        """Position, velocity, battery, state and the age of the drone's last report."""
+        """Position, velocity, battery, state and age of a report you have not read yet.
+
+        As on a real radio link a read takes time: if the drone has reported since your last
+        read it returns at once, else show time runs until its next report arrives (at most
+        one TDMA frame plus the latency: ~1 s in a 1000-drone show, so reading every drone in
+        one go costs about one frame, not one each).
+        """
         return self.show.transport.telemetry(self.id)
 
 

@@ -2,7 +2,8 @@
 
 A :class:`Show` is chosen once — explicitly (``Show.local(...)``) or from the environment
 (``SHOWLAB_SERVER`` unset means the embedded simulator) — and every :class:`~client_api.drone.Drone`
-of the script talks through it. Show time advances only while the script waits.
+of the script talks through it. Show time advances only while the script waits or reads
+telemetry (a read takes a round trip, as on a real link).
 """
 
 from __future__ import annotations
@@ -130,7 +131,7 @@ class Show:
 
     @property
     def time_s(self) -> float:
-        """Show time in seconds; it advances only while the script waits."""
+        """Show time in seconds; it advances only while the script waits or reads telemetry."""
         return self.transport.time_s
 
     @property
