@@ -164,6 +164,8 @@ class WatchedTransport(Transport):
         self._watch = watch
 
     def __getattr__(self, name: str):
+        if name == "inner":  # not set yet (a copy being made): no endless recursion
+            raise AttributeError(name)
         return getattr(self.inner, name)  # what a transport has beyond the interface (engine)
 
     @property
