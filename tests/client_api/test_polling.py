@@ -71,3 +71,17 @@ def test_a_polling_loop_that_never_ends_is_cut_off_at_the_time_limit():
         while d.get_position()[2] < 1.0:  # never took off
             pass
     assert show.time_s == pytest.approx(3.0)
+
+
+def test_a_polling_script_flies_the_same_show_every_time():
+    def fly() -> tuple:
+        show = Show.local(n_drones=3, seed=4, fidelity="dynamic", link={"loss_prob": 0.2})
+        d = show.connect(1)
+        d.takeoff(2.0)
+        d.goto(4, 0, 2, wait=False)
+        while d.get_position()[0] < 3.0:
+            pass
+        rec = show.finish()
+        return show.time_s, rec.pos.tobytes()
+
+    assert fly() == fly()
