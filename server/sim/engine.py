@@ -41,6 +41,7 @@ from server.sim.commands import CommandRecord, GroundStation, OnboardQueues
 from server.sim.config import EngineConfig
 from server.sim.disturbances import PositionNoise, Wind
 from server.sim.link import CommandPacket, TdmaLink
+from server.sim.quadrotor import GRAVITY_MPS2
 from server.sim.recorder import Frame, LedState, Recorder
 from server.sim.setpoints import SetpointTracks
 from server.sim.vehicles import DynamicFleet, Fleet, KinematicFleet
@@ -282,7 +283,7 @@ class Engine:
         lim = self.config.limits
         z = float(self.fleet.pos[:, 2].max(initial=0.0))
         descent_s = (z / lim.max_speed_down_mps + lim.max_speed_down_mps / lim.max_accel_mps2
-                     + math.sqrt(2.0 * z / 9.81))
+                     + math.sqrt(2.0 * z / GRAVITY_MPS2))
         hover_s = max(AUTO_LAND_HOLD_S, self.config.link.failsafe_hover_s)
         return 2.0 * (hover_s + descent_s) + 1.0
 
