@@ -1,7 +1,8 @@
 """The simulated show: ground station, radio link, drones and the clock, stepped together.
 
 ``Engine(config)`` places the drones landed on their start grid and waits for commands.
-Time advances only inside :meth:`Engine.run_until`, :meth:`Engine.advance` and
+Time advances only inside :meth:`Engine.run_until`, :meth:`Engine.advance`,
+:meth:`Engine.read_telemetry` (a script's read waits for a report it has not read) and
 :meth:`Engine.finish`, one physics step of ``config.physics_dt_s`` at a time. One step, for
 every drone at once (arrays of shape (N, ...); Python touches only the sparse commands):
 
@@ -21,6 +22,7 @@ limit; ``goto`` flies a straight segment from the current setpoint at the asked 
 ``land`` descends straight down at the down limit and turns the motors off on the ground;
 ``set_led`` takes effect when delivered. A drone that has heard nothing (no beacon, no
 command) for the failsafe timeout drops its commands, hovers ``failsafe_hover_s`` and lands.
+When a script stops early, :meth:`Engine.land_everyone` lands every drone still flying.
 """
 
 from __future__ import annotations
