@@ -2,7 +2,8 @@
 
 A :class:`Show` is chosen once — explicitly (``Show.local(...)``) or from the environment
 (``SHOWLAB_SERVER`` unset means the embedded simulator) — and every :class:`~client_api.drone.Drone`
-of the script talks through it. Show time advances only while the script waits.
+of the script talks through it. Show time advances only while the script waits or reads
+telemetry (a read takes a round trip, as on a real link).
 """
 
 from __future__ import annotations
@@ -44,8 +45,15 @@ class CommandHandle:
         return status
 
     def done(self) -> bool:
-        """True once the command has finished; raises its error if it failed."""
+        """True once the command has finished; raises its error if it failed.
+
+        Asking costs what a telemetry read of the drone costs (the ground station learns of
+        completion from the drone's reports), so ``while not h.done(): ...`` makes progress.
+        """
         status = self.status
+        if status.phase not in (Phase.DONE, Phase.FAILED):
+            self.show.transport.telemetry(self.drone)
+            status = self.status
         if status.phase is Phase.FAILED:
             self.show._observed(self)
             raise error_from_wire(status.error)
@@ -123,7 +131,7 @@ class Show:
 
     @property
     def time_s(self) -> float:
-        """Show time in seconds; it advances only while the script waits."""
+        """Show time in seconds; it advances only while the script waits or reads telemetry."""
         return self.transport.time_s
 
     @property
@@ -171,10 +179,14 @@ class Show:
             handles, self._parallel_handles = self._parallel_handles, []
             self._wait_all(handles)
 
-    def finish(self):
-        """Run the show until every drone is idle or the time limit; return its Recording."""
+    def finish(self, land_reason: str | None = None):
+        """Run the show until every drone is idle or the time limit; return its Recording.
+
+        ``land_reason`` (the script stopped early: why) makes the show first land every drone
+        still flying, recorded as an ``auto_land`` event.
+        """
         if self._finished is None:
-            self._finished = self.transport.finish()
+            self._finished = self.transport.finish(land_reason)
         return self._finished
 
     # ------------------------------------------------------- command plumbing
