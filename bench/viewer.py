@@ -34,7 +34,7 @@ from server.viewer.figures import ShowFigures
 from server.viewer.live import LiveView
 from server.viewer.playback import start_server
 from server.viewer.scene import ShowScene
-from server.viewer.scene_state import display_colors, pairs_within, proximity_lines
+from server.viewer.scene_state import pairs_within, proximity_lines
 from server.viewer.sources import LiveSource
 
 PARAMS = ScoringParams()
@@ -67,8 +67,7 @@ def bench_update(rec: Recording, candidates: np.ndarray) -> dict:
         for k in range(rec.n_samples):
             start = time.perf_counter()
             lines = proximity_lines(rec.pos[k], rec.state[k], PARAMS, candidates)
-            sent.append(scene.show_frame(rec.pos[k], display_colors(rec.led[k], rec.state[k]),
-                                         lines))
+            sent.append(scene.show_frame(rec.pos[k], rec.led[k], rec.state[k], lines))
             times.append(time.perf_counter() - start)
             time.sleep(0.002)  # paced like the viewer loop, so viser's thread gets the GIL
         return {"ms_per_frame": median_ms(times), "bytes_per_frame": int(np.median(sent))}
@@ -86,13 +85,14 @@ def bench_naive(rec: Recording) -> dict:
             colors = rec.led[k].astype(np.float64) / 255.0
             pairs = pairs_within(pos, PARAMS.warning_distance_m)
             seg = pos[pairs] if pairs.size else np.zeros((1, 2, 3))
-            server.scene.add_point_cloud("/naive/halo", pos, colors * 0.3, point_size=0.9,
-                                         precision="float32")
+            for k_glow, (scale, strength) in enumerate(((2.5, 0.18), (1.6, 0.5))):
+                server.scene.add_point_cloud(f"/naive/glow{k_glow}", pos, colors * strength,
+                                             point_size=0.3 * scale, precision="float32")
             server.scene.add_point_cloud("/naive/core", pos, colors, point_size=0.3,
                                          precision="float32")
             server.scene.add_line_segments("/naive/lines", seg, np.array([255, 48, 24]))
             times.append(time.perf_counter() - start)
-            sent.append(2 * (pos.shape[0] * 12 + pos.shape[0] * 3) + seg.size * 4 + 3)
+            sent.append(3 * (pos.shape[0] * 12 + pos.shape[0] * 3) + seg.size * 4 + 3)
             time.sleep(0.002)
         return {"ms_per_frame": median_ms(times), "bytes_per_frame": int(np.median(sent))}
     finally:

@@ -29,7 +29,7 @@ from server.viewer import cameras
 from server.viewer.figures import ShowFigures, score
 from server.viewer.playback import show_bounds, start_server
 from server.viewer.scene import ShowScene
-from server.viewer.scene_state import display_colors, proximity_lines
+from server.viewer.scene_state import proximity_lines
 from server.viewer.session import geofence_of
 
 DEFAULT_EXPORT_FPS = 10.0
@@ -129,6 +129,6 @@ def _serialize(server: viser.ViserServer, recording: Recording, figures: ShowFig
         previous_t = t_k
         state = recording.state[k]
         lines = proximity_lines(recording.pos[k], state, params, figures.candidate_pairs)
-        scene.show_frame(recording.pos[k], display_colors(recording.led[k], state), lines)
+        scene.show_frame(recording.pos[k], recording.led[k], state, lines)
     serializer.insert_sleep(1.0 / DEFAULT_EXPORT_FPS)  # hold the last frame a moment
     return serializer.serialize()

@@ -69,7 +69,9 @@ def legend_html(params: ScoringParams, grid_cell_m: float) -> str:
                                             strict=True))
     return (f'<div style="font-size:0.85em;line-height:1.6">{rows}'
             "<div>◆ white: report hotspot (closest approach of a risky pair)</div>"
-            "<div>● faint blue: target formation; grey: crashed drone</div>"
+            "<div>● glowing disc: a lit drone, in its LED colour (white included)</div>"
+            "<div>✱ grey cross, no glow: a crashed drone</div>"
+            "<div>● faint blue: target formation</div>"
             f"<div>ground grid: {grid_cell_m:g} m cells</div></div>")
 
 

@@ -4,8 +4,10 @@ Nodes (never one per drone):
 
 * ``/sky`` background, ``/ground`` grid with its scale label, ``/geofence`` box edges,
   ``/targets`` the target formation as faint ghost points;
-* ``/drones/halo`` and ``/drones/core``: two point clouds (float32 positions) -- the large dim
-  halo drawn under the bright core gives the glow;
+* ``/drones/glow0``, ``/drones/glow1`` and ``/drones/core``: point clouds (float32 positions)
+  -- two glow rings of falling brightness drawn under the flat core read as light (one flat
+  dim ring reads as a grey disc, which for a white LED looked like a crashed drone);
+* ``/drones/crashed``: one line-segments node, a ✕ over each crashed drone;
 * ``/trails`` (optional) and ``/proximity``: one line-segments node each;
 * ``/hotspots`` markers of the report's hotspots plus one ``/hotspots/label`` for the selected
   one; ``/selection`` pin and label of the picked drone.
@@ -22,14 +24,17 @@ import numpy as np
 import viser
 
 from planner.limits import Geofence
+from planner.recording import DroneState
 from planner.report import HotspotModel as Hotspot
 from server.viewer.cameras import ShowBounds
 from server.viewer.scene_state import (
+    CRASH_MARK_RGB,
     SKY_RGB,
     ProximityLines,
     alert_levels,
+    crash_marks,
+    display_colors,
     glow_colors,
-    halo_colors,
 )
 
 _NICE_STEPS_M = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
@@ -44,10 +49,14 @@ class SceneStyle:
     """Look of the scene. Sizes in metres (world units) unless named ``_px``."""
 
     drone_size_m: float
-    halo_scale: float = 2.2
-    halo_strength: float = 0.3
+    #: The glow rings, inner first: (diameter as a multiple of the core's, strength in [0, 1],
+    #: the weight of the LED colour over the sky).
+    glow: tuple[tuple[float, float], ...] = ((1.6, 0.5), (2.5, 0.18))
     proximity_line_px: float = 3.0
     trail_px: float = 1.5
+    crash_mark_px: float = 2.5
+    #: Width of a crashed drone's ✕ as a multiple of the core's diameter.
+    crash_mark_scale: float = 3.0
 
     @classmethod
     def for_bounds(cls, bounds: ShowBounds) -> SceneStyle:
@@ -109,13 +118,17 @@ class ShowScene:
         zeros = np.zeros((n_drones, 3), dtype=np.float32)
         dark = np.zeros((n_drones, 3), dtype=np.uint8)
         size = self.style.drone_size_m
-        self.halo = scene.add_point_cloud(
-            "/drones/halo", zeros, halo_colors(dark, self.style.halo_strength),
-            point_size=size * self.style.halo_scale, point_shape="circle",
-            point_shading="flat", precision="float32")
+        # Outermost first: drawn at the same depth, a later node covers an earlier one.
+        self.halos = tuple(reversed([scene.add_point_cloud(
+            f"/drones/glow{k}", zeros, np.broadcast_to(SKY_RGB, (n_drones, 3)).copy(),
+            point_size=size * scale, point_shape="circle", point_shading="flat",
+            precision="float32") for k, (scale, _) in reversed(list(enumerate(self.style.glow)))]))
         self.core = scene.add_point_cloud(
             "/drones/core", zeros, dark, point_size=size, point_shape="circle",
-            point_shading="gradient", precision="float32")
+            point_shading="flat", precision="float32")
+        self.crash_marks = scene.add_line_segments(
+            "/drones/crashed", _EMPTY_SEGMENT, np.array(CRASH_MARK_RGB, np.uint8),
+            thickness=self.style.crash_mark_px, thickness_units="screen", visible=False)
         self.trails = scene.add_line_segments(
             "/trails", _EMPTY_SEGMENT, np.zeros((1, 2, 3), np.uint8),
             thickness=self.style.trail_px, thickness_units="screen", visible=False)
@@ -149,25 +162,34 @@ class ShowScene:
             position=corner, anchor="bottom-left")
 
     # ------------------------------------------------------------------ frames
-    def show_frame(self, pos: np.ndarray, colors: np.ndarray, lines: ProximityLines,
-                   trail: np.ndarray | None = None) -> int:
-        """Show one instant: positions (N,3) m, core colours (N,3) u8, proximity lines, and
-        optionally the trail history (K,N,3) m oldest first. Returns the bytes queued."""
+    def show_frame(self, pos: np.ndarray, led: np.ndarray, state: np.ndarray,
+                   lines: ProximityLines, trail: np.ndarray | None = None) -> int:
+        """Show one instant: positions (N,3) m, LED colours (N,3) u8, states (N,) u8, proximity
+        lines, and optionally the trail history (K,N,3) m oldest first. Returns the bytes
+        queued."""
         pos32 = np.asarray(pos, dtype=np.float32)
+        colors = display_colors(led, state)
         sent = 0
         with self.server.atomic():
             if not np.array_equal(self.core.points, pos32):
                 self.core.points = pos32
-                self.halo.points = pos32
-                sent += 2 * pos32.nbytes
+                for halo in self.halos:
+                    halo.points = pos32
+                sent += (1 + len(self.halos)) * pos32.nbytes
             if not np.array_equal(self.core.colors, colors):
                 self.core.colors = colors
                 sent += colors.nbytes
-            halo = glow_colors(colors, alert_levels(self.n_drones, lines),
-                               self.style.halo_strength)
-            if not np.array_equal(self.halo.colors, halo):
-                self.halo.colors = halo
-                sent += halo.nbytes
+            alert = alert_levels(self.n_drones, lines)
+            glowing = state != DroneState.CRASHED
+            for halo, (_, strength) in zip(self.halos, self.style.glow, strict=True):
+                halo_rgb = glow_colors(colors, alert, strength, min(1.0, 1.8 * strength),
+                                       glowing)
+                if not np.array_equal(halo.colors, halo_rgb):
+                    halo.colors = halo_rgb
+                    sent += halo_rgb.nbytes
+            marks = crash_marks(pos32, state, self.style.crash_mark_scale * self.style.drone_size_m)
+            sent += self._set_segments(self.crash_marks, marks,
+                                       np.broadcast_to(CRASH_MARK_RGB, marks.shape).copy())
             if self.proximity_enabled:
                 sent += self._set_segments(self.proximity, lines.segments(pos32),
                                            lines.colors())
@@ -178,6 +200,8 @@ class ShowScene:
     @staticmethod
     def _set_segments(node: viser.LineSegmentsHandle, points: np.ndarray,
                       colors: np.ndarray) -> int:
+        """Show ``points`` (M,2,3) in ``colors`` (M,2,3); hide the node when there are none.
+        Returns the bytes queued."""
         if points.shape[0] == 0:
             node.visible = False
             return 0

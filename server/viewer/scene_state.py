@@ -7,8 +7,11 @@ Invariants:
 
 * Playback time maps to a sample index with :func:`frame_index`: the last sample at or before
   that time, clipped to the recording (the viewer shows recorded samples, never invented ones).
-* A crashed drone is drawn grey (:data:`CRASHED_RGB`); a drone whose LED is off is drawn as a dim
-  body (:data:`LED_OFF_RGB`) so it stays visible against the night sky.
+* A lit drone is drawn in its LED colour with a glow around it, whatever the colour (white
+  included). A crashed drone has no glow: a dark body (:data:`CRASHED_RGB`) under a ✕ mark
+  (:func:`crash_marks`, :data:`CRASH_MARK_RGB`), so it differs from a lit drone in shape, not only
+  in colour. A drone whose LED is off is drawn as a dim body (:data:`LED_OFF_RGB`) so it stays
+  visible against the night sky.
 * A proximity line joins two *airborne* drones closer than the warning distance. Its severity is
   ``COLLISION`` at or below contact distance (twice the drone radius), ``DANGER`` below
   ``d_safe`` and ``WARNING`` below the warning distance. The drones of such a pair glow in the
@@ -26,8 +29,16 @@ from scipy.spatial import cKDTree
 from planner.limits import ScoringParams
 from planner.recording import DroneState
 
-#: Colour of a crashed drone lying on the ground.
-CRASHED_RGB = np.array([120, 120, 120], dtype=np.uint8)
+#: Body colour of a crashed drone lying on the ground (unlit, no glow).
+CRASHED_RGB = np.array([60, 62, 70], dtype=np.uint8)
+#: Colour of the ✕ drawn over a crashed drone.
+CRASH_MARK_RGB = np.array([200, 200, 210], dtype=np.uint8)
+#: The ✕ over a crashed drone: two crossed diagonals in each of the x-z, y-z and x-y planes,
+#: so it reads as a cross from every side and from above (unit half-lengths).
+_CROSS_DIRECTIONS = np.array([[1, 0, 1], [1, 0, -1], [0, 1, 1], [0, 1, -1], [1, 1, 0],
+                              [1, -1, 0]], dtype=np.float32) / np.float32(np.sqrt(2.0))
+#: Segments in one ✕ mark.
+CROSS_SEGMENTS = len(_CROSS_DIRECTIONS)
 #: Colour of a drone whose LED is off (pure black would vanish against the dark sky).
 LED_OFF_RGB = np.array([46, 50, 62], dtype=np.uint8)
 #: The night sky behind the show (the halo blend assumes this background).
@@ -64,7 +75,8 @@ def airborne(state: np.ndarray) -> np.ndarray:
 
 
 def display_colors(led: np.ndarray, state: np.ndarray) -> np.ndarray:
-    """Core colour (N,3) uint8 of each drone: its LED, grey if crashed, a dim body if dark."""
+    """Core colour (N,3) uint8 of each drone: its LED, a dark body if crashed, a dim body if
+    its LED is off."""
     out = np.array(led, dtype=np.uint8, copy=True)
     out[~np.any(led > 0, axis=1)] = LED_OFF_RGB
     out[state == DroneState.CRASHED] = CRASHED_RGB
@@ -92,14 +104,31 @@ def alert_levels(n_drones: int, lines: ProximityLines) -> np.ndarray:
 
 
 def glow_colors(core: np.ndarray, alert: np.ndarray, strength: float = 0.3,
-                alert_strength: float = 0.65) -> np.ndarray:
+                alert_strength: float = 0.65, glowing: np.ndarray | None = None) -> np.ndarray:
     """Halo colours (N,3) uint8: the LED glow, or a stronger glow in the severity colour for
     drones in a proximity pair (a close pair's halos would otherwise hide the line between
-    them)."""
+    them). Drones not ``glowing`` (bool (N,); crashed ones) get the sky colour: no glow."""
     out = halo_colors(core, strength)
     risky = alert >= 0
     out[risky] = halo_colors(SEVERITY_RGB[alert[risky]], alert_strength)
+    if glowing is not None:
+        out[~glowing] = SKY_RGB
     return out
+
+
+def crash_marks(pos: np.ndarray, state: np.ndarray, size_m: float) -> np.ndarray:
+    """The ✕ marks of the crashed drones: segments (6·C, 2, 3) float32, C = crashed drones.
+
+    Each mark is :data:`_CROSS_DIRECTIONS` scaled to ``size_m`` across, standing on the
+    drone's position (its lower tips at the drone's height, so a mark on the ground stays above
+    it).
+    """
+    p = np.asarray(pos, dtype=np.float32)[state == DroneState.CRASHED]  # (C, 3)
+    half = np.float32(size_m / 2.0)
+    centre = p + np.array([0.0, 0.0, half / np.sqrt(2.0)], dtype=np.float32)
+    arm = half * _CROSS_DIRECTIONS  # (6, 3)
+    ends = np.stack([centre[:, None] - arm[None], centre[:, None] + arm[None]], axis=2)
+    return ends.reshape(-1, 2, 3).astype(np.float32)
 
 
 def severity_of(distance_m: np.ndarray, params: ScoringParams) -> np.ndarray:

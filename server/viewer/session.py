@@ -26,7 +26,6 @@ from server.viewer.scene import ShowScene
 from server.viewer.scene_state import (
     ProximityLines,
     airborne,
-    display_colors,
     min_separation_m,
     pick_drone,
     proximity_lines,
@@ -170,10 +169,9 @@ class ViewerSession:
             candidates = self.figures.candidate_pairs
         lines = proximity_lines(frame.pos, frame.state, self.params, candidates)
         self._lines = lines
-        colors = display_colors(frame.led, frame.state)
         trail = (self.source.history(TRAIL_FRAMES, TRAIL_STRIDE)
                  if self.scene.trails_enabled else None)
-        return self.scene.show_frame(frame.pos, colors, lines, trail)
+        return self.scene.show_frame(frame.pos, frame.led, frame.state, lines, trail)
 
     # ------------------------------------------------------------------ panel
     def _refresh_panel(self, frame: SceneFrame) -> None:
@@ -305,12 +303,13 @@ class ViewerSession:
 
     def set_layer_visible(self, layer: str, visible: bool) -> None:
         with self._lock:
-            node = {"halo": self.scene.halo, "targets": self.scene.targets,
-                    "geofence": self.scene.geofence, "proximity": self.scene.proximity}[layer]
+            nodes = {"halo": self.scene.halos, "targets": (self.scene.targets,),
+                     "geofence": (self.scene.geofence,), "proximity": (self.scene.proximity,)}
             if layer == "proximity":
                 self.scene.proximity_enabled = visible
-            if node is not None:
-                node.visible = visible
+            for node in nodes[layer]:
+                if node is not None:
+                    node.visible = visible
             self._rendered_key = None
 
     def _check_drone(self, drone: int) -> None:

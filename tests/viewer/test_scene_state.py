@@ -9,11 +9,13 @@ from planner.limits import ScoringParams
 from planner.recording import DroneState
 from server.viewer.scene_state import (
     CRASHED_RGB,
+    CROSS_SEGMENTS,
     LED_OFF_RGB,
     SEVERITY_RGB,
     SKY_RGB,
     Severity,
     alert_levels,
+    crash_marks,
     display_colors,
     frame_index,
     glow_colors,
@@ -45,6 +47,31 @@ def test_crashed_drones_are_grey_and_dark_leds_stay_visible():
     assert out[1].tolist() == LED_OFF_RGB.tolist()
     assert out[2].tolist() == CRASHED_RGB.tolist()
     assert led[1].tolist() == [0, 0, 0]  # input untouched
+
+
+def test_crash_marks_are_a_cross_standing_on_each_crashed_drone():
+    pos = np.array([[0.0, 0.0, 5.0], [3.0, 4.0, 0.0], [9.0, 9.0, 0.0]])
+    state = np.array([FLY, DroneState.CRASHED, DroneState.CRASHED], np.uint8)
+    marks = crash_marks(pos, state, 1.0)
+    assert marks.dtype == np.float32 and marks.shape == (2 * CROSS_SEGMENTS, 2, 3)
+    first = marks[:CROSS_SEGMENTS]
+    np.testing.assert_allclose(first.mean(axis=(0, 1))[:2], [3.0, 4.0], atol=1e-6)
+    assert first[..., 2].min() == pytest.approx(0.0, abs=1e-6)  # stands on the ground
+    lengths = np.linalg.norm(first[:, 1] - first[:, 0], axis=1)
+    np.testing.assert_allclose(lengths, 1.0, rtol=1e-6)
+    planes = {tuple(np.abs(np.sign(d)).astype(int)) for d in first[:, 1] - first[:, 0]}
+    assert planes == {(1, 0, 1), (0, 1, 1), (1, 1, 0)}  # a cross seen from every side
+    assert crash_marks(pos, np.full(3, FLY, np.uint8), 1.0).shape == (0, 2, 3)
+
+
+def test_crashed_drones_do_not_glow_and_white_ones_do():
+    core = display_colors(np.full((2, 3), 255, np.uint8),
+                          np.array([FLY, DroneState.CRASHED], np.uint8))
+    glow = glow_colors(core, np.full(2, -1, np.int8), 0.5,
+                       glowing=np.array([True, False]))
+    assert glow[1].tolist() == SKY_RGB.tolist()
+    assert np.all(glow[0] > 120)  # white glows bright, not as dim as a crashed body
+    assert np.all(core[1] < 100)
 
 
 def _line_of(distances: list[float]) -> np.ndarray:

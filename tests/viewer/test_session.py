@@ -14,7 +14,13 @@ from planner.report import build_report
 from server.viewer.figures import score
 from server.viewer.live import LiveView
 from server.viewer.playback import open_playback
-from server.viewer.scene_state import SEVERITY_RGB, Severity
+from server.viewer.scene_state import (
+    CRASHED_RGB,
+    CROSS_SEGMENTS,
+    SEVERITY_RGB,
+    SKY_RGB,
+    Severity,
+)
 from server.viewer.session import ViewerSession
 from tests.viewer.shows import ring_show
 
@@ -106,8 +112,9 @@ def test_live_view_shows_frames_then_plays_back_the_recording():
         live.close()
 
 
-def test_crashed_drone_is_drawn_grey():
+def test_a_crashed_drone_has_a_cross_and_no_glow_and_a_white_drone_glows():
     rec = ring_show(n=4, samples=20)
+    rec.led[:] = 255  # the default formation colour
     rec.state[10:, 2] = DroneState.CRASHED
     rec.pos[10:, 2, 2] = 0.0
     session = open_playback(rec, PARAMS, port=0)
@@ -115,9 +122,20 @@ def test_crashed_drone_is_drawn_grey():
         session.toggle_play()
         session.seek(rec.t[15])
         session.render_now()
-        colors = session.scene.core.colors
-        assert colors[2].tolist() == [120, 120, 120] and colors[1].tolist() == [0, 255, 0]
+        scene = session.scene
+        assert scene.core.colors[2].tolist() == CRASHED_RGB.tolist()
+        assert scene.core.colors[1].tolist() == [255, 255, 255]
+        for halo in scene.halos:  # the lit drones glow, the crashed one does not
+            assert halo.colors[2].tolist() == SKY_RGB.tolist()
+            assert np.all(halo.colors[[0, 1, 3]] > SKY_RGB + 20)
+        marks = scene.crash_marks
+        assert marks.visible and marks.points.shape == (CROSS_SEGMENTS, 2, 3)
+        np.testing.assert_allclose(marks.points.mean(axis=(0, 1))[:2], rec.pos[15, 2, :2],
+                                   atol=1e-5)
         assert "1 crashed" in session.panel.figures.content
+        session.seek(rec.t[5])  # before the crash: no cross
+        session.render_now()
+        assert not marks.visible
     finally:
         session.close()
 
