@@ -22,7 +22,7 @@ from planner.report import HotspotModel, Report, build_report
 class ShowFigures:
     """What the panel and the hotspot markers show for one recording."""
 
-    hotspots: tuple[HotspotModel, ...]  # the report's, in time order
+    hotspots: tuple[HotspotModel, ...]  # the report's, in the report's order (by severity)
     timeline_t_s: np.ndarray  # (K,) seconds
     timeline_min_separation_m: np.ndarray  # (K,) metres, minimum over pairs at each time
     max_p_coll: float | None
@@ -41,11 +41,14 @@ def figures_from_report(recording: Recording, report: Report,
                         params: ScoringParams) -> ShowFigures:
     """Digest a :class:`planner.report.Report` of ``recording`` (scored with ``params``).
 
+    The hotspots stay in the report's order (the report ranks them by severity), so the
+    viewer's "next ▶" visits the worst first, as the report lists them.
+
     The proximity-line candidates are the report's hotspot pairs when the report lists all of
     them; otherwise (a show with more than ``MAX_HOTSPOTS`` close pairs) the continuous closest
     approach is run once more to find every pair that comes within the warning distance.
     """
-    hotspots = tuple(sorted(report.hotspots, key=lambda h: h.t_s))
+    hotspots = tuple(report.hotspots)  # the report ranks them (worst first): keep its order
     if report.hotspots_total <= len(report.hotspots):
         pairs = np.array([h.pair for h in hotspots], dtype=np.int64).reshape(-1, 2)
     else:

@@ -11,7 +11,7 @@ import pytest
 from planner.limits import ScoringParams
 from planner.recording import DroneState
 from planner.report import build_report
-from server.viewer.figures import score
+from server.viewer.figures import figures_from_report, score
 from server.viewer.live import LiveView
 from server.viewer.playback import open_playback
 from server.viewer.scene_state import (
@@ -44,6 +44,28 @@ def test_figures_come_from_the_report():
     assert figs.hotspots[0].distance_m == pytest.approx(0.6, abs=0.01)
     assert figs.max_p_coll == report.max_p_coll and figs.makespan_m == report.makespan_m
     assert figs.candidate_pairs.tolist() == [[0, 1]]
+
+
+def test_next_hotspot_follows_the_reports_order_not_time():
+    rec = ring_show(n=10, samples=100, near_miss_m=0.6)
+    report = build_report(rec, PARAMS)
+    h = report.hotspots[0]
+    later_pass = h.model_copy(update={"pair": (4, 5), "t_s": 0.4, "distance_m": 1.85})
+    worst = h.model_copy(update={"t_s": 3.2})
+    ranked = report.model_copy(update={"hotspots": [worst, later_pass], "hotspots_total": 2})
+    figs = figures_from_report(rec, ranked, PARAMS)
+    assert [x.pair for x in figs.hotspots] == [(0, 1), (4, 5)]  # as the report ranks them
+    session = open_playback(rec, PARAMS, figs, port=0)
+    try:
+        visited = []
+        for _ in range(3):
+            session.step_hotspot(1)
+            visited.append((session.source.clock.t_s, session.selected))
+        assert visited[0][0] == pytest.approx(rec.t[80]) and visited[0][1] == 0  # worst first
+        assert visited[1][0] == pytest.approx(0.4) and visited[1][1] == 4
+        assert visited[2] == visited[0]  # and round again
+    finally:
+        session.close()
 
 
 def test_hotspot_line_appears_only_near_the_closest_approach(near_miss: ViewerSession):
