@@ -102,5 +102,11 @@ def _start_live_view(show: Show, config, port: int):
 
     live = LiveView(show.n_drones, port=port, geofence=config.geofence)
     show.transport.engine.add_frame_listener(live.on_frame)
-    print(f"viewer: http://localhost:{live.port} shows the flight live", flush=True)
+    print(f"viewer: open http://localhost:{live.port} -- the show starts when the page opens "
+          "(Ctrl+C to quit)", flush=True)
+    try:
+        live.wait_for_client()
+    except KeyboardInterrupt:
+        live.close()
+        raise SystemExit("showlab run: stopped before the show started") from None
     return live

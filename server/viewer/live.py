@@ -4,9 +4,14 @@ Wiring (what ``showlab run --view`` does)::
 
     live = LiveView(engine.n_drones, port=8080)
     engine.add_frame_listener(live.on_frame)     # called at the record rate, on the sim thread
+    live.wait_for_client()                       # the show starts when someone looks
     recording = engine.finish()
     live.switch_to_playback(recording, build_report(recording))
     live.serve_forever()                         # until Ctrl+C
+
+A live show is watched from its start: the run waits for the first browser before the script
+starts (``wait_for_client``), so nobody opens the page onto a show already over. Browsers that
+join later see it live from where it is; after the run, the same window plays it back.
 
 ``on_frame`` only copies the frame (O(N), microseconds) and returns: the simulation never waits
 for the browser. A separate paced thread (:class:`~server.viewer.session.ViewerSession`) pushes
@@ -75,6 +80,10 @@ class LiveView:
         self._bounds_seen = ShowBounds.of(np.concatenate([both, INITIAL_LIVE_BOUNDS.lo[None],
                                                           INITIAL_LIVE_BOUNDS.hi[None]]))
         self.session.scene.bounds = self._bounds_seen
+
+    def wait_for_client(self, timeout_s: float | None = None) -> bool:
+        """Block until a browser has connected (True) or ``timeout_s`` passed (False)."""
+        return self.session.wait_for_client(timeout_s)
 
     def switch_to_playback(self, recording: Recording, report: Report | None = None) -> None:
         """Keep the window: play ``recording`` back (scored by ``report`` if given)."""

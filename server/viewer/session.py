@@ -1,5 +1,9 @@
 """A viewer session: one viser server, its scene and panel, a frame source and a paced loop.
 
+Nothing plays before someone looks: a recording waits paused at its start and plays when the
+first browser connects (or on Play); :meth:`ViewerSession.wait_for_client` lets a live run wait
+for that browser before the show starts.
+
 The loop runs on its own thread at ``update_hz``: it takes the source's current frame, works out
 what the scene shows (:mod:`server.viewer.scene_state`), pushes only what changed, refreshes the
 panel at ``panel_hz`` and moves the camera for the orbit/follow presets. It sleeps between
@@ -77,8 +81,13 @@ class ViewerSession:
         self._stop = threading.Event()
         self._closed = False
         self.last_bytes = 0
+        #: Set when the first browser has connected.
+        self.first_client = threading.Event()
+        # Play the recording when the first browser connects, unless a caller drove it first.
+        self._autoplay = True
         self._set_initial_camera(bounds)
         server.scene.on_click()(self._on_click)
+        server.on_client_connect(self._on_connect)
         if isinstance(source, RecordingSource):
             self._enter_playback(source)
         self._thread = threading.Thread(target=self._loop, name="showlab-viewer", daemon=True)
@@ -89,6 +98,15 @@ class ViewerSession:
         """Block until :meth:`close` (Ctrl+C raises KeyboardInterrupt out of here)."""
         while not self._stop.wait(0.5):
             pass
+
+    def wait_for_client(self, timeout_s: float | None = None) -> bool:
+        """Block until a browser has connected (True) or ``timeout_s`` passed (False); Ctrl+C
+        raises KeyboardInterrupt out of here."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while not self.first_client.wait(0.25):
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
+        return True
 
     def close(self) -> None:
         """Stop the update loop and the server (idempotent)."""
@@ -101,11 +119,13 @@ class ViewerSession:
         self.server.stop()
 
     def play_recording(self, recording: Recording, figures: ShowFigures | None) -> None:
-        """Switch (e.g. from live) to playing ``recording`` back in the same window."""
+        """Switch (e.g. from live) to playing ``recording`` back in the same window: paused at
+        its end if a browser watched it live, else paused at its start until one connects."""
         with self._lock:
             source = RecordingSource(recording)
-            source.clock.playing = False
-            source.clock.seek(recording.t[-1])
+            if self.first_client.is_set():
+                source.clock.seek(recording.t[-1])
+            self._autoplay = not self.first_client.is_set()
             self.source = source
             self._enter_playback(source, figures)
 
@@ -230,9 +250,18 @@ class ViewerSession:
                          "them at the end)")
         return "  \n".join(lines)
 
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self.first_client.set()
+            if self._autoplay and isinstance(self.source, RecordingSource):
+                self.source.clock.play()
+                self._last_panel = 0.0
+            self._autoplay = False
+
     # ---------------------------------------------------------------- actions
     def toggle_play(self) -> None:
         with self._lock:
+            self._autoplay = False
             if isinstance(self.source, RecordingSource):
                 self.source.clock.toggle()
                 self._last_panel = 0.0
@@ -244,11 +273,13 @@ class ViewerSession:
 
     def seek(self, t_s: float) -> None:
         with self._lock:
+            self._autoplay = False
             if isinstance(self.source, RecordingSource):
                 self.source.clock.seek(t_s)
 
     def step_frames(self, n: int) -> None:
         with self._lock:
+            self._autoplay = False
             if isinstance(self.source, RecordingSource):
                 self.source.clock.step(n)
                 self._last_panel = 0.0
@@ -273,6 +304,7 @@ class ViewerSession:
             if self.figures is None or not self.figures.hotspots or \
                     not isinstance(self.source, RecordingSource):
                 return
+            self._autoplay = False
             hs = self.figures.hotspots
             self.hotspot_index = (self.hotspot_index + direction) % len(hs)
             h = hs[self.hotspot_index]

@@ -33,14 +33,16 @@ class SceneFrame:
 class PlaybackClock:
     """Playback time over ``[t0, t1]`` seconds: play/pause, speed, seek, frame steps.
 
-    Invariants: ``t0 <= t_s <= t1``; reaching the end pauses; ``speed`` in [0.25, 8].
+    Invariants: ``t0 <= t_s <= t1``; it starts paused at ``t0`` (nothing plays before someone
+    looks: the viewer session calls :meth:`play` when the first browser connects); reaching the
+    end pauses; ``speed`` in [0.25, 8].
     """
 
     def __init__(self, t: np.ndarray) -> None:
         self._t = np.asarray(t, dtype=np.float64)
         self.t0, self.t1 = float(self._t[0]), float(self._t[-1])
         self.t_s = self.t0
-        self.playing = self._t.size > 1
+        self.playing = False
         self.speed = 1.0
 
     @property
@@ -55,10 +57,17 @@ class PlaybackClock:
         if self.t_s >= self.t1:
             self.playing = False
 
+    def play(self) -> None:
+        """Play from here (from the start again when at the end); a single sample never plays."""
+        if self.t_s >= self.t1:
+            self.t_s = self.t0
+        self.playing = self._t.size > 1
+
     def toggle(self) -> None:
-        if not self.playing and self.t_s >= self.t1:
-            self.t_s = self.t0  # play again from the start
-        self.playing = not self.playing and self._t.size > 1
+        if self.playing:
+            self.playing = False
+        else:
+            self.play()
 
     def set_speed(self, factor: float) -> None:
         if not MIN_SPEED <= factor <= MAX_SPEED:

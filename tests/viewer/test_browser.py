@@ -75,7 +75,7 @@ def _ring_seen_from_overhead(page):  # noqa: ANN001
     rec = ring_show(n=12, samples=60)
     session = open_playback(rec, PARAMS, port=0)
     try:
-        session.toggle_play()  # hold frame 0
+        session.seek(rec.t[0])  # hold frame 0 (a caller's seek keeps the browser from playing)
         client = open_in_browser(page, session, "?logCamera")
         wait_for(lambda: int(in_region(green(screenshot(page))).sum()) > 100,
                  page=page, what="the show to be drawn")
@@ -114,7 +114,6 @@ def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None
                     palette=COOL_PALETTE)
     session = open_playback(rec, PARAMS, port=0)
     try:
-        session.toggle_play()
         session.seek(rec.t[50])
         open_in_browser(page, session, "?logCamera")
         wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 300, page=page,

@@ -14,7 +14,10 @@ from tests.viewer.shows import ring_show
 
 def test_clock_plays_at_speed_and_pauses_at_the_end():
     clock = PlaybackClock(np.arange(101) * 0.04)  # 0 .. 4 s
-    assert clock.playing and clock.frame == 0
+    assert not clock.playing and clock.frame == 0  # nothing plays before someone looks
+    clock.advance(1.0)
+    assert clock.t_s == 0.0
+    clock.play()
     clock.set_speed(2.0)
     clock.advance(0.5)
     assert clock.t_s == pytest.approx(1.0) and clock.frame == 25

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from types import SimpleNamespace
 
@@ -22,7 +23,9 @@ from server.viewer.scene_state import (
     Severity,
 )
 from server.viewer.session import ViewerSession
+from tests.viewer.browser_helpers import wait_for
 from tests.viewer.shows import ring_show
+from tests.viewer.viser_client import viser_client
 
 PARAMS = ScoringParams()
 
@@ -30,8 +33,7 @@ PARAMS = ScoringParams()
 @pytest.fixture
 def near_miss() -> Iterator[ViewerSession]:
     rec = ring_show(n=10, samples=100, near_miss_m=0.6)
-    session = open_playback(rec, PARAMS, port=0)
-    session.toggle_play()  # pause
+    session = open_playback(rec, PARAMS, port=0)  # paused at t = 0: no browser connects
     yield session
     session.close()
 
@@ -113,6 +115,53 @@ def test_drone_inspector_shows_state_speed_led_and_link(near_miss: ViewerSession
         near_miss.select_drone(10)
 
 
+def test_playback_waits_at_the_start_until_the_first_client_connects():
+    rec = ring_show(n=4, samples=100)  # 4 s
+    session = open_playback(rec, PARAMS, port=0)
+    try:
+        time.sleep(0.5)  # the update loop runs; nobody looks
+        clock = session.source.clock
+        assert not clock.playing and clock.t_s == rec.t[0]
+        assert "Play" == session.panel.play.label
+        with viser_client(session.server):
+            wait_for(lambda: clock.playing and clock.t_s > rec.t[0], what="the clock to run")
+            with viser_client(session.server):  # a second client changes nothing
+                pass
+        session.toggle_play()
+        assert not clock.playing
+    finally:
+        session.close()
+
+
+def test_a_caller_that_drives_the_clock_keeps_it_when_a_client_connects():
+    rec = ring_show(n=4, samples=100)
+    session = open_playback(rec, PARAMS, port=0)
+    try:
+        session.seek(rec.t[40])
+        with viser_client(session.server):
+            time.sleep(0.3)
+        assert not session.source.clock.playing and session.source.clock.frame == 40
+    finally:
+        session.close()
+
+
+def test_a_live_run_waits_for_the_first_client_and_plays_back_from_where_it_was_watched():
+    rec = ring_show(n=3, samples=40)
+    live = LiveView(3, port=0)
+    try:
+        assert not live.wait_for_client(timeout_s=0.3)
+        with viser_client(live.server):
+            assert live.wait_for_client(timeout_s=5.0)
+            live.on_frame(SimpleNamespace(t_s=rec.t[0], pos=rec.pos[0], led=rec.led[0],
+                                          state=rec.state[0]))
+            live.switch_to_playback(rec, build_report(rec, PARAMS))
+            live.session.render_now()
+            clock = live.session.source.clock
+            assert not clock.playing and clock.frame == rec.n_samples - 1  # watched: the end
+    finally:
+        live.close()
+
+
 def test_live_view_shows_frames_then_plays_back_the_recording():
     rec = ring_show(n=6, samples=40, near_miss_m=0.25)
     live = LiveView(6, port=0)
@@ -128,7 +177,9 @@ def test_live_view_shows_frames_then_plays_back_the_recording():
         live.switch_to_playback(rec, build_report(rec, PARAMS))
         live.session.render_now()
         assert not live.session.panel.time.disabled
-        np.testing.assert_array_equal(live.session.scene.core.points, rec.pos[-1])
+        # Nobody watched it live: the playback waits at the start for the first browser.
+        np.testing.assert_array_equal(live.session.scene.core.points, rec.pos[0])
+        assert not live.session.source.clock.playing
         assert "max P_coll:** 1" in live.session.panel.figures.content
     finally:
         live.close()
@@ -141,7 +192,6 @@ def test_a_crashed_drone_has_a_cross_and_no_glow_and_a_white_drone_glows():
     rec.pos[10:, 2, 2] = 0.0
     session = open_playback(rec, PARAMS, port=0)
     try:
-        session.toggle_play()
         session.seek(rec.t[15])
         session.render_now()
         scene = session.scene
