@@ -12,6 +12,14 @@ import numpy as np
 
 #: Eye height of the audience viewpoint, metres.
 EYE_HEIGHT_M = 1.7
+#: Vertical field of view of the viser client's camera (its default), radians.
+CLIENT_FOV_RAD = np.deg2rad(75.0)
+#: How far above the horizon the default view looks down on the show, radians: enough that a
+#: horizontal ring reads as a ring (an ellipse half as tall as wide), not a line.
+SHOW_VIEW_ELEVATION_RAD = np.deg2rad(30.0)
+#: Room left around the show in the default view (1 = the show's bounding sphere touches the
+#: top and bottom of the picture).
+SHOW_VIEW_MARGIN = 1.15
 
 
 @dataclass(frozen=True)
@@ -30,15 +38,16 @@ class ShowBounds:
     hi: np.ndarray  # (3,)
 
     @classmethod
-    def of(cls, points: np.ndarray) -> ShowBounds:
-        """Bounds of any array of points (..., 3); NaNs ignored; at least 2 m wide per axis."""
+    def of(cls, points: np.ndarray, min_half_m: float = 1.0) -> ShowBounds:
+        """Bounds of any array of points (..., 3); NaNs ignored; at least ``2 * min_half_m``
+        wide per axis."""
         flat = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         flat = flat[np.all(np.isfinite(flat), axis=1)]
         if flat.size == 0:
             raise ValueError("the show has no finite positions to frame")
         lo, hi = flat.min(axis=0), flat.max(axis=0)
         centre = (lo + hi) / 2.0
-        half = np.maximum((hi - lo) / 2.0, 1.0)
+        half = np.maximum((hi - lo) / 2.0, min_half_m)
         return cls(centre - half, centre + half)
 
     @property
@@ -50,9 +59,28 @@ class ShowBounds:
         """Largest side of the box."""
         return float(np.max(self.hi - self.lo))
 
+    @property
+    def radius_m(self) -> float:
+        """Radius of the box's bounding sphere (half its diagonal)."""
+        return float(np.linalg.norm(self.hi - self.lo) / 2.0)
+
+    def union(self, other: ShowBounds) -> ShowBounds:
+        """The smallest box holding both."""
+        return ShowBounds(np.minimum(self.lo, other.lo), np.maximum(self.hi, other.hi))
+
 
 def _pose(position: np.ndarray, look_at: np.ndarray) -> CameraPose:
     return CameraPose(tuple(float(v) for v in position), tuple(float(v) for v in look_at))
+
+
+def show_view(bounds: ShowBounds, fov_rad: float = CLIENT_FOV_RAD) -> CameraPose:
+    """The default view: from the audience side (south), :data:`SHOW_VIEW_ELEVATION_RAD` above
+    the show's centre, just far enough that the whole show fits the picture's height (the
+    bounding sphere with :data:`SHOW_VIEW_MARGIN`). It frames the drones, never the geofence."""
+    c = bounds.centre
+    distance = SHOW_VIEW_MARGIN * bounds.radius_m / np.sin(fov_rad / 2.0)
+    e = SHOW_VIEW_ELEVATION_RAD
+    return _pose(c + distance * np.array([0.0, -np.cos(e), np.sin(e)]), c)
 
 
 def overhead(bounds: ShowBounds) -> CameraPose:

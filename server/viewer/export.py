@@ -30,7 +30,7 @@ from server.viewer.figures import ShowFigures, score
 from server.viewer.playback import show_bounds, start_server
 from server.viewer.scene import ShowScene
 from server.viewer.scene_state import proximity_lines
-from server.viewer.session import geofence_of
+from server.viewer.session import geofence_of, set_initial_camera
 
 DEFAULT_EXPORT_FPS = 10.0
 #: Largest .viser (bytes) also written as the self-contained show.html (base64 adds a third).
@@ -117,10 +117,7 @@ def _serialize(server: viser.ViserServer, recording: Recording, figures: ShowFig
     scene = ShowScene(server, recording.n_drones, bounds, geofence_of(recording.meta),
                       recording.targets)
     scene.show_hotspots(figures.hotspots)
-    pose = cameras.audience(bounds)
-    server.scene.set_up_direction("+z")
-    server.initial_camera.position = pose.position
-    server.initial_camera.look_at = pose.look_at
+    set_initial_camera(server, cameras.show_view(bounds))
     serializer = server.get_scene_serializer()
     previous_t = float(recording.t[frames[0]])
     for k in frames:

@@ -40,8 +40,12 @@ from server.viewer.playback import DEFAULT_HOST, DEFAULT_PORT, show_bounds, star
 from server.viewer.session import ViewerSession
 from server.viewer.sources import LiveSource
 
-#: Box the live camera presets frame before the drones have shown where they fly, metres.
+#: Box the live scene is laid out for (ground grid, drone size) and the camera frames before
+#: the first frame shows where the drones are, metres.
 INITIAL_LIVE_BOUNDS = ShowBounds(np.array([-15.0, -15.0, 0.0]), np.array([15.0, 15.0, 25.0]))
+#: Smallest half-size per axis of the box the live camera frames, metres (drones on their home
+#: grid are not framed as tightly as a close-up).
+LIVE_MIN_HALF_M = 4.0
 
 
 class LiveView:
@@ -72,14 +76,16 @@ class LiveView:
         self._grow_bounds(np.asarray(frame.pos, dtype=np.float64))
 
     def _grow_bounds(self, pos: np.ndarray) -> None:
+        """Widen the box the camera frames to every position seen so far (the default camera
+        follows it while the show spreads out)."""
         lo, hi = pos.min(axis=0), pos.max(axis=0)
         seen = self._bounds_seen
         if seen is not None and np.all(lo >= seen.lo) and np.all(hi <= seen.hi):
             return
-        both = np.stack([lo, hi] if seen is None else [lo, hi, seen.lo, seen.hi])
-        self._bounds_seen = ShowBounds.of(np.concatenate([both, INITIAL_LIVE_BOUNDS.lo[None],
-                                                          INITIAL_LIVE_BOUNDS.hi[None]]))
-        self.session.scene.bounds = self._bounds_seen
+        self._bounds_seen = ShowBounds(lo, hi) if seen is None else seen.union(
+            ShowBounds(lo, hi))
+        self.session.scene.bounds = ShowBounds.of(
+            np.stack([self._bounds_seen.lo, self._bounds_seen.hi]), LIVE_MIN_HALF_M)
 
     def wait_for_client(self, timeout_s: float | None = None) -> bool:
         """Block until a browser has connected (True) or ``timeout_s`` passed (False)."""

@@ -19,7 +19,7 @@ from server.viewer.scene_state import SEVERITY_LABELS, SEVERITY_RGB
 
 #: Playback speeds offered, label -> factor.
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "4×": 4.0, "8×": 8.0}
-CAMERA_PRESETS = ("Overhead", "Audience", "Orbit", "Free")
+CAMERA_PRESETS = ("Show", "Overhead", "Audience", "Orbit", "Free")
 #: Most points the minimum-separation plot sends to the browser.
 PLOT_POINTS = 600
 

@@ -44,6 +44,13 @@ ORBIT_PERIOD_S = 40.0
 TRAIL_FRAMES, TRAIL_STRIDE = 12, 2
 
 
+def set_initial_camera(server: viser.ViserServer, pose: CameraPose) -> None:
+    """Where the camera of a browser that connects (or of a static replay) starts, z up."""
+    server.scene.set_up_direction("+z")
+    server.initial_camera.position = pose.position
+    server.initial_camera.look_at = pose.look_at
+
+
 def geofence_of(meta: dict) -> Geofence:
     """The recording's geofence (``meta["geofence"]`` with min_xyz/max_xyz) or the default."""
     fence = meta.get("geofence") if isinstance(meta, dict) else None
@@ -66,7 +73,9 @@ class ViewerSession:
         self.n_drones = n
         self.scene = ShowScene(server, n, bounds, geofence, targets)
         self.panel = ViewerPanel(server, self, params, n, self.scene.grid_cell_m)
-        self.camera_mode = "free"
+        #: "show" (the default view, re-aimed while a live show spreads out), "overhead",
+        #: "audience", "orbit", "follow" or "free".
+        self.camera_mode = "show"
         self.follow_id = 0
         self.selected: int | None = None
         self.hotspot_index = -1
@@ -85,7 +94,8 @@ class ViewerSession:
         self.first_client = threading.Event()
         # Play the recording when the first browser connects, unless a caller drove it first.
         self._autoplay = True
-        self._set_initial_camera(bounds)
+        self._aimed_bounds: ShowBounds | None = None
+        self._aim_at_show()
         server.scene.on_click()(self._on_click)
         server.on_client_connect(self._on_connect)
         if isinstance(source, RecordingSource):
@@ -287,10 +297,12 @@ class ViewerSession:
     def camera_preset(self, name: str) -> None:
         with self._lock:
             mode = name.lower()
-            if mode not in ("overhead", "audience", "orbit", "free"):
+            if mode not in ("show", "overhead", "audience", "orbit", "free"):
                 raise ValueError(f"unknown camera preset {name!r}")
             self.camera_mode = mode
-            if mode in ("overhead", "audience"):
+            if mode == "show":
+                self._aim_at_show()
+            elif mode in ("overhead", "audience"):
                 self.set_camera(getattr(cameras, mode)(self.scene.bounds))
 
     def follow_drone(self, drone: int) -> None:
@@ -359,11 +371,12 @@ class ViewerSession:
                 self._last_panel = 0.0
 
     # ----------------------------------------------------------------- camera
-    def _set_initial_camera(self, bounds: ShowBounds) -> None:
-        pose = cameras.audience(bounds)
-        self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = pose.position
-        self.server.initial_camera.look_at = pose.look_at
+    def _aim_at_show(self) -> None:
+        """The default view of the show's current bounds, for browsers connected and to come."""
+        self._aimed_bounds = self.scene.bounds
+        pose = cameras.show_view(self.scene.bounds)
+        set_initial_camera(self.server, pose)
+        self.set_camera(pose)
 
     def set_camera(self, pose: CameraPose) -> None:
         """Move every connected browser's camera to ``pose``."""
@@ -373,7 +386,10 @@ class ViewerSession:
                 client.camera.look_at = pose.look_at
 
     def _move_camera(self, frame: SceneFrame) -> None:
-        if self.camera_mode == "orbit":
+        if self.camera_mode == "show":
+            if self.scene.bounds is not self._aimed_bounds:  # a live show spreads out
+                self._aim_at_show()
+        elif self.camera_mode == "orbit":
             angle = 2.0 * math.pi * (time.monotonic() % ORBIT_PERIOD_S) / ORBIT_PERIOD_S
             self.set_camera(cameras.orbit(self.scene.bounds, angle))
         elif self.camera_mode == "follow":

@@ -12,8 +12,10 @@ import pytest
 from planner.limits import ScoringParams
 from planner.recording import DroneState
 from planner.report import build_report
+from server.viewer import cameras
+from server.viewer.cameras import ShowBounds
 from server.viewer.figures import figures_from_report, score
-from server.viewer.live import LiveView
+from server.viewer.live import LIVE_MIN_HALF_M, LiveView
 from server.viewer.playback import open_playback
 from server.viewer.scene_state import (
     CRASHED_RGB,
@@ -158,6 +160,36 @@ def test_a_live_run_waits_for_the_first_client_and_plays_back_from_where_it_was_
             live.session.render_now()
             clock = live.session.source.clock
             assert not clock.playing and clock.frame == rec.n_samples - 1  # watched: the end
+    finally:
+        live.close()
+
+
+def test_the_default_camera_frames_the_show_and_follows_a_live_show_as_it_spreads():
+    rec = ring_show(n=8, samples=40)
+    session = open_playback(rec, PARAMS, port=0)
+    try:
+        pose = cameras.show_view(session.scene.bounds)
+        assert tuple(session.server.initial_camera.position) == pytest.approx(pose.position)
+    finally:
+        session.close()
+    live = LiveView(8, port=0)
+    try:
+        seen = []
+        for scale in (0.25, 1.0):  # the drones spread out from the middle
+            live.on_frame(SimpleNamespace(t_s=scale, pos=rec.pos[0] * scale, led=rec.led[0],
+                                          state=rec.state[0]))
+            live.session.render_now()
+            seen.append(np.array(live.server.initial_camera.position))
+        everywhere = np.concatenate([rec.pos[0] * 0.25, rec.pos[0]])  # all it has seen
+        want = cameras.show_view(ShowBounds.of(everywhere, LIVE_MIN_HALF_M)).position
+        np.testing.assert_allclose(seen[1], want, atol=1e-6)
+        assert np.linalg.norm(seen[1] - rec.pos[0].mean(axis=0)) > \
+            np.linalg.norm(seen[0] - rec.pos[0].mean(axis=0) * 0.25)  # it backed off
+        live.session.camera_preset("Free")  # the user's own camera is left alone
+        live.on_frame(SimpleNamespace(t_s=2.0, pos=rec.pos[0] * 3.0, led=rec.led[0],
+                                      state=rec.state[0]))
+        live.session.render_now()
+        np.testing.assert_allclose(live.server.initial_camera.position, seen[1])
     finally:
         live.close()
 
