@@ -32,9 +32,9 @@ from server.viewer.cameras import ShowBounds
 from server.viewer.export import export_show
 from server.viewer.figures import ShowFigures
 from server.viewer.live import LiveView
-from server.viewer.playback import start_server
 from server.viewer.scene import ShowScene
 from server.viewer.scene_state import pairs_within, proximity_lines
+from server.viewer.servers import start_server, stop_server
 from server.viewer.sources import LiveSource
 
 PARAMS = ScoringParams()
@@ -72,7 +72,7 @@ def bench_update(rec: Recording, candidates: np.ndarray) -> dict:
             time.sleep(0.002)  # paced like the viewer loop, so viser's thread gets the GIL
         return {"ms_per_frame": median_ms(times), "bytes_per_frame": int(np.median(sent))}
     finally:
-        server.stop()
+        stop_server(server)
 
 
 def bench_naive(rec: Recording) -> dict:
@@ -96,7 +96,7 @@ def bench_naive(rec: Recording) -> dict:
             time.sleep(0.002)
         return {"ms_per_frame": median_ms(times), "bytes_per_frame": int(np.median(sent))}
     finally:
-        server.stop()
+        stop_server(server)
 
 
 def bench_live(rec: Recording) -> dict:
@@ -117,13 +117,13 @@ def bench_live(rec: Recording) -> dict:
         assert source.current(0.0).key == rec.n_samples
         return {"push_ms": median_ms(pushes), "tick_ms": median_ms(ticks)}
     finally:
-        live.server.stop()
+        stop_server(live.server)
 
 
 def bench_export(rec: Recording) -> dict:
     figures = ShowFigures((), np.zeros(0), np.zeros(0), None, None, np.empty((0, 2), np.int64))
     with tempfile.TemporaryDirectory() as out:
-        result = export_show(rec, out, fps=10.0, figures=figures, html=False)
+        result = export_show(rec, out, fps=10.0, figures=figures, embed=False)
     return {"export_bytes_per_drone_minute": round(
         result.bytes_per_drone_minute(rec.n_drones, rec.duration_s)), "export_frames":
         result.frames}

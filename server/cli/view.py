@@ -61,10 +61,12 @@ def _export(recording: Recording, args: argparse.Namespace) -> int:
 
     result = export_show(recording, args.export, fps=args.fps or DEFAULT_EXPORT_FPS)
     per_dm = result.bytes_per_drone_minute(recording.n_drones, recording.duration_s)
-    print(f"wrote {result.index_html} ({result.frames} frames, {result.scene_bytes / 1e6:.2f} MB "
+    print(f"wrote {args.export} ({result.frames} frames, {result.scene_bytes / 1e6:.2f} MB "
           f"scene, {per_dm / 1e3:.1f} kB per drone-minute)")
-    if result.html_file is not None:
-        print(f"single-file replay: {result.html_file}")
-    print(f"watch it: serve {args.export} over HTTP (e.g. any static web server) and open "
-          "index.html, or open show.html directly")
+    if result.embedded:
+        print(f"watch it: open {result.index_html} in a browser (from disk, or put the folder "
+              "on any web server)")
+    else:
+        print(f"watch it: serve {args.export} over HTTP (python3 -m http.server --directory "
+              f"{args.export}) and open its index.html (too large to play from disk)")
     return 0

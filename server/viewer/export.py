@@ -2,10 +2,14 @@
 
 ``export_show(recording, out_dir)`` writes::
 
-    OUT/index.html               opens the player on show.viser (serve OUT over HTTP)
+    OUT/index.html               open this: the player, from disk or from any web server
     OUT/show.viser               viser's serialized scene: every frame, zstd-compressed
     OUT/viser-client/index.html  the viser client build copied from the installed wheel
-    OUT/show.html                one self-contained file (scene embedded), for small shows
+
+For a scene up to :data:`MAX_EMBED_BYTES` (most shows), ``index.html`` is the client with the
+scene embedded: one file that plays wherever it is opened. Above that, ``index.html`` opens the
+client on ``show.viser`` when served over HTTP; opened from disk (where browsers refuse to let a
+page read another file) it says so and gives the command that serves the folder.
 
 The scene is the same as the live viewer's (glowing drones, proximity lines, hotspot markers,
 ghost targets, grid, geofence) without the Python panel; the client's own playback bar gives
@@ -16,6 +20,7 @@ positions stay float32 and colours are only written when they change.
 from __future__ import annotations
 
 import base64
+import shlex
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,24 +32,40 @@ from planner.limits import ScoringParams
 from planner.recording import Recording
 from server.viewer import cameras
 from server.viewer.figures import ShowFigures, score
-from server.viewer.playback import show_bounds, start_server
+from server.viewer.playback import show_bounds
 from server.viewer.scene import ShowScene
 from server.viewer.scene_state import proximity_lines
+from server.viewer.servers import start_server, stop_server
 from server.viewer.session import geofence_of, set_initial_camera
 
 DEFAULT_EXPORT_FPS = 10.0
-#: Largest .viser (bytes) also written as the self-contained show.html (base64 adds a third).
+#: Largest .viser (bytes) embedded in index.html (base64 adds a third to it).
 MAX_EMBED_BYTES = 25_000_000
 CLIENT_BUILD = Path(viser.__file__).parent / "client" / "build" / "index.html"
 SCENE_FILE = "show.viser"
 CLIENT_DIR = "viser-client"
 
-_REDIRECT = """<!doctype html>
-<meta charset="utf-8">
-<title>Showlab show</title>
-<meta http-equiv="refresh" content="0; url={client}/index.html?playbackPath=../{scene}&darkMode">
-<p>Opening the show&hellip; <a href="{client}/index.html?playbackPath=../{scene}&darkMode">play</a>.
-Serve this folder over HTTP (browsers refuse to fetch files from file:// pages).</p>
+#: The entry page of a scene too large to embed: to the player when served, else how to serve.
+_ENTRY = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>Showlab show</title>
+<script>
+  if (location.protocol !== "file:") {{
+    location.replace("{client}/index.html?playbackPath=../{scene}&darkMode");
+  }}
+</script>
+<style>
+  body {{ background: #080a16; color: #dde3f0; font: 16px/1.5 system-ui, sans-serif;
+          max-width: 44em; margin: 3em auto; padding: 0 1em; }}
+  code {{ background: #1c2036; padding: 0.15em 0.4em; border-radius: 4px; }}
+</style></head>
+<body>
+<h1>Showlab show</h1>
+<p>This show ({megabytes:.0f} MB of frames) is too large to be built into this page, and a
+browser does not let a page opened from disk read the file beside it.
+Serve this folder and open it through the server:</p>
+<p><code>python3 -m http.server --directory {folder} 8000</code></p>
+<p>then open <a href="http://localhost:8000/">http://localhost:8000/</a>.</p>
+</body></html>
 """
 
 
@@ -52,9 +73,9 @@ Serve this folder over HTTP (browsers refuse to fetch files from file:// pages).
 class ExportResult:
     """What :func:`export_show` wrote, with sizes in bytes."""
 
-    index_html: Path
+    index_html: Path  # the page to open
     scene_file: Path
-    html_file: Path | None
+    embedded: bool  # index.html holds the scene: it plays from disk too
     frames: int
     scene_bytes: int
 
@@ -84,10 +105,11 @@ def embed_html(scene_bytes: bytes) -> str:
 
 def export_show(recording: Recording, out_dir: str | Path, *, fps: float = DEFAULT_EXPORT_FPS,
                 params: ScoringParams | None = None, figures: ShowFigures | None = None,
-                html: bool | None = None) -> ExportResult:
+                embed: bool | None = None) -> ExportResult:
     """Render ``recording`` to static files in ``out_dir`` (see the module docstring).
 
-    ``html``: write show.html too (None: only if the scene is under :data:`MAX_EMBED_BYTES`).
+    ``embed``: build the scene into index.html (None: if it is at most
+    :data:`MAX_EMBED_BYTES`).
     """
     params = params or ScoringParams()
     figures = figures if figures is not None else score(recording, params)
@@ -96,19 +118,18 @@ def export_show(recording: Recording, out_dir: str | Path, *, fps: float = DEFAU
     try:
         scene_bytes = _serialize(server, recording, figures, params, frames)
     finally:
-        server.stop()
+        stop_server(server)
     out = Path(out_dir)
     (out / CLIENT_DIR).mkdir(parents=True, exist_ok=True)
     shutil.copyfile(CLIENT_BUILD, out / CLIENT_DIR / "index.html")
     scene_path = out / SCENE_FILE
     scene_path.write_bytes(scene_bytes)
     index = out / "index.html"
-    index.write_text(_REDIRECT.format(client=CLIENT_DIR, scene=SCENE_FILE), encoding="utf-8")
-    html_path = None
-    if html or (html is None and len(scene_bytes) <= MAX_EMBED_BYTES):
-        html_path = out / "show.html"
-        html_path.write_text(embed_html(scene_bytes), encoding="utf-8")
-    return ExportResult(index, scene_path, html_path, int(frames.size), len(scene_bytes))
+    embedded = embed if embed is not None else len(scene_bytes) <= MAX_EMBED_BYTES
+    index.write_text(embed_html(scene_bytes) if embedded else _ENTRY.format(
+        client=CLIENT_DIR, scene=SCENE_FILE, megabytes=len(scene_bytes) / 1e6,
+        folder=shlex.quote(str(out.resolve()))), encoding="utf-8")
+    return ExportResult(index, scene_path, embedded, int(frames.size), len(scene_bytes))
 
 
 def _serialize(server: viser.ViserServer, recording: Recording, figures: ShowFigures,

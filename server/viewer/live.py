@@ -36,7 +36,8 @@ from planner.recording import Recording
 from planner.report import Report
 from server.viewer.cameras import ShowBounds
 from server.viewer.figures import figures_from_report
-from server.viewer.playback import DEFAULT_HOST, DEFAULT_PORT, show_bounds, start_server
+from server.viewer.playback import show_bounds
+from server.viewer.servers import DEFAULT_HOST, DEFAULT_PORT, start_server
 from server.viewer.session import ViewerSession
 from server.viewer.sources import LiveSource
 

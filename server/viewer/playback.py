@@ -9,16 +9,9 @@ from planner.limits import ScoringParams
 from planner.recording import Recording
 from server.viewer.cameras import ShowBounds
 from server.viewer.figures import ShowFigures, score
+from server.viewer.servers import DEFAULT_HOST, DEFAULT_PORT, start_server
 from server.viewer.session import ViewerSession, geofence_of
 from server.viewer.sources import RecordingSource
-
-DEFAULT_HOST = "127.0.0.1"
-DEFAULT_PORT = 8080
-
-
-def start_server(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT) -> viser.ViserServer:
-    """A quiet viser server on ``host:port`` (port 0 picks a free one; see ``get_port()``)."""
-    return viser.ViserServer(host=host, port=port, verbose=False)
 
 
 def show_bounds(recording: Recording) -> ShowBounds:

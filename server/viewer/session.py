@@ -34,6 +34,7 @@ from server.viewer.scene_state import (
     pick_drone,
     proximity_lines,
 )
+from server.viewer.servers import stop_server
 from server.viewer.sources import LiveSource, RecordingSource, SceneFrame
 
 log = logging.getLogger(__name__)
@@ -126,7 +127,7 @@ class ViewerSession:
         self._stop.set()
         if threading.current_thread() is not self._thread:
             self._thread.join(timeout=2.0)
-        self.server.stop()
+        stop_server(self.server)
 
     def play_recording(self, recording: Recording, figures: ShowFigures | None) -> None:
         """Switch (e.g. from live) to playing ``recording`` back in the same window: paused at

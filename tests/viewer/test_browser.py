@@ -41,7 +41,6 @@ PARAMS = ScoringParams()
 #: only when asked (SHOWLAB_UPDATE_DOCS_IMAGES=1), so a test run leaves the tree clean.
 DOCS_IMAGES = Path(__file__).resolve().parents[2] / "docs" / "images"
 UPDATE_DOCS_IMAGES = os.environ.get("SHOWLAB_UPDATE_DOCS_IMAGES") == "1"
-RENDER_S = 2.5  # SwiftShader needs a moment after a change
 
 
 def open_in_browser(page, session: ViewerSession, query: str = ""):  # noqa: ANN001, ANN201
@@ -150,32 +149,57 @@ def test_a_near_miss_shows_the_hotspot_colour_and_a_safe_show_does_not(browser_p
     assert red_safe < 5, f"{red_safe} hotspot-coloured pixels in a safe show"
 
 
-def test_static_export_loads_in_the_bundled_client_and_plays(browser_page, tmp_path: Path):
-    rec = ring_show(n=12, samples=125)  # 5 s
-    out = tmp_path / "export"
-    export_show(rec, out, fps=10.0, params=PARAMS)
+def _serve(page, folder: Path) -> list[str]:  # noqa: ANN001
+    """Serve ``folder`` at http://showlab.test/ (a plain static server, no Python viewer behind
+    it); returns the list the requested file names are appended to."""
     requested: list[str] = []
 
-    def serve(route):  # noqa: ANN001 - a plain static file server, no Python viewer behind it
-        path = out / route.request.url.split("showlab.test/", 1)[1].split("?", 1)[0]
+    def serve(route):  # noqa: ANN001
+        rel = route.request.url.split("showlab.test/", 1)[1].split("?", 1)[0] or "index.html"
+        path = folder / rel
         requested.append(path.name)
         route.fulfill(path=str(path)) if path.is_file() else route.fulfill(status=404)
 
-    browser_page.route("http://showlab.test/**", serve)
-    browser_page.goto("http://showlab.test/index.html")
-    wait_for(lambda: "show.viser" in requested, what="the player to fetch show.viser",
-             page=browser_page)
-    pause(browser_page, RENDER_S)
-    first = screenshot(browser_page)
-    pause(browser_page, 1.5)
-    later = screenshot(browser_page)
-    assert in_region(green(first)).sum() > 100, "no drones drawn from the exported scene"
+    page.route("http://showlab.test/**", serve)
+    return requested
+
+
+def _drawn_and_playing(page) -> None:  # noqa: ANN001
+    def drawn() -> np.ndarray | None:
+        img = screenshot(page)
+        return img if in_region(green(img)).sum() > 100 else None
+
+    first = wait_for(drawn, page=page, what="the drones drawn from the exported scene")
+    pause(page, 1.5)
+    later = screenshot(page)
     moved = np.abs(first.astype(int) - later.astype(int)).sum(axis=2) > 60
     assert in_region(moved).sum() > 50, "the replay does not play"
-    # The single-file replay needs no server at all.
-    browser_page.goto((out / "show.html").as_uri())
-    pause(browser_page, RENDER_S + 1.0)
-    assert in_region(green(screenshot(browser_page))).sum() > 100
+
+
+def test_static_export_index_plays_from_disk_and_from_a_web_server(browser_page, tmp_path: Path):
+    rec = ring_show(n=12, samples=125)  # 5 s
+    out = tmp_path / "export"
+    export_show(rec, out, fps=10.0, params=PARAMS)
+    browser_page.goto((out / "index.html").as_uri())  # opened from disk
+    _drawn_and_playing(browser_page)
+    _serve(browser_page, out)
+    browser_page.goto("http://showlab.test/")
+    _drawn_and_playing(browser_page)
+
+
+def test_a_large_exports_index_plays_when_served_and_says_how_from_disk(browser_page,
+                                                                        tmp_path: Path):
+    rec = ring_show(n=12, samples=125)
+    out = tmp_path / "export"
+    export_show(rec, out, fps=10.0, params=PARAMS, embed=False)
+    browser_page.goto((out / "index.html").as_uri())
+    text = browser_page.locator("body").inner_text()
+    assert "python3 -m http.server --directory" in text and "http://localhost:8000/" in text
+    requested = _serve(browser_page, out)
+    browser_page.goto("http://showlab.test/")
+    wait_for(lambda: "show.viser" in requested, what="the player to fetch show.viser",
+             page=browser_page)
+    _drawn_and_playing(browser_page)
 
 
 def test_camera_presets_move_the_camera(browser_page):

@@ -17,7 +17,9 @@ def test_view_export_writes_a_replay_and_reports_its_size(tmp_path: Path, capsys
     assert main(["view", str(path), "--export", str(tmp_path / "site"), "--fps", "5"]) == 0
     out = capsys.readouterr().out
     assert "per drone-minute" in out and (tmp_path / "site" / "show.viser").is_file()
-    assert (tmp_path / "site" / "show.html").is_file()
+    assert f"open {tmp_path / 'site' / 'index.html'} in a browser" in out
+    assert "viser" not in out.replace("show.viser", "")  # no banner of viser's own
+    assert "╭" not in out and "Server stopped" not in out
 
 
 def test_view_refuses_a_file_that_is_not_a_show(tmp_path: Path, capsys):

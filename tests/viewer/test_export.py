@@ -36,13 +36,15 @@ def test_export_frames_downsample_to_the_requested_rate():
         export_frames(t, 0.0)
 
 
-def test_export_writes_player_scene_and_single_file(tmp_path: Path):
+def test_export_writes_an_index_that_holds_the_scene_and_the_scene_file(tmp_path: Path):
     rec = ring_show(n=8, samples=100)
     result = export_show(rec, tmp_path / "out", fps=10.0, figures=no_report())
     out = tmp_path / "out"
-    assert (out / "index.html").read_text().count(f"playbackPath=../{SCENE_FILE}") == 2
+    assert result.index_html == out / "index.html" and result.embedded
+    index = result.index_html.read_text()
+    assert "__VISER_EMBED_DATA__" in index and "http-equiv" not in index  # plays from disk
     assert (out / "viser-client" / "index.html").stat().st_size > 100_000
-    assert result.html_file is not None and "__VISER_EMBED_DATA__" in result.html_file.read_text()
+    assert sorted(p.name for p in out.iterdir()) == ["index.html", SCENE_FILE, "viser-client"]
     doc = read_viser(result.scene_file)
     assert doc["durationSeconds"] == pytest.approx(rec.duration_s + 0.1, abs=0.05)
     times = [t for t, m in doc["messages"]
@@ -52,3 +54,16 @@ def test_export_writes_player_scene_and_single_file(tmp_path: Path):
     assert times == sorted(times)
     per_dm = result.bytes_per_drone_minute(rec.n_drones, rec.duration_s)
     assert per_dm < 30_000  # 10 fps float32 positions, compressed
+
+
+def test_a_scene_too_large_to_embed_gets_an_entry_page_that_works_served_and_from_disk(
+        tmp_path: Path):
+    result = export_show(ring_show(n=4, samples=25), tmp_path / "big show", figures=no_report(),
+                         embed=False)
+    assert not result.embedded
+    page = result.index_html.read_text()
+    assert "__VISER_EMBED_DATA__" not in page and "http-equiv" not in page
+    # Served: a script sends the browser to the client on show.viser; from disk: the command.
+    assert f'location.replace("viser-client/index.html?playbackPath=../{SCENE_FILE}' in page
+    assert 'location.protocol !== "file:"' in page
+    assert f"python3 -m http.server --directory '{(tmp_path / 'big show').resolve()}'" in page
