@@ -55,8 +55,9 @@ class SceneStyle:
     proximity_line_px: float = 3.0
     trail_px: float = 1.5
     crash_mark_px: float = 2.5
-    #: Width of a crashed drone's ✕ as a multiple of the core's diameter.
-    crash_mark_scale: float = 3.0
+    #: Width of a crashed drone's ✕ as a multiple of ``drone_size_m`` (viser draws points about
+    #: three times their nominal size, so this makes the ✕ about as wide as a lit drone's glow).
+    crash_mark_scale: float = 6.0
 
     @classmethod
     def for_bounds(cls, bounds: ShowBounds) -> SceneStyle:

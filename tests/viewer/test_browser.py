@@ -15,6 +15,7 @@ import pytest
 from PIL import Image
 
 from planner.limits import ScoringParams
+from planner.recording import DroneState, Recording
 from server.viewer import cameras
 from server.viewer.export import export_show
 from server.viewer.playback import open_playback
@@ -67,16 +68,17 @@ def wait_for_camera(page, position, what: str) -> None:  # noqa: ANN001
 
 
 @contextlib.contextmanager
-def _ring_seen_from_overhead(page):  # noqa: ANN001
-    """A 12-drone green ring held at frame 0, in the browser, from the overhead preset.
+def _ring_seen_from_overhead(page, rec: Recording | None = None):  # noqa: ANN001
+    """A ring show (default: 12 green drones) held at frame 0, in the browser, from the
+    overhead preset.
 
-    Yields the session and the drones' projected pixel positions (12, 2)."""
-    rec = ring_show(n=12, samples=60)
+    Yields the session and the drones' projected pixel positions (N, 2)."""
+    rec = rec if rec is not None else ring_show(n=12, samples=60)
     session = open_playback(rec, PARAMS, port=0)
     try:
         session.seek(rec.t[0])  # hold frame 0 (a caller's seek keeps the browser from playing)
         client = open_in_browser(page, session, "?logCamera")
-        wait_for(lambda: int(in_region(green(screenshot(page))).sum()) > 100,
+        wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 100,
                  page=page, what="the show to be drawn")
         session.camera_preset("Overhead")
         wait_for_camera(page, cameras.overhead(session.scene.bounds).position, "overhead")
@@ -106,6 +108,39 @@ def test_drone_colours_appear_where_the_drones_are(browser_page):
         dist = np.min(np.hypot(xs[:, None] - uv[None, :, 0], ys[:, None] - uv[None, :, 1]),
                       axis=1)
         assert lit.sum() > 12 * 20 and np.all(dist < 25)
+
+
+def _ring_distances(img_mask: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Pixel distances from ``centre`` (u, v) of the pixels set in ``img_mask``."""
+    ys, xs = np.nonzero(img_mask)
+    return np.hypot(xs - centre[0], ys - centre[1])
+
+
+def test_white_drones_read_as_lit_and_crashed_drones_carry_a_cross(browser_page):
+    rec = ring_show(n=12, samples=60)
+    rec.led[:] = 255  # the default formation colour
+    crashed = [3, 8]
+    rec.state[:, crashed] = DroneState.CRASHED
+    rec.pos[:, crashed, 2] = 0.0
+    with _ring_seen_from_overhead(browser_page, rec) as (_, uv):
+        pause(browser_page, 0.5)
+        img = in_region(screenshot(browser_page))  # the panel and notices blacked out
+        white = img.min(axis=2) > 235
+        r, g, b = (img[..., c].astype(int) for c in range(3))
+        mark = (img.max(axis=2) >= 160) & (img.max(axis=2) <= 225) & (np.abs(r - g) < 20) & \
+            (np.abs(b - g) < 25)
+        lit_ids = [k for k in range(rec.n_drones) if k not in crashed]
+        core_r = []
+        for k in lit_ids:  # a white core at every lit drone ...
+            d = _ring_distances(white, uv[k])
+            assert (d < 4).sum() >= 4, f"lit drone {k} has no white core"
+            core_r.append(np.percentile(d[d < 15], 90))
+        core_px = float(np.median(core_r))
+        for k in crashed:  # ... none at a crashed one, which has arms reaching past a core
+            assert (_ring_distances(white, uv[k]) < 6).sum() == 0, f"crashed drone {k} is lit"
+            d = _ring_distances(mark, uv[k])
+            assert ((d > 1.5 * core_px) & (d < 5 * core_px)).sum() >= 6, \
+                f"crashed drone {k} has no cross mark"
 
 
 def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None) -> int:  # noqa: ANN001
