@@ -119,11 +119,13 @@ class ShowScene:
         zeros = np.zeros((n_drones, 3), dtype=np.float32)
         dark = np.zeros((n_drones, 3), dtype=np.uint8)
         size = self.style.drone_size_m
-        # Outermost first: drawn at the same depth, a later node covers an earlier one.
-        self.halos = tuple(reversed([scene.add_point_cloud(
-            f"/drones/glow{k}", zeros, np.broadcast_to(SKY_RGB, (n_drones, 3)).copy(),
-            point_size=size * scale, point_shape="circle", point_shading="flat",
-            precision="float32") for k, (scale, _) in reversed(list(enumerate(self.style.glow)))]))
+        # Added outermost first: at the same depth, a node added later covers an earlier one.
+        sky = np.broadcast_to(SKY_RGB, (n_drones, 3)).copy()
+        outer_first = [scene.add_point_cloud(
+            f"/drones/glow{k}", zeros, sky, point_size=size * scale, point_shape="circle",
+            point_shading="flat", precision="float32")
+            for k, (scale, _) in reversed(list(enumerate(self.style.glow)))]
+        self.halos = tuple(reversed(outer_first))  # inner first, as in ``style.glow``
         self.core = scene.add_point_cloud(
             "/drones/core", zeros, dark, point_size=size, point_shape="circle",
             point_shading="flat", precision="float32")
@@ -189,8 +191,9 @@ class ShowScene:
                     halo.colors = halo_rgb
                     sent += halo_rgb.nbytes
             marks = crash_marks(pos32, state, self.style.crash_mark_scale * self.style.drone_size_m)
-            sent += self._set_segments(self.crash_marks, marks,
-                                       np.broadcast_to(CRASH_MARK_RGB, marks.shape).copy())
+            if marks.shape[0] or self.crash_marks.visible:
+                sent += self._set_segments(self.crash_marks, marks,
+                                           np.broadcast_to(CRASH_MARK_RGB, marks.shape))
             if self.proximity_enabled:
                 sent += self._set_segments(self.proximity, lines.segments(pos32),
                                            lines.colors())
@@ -204,7 +207,8 @@ class ShowScene:
         """Show ``points`` (M,2,3) in ``colors`` (M,2,3); hide the node when there are none.
         Returns the bytes queued."""
         if points.shape[0] == 0:
-            node.visible = False
+            if node.visible:
+                node.visible = False
             return 0
         sent = 0
         if not np.array_equal(node.points, points):
