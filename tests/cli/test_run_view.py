@@ -1,7 +1,9 @@
-"""``showlab run --view``: the browser view is up while the script flies and stays for playback."""
+"""``showlab run --view``: the browser view is up before the script flies, the show starts when the
+first browser connects, and the view stays for playback."""
 
 from __future__ import annotations
 
+import os
 import re
 import socket
 import subprocess
@@ -12,6 +14,9 @@ from pathlib import Path
 
 import pytest
 
+from tests.viewer.viser_client import viser_client
+
+REPO = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
 
 
@@ -50,14 +55,18 @@ def test_view_serves_the_live_flight_then_the_playback(tmp_path: Path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "server.cli", "run", str(script), "--fidelity", "kinematic",
          "--view", "--port", str(port), "--out", str(tmp_path / "out")],
-        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO)})  # this tree's code, whatever is installed
     try:
-        _read_until(proc, r"shows the flight live", timeout_s=60)
-        started = time.monotonic()
-        assert "<html" in _get(port).lower()  # live, while the script is still flying
-        out = _read_until(proc, r"keeps the show for playback", timeout_s=120)
-        # paced to the wall clock while watched: ~7 s of show take about that long
-        assert time.monotonic() - started > 4.0
+        _read_until(proc, r"the show starts when the page opens", timeout_s=60)
+        assert "<html" in _get(port).lower()  # the viewer is up before anything flies
+        time.sleep(5.0)  # nobody looks: the show waits
+        assert not (tmp_path / "out").exists()
+        with viser_client(port):  # the first browser
+            started = time.monotonic()
+            out = _read_until(proc, r"keeps the show for playback", timeout_s=120)
+        # paced to the wall clock from the first browser on: ~7 s of show take about that long
+        assert time.monotonic() - started > 6.0
         assert "closest approach" in out
         assert "<html" in _get(port).lower()
         assert (tmp_path / "out" / "recording.npz").exists()

@@ -27,7 +27,7 @@ from server.viewer.scene_state import (
 from server.viewer.session import ViewerSession
 from tests.viewer.browser_helpers import wait_for
 from tests.viewer.shows import ring_show
-from tests.viewer.viser_client import viser_client
+from tests.viewer.viser_client import connected_to
 
 PARAMS = ScoringParams()
 
@@ -125,9 +125,9 @@ def test_playback_waits_at_the_start_until_the_first_client_connects():
         clock = session.source.clock
         assert not clock.playing and clock.t_s == rec.t[0]
         assert "Play" == session.panel.play.label
-        with viser_client(session.server):
+        with connected_to(session.server):
             wait_for(lambda: clock.playing and clock.t_s > rec.t[0], what="the clock to run")
-            with viser_client(session.server):  # a second client changes nothing
+            with connected_to(session.server):  # a second client changes nothing
                 pass
         session.toggle_play()
         assert not clock.playing
@@ -140,7 +140,7 @@ def test_a_caller_that_drives_the_clock_keeps_it_when_a_client_connects():
     session = open_playback(rec, PARAMS, port=0)
     try:
         session.seek(rec.t[40])
-        with viser_client(session.server):
+        with connected_to(session.server):
             time.sleep(0.3)
         assert not session.source.clock.playing and session.source.clock.frame == 40
     finally:
@@ -152,7 +152,7 @@ def test_a_live_run_waits_for_the_first_client_and_plays_back_from_where_it_was_
     live = LiveView(3, port=0)
     try:
         assert not live.wait_for_client(timeout_s=0.3)
-        with viser_client(live.server):
+        with connected_to(live.server):
             assert live.wait_for_client(timeout_s=5.0)
             live.on_frame(SimpleNamespace(t_s=rec.t[0], pos=rec.pos[0], led=rec.led[0],
                                           state=rec.state[0]))

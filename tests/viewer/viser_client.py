@@ -8,7 +8,7 @@ the scene, so it is for tests of what happens when someone connects, without a r
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import msgspec
 import viser
@@ -24,15 +24,24 @@ CAMERA_REPORT = {"type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0),
 
 
 @contextlib.contextmanager
-def viser_client(server: viser.ViserServer) -> Iterator[ClientConnection]:
-    """Connect to ``server`` and wait until it lists the client; disconnect on exit."""
-    before = set(server.get_clients())
-    ws = connect(f"ws://127.0.0.1:{server.get_port()}",
-                 subprotocols=[f"viser-v{viser.__version__}"], max_size=None)
+def viser_client(port: int, registered: Callable[[], object] | None = None
+                 ) -> Iterator[ClientConnection]:
+    """Connect to the viser server on ``port`` (this machine) and send the first camera report;
+    with ``registered``, wait until it holds. Disconnects on exit."""
+    ws = connect(f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"],
+                 max_size=None)
     try:
         ws.send(msgspec.msgpack.encode(CAMERA_REPORT))
-        wait_for(lambda: set(server.get_clients()) - before, timeout_s=10.0,
-                 what="viser to register the client")
+        if registered is not None:
+            wait_for(registered, timeout_s=10.0, what="viser to register the client")
         yield ws
     finally:
         ws.close()
+
+
+@contextlib.contextmanager
+def connected_to(server: viser.ViserServer) -> Iterator[ClientConnection]:
+    """A client of an in-process ``server``, once the server lists it."""
+    before = set(server.get_clients())
+    with viser_client(server.get_port(), lambda: set(server.get_clients()) - before) as ws:
+        yield ws
