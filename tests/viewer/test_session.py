@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Iterator
 from types import SimpleNamespace
@@ -10,11 +11,11 @@ import numpy as np
 import pytest
 
 from planner.limits import ScoringParams
-from planner.recording import DroneState
+from planner.recording import DroneState, Recording
 from planner.report import build_report
 from server.viewer import cameras
 from server.viewer.cameras import ShowBounds
-from server.viewer.figures import figures_from_report, score
+from server.viewer.figures import ShowFigures, figures_from_report, score
 from server.viewer.live import LIVE_MIN_HALF_M, LiveView
 from server.viewer.playback import open_playback
 from server.viewer.scene_state import (
@@ -30,6 +31,16 @@ from tests.viewer.shows import ring_show
 from tests.viewer.viser_client import connected_to
 
 PARAMS = ScoringParams()
+
+
+@contextlib.contextmanager
+def playing(rec: Recording, figures: ShowFigures | None = None) -> Iterator[ViewerSession]:
+    """A playback session of ``rec`` on a free port, closed on exit."""
+    session = open_playback(rec, PARAMS, figures, port=0)
+    try:
+        yield session
+    finally:
+        session.close()
 
 
 @pytest.fixture
@@ -59,8 +70,7 @@ def test_next_hotspot_follows_the_reports_order_not_time():
     ranked = report.model_copy(update={"hotspots": [worst, later_pass], "hotspots_total": 2})
     figs = figures_from_report(rec, ranked, PARAMS)
     assert [x.pair for x in figs.hotspots] == [(0, 1), (4, 5)]  # as the report ranks them
-    session = open_playback(rec, PARAMS, figs, port=0)
-    try:
+    with playing(rec, figs) as session:
         visited = []
         for _ in range(3):
             session.step_hotspot(1)
@@ -68,8 +78,6 @@ def test_next_hotspot_follows_the_reports_order_not_time():
         assert visited[0][0] == pytest.approx(rec.t[80]) and visited[0][1] == 0  # worst first
         assert visited[1][0] == pytest.approx(0.4) and visited[1][1] == 4
         assert visited[2] == visited[0]  # and round again
-    finally:
-        session.close()
 
 
 def test_hotspot_line_appears_only_near_the_closest_approach(near_miss: ViewerSession):
@@ -119,8 +127,7 @@ def test_drone_inspector_shows_state_speed_led_and_link(near_miss: ViewerSession
 
 def test_playback_waits_at_the_start_until_the_first_client_connects():
     rec = ring_show(n=4, samples=100)  # 4 s
-    session = open_playback(rec, PARAMS, port=0)
-    try:
+    with playing(rec) as session:
         time.sleep(0.5)  # the update loop runs; nobody looks
         clock = session.source.clock
         assert not clock.playing and clock.t_s == rec.t[0]
@@ -131,20 +138,15 @@ def test_playback_waits_at_the_start_until_the_first_client_connects():
                 pass
         session.toggle_play()
         assert not clock.playing
-    finally:
-        session.close()
 
 
 def test_a_caller_that_drives_the_clock_keeps_it_when_a_client_connects():
     rec = ring_show(n=4, samples=100)
-    session = open_playback(rec, PARAMS, port=0)
-    try:
+    with playing(rec) as session:
         session.seek(rec.t[40])
         with connected_to(session.server):
             time.sleep(0.3)
         assert not session.source.clock.playing and session.source.clock.frame == 40
-    finally:
-        session.close()
 
 
 def test_a_live_run_waits_for_the_first_client_and_plays_back_from_where_it_was_watched():
@@ -166,12 +168,9 @@ def test_a_live_run_waits_for_the_first_client_and_plays_back_from_where_it_was_
 
 def test_the_default_camera_frames_the_show_and_follows_a_live_show_as_it_spreads():
     rec = ring_show(n=8, samples=40)
-    session = open_playback(rec, PARAMS, port=0)
-    try:
+    with playing(rec) as session:
         pose = cameras.show_view(session.scene.bounds)
         assert tuple(session.server.initial_camera.position) == pytest.approx(pose.position)
-    finally:
-        session.close()
     live = LiveView(8, port=0)
     try:
         seen = []
@@ -222,8 +221,7 @@ def test_a_crashed_drone_has_a_cross_and_no_glow_and_a_white_drone_glows():
     rec.led[:] = 255  # the default formation colour
     rec.state[10:, 2] = DroneState.CRASHED
     rec.pos[10:, 2, 2] = 0.0
-    session = open_playback(rec, PARAMS, port=0)
-    try:
+    with playing(rec) as session:
         session.seek(rec.t[15])
         session.render_now()
         scene = session.scene
@@ -240,8 +238,6 @@ def test_a_crashed_drone_has_a_cross_and_no_glow_and_a_white_drone_glows():
         session.seek(rec.t[5])  # before the crash: no cross
         session.render_now()
         assert not marks.visible
-    finally:
-        session.close()
 
 
 def test_plot_marks_the_current_time_with_a_vertical_line(near_miss: ViewerSession):
