@@ -1,8 +1,9 @@
 """``showlab view SHOW``: look at a recording, plan or formation in the browser.
 
 SHOW is a recording (.npz), a plan (.json) or a formation (.json); the kind is told by the
-file's content. ``--export DIR`` writes a static replay (plain files, no Python needed to watch)
-instead of serving. Exit status 0 on success, 2 when SHOW cannot be read.
+file's content. ``--export DIR`` writes a static replay instead of serving: open DIR/index.html
+(from disk or from any web server; no Python needed to watch). Exit status 0 on success, 2 when
+SHOW cannot be read.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--host", default="127.0.0.1",
                    help="interface to listen on (default: this machine only)")
     p.add_argument("--export", type=Path, metavar="DIR",
-                   help="write a static replay into DIR instead of serving")
+                   help="write a static replay into DIR instead of serving (open DIR/index.html)")
     p.add_argument("--fps", type=float, default=None,
                    help="frames per second kept in an export (default 10)")
     p.set_defaults(func=run)
