@@ -62,8 +62,9 @@ def _export(recording: Recording, args: argparse.Namespace) -> int:
 
     result = export_show(recording, args.export, fps=args.fps or DEFAULT_EXPORT_FPS)
     per_dm = result.bytes_per_drone_minute(recording.n_drones, recording.duration_s)
+    rate = "" if per_dm is None else f", {per_dm / 1e3:.1f} kB per drone-minute"
     print(f"wrote {args.export} ({result.frames} frames, {result.scene_bytes / 1e6:.2f} MB "
-          f"scene, {per_dm / 1e3:.1f} kB per drone-minute)")
+          f"scene{rate})")
     if result.embedded:
         print(f"watch it: open {result.index_html} in a browser (from disk, or put the folder "
               "on any web server)")

@@ -79,8 +79,11 @@ class ExportResult:
     frames: int
     scene_bytes: int
 
-    def bytes_per_drone_minute(self, n_drones: int, duration_s: float) -> float:
-        return self.scene_bytes / (n_drones * max(duration_s, 1e-9) / 60.0)
+    def bytes_per_drone_minute(self, n_drones: int, duration_s: float) -> float | None:
+        """Scene bytes per drone per minute of show; None for a still (zero-length) show."""
+        if duration_s <= 0.0:
+            return None
+        return self.scene_bytes / (n_drones * duration_s / 60.0)
 
 
 def export_frames(t: np.ndarray, fps: float) -> np.ndarray:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.recording import Recording
 from server.cli import main
 from server.viewer.scene import box_edges, grid_cell_m, trail_segments
 from tests.viewer.shows import ring_show
@@ -20,6 +21,15 @@ def test_view_export_writes_a_replay_and_reports_its_size(tmp_path: Path, capsys
     assert f"open {tmp_path / 'site' / 'index.html'} in a browser" in out
     assert "viser" not in out.replace("show.viser", "")  # no banner of viser's own
     assert "╭" not in out and "Server stopped" not in out
+
+
+def test_exporting_a_still_formation_states_no_rate_per_minute(tmp_path: Path, capsys):
+    r = ring_show(n=3, samples=2)
+    still = Recording(r.t[:1], r.pos[:1], r.vel[:1], r.led[:1], r.state[:1], meta=r.meta)
+    path = still.save(tmp_path / "still.npz")
+    assert main(["view", str(path), "--export", str(tmp_path / "site")]) == 0
+    out = capsys.readouterr().out
+    assert "(1 frames, " in out and "per drone-minute" not in out
 
 
 def test_view_refuses_a_file_that_is_not_a_show(tmp_path: Path, capsys):
