@@ -1,8 +1,9 @@
 """``showlab view SHOW``: look at a recording, plan or formation in the browser.
 
 SHOW is a recording (.npz), a plan (.json) or a formation (.json); the kind is told by the
-file's content. ``--export DIR`` writes a static replay (plain files, no Python needed to watch)
-instead of serving. Exit status 0 on success, 2 when SHOW cannot be read.
+file's content. ``--export DIR`` writes a static replay instead of serving: open DIR/index.html
+(from disk or from any web server; no Python needed to watch). Exit status 0 on success, 2 when
+SHOW cannot be read.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--host", default="127.0.0.1",
                    help="interface to listen on (default: this machine only)")
     p.add_argument("--export", type=Path, metavar="DIR",
-                   help="write a static replay into DIR instead of serving")
+                   help="write a static replay into DIR instead of serving (open DIR/index.html)")
     p.add_argument("--fps", type=float, default=None,
                    help="frames per second kept in an export (default 10)")
     p.set_defaults(func=run)
@@ -61,10 +62,13 @@ def _export(recording: Recording, args: argparse.Namespace) -> int:
 
     result = export_show(recording, args.export, fps=args.fps or DEFAULT_EXPORT_FPS)
     per_dm = result.bytes_per_drone_minute(recording.n_drones, recording.duration_s)
-    print(f"wrote {result.index_html} ({result.frames} frames, {result.scene_bytes / 1e6:.2f} MB "
-          f"scene, {per_dm / 1e3:.1f} kB per drone-minute)")
-    if result.html_file is not None:
-        print(f"single-file replay: {result.html_file}")
-    print(f"watch it: serve {args.export} over HTTP (e.g. any static web server) and open "
-          "index.html, or open show.html directly")
+    rate = "" if per_dm is None else f", {per_dm / 1e3:.1f} kB per drone-minute"
+    print(f"wrote {args.export} ({result.frames} frames, {result.scene_bytes / 1e6:.2f} MB "
+          f"scene{rate})")
+    if result.embedded:
+        print(f"watch it: open {result.index_html} in a browser (from disk, or put the folder "
+              "on any web server)")
+    else:
+        print(f"watch it: serve {args.export} over HTTP (python3 -m http.server --directory "
+              f"{args.export}) and open its index.html (too large to play from disk)")
     return 0

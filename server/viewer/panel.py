@@ -19,7 +19,7 @@ from server.viewer.scene_state import SEVERITY_LABELS, SEVERITY_RGB
 
 #: Playback speeds offered, label -> factor.
 SPEEDS = {"0.25×": 0.25, "0.5×": 0.5, "1×": 1.0, "2×": 2.0, "4×": 4.0, "8×": 8.0}
-CAMERA_PRESETS = ("Overhead", "Audience", "Orbit", "Free")
+CAMERA_PRESETS = ("Show", "Overhead", "Audience", "Orbit", "Free")
 #: Most points the minimum-separation plot sends to the browser.
 PLOT_POINTS = 600
 
@@ -69,7 +69,9 @@ def legend_html(params: ScoringParams, grid_cell_m: float) -> str:
                                             strict=True))
     return (f'<div style="font-size:0.85em;line-height:1.6">{rows}'
             "<div>◆ white: report hotspot (closest approach of a risky pair)</div>"
-            "<div>● faint blue: target formation; grey: crashed drone</div>"
+            "<div>● glowing disc: a lit drone, in its LED colour (white included)</div>"
+            "<div>✱ grey cross, no glow: a crashed drone</div>"
+            "<div>● faint blue: target formation</div>"
             f"<div>ground grid: {grid_cell_m:g} m cells</div></div>")
 
 

@@ -1,5 +1,9 @@
 """A viewer session: one viser server, its scene and panel, a frame source and a paced loop.
 
+Nothing plays before someone looks: a recording waits paused at its start and plays when the
+first browser connects (or on Play); :meth:`ViewerSession.wait_for_client` lets a live run wait
+for that browser before the show starts.
+
 The loop runs on its own thread at ``update_hz``: it takes the source's current frame, works out
 what the scene shows (:mod:`server.viewer.scene_state`), pushes only what changed, refreshes the
 panel at ``panel_hz`` and moves the camera for the orbit/follow presets. It sleeps between
@@ -26,11 +30,11 @@ from server.viewer.scene import ShowScene
 from server.viewer.scene_state import (
     ProximityLines,
     airborne,
-    display_colors,
     min_separation_m,
     pick_drone,
     proximity_lines,
 )
+from server.viewer.servers import stop_server
 from server.viewer.sources import LiveSource, RecordingSource, SceneFrame
 
 log = logging.getLogger(__name__)
@@ -39,6 +43,13 @@ log = logging.getLogger(__name__)
 ORBIT_PERIOD_S = 40.0
 #: Trail length in samples and the stride between them.
 TRAIL_FRAMES, TRAIL_STRIDE = 12, 2
+
+
+def set_initial_camera(server: viser.ViserServer, pose: CameraPose) -> None:
+    """Where the camera of a browser that connects (or of a static replay) starts, z up."""
+    server.scene.set_up_direction("+z")
+    server.initial_camera.position = pose.position
+    server.initial_camera.look_at = pose.look_at
 
 
 def geofence_of(meta: dict) -> Geofence:
@@ -63,7 +74,9 @@ class ViewerSession:
         self.n_drones = n
         self.scene = ShowScene(server, n, bounds, geofence, targets)
         self.panel = ViewerPanel(server, self, params, n, self.scene.grid_cell_m)
-        self.camera_mode = "free"
+        #: "show" (the default view, re-aimed while a live show spreads out), "overhead",
+        #: "audience", "orbit", "follow" or "free".
+        self.camera_mode = "show"
         self.follow_id = 0
         self.selected: int | None = None
         self.hotspot_index = -1
@@ -78,8 +91,14 @@ class ViewerSession:
         self._stop = threading.Event()
         self._closed = False
         self.last_bytes = 0
-        self._set_initial_camera(bounds)
+        #: Set when the first browser has connected.
+        self.first_client = threading.Event()
+        # Play the recording when the first browser connects, unless a caller drove it first.
+        self._autoplay = True
+        self._aimed_bounds: ShowBounds | None = None
+        self._aim_at_show()
         server.scene.on_click()(self._on_click)
+        server.on_client_connect(self._on_connect)
         if isinstance(source, RecordingSource):
             self._enter_playback(source)
         self._thread = threading.Thread(target=self._loop, name="showlab-viewer", daemon=True)
@@ -91,6 +110,15 @@ class ViewerSession:
         while not self._stop.wait(0.5):
             pass
 
+    def wait_for_client(self, timeout_s: float | None = None) -> bool:
+        """Block until a browser has connected (True) or ``timeout_s`` passed (False); Ctrl+C
+        raises KeyboardInterrupt out of here."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while not self.first_client.wait(0.25):
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
+        return True
+
     def close(self) -> None:
         """Stop the update loop and the server (idempotent)."""
         if self._closed:
@@ -99,14 +127,16 @@ class ViewerSession:
         self._stop.set()
         if threading.current_thread() is not self._thread:
             self._thread.join(timeout=2.0)
-        self.server.stop()
+        stop_server(self.server)
 
     def play_recording(self, recording: Recording, figures: ShowFigures | None) -> None:
-        """Switch (e.g. from live) to playing ``recording`` back in the same window."""
+        """Switch (e.g. from live) to playing ``recording`` back in the same window: paused at
+        its end if a browser watched it live, else paused at its start until one connects."""
         with self._lock:
             source = RecordingSource(recording)
-            source.clock.playing = False
-            source.clock.seek(recording.t[-1])
+            if self.first_client.is_set():
+                source.clock.seek(recording.t[-1])
+            self._autoplay = not self.first_client.is_set()
             self.source = source
             self._enter_playback(source, figures)
 
@@ -170,10 +200,9 @@ class ViewerSession:
             candidates = self.figures.candidate_pairs
         lines = proximity_lines(frame.pos, frame.state, self.params, candidates)
         self._lines = lines
-        colors = display_colors(frame.led, frame.state)
         trail = (self.source.history(TRAIL_FRAMES, TRAIL_STRIDE)
                  if self.scene.trails_enabled else None)
-        return self.scene.show_frame(frame.pos, colors, lines, trail)
+        return self.scene.show_frame(frame.pos, frame.led, frame.state, lines, trail)
 
     # ------------------------------------------------------------------ panel
     def _refresh_panel(self, frame: SceneFrame) -> None:
@@ -232,9 +261,18 @@ class ViewerSession:
                          "them at the end)")
         return "  \n".join(lines)
 
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self.first_client.set()
+            if self._autoplay and isinstance(self.source, RecordingSource):
+                self.source.clock.play()
+                self._last_panel = 0.0
+            self._autoplay = False
+
     # ---------------------------------------------------------------- actions
     def toggle_play(self) -> None:
         with self._lock:
+            self._autoplay = False
             if isinstance(self.source, RecordingSource):
                 self.source.clock.toggle()
                 self._last_panel = 0.0
@@ -246,11 +284,13 @@ class ViewerSession:
 
     def seek(self, t_s: float) -> None:
         with self._lock:
+            self._autoplay = False
             if isinstance(self.source, RecordingSource):
                 self.source.clock.seek(t_s)
 
     def step_frames(self, n: int) -> None:
         with self._lock:
+            self._autoplay = False
             if isinstance(self.source, RecordingSource):
                 self.source.clock.step(n)
                 self._last_panel = 0.0
@@ -258,10 +298,12 @@ class ViewerSession:
     def camera_preset(self, name: str) -> None:
         with self._lock:
             mode = name.lower()
-            if mode not in ("overhead", "audience", "orbit", "free"):
+            if mode not in ("show", "overhead", "audience", "orbit", "free"):
                 raise ValueError(f"unknown camera preset {name!r}")
             self.camera_mode = mode
-            if mode in ("overhead", "audience"):
+            if mode == "show":
+                self._aim_at_show()
+            elif mode in ("overhead", "audience"):
                 self.set_camera(getattr(cameras, mode)(self.scene.bounds))
 
     def follow_drone(self, drone: int) -> None:
@@ -275,6 +317,7 @@ class ViewerSession:
             if self.figures is None or not self.figures.hotspots or \
                     not isinstance(self.source, RecordingSource):
                 return
+            self._autoplay = False
             hs = self.figures.hotspots
             self.hotspot_index = (self.hotspot_index + direction) % len(hs)
             h = hs[self.hotspot_index]
@@ -305,12 +348,13 @@ class ViewerSession:
 
     def set_layer_visible(self, layer: str, visible: bool) -> None:
         with self._lock:
-            node = {"halo": self.scene.halo, "targets": self.scene.targets,
-                    "geofence": self.scene.geofence, "proximity": self.scene.proximity}[layer]
+            nodes = {"halo": self.scene.halos, "targets": (self.scene.targets,),
+                     "geofence": (self.scene.geofence,), "proximity": (self.scene.proximity,)}
             if layer == "proximity":
                 self.scene.proximity_enabled = visible
-            if node is not None:
-                node.visible = visible
+            for node in nodes[layer]:
+                if node is not None:
+                    node.visible = visible
             self._rendered_key = None
 
     def _check_drone(self, drone: int) -> None:
@@ -328,11 +372,12 @@ class ViewerSession:
                 self._last_panel = 0.0
 
     # ----------------------------------------------------------------- camera
-    def _set_initial_camera(self, bounds: ShowBounds) -> None:
-        pose = cameras.audience(bounds)
-        self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = pose.position
-        self.server.initial_camera.look_at = pose.look_at
+    def _aim_at_show(self) -> None:
+        """The default view of the show's current bounds, for browsers connected and to come."""
+        self._aimed_bounds = self.scene.bounds
+        pose = cameras.show_view(self.scene.bounds)
+        set_initial_camera(self.server, pose)
+        self.set_camera(pose)
 
     def set_camera(self, pose: CameraPose) -> None:
         """Move every connected browser's camera to ``pose``."""
@@ -342,7 +387,10 @@ class ViewerSession:
                 client.camera.look_at = pose.look_at
 
     def _move_camera(self, frame: SceneFrame) -> None:
-        if self.camera_mode == "orbit":
+        if self.camera_mode == "show":
+            if self.scene.bounds is not self._aimed_bounds:  # a live show spreads out
+                self._aim_at_show()
+        elif self.camera_mode == "orbit":
             angle = 2.0 * math.pi * (time.monotonic() % ORBIT_PERIOD_S) / ORBIT_PERIOD_S
             self.set_camera(cameras.orbit(self.scene.bounds, angle))
         elif self.camera_mode == "follow":

@@ -15,6 +15,7 @@ import pytest
 from PIL import Image
 
 from planner.limits import ScoringParams
+from planner.recording import DroneState, Recording
 from server.viewer import cameras
 from server.viewer.export import export_show
 from server.viewer.playback import open_playback
@@ -41,7 +42,6 @@ PARAMS = ScoringParams()
 #: only when asked (SHOWLAB_UPDATE_DOCS_IMAGES=1), so a test run leaves the tree clean.
 DOCS_IMAGES = Path(__file__).resolve().parents[2] / "docs" / "images"
 UPDATE_DOCS_IMAGES = os.environ.get("SHOWLAB_UPDATE_DOCS_IMAGES") == "1"
-RENDER_S = 2.5  # SwiftShader needs a moment after a change
 
 
 def open_in_browser(page, session: ViewerSession, query: str = ""):  # noqa: ANN001, ANN201
@@ -68,16 +68,17 @@ def wait_for_camera(page, position, what: str) -> None:  # noqa: ANN001
 
 
 @contextlib.contextmanager
-def _ring_seen_from_overhead(page):  # noqa: ANN001
-    """A 12-drone green ring held at frame 0, in the browser, from the overhead preset.
+def _ring_seen_from_overhead(page, rec: Recording | None = None):  # noqa: ANN001
+    """A ring show (default: 12 green drones) held at frame 0, in the browser, from the
+    overhead preset.
 
-    Yields the session and the drones' projected pixel positions (12, 2)."""
-    rec = ring_show(n=12, samples=60)
+    Yields the session and the drones' projected pixel positions (N, 2)."""
+    rec = rec if rec is not None else ring_show(n=12, samples=60)
     session = open_playback(rec, PARAMS, port=0)
     try:
-        session.toggle_play()  # hold frame 0
+        session.seek(rec.t[0])  # hold frame 0 (a caller's seek keeps the browser from playing)
         client = open_in_browser(page, session, "?logCamera")
-        wait_for(lambda: int(in_region(green(screenshot(page))).sum()) > 100,
+        wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 100,
                  page=page, what="the show to be drawn")
         session.camera_preset("Overhead")
         wait_for_camera(page, cameras.overhead(session.scene.bounds).position, "overhead")
@@ -109,12 +110,44 @@ def test_drone_colours_appear_where_the_drones_are(browser_page):
         assert lit.sum() > 12 * 20 and np.all(dist < 25)
 
 
+def _ring_distances(img_mask: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Pixel distances from ``centre`` (u, v) of the pixels set in ``img_mask``."""
+    ys, xs = np.nonzero(img_mask)
+    return np.hypot(xs - centre[0], ys - centre[1])
+
+
+def test_white_drones_read_as_lit_and_crashed_drones_carry_a_cross(browser_page):
+    rec = ring_show(n=12, samples=60)
+    rec.led[:] = 255  # the default formation colour
+    crashed = [3, 8]
+    rec.state[:, crashed] = DroneState.CRASHED
+    rec.pos[:, crashed, 2] = 0.0
+    with _ring_seen_from_overhead(browser_page, rec) as (_, uv):
+        pause(browser_page, 0.5)
+        img = in_region(screenshot(browser_page))  # the panel and notices blacked out
+        white = img.min(axis=2) > 235
+        r, g, b = (img[..., c].astype(int) for c in range(3))
+        mark = (img.max(axis=2) >= 160) & (img.max(axis=2) <= 225) & (np.abs(r - g) < 20) & \
+            (np.abs(b - g) < 25)
+        lit_ids = [k for k in range(rec.n_drones) if k not in crashed]
+        core_r = []
+        for k in lit_ids:  # a white core at every lit drone ...
+            d = _ring_distances(white, uv[k])
+            assert (d < 4).sum() >= 4, f"lit drone {k} has no white core"
+            core_r.append(np.percentile(d[d < 15], 90))
+        core_px = float(np.median(core_r))
+        for k in crashed:  # ... none at a crashed one, which has arms reaching past a core
+            assert (_ring_distances(white, uv[k]) < 6).sum() == 0, f"crashed drone {k} is lit"
+            d = _ring_distances(mark, uv[k])
+            assert ((d > 1.5 * core_px) & (d < 5 * core_px)).sum() >= 6, \
+                f"crashed drone {k} has no cross mark"
+
+
 def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None) -> int:  # noqa: ANN001
     rec = ring_show(n=36, samples=100, radius_m=12.0, near_miss_m=near_miss_m,
                     palette=COOL_PALETTE)
     session = open_playback(rec, PARAMS, port=0)
     try:
-        session.toggle_play()
         session.seek(rec.t[50])
         open_in_browser(page, session, "?logCamera")
         wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 300, page=page,
@@ -151,32 +184,57 @@ def test_a_near_miss_shows_the_hotspot_colour_and_a_safe_show_does_not(browser_p
     assert red_safe < 5, f"{red_safe} hotspot-coloured pixels in a safe show"
 
 
-def test_static_export_loads_in_the_bundled_client_and_plays(browser_page, tmp_path: Path):
-    rec = ring_show(n=12, samples=125)  # 5 s
-    out = tmp_path / "export"
-    export_show(rec, out, fps=10.0, params=PARAMS)
+def _serve(page, folder: Path) -> list[str]:  # noqa: ANN001
+    """Serve ``folder`` at http://showlab.test/ (a plain static server, no Python viewer behind
+    it); returns the list the requested file names are appended to."""
     requested: list[str] = []
 
-    def serve(route):  # noqa: ANN001 - a plain static file server, no Python viewer behind it
-        path = out / route.request.url.split("showlab.test/", 1)[1].split("?", 1)[0]
+    def serve(route):  # noqa: ANN001
+        rel = route.request.url.split("showlab.test/", 1)[1].split("?", 1)[0] or "index.html"
+        path = folder / rel
         requested.append(path.name)
         route.fulfill(path=str(path)) if path.is_file() else route.fulfill(status=404)
 
-    browser_page.route("http://showlab.test/**", serve)
-    browser_page.goto("http://showlab.test/index.html")
-    wait_for(lambda: "show.viser" in requested, what="the player to fetch show.viser",
-             page=browser_page)
-    pause(browser_page, RENDER_S)
-    first = screenshot(browser_page)
-    pause(browser_page, 1.5)
-    later = screenshot(browser_page)
-    assert in_region(green(first)).sum() > 100, "no drones drawn from the exported scene"
+    page.route("http://showlab.test/**", serve)
+    return requested
+
+
+def _drawn_and_playing(page) -> None:  # noqa: ANN001
+    def drawn() -> np.ndarray | None:
+        img = screenshot(page)
+        return img if in_region(green(img)).sum() > 100 else None
+
+    first = wait_for(drawn, page=page, what="the drones drawn from the exported scene")
+    pause(page, 1.5)
+    later = screenshot(page)
     moved = np.abs(first.astype(int) - later.astype(int)).sum(axis=2) > 60
     assert in_region(moved).sum() > 50, "the replay does not play"
-    # The single-file replay needs no server at all.
-    browser_page.goto((out / "show.html").as_uri())
-    pause(browser_page, RENDER_S + 1.0)
-    assert in_region(green(screenshot(browser_page))).sum() > 100
+
+
+def test_static_export_index_plays_from_disk_and_from_a_web_server(browser_page, tmp_path: Path):
+    rec = ring_show(n=12, samples=125)  # 5 s
+    out = tmp_path / "export"
+    export_show(rec, out, fps=10.0, params=PARAMS)
+    browser_page.goto((out / "index.html").as_uri())  # opened from disk
+    _drawn_and_playing(browser_page)
+    _serve(browser_page, out)
+    browser_page.goto("http://showlab.test/")
+    _drawn_and_playing(browser_page)
+
+
+def test_a_large_exports_index_plays_when_served_and_says_how_from_disk(browser_page,
+                                                                        tmp_path: Path):
+    rec = ring_show(n=12, samples=125)
+    out = tmp_path / "export"
+    export_show(rec, out, fps=10.0, params=PARAMS, embed=False)
+    browser_page.goto((out / "index.html").as_uri())
+    text = browser_page.locator("body").inner_text()
+    assert "python3 -m http.server --directory" in text and "http://localhost:8000/" in text
+    requested = _serve(browser_page, out)
+    browser_page.goto("http://showlab.test/")
+    wait_for(lambda: "show.viser" in requested, what="the player to fetch show.viser",
+             page=browser_page)
+    _drawn_and_playing(browser_page)
 
 
 def test_camera_presets_move_the_camera(browser_page):

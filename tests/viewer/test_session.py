@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import time
 from collections.abc import Iterator
 from types import SimpleNamespace
 
@@ -9,23 +11,42 @@ import numpy as np
 import pytest
 
 from planner.limits import ScoringParams
-from planner.recording import DroneState
+from planner.recording import DroneState, Recording
 from planner.report import build_report
-from server.viewer.figures import score
-from server.viewer.live import LiveView
+from server.viewer import cameras
+from server.viewer.cameras import ShowBounds
+from server.viewer.figures import ShowFigures, figures_from_report, score
+from server.viewer.live import LIVE_MIN_HALF_M, LiveView
 from server.viewer.playback import open_playback
-from server.viewer.scene_state import SEVERITY_RGB, Severity
+from server.viewer.scene_state import (
+    CRASHED_RGB,
+    CROSS_SEGMENTS,
+    SEVERITY_RGB,
+    SKY_RGB,
+    Severity,
+)
 from server.viewer.session import ViewerSession
+from tests.viewer.browser_helpers import wait_for
 from tests.viewer.shows import ring_show
+from tests.viewer.viser_client import connected_to
 
 PARAMS = ScoringParams()
+
+
+@contextlib.contextmanager
+def playing(rec: Recording, figures: ShowFigures | None = None) -> Iterator[ViewerSession]:
+    """A playback session of ``rec`` on a free port, closed on exit."""
+    session = open_playback(rec, PARAMS, figures, port=0)
+    try:
+        yield session
+    finally:
+        session.close()
 
 
 @pytest.fixture
 def near_miss() -> Iterator[ViewerSession]:
     rec = ring_show(n=10, samples=100, near_miss_m=0.6)
-    session = open_playback(rec, PARAMS, port=0)
-    session.toggle_play()  # pause
+    session = open_playback(rec, PARAMS, port=0)  # paused at t = 0: no browser connects
     yield session
     session.close()
 
@@ -38,6 +59,25 @@ def test_figures_come_from_the_report():
     assert figs.hotspots[0].distance_m == pytest.approx(0.6, abs=0.01)
     assert figs.max_p_coll == report.max_p_coll and figs.makespan_m == report.makespan_m
     assert figs.candidate_pairs.tolist() == [[0, 1]]
+
+
+def test_next_hotspot_follows_the_reports_order_not_time():
+    rec = ring_show(n=10, samples=100, near_miss_m=0.6)
+    report = build_report(rec, PARAMS)
+    h = report.hotspots[0]
+    later_pass = h.model_copy(update={"pair": (4, 5), "t_s": 0.4, "distance_m": 1.85})
+    worst = h.model_copy(update={"t_s": 3.2})
+    ranked = report.model_copy(update={"hotspots": [worst, later_pass], "hotspots_total": 2})
+    figs = figures_from_report(rec, ranked, PARAMS)
+    assert [x.pair for x in figs.hotspots] == [(0, 1), (4, 5)]  # as the report ranks them
+    with playing(rec, figs) as session:
+        visited = []
+        for _ in range(3):
+            session.step_hotspot(1)
+            visited.append((session.source.clock.t_s, session.selected))
+        assert visited[0][0] == pytest.approx(rec.t[80]) and visited[0][1] == 0  # worst first
+        assert visited[1][0] == pytest.approx(0.4) and visited[1][1] == 4
+        assert visited[2] == visited[0]  # and round again
 
 
 def test_hotspot_line_appears_only_near_the_closest_approach(near_miss: ViewerSession):
@@ -85,6 +125,74 @@ def test_drone_inspector_shows_state_speed_led_and_link(near_miss: ViewerSession
         near_miss.select_drone(10)
 
 
+def test_playback_waits_at_the_start_until_the_first_client_connects():
+    rec = ring_show(n=4, samples=100)  # 4 s
+    with playing(rec) as session:
+        time.sleep(0.5)  # the update loop runs; nobody looks
+        clock = session.source.clock
+        assert not clock.playing and clock.t_s == rec.t[0]
+        assert "Play" == session.panel.play.label
+        with connected_to(session.server):
+            wait_for(lambda: clock.playing and clock.t_s > rec.t[0], what="the clock to run")
+            with connected_to(session.server):  # a second client changes nothing
+                pass
+        session.toggle_play()
+        assert not clock.playing
+
+
+def test_a_caller_that_drives_the_clock_keeps_it_when_a_client_connects():
+    rec = ring_show(n=4, samples=100)
+    with playing(rec) as session:
+        session.seek(rec.t[40])
+        with connected_to(session.server):
+            time.sleep(0.3)
+        assert not session.source.clock.playing and session.source.clock.frame == 40
+
+
+def test_a_live_run_waits_for_the_first_client_and_plays_back_from_where_it_was_watched():
+    rec = ring_show(n=3, samples=40)
+    live = LiveView(3, port=0)
+    try:
+        assert not live.wait_for_client(timeout_s=0.3)
+        with connected_to(live.server):
+            assert live.wait_for_client(timeout_s=5.0)
+            live.on_frame(SimpleNamespace(t_s=rec.t[0], pos=rec.pos[0], led=rec.led[0],
+                                          state=rec.state[0]))
+            live.switch_to_playback(rec, build_report(rec, PARAMS))
+            live.session.render_now()
+            clock = live.session.source.clock
+            assert not clock.playing and clock.frame == rec.n_samples - 1  # watched: the end
+    finally:
+        live.close()
+
+
+def test_the_default_camera_frames_the_show_and_follows_a_live_show_as_it_spreads():
+    rec = ring_show(n=8, samples=40)
+    with playing(rec) as session:
+        pose = cameras.show_view(session.scene.bounds)
+        assert tuple(session.server.initial_camera.position) == pytest.approx(pose.position)
+    live = LiveView(8, port=0)
+    try:
+        seen = []
+        for scale in (0.25, 1.0):  # the drones spread out from the middle
+            live.on_frame(SimpleNamespace(t_s=scale, pos=rec.pos[0] * scale, led=rec.led[0],
+                                          state=rec.state[0]))
+            live.session.render_now()
+            seen.append(np.array(live.server.initial_camera.position))
+        everywhere = np.concatenate([rec.pos[0] * 0.25, rec.pos[0]])  # all it has seen
+        want = cameras.show_view(ShowBounds.of(everywhere, LIVE_MIN_HALF_M)).position
+        np.testing.assert_allclose(seen[1], want, atol=1e-6)
+        assert np.linalg.norm(seen[1] - rec.pos[0].mean(axis=0)) > \
+            np.linalg.norm(seen[0] - rec.pos[0].mean(axis=0) * 0.25)  # it backed off
+        live.session.camera_preset("Free")  # the user's own camera is left alone
+        live.on_frame(SimpleNamespace(t_s=2.0, pos=rec.pos[0] * 3.0, led=rec.led[0],
+                                      state=rec.state[0]))
+        live.session.render_now()
+        np.testing.assert_allclose(live.server.initial_camera.position, seen[1])
+    finally:
+        live.close()
+
+
 def test_live_view_shows_frames_then_plays_back_the_recording():
     rec = ring_show(n=6, samples=40, near_miss_m=0.25)
     live = LiveView(6, port=0)
@@ -100,26 +208,36 @@ def test_live_view_shows_frames_then_plays_back_the_recording():
         live.switch_to_playback(rec, build_report(rec, PARAMS))
         live.session.render_now()
         assert not live.session.panel.time.disabled
-        np.testing.assert_array_equal(live.session.scene.core.points, rec.pos[-1])
+        # Nobody watched it live: the playback waits at the start for the first browser.
+        np.testing.assert_array_equal(live.session.scene.core.points, rec.pos[0])
+        assert not live.session.source.clock.playing
         assert "max P_coll:** 1" in live.session.panel.figures.content
     finally:
         live.close()
 
 
-def test_crashed_drone_is_drawn_grey():
+def test_a_crashed_drone_has_a_cross_and_no_glow_and_a_white_drone_glows():
     rec = ring_show(n=4, samples=20)
+    rec.led[:] = 255  # the default formation colour
     rec.state[10:, 2] = DroneState.CRASHED
     rec.pos[10:, 2, 2] = 0.0
-    session = open_playback(rec, PARAMS, port=0)
-    try:
-        session.toggle_play()
+    with playing(rec) as session:
         session.seek(rec.t[15])
         session.render_now()
-        colors = session.scene.core.colors
-        assert colors[2].tolist() == [120, 120, 120] and colors[1].tolist() == [0, 255, 0]
+        scene = session.scene
+        assert scene.core.colors[2].tolist() == CRASHED_RGB.tolist()
+        assert scene.core.colors[1].tolist() == [255, 255, 255]
+        for halo in scene.halos:  # the lit drones glow, the crashed one does not
+            assert halo.colors[2].tolist() == SKY_RGB.tolist()
+            assert np.all(halo.colors[[0, 1, 3]] > SKY_RGB + 20)
+        marks = scene.crash_marks
+        assert marks.visible and marks.points.shape == (CROSS_SEGMENTS, 2, 3)
+        np.testing.assert_allclose(marks.points.mean(axis=(0, 1))[:2], rec.pos[15, 2, :2],
+                                   atol=1e-5)
         assert "1 crashed" in session.panel.figures.content
-    finally:
-        session.close()
+        session.seek(rec.t[5])  # before the crash: no cross
+        session.render_now()
+        assert not marks.visible
 
 
 def test_plot_marks_the_current_time_with_a_vertical_line(near_miss: ViewerSession):
