@@ -106,3 +106,92 @@ class Telemetry(_Message):
     state: str
     sampled_at_s: float
     age_s: float
+
+
+# ------------------------------------------------------------------ the grader's pipe
+# A sandboxed script (``client_api.transports.pipe``) asks, the trusted host
+# (``server.runner.host``) answers: strictly one reply per request, in order.
+
+
+class Hello(_Message):
+    """First request: which show is this? Answered with a :class:`ShowInfo`."""
+
+    type: Literal["hello"] = "hello"
+    version: int = PROTOCOL_VERSION
+
+
+class SubmitRequest(_Message):
+    type: Literal["submit"] = "submit"
+    command: Command
+
+
+class StatusRequest(_Message):
+    type: Literal["status"] = "status"
+    seq: int
+
+
+class WaitFinishedRequest(_Message):
+    type: Literal["wait_finished"] = "wait_finished"
+    seqs: list[int]
+    timeout_s: float | None = None
+
+
+class SleepRequest(_Message):
+    type: Literal["sleep"] = "sleep"
+    seconds: float
+
+
+class TelemetryRequest(_Message):
+    type: Literal["telemetry"] = "telemetry"
+    drone: int
+
+
+class FinishRequest(_Message):
+    type: Literal["finish"] = "finish"
+
+
+class ScriptEnded(_Message):
+    """Last request, from the sandbox's bootstrap: how the script ended, in its own words.
+
+    Advisory only (the sandbox is untrusted): it supplies the student's traceback; the host
+    decides the outcome from what it saw itself.
+    """
+
+    type: Literal["script_ended"] = "script_ended"
+    ok: bool
+    error_type: str | None = None
+    message: str | None = None
+    traceback_text: str | None = None
+
+
+Request = Annotated[
+    Hello | SubmitRequest | StatusRequest | WaitFinishedRequest | SleepRequest
+    | TelemetryRequest | FinishRequest | ScriptEnded,
+    Field(discriminator="type")]
+
+
+class ShowInfo(_Message):
+    version: int = PROTOCOL_VERSION
+    n_drones: int
+    home_positions_m: list[tuple[float, float, float]]
+
+
+class ReplyError(_Message):
+    """A request the host refused or that failed. ``code`` set: the matching DroneError;
+    else ``kind`` names the Python exception the embedded simulator would have raised
+    (``ValueError``, ``KeyError``) or ``protocol`` for a message the host could not accept."""
+
+    code: ErrorCode | None = None
+    kind: str = "protocol"
+    message: str
+
+
+class Reply(_Message):
+    """The host's answer; ``time_s`` is show time after the request, the rest per request."""
+
+    time_s: float
+    show: ShowInfo | None = None
+    status: CommandStatus | None = None
+    finished: bool | None = None
+    telemetry: Telemetry | None = None
+    error: ReplyError | None = None

@@ -103,10 +103,15 @@ class Show:
 
     @classmethod
     def from_env(cls, environ: dict[str, str] | None = None) -> Show:
-        """The show the environment names: ``SHOWLAB_SERVER`` for a course server, else the
+        """The show the environment names: ``SHOWLAB_PIPE_FD`` inside the grader's sandbox,
+        ``SHOWLAB_SERVER`` for a course server, else the
         embedded simulator configured by ``SHOWLAB_DRONES``, ``SHOWLAB_SEED``,
         ``SHOWLAB_FIDELITY``, ``SHOWLAB_LOSS``, ``SHOWLAB_LATENCY_MS``, ``SHOWLAB_TIME_LIMIT``."""
         environ = dict(os.environ if environ is None else environ)
+        from client_api.transports.pipe import PIPE_FD_ENV, PipeTransport
+
+        if environ.get(PIPE_FD_ENV):  # inside the grader's sandbox
+            return cls(PipeTransport.from_env_value(environ[PIPE_FD_ENV]))
         if environ.get("SHOWLAB_SERVER"):
             raise TransportError(
                 f"SHOWLAB_SERVER is set to {environ['SHOWLAB_SERVER']!r}, but this Showlab has "

@@ -1,0 +1,63 @@
+"""The bootstrap that runs *inside* the sandbox: ``python3 -I -S -B guest.py SCRIPT``.
+
+It puts the folders named by ``SHOWLAB_GUEST_PATH`` (the read-only client_api/planner parent
+and site-packages) on ``sys.path`` after the script's own (``-I -S`` gave it none), opens the
+show over the pipe named by ``SHOWLAB_PIPE_FD``, runs the student's script as ``__main__`` and
+reports how it ended (the student's traceback, limited to the script's own folder) as the
+pipe's last message. Everything here is as untrusted as the script: the host believes none of
+it except as the text shown to the student.
+
+This file imports nothing from ``server`` (which is not inside the sandbox); under bubblewrap
+the folders are mounted at the paths below.
+"""
+
+from __future__ import annotations
+
+import os
+import runpy
+import sys
+import traceback
+from pathlib import Path
+
+#: Where the sandbox mounts the project's client_api and planner packages, and site-packages.
+LIB_DIR = "/opt/showlab/lib"
+SITE_DIR = "/opt/showlab/site-packages"
+
+_MESSAGE_CHARS = 2000
+
+
+def _traceback_in(folder: Path, exc: BaseException) -> str:
+    """``exc``'s traceback keeping only frames of files in ``folder`` (the student's)."""
+    tb = traceback.TracebackException.from_exception(exc)
+    tb.stack = traceback.StackSummary.from_list(
+        [f for f in tb.stack if Path(f.filename).parent == folder])
+    return "".join(tb.format())
+
+
+def main(argv: list[str]) -> int:
+    script = Path(argv[1]).resolve()
+    sys.path[:0] = [str(script.parent), *os.environ["SHOWLAB_GUEST_PATH"].split(":")]
+    from client_api.protocol import ScriptEnded
+    from client_api.show import Show, use_show
+
+    show = Show.from_env()
+    transport = show.transport  # kept: the script may replace the show's
+    use_show(show)
+    sys.argv = [str(script), *argv[2:]]
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+        ended = ScriptEnded(ok=True)
+    except SystemExit as exc:
+        ended = (ScriptEnded(ok=True) if exc.code in (None, 0) else ScriptEnded(
+            ok=False, error_type="SystemExit", message=f"the script exited with status {exc.code}"))
+    except BaseException as exc:  # noqa: BLE001 - whatever the script raised is the student's
+        ended = ScriptEnded(ok=False, error_type=type(exc).__name__,
+                            message=str(exc)[:_MESSAGE_CHARS],
+                            traceback_text=_traceback_in(script.parent, exc))
+    sys.stdout.flush()
+    transport.report_end(ended)
+    return 0 if ended.ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,312 @@
+"""Start one untrusted script in a sandbox: bubblewrap namespaces, rlimits, its own account.
+
+The command is ``prlimit`` (memory, CPU, file size, open files, processes) → ``bwrap`` (every
+namespace, no capabilities, no new user namespaces, a new session, dies with its parent, a
+cleared environment, a size-bounded tmpfs ``/tmp`` holding the working folder, and read-only
+only ``/usr``, the project's ``client_api`` and ``planner`` and the venv's site-packages) →
+``python3 -I -S -B guest.py script.py``. When the host runs as root the whole chain runs as the
+dedicated unprivileged account ``showlab-sandbox`` (root's uid would keep root-owned files
+readable and ignore RLIMIT_NPROC). The script's only channel out is the inherited pipe.
+
+Where the machine forbids bubblewrap's namespaces (some Docker set-ups), ``auto`` falls back to
+the account + rlimits + a new session + a cleared environment, and logs what that leaves
+open (network, the visible file system, children that detach with ``setsid``).
+See docs/runner.md.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import logging
+import os
+import pwd
+import shutil
+import signal
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import client_api
+import planner
+from server.runner import guest
+
+log = logging.getLogger(__name__)
+
+#: The unprivileged account scripts run as when the host is root.
+SANDBOX_USER = "showlab-sandbox"
+
+Mode = Literal["auto", "bubblewrap", "rlimits", "none"]
+
+_JOB_DIR = "/tmp/job"
+_GUEST_PATH = "/opt/showlab/guest.py"
+_BWRAP_NAMESPACES = (
+    "--die-with-parent", "--new-session", "--unshare-all", "--unshare-user",
+    "--uid", "65534", "--gid", "65534", "--disable-userns", "--cap-drop", "ALL",
+)
+_BWRAP_SYSTEM = (
+    "--ro-bind", "/usr", "/usr", "--symlink", "usr/bin", "/bin", "--symlink", "usr/lib", "/lib",
+    "--symlink", "usr/lib64", "/lib64", "--symlink", "usr/sbin", "/sbin",
+    "--proc", "/proc", "--dev", "/dev",
+)
+#: Numerical libraries start one thread per core unless told; threads count as processes.
+_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+               "NUMBA_NUM_THREADS": "1"}
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What one run may use. Sizes in bytes, times in seconds."""
+
+    #: Real time for the whole run (the engine's work included); then the sandbox is killed.
+    wall_s: float = 60.0
+    #: CPU seconds per process (RLIMIT_CPU; the wall clock is the real cap).
+    cpu_s: int = 60
+    #: Address space per process (RLIMIT_AS). numpy + pydantic need about 300 MB of it.
+    memory_bytes: int = 1 << 30
+    #: Largest file the script may write (RLIMIT_FSIZE).
+    file_bytes: int = 16 << 20
+    #: Open file descriptors per process (RLIMIT_NOFILE).
+    open_files: int = 64
+    #: Processes and threads of the sandbox account (RLIMIT_NPROC; shared by concurrent runs).
+    processes: int = 64
+    #: Size of the tmpfs ``/tmp`` holding the working folder (bubblewrap mode).
+    tmpfs_bytes: int = 64 << 20
+    #: stdout and stderr are each kept up to this many bytes; the rest is counted and dropped.
+    output_bytes: int = 64 << 10
+
+
+@dataclass(frozen=True)
+class Isolation:
+    """What a run was actually held to: the mode and the protections in force and not."""
+
+    mode: str
+    enforced: tuple[str, ...]
+    not_enforced: tuple[str, ...] = ()
+
+    def describe(self) -> str:
+        text = f"{self.mode}: " + ", ".join(self.enforced)
+        if self.not_enforced:
+            text += "; NOT enforced: " + ", ".join(self.not_enforced)
+        return text
+
+
+_RLIMITS = ("rlimits on memory, CPU, file size, open files and processes",
+            "wall-clock timeout", "cleared environment", "new session")
+_ISOLATION = {
+    "bubblewrap": Isolation("bubblewrap", (
+        "every namespace (user, pid, net, ipc, uts, cgroup, mount)", "no capabilities",
+        "no new user namespaces", "only /usr, client_api, planner and site-packages visible "
+        "(read-only)", "size-bounded tmpfs /tmp", "killing the namespace ends every process",
+        *_RLIMITS)),
+    "rlimits": Isolation("rlimits", _RLIMITS, (
+        "network isolation", "file-system isolation (world-readable files are readable)",
+        "bounded disk use (per file only)", "children that detach with setsid() may outlive "
+        "the run")),
+    "none": Isolation("none", ("wall-clock timeout",), ("any isolation: trusted scripts and "
+                                                        "the benchmark's baseline only",)),
+}
+
+
+class SandboxUnavailable(RuntimeError):
+    """The sandbox asked for cannot start on this machine (the message says what to install)."""
+
+
+# ------------------------------------------------------------------ set-up and probing
+def ensure_sandbox_user() -> pwd.struct_passwd:
+    """The ``showlab-sandbox`` account, created (``useradd --system``) if missing. Root only."""
+    with contextlib.suppress(KeyError):
+        return pwd.getpwnam(SANDBOX_USER)
+    if os.geteuid() != 0:
+        raise SandboxUnavailable(f"the account {SANDBOX_USER!r} is missing and only root can "
+                                 f"create it: sudo useradd --system {SANDBOX_USER}")
+    useradd = shutil.which("useradd") or "/usr/sbin/useradd"
+    subprocess.run([useradd, "--system", "--no-create-home", "--shell", "/usr/sbin/nologin",
+                    SANDBOX_USER], check=True, capture_output=True)
+    return pwd.getpwnam(SANDBOX_USER)
+
+
+def _account() -> pwd.struct_passwd | None:
+    """Whom the sandbox runs as: the dedicated account when we are root, else ourselves."""
+    return ensure_sandbox_user() if os.geteuid() == 0 else None
+
+
+def guest_python() -> str:
+    """The interpreter run inside: the system's ``/usr/bin/python3.X`` of our minor version
+    (the one in /usr is the one the sandbox can see; site-packages is built for ``3.X``)."""
+    path = f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}"
+    if not os.access(path, os.X_OK):
+        raise SandboxUnavailable(
+            f"the sandbox runs scripts with {path}, which is missing: install it "
+            f"(apt-get install python{sys.version_info.major}.{sys.version_info.minor})")
+    return path
+
+
+@functools.cache
+def bubblewrap_problem() -> str | None:
+    """None if bubblewrap's namespaces work here (checked once per process), else why not."""
+    bwrap = shutil.which("bwrap")
+    if bwrap is None:
+        return "bubblewrap is not installed (apt-get install -y bubblewrap)"
+    try:
+        account = _account()
+        done = subprocess.run(
+            [bwrap, *_BWRAP_NAMESPACES, *_BWRAP_SYSTEM, "--", "/usr/bin/true"],
+            capture_output=True, text=True, timeout=10, env={}, cwd="/", **_credentials(account))
+    except (OSError, subprocess.SubprocessError, SandboxUnavailable) as exc:
+        return f"bubblewrap could not start: {exc}"
+    if done.returncode != 0:
+        return f"bubblewrap's namespaces are not allowed here: {done.stderr.strip()}"
+    return None
+
+
+def resolve_mode(mode: Mode) -> str:
+    """``auto`` becomes ``bubblewrap`` where it works, else ``rlimits`` (logged as a warning)."""
+    if mode in ("auto", "bubblewrap"):
+        problem = bubblewrap_problem()
+        if problem is None:
+            return "bubblewrap"
+        if mode == "bubblewrap":
+            raise SandboxUnavailable(problem)
+        log.warning("sandbox: %s; falling back to %s", problem, _ISOLATION["rlimits"].describe())
+        return "rlimits"
+    return mode
+
+
+# ------------------------------------------------------------------ the running sandbox
+@dataclass
+class Sandbox:
+    """A started sandbox: its process, the host's ends of the pipe and of stdout/stderr."""
+
+    process: subprocess.Popen
+    pidfd: int
+    requests_fd: int
+    replies_fd: int
+    isolation: Isolation
+
+    def kill(self) -> None:
+        """SIGKILL the sandbox: in bubblewrap mode that ends its whole pid namespace."""
+        with contextlib.suppress(ProcessLookupError, OSError):
+            signal.pidfd_send_signal(self.pidfd, signal.SIGKILL)
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(self.process.pid, signal.SIGKILL)
+
+
+@dataclass(frozen=True)
+class _Launch:
+    """How to start the chain: argv, working folder, extra fds it inherits, its environment."""
+
+    argv: list[str]
+    cwd: str
+    fds: tuple[int, ...]
+    env: dict[str, str]
+
+
+@contextlib.contextmanager
+def start(script_text: str, limits: Limits, mode: Mode = "auto") -> Iterator[Sandbox]:
+    """Start ``script_text`` in a sandbox; on leaving, kill it and release everything."""
+    resolved = resolve_mode(mode)
+    account = _account() if resolved != "none" else None
+    with contextlib.ExitStack() as stack:
+        req_r, req_w = _pipe(stack)   # script -> host
+        rep_r, rep_w = _pipe(stack)   # host -> script
+        env = {"PATH": "/usr/bin:/bin", "SHOWLAB_PIPE_FD": f"{rep_r},{req_w}", **_THREAD_ENV}
+        launch = (_bubblewrap(stack, script_text, limits, env) if resolved == "bubblewrap"
+                  else _plain(stack, script_text, limits, env, account, resolved))
+        process = subprocess.Popen(
+            launch.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, pass_fds=(rep_r, req_w, *launch.fds), env=launch.env,
+            cwd=launch.cwd, start_new_session=True, **_credentials(account))
+        for fd in (req_w, rep_r, *launch.fds):  # the child has its copies
+            os.close(fd)
+        sandbox = Sandbox(process, os.pidfd_open(process.pid), req_r, rep_w,
+                          _ISOLATION[resolved])
+        try:
+            yield sandbox
+        finally:
+            sandbox.kill()
+            process.wait()
+            process.stdout.close()
+            process.stderr.close()
+            os.close(sandbox.pidfd)
+
+
+def _pipe(stack: contextlib.ExitStack) -> tuple[int, int]:
+    r, w = os.pipe()
+    for fd in (r, w):
+        stack.callback(_close_quietly, fd)
+    return r, w
+
+
+def _close_quietly(fd: int) -> None:
+    with contextlib.suppress(OSError):
+        os.close(fd)
+
+
+def _memfd(stack: contextlib.ExitStack, name: str, text: str) -> int:
+    """An inheritable in-memory file holding ``text``, read from its start by bwrap."""
+    fd = os.memfd_create(name, 0)
+    stack.callback(_close_quietly, fd)
+    os.write(fd, text.encode())
+    os.lseek(fd, 0, os.SEEK_SET)
+    return fd
+
+
+def _prlimit(limits: Limits) -> list[str]:
+    return [shutil.which("prlimit") or "/usr/bin/prlimit", f"--as={limits.memory_bytes}",
+            f"--cpu={limits.cpu_s}", f"--fsize={limits.file_bytes}",
+            f"--nofile={limits.open_files}", f"--nproc={limits.processes}", "--core=0", "--"]
+
+
+def _python(guest_path: str, script: str) -> list[str]:
+    return [guest_python(), "-I", "-S", "-B", guest_path, script]
+
+
+def _bubblewrap(stack: contextlib.ExitStack, script_text: str, limits: Limits,
+                env: dict[str, str]) -> _Launch:
+    """prlimit → bwrap → python; the script and the bootstrap are copied in from memfds."""
+    script_fd = _memfd(stack, "script.py", script_text)
+    guest_fd = _memfd(stack, "guest.py", Path(guest.__file__).read_text())
+    lib = {"client_api": Path(client_api.__path__[0]), "planner": Path(planner.__path__[0])}
+    env = {**env, "HOME": _JOB_DIR, "SHOWLAB_GUEST_PATH": f"{guest.LIB_DIR}:{guest.SITE_DIR}"}
+    argv = [*_prlimit(limits), shutil.which("bwrap") or "bwrap", *_BWRAP_NAMESPACES,
+            *_BWRAP_SYSTEM, "--size", str(limits.tmpfs_bytes), "--tmpfs", "/tmp",
+            "--dir", _JOB_DIR, "--file", str(script_fd), f"{_JOB_DIR}/script.py",
+            "--ro-bind-data", str(guest_fd), _GUEST_PATH,
+            "--ro-bind", sysconfig.get_paths()["purelib"], guest.SITE_DIR]
+    for name, path in lib.items():
+        argv += ["--ro-bind", str(path), f"{guest.LIB_DIR}/{name}"]
+    argv += ["--chdir", _JOB_DIR, "--clearenv"]
+    for key, value in env.items():
+        argv += ["--setenv", key, value]
+    argv += ["--", *_python(_GUEST_PATH, f"{_JOB_DIR}/script.py")]
+    return _Launch(argv, "/", (script_fd, guest_fd), {})
+
+
+def _plain(stack: contextlib.ExitStack, script_text: str, limits: Limits, env: dict[str, str],
+           account: pwd.struct_passwd | None, mode: str) -> _Launch:
+    """No namespaces: a temporary folder of the account's own; rlimits unless ``none``."""
+    job = Path(tempfile.mkdtemp(prefix="showlab-job-"))
+    stack.callback(shutil.rmtree, job, ignore_errors=True)
+    (job / "script.py").write_text(script_text)
+    if account is not None:
+        for path in (job, job / "script.py"):
+            os.chown(path, account.pw_uid, account.pw_gid)
+    root = Path(client_api.__path__[0]).parent
+    env = {**env, "HOME": str(job),
+           "SHOWLAB_GUEST_PATH": f"{root}:{sysconfig.get_paths()['purelib']}"}
+    prefix = _prlimit(limits) if mode == "rlimits" else []
+    return _Launch([*prefix, *_python(guest.__file__, str(job / "script.py"))], str(job), (),
+                   env)
+
+
+def _credentials(account: pwd.struct_passwd | None) -> dict:
+    """Popen arguments that drop to ``account`` (uid, gid and no supplementary groups)."""
+    if account is None:
+        return {}
+    return {"user": account.pw_uid, "group": account.pw_gid, "extra_groups": []}
