@@ -18,9 +18,11 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import json
 import logging
 import os
 import pwd
+import select
 import shutil
 import signal
 import subprocess
@@ -188,13 +190,24 @@ class Sandbox:
     requests_fd: int
     replies_fd: int
     isolation: Isolation
+    #: A pidfd of the pid namespace's first process (bubblewrap mode): it exits only once
+    #: every process in the namespace is gone.
+    namespace_pidfd: int | None = None
 
     def kill(self) -> None:
         """SIGKILL the sandbox: in bubblewrap mode that ends its whole pid namespace."""
-        with contextlib.suppress(ProcessLookupError, OSError):
-            signal.pidfd_send_signal(self.pidfd, signal.SIGKILL)
+        for pidfd in (self.pidfd, self.namespace_pidfd):
+            if pidfd is not None:
+                with contextlib.suppress(ProcessLookupError, OSError):
+                    signal.pidfd_send_signal(pidfd, signal.SIGKILL)
         with contextlib.suppress(ProcessLookupError, PermissionError):
             os.killpg(self.process.pid, signal.SIGKILL)
+
+    def wait_gone(self, timeout_s: float = 10.0) -> None:
+        """Block until the namespace's processes have all exited (not only bwrap)."""
+        self.process.wait()
+        if self.namespace_pidfd is not None:
+            select.select([self.namespace_pidfd], [], [], timeout_s)
 
 
 @dataclass(frozen=True)
@@ -205,6 +218,8 @@ class _Launch:
     cwd: str
     fds: tuple[int, ...]
     env: dict[str, str]
+    #: The read end of bwrap's ``--info-fd`` (its JSON names the namespace's first pid).
+    info_fd: int | None = None
 
 
 @contextlib.contextmanager
@@ -226,14 +241,18 @@ def start(script_text: str, limits: Limits, mode: Mode = "auto") -> Iterator[San
             os.close(fd)
         sandbox = Sandbox(process, os.pidfd_open(process.pid), req_r, rep_w,
                           _ISOLATION[resolved])
+        stack.callback(os.close, sandbox.pidfd)
+        if launch.info_fd is not None:
+            sandbox.namespace_pidfd = _namespace_pidfd(launch.info_fd)
+            if sandbox.namespace_pidfd is not None:
+                stack.callback(os.close, sandbox.namespace_pidfd)
         try:
             yield sandbox
         finally:
             sandbox.kill()
-            process.wait()
+            sandbox.wait_gone()
             process.stdout.close()
             process.stderr.close()
-            os.close(sandbox.pidfd)
 
 
 def _pipe(stack: contextlib.ExitStack) -> tuple[int, int]:
@@ -246,6 +265,20 @@ def _pipe(stack: contextlib.ExitStack) -> tuple[int, int]:
 def _close_quietly(fd: int) -> None:
     with contextlib.suppress(OSError):
         os.close(fd)
+
+
+def _namespace_pidfd(info_fd: int, timeout_s: float = 10.0) -> int | None:
+    """A pidfd of the process bwrap reports on ``info_fd``; None if bwrap failed first."""
+    data = b""
+    while select.select([info_fd], [], [], timeout_s)[0]:
+        chunk = os.read(info_fd, 4096)
+        if not chunk:
+            break
+        data += chunk
+    try:
+        return os.pidfd_open(json.loads(data)["child-pid"])
+    except (ValueError, KeyError, OSError):
+        return None
 
 
 def _memfd(stack: contextlib.ExitStack, name: str, text: str) -> int:
@@ -272,11 +305,13 @@ def _bubblewrap(stack: contextlib.ExitStack, script_text: str, limits: Limits,
     """prlimit → bwrap → python; the script and the bootstrap are copied in from memfds."""
     script_fd = _memfd(stack, "script.py", script_text)
     guest_fd = _memfd(stack, "guest.py", Path(guest.__file__).read_text())
+    info_r, info_w = _pipe(stack)
     lib = {"client_api": Path(client_api.__path__[0]), "planner": Path(planner.__path__[0])}
     env = {**env, "HOME": _JOB_DIR, "SHOWLAB_GUEST_PATH": f"{guest.LIB_DIR}:{guest.SITE_DIR}"}
     argv = [*_prlimit(limits), shutil.which("bwrap") or "bwrap", *_BWRAP_NAMESPACES,
-            *_BWRAP_SYSTEM, "--size", str(limits.tmpfs_bytes), "--tmpfs", "/tmp",
-            "--dir", _JOB_DIR, "--file", str(script_fd), f"{_JOB_DIR}/script.py",
+            *_BWRAP_SYSTEM, "--info-fd", str(info_w),
+            "--size", str(limits.tmpfs_bytes), "--tmpfs", "/tmp", "--dir", _JOB_DIR,
+            "--file", str(script_fd), f"{_JOB_DIR}/script.py",
             "--ro-bind-data", str(guest_fd), _GUEST_PATH,
             "--ro-bind", sysconfig.get_paths()["purelib"], guest.SITE_DIR]
     for name, path in lib.items():
@@ -285,7 +320,7 @@ def _bubblewrap(stack: contextlib.ExitStack, script_text: str, limits: Limits,
     for key, value in env.items():
         argv += ["--setenv", key, value]
     argv += ["--", *_python(_GUEST_PATH, f"{_JOB_DIR}/script.py")]
-    return _Launch(argv, "/", (script_fd, guest_fd), {})
+    return _Launch(argv, "/", (script_fd, guest_fd, info_w), {}, info_r)
 
 
 def _plain(stack: contextlib.ExitStack, script_text: str, limits: Limits, env: dict[str, str],

@@ -1,0 +1,78 @@
+"""run_sandboxed on well-behaved scripts: the flight equals the embedded run bit for bit, the
+outcomes a student reads, and the logged fallback where namespaces are not allowed."""
+
+from __future__ import annotations
+
+import logging
+import textwrap
+
+import pytest
+
+from server.runner import sandbox
+from server.runner.outcome import Outcome
+from server.runner.run import run_sandboxed
+from server.runner.sandbox import Limits
+from server.sim.config import EngineConfig
+from tests.runner.conftest import FLY, assert_same_flight, embedded_recording, needs_bwrap
+
+QUICK = Limits(wall_s=20.0)
+
+
+@needs_bwrap
+def test_a_sandboxed_script_flies_exactly_as_the_embedded_run(tmp_path):
+    config = EngineConfig(n_drones=4, seed=3)
+    result = run_sandboxed(FLY, config, QUICK, mode="bubblewrap")
+    assert result.outcome is Outcome.OK, (result.message, result.stderr)
+    assert result.isolation.mode == "bubblewrap" and not result.isolation.not_enforced
+    assert result.stdout.startswith("time ") and result.stderr == ""
+    assert_same_flight(result.recording, embedded_recording(FLY, config, tmp_path))
+    assert result.recording.meta["script_outcome"] == "ok"
+    assert result.timings["startup_s"] < result.timings["total_s"] < QUICK.wall_s
+
+
+@needs_bwrap
+def test_a_script_error_is_reported_with_the_students_own_traceback():
+    script = textwrap.dedent("""
+        from client_api import connect
+        def fly():
+            connect(0).goto(1.0, 1.0, 1.0)
+        fly()
+    """)
+    result = run_sandboxed(script, EngineConfig(n_drones=1), QUICK, mode="bubblewrap")
+    assert result.outcome is Outcome.ERROR
+    assert result.message.startswith("your script stopped with NotFlyingError: drone 0")
+    assert 'script.py", line 4, in fly' in result.traceback_text
+    assert "/opt/showlab" not in result.traceback_text  # no frame of client_api or the guest
+
+
+@needs_bwrap
+def test_the_show_time_limit_is_its_own_outcome():
+    script = "from client_api import connect, sleep\nconnect(0).takeoff(1.0)\nsleep(100.0)\n"
+    result = run_sandboxed(script, EngineConfig(n_drones=1, time_limit_s=5.0), QUICK,
+                           mode="bubblewrap")
+    assert result.outcome is Outcome.TIME_LIMIT and "time limit of 5 s" in result.message
+    assert result.recording.duration_s == pytest.approx(5.0, abs=0.1)
+
+
+def test_without_namespaces_auto_falls_back_to_rlimits_and_logs_what_is_enforced(
+        monkeypatch, caplog):
+    monkeypatch.setattr(sandbox, "bubblewrap_problem", lambda: "namespaces are forbidden here")
+    monkeypatch.setenv("SHOWLAB_TEST_SECRET", "hunter2")
+    script = "import os\nfrom client_api import connect\nconnect(0).takeoff(1.0)\n" \
+             "print(sorted(os.environ))\n"
+    with caplog.at_level(logging.WARNING, logger="server.runner.sandbox"):
+        result = run_sandboxed(script, EngineConfig(n_drones=1), QUICK)
+    assert result.outcome is Outcome.OK, result.stderr
+    assert result.isolation.mode == "rlimits" and "network isolation" in \
+        result.isolation.not_enforced
+    assert "namespaces are forbidden here; falling back to rlimits" in caplog.text
+    assert "NOT enforced: network isolation" in caplog.text
+    assert "SHOWLAB_TEST_SECRET" not in result.stdout and "SHOWLAB_PIPE_FD" in result.stdout
+    assert result.recording.pos[:, 0, 2].max() == pytest.approx(1.0, abs=0.1)
+
+
+def test_asking_for_bubblewrap_where_it_cannot_run_says_what_to_install(monkeypatch):
+    monkeypatch.setattr(sandbox, "bubblewrap_problem",
+                        lambda: "bubblewrap is not installed (apt-get install -y bubblewrap)")
+    with pytest.raises(sandbox.SandboxUnavailable, match="apt-get install -y bubblewrap"):
+        run_sandboxed("pass\n", EngineConfig(n_drones=1), QUICK, mode="bubblewrap")
