@@ -1,6 +1,7 @@
 """How a sandboxed run ended, decided by the host from what it saw, in words a student can use.
 
-Precedence: the wall-clock ``timeout``; a kill by a resource limit (CPU → ``timeout``, file
+Precedence: the wall-clock ``timeout``; a message down the pipe that is not a request frame
+(the host ends the run for it: ``error``); a kill by a resource limit (CPU → ``timeout``, file
 size or other signals → ``error``); the show's own ``time_limit`` (simulated seconds);
 ``error`` when the script raised, exited non-zero or broke the pipe's protocol; else ``ok``.
 The script's own report (:class:`client_api.protocol.ScriptEnded`) only supplies the
@@ -41,6 +42,8 @@ def decide(*, limits: Limits, timed_out: bool, returncode: int | None,
         return Verdict(Outcome.TIMEOUT, (
             f"your script was stopped after {limits.wall_s:g} s of real time: look for an "
             "endless loop, or a wait that never ends"))
+    if violation is not None:  # the host killed it for that
+        return Verdict(Outcome.ERROR, violation)
     killed = _killed_by(returncode)
     if killed == signal.SIGXCPU:
         return Verdict(Outcome.TIMEOUT, (
@@ -51,8 +54,6 @@ def decide(*, limits: Limits, timed_out: bool, returncode: int | None,
             f"your script was killed by signal {killed.name}"
             + (f" (it wrote a file over {limits.file_bytes} bytes)"
                if killed == signal.SIGXFSZ else "")))
-    if violation is not None:
-        return Verdict(Outcome.ERROR, violation)
     if time_limit_reached:
         return Verdict(Outcome.TIME_LIMIT, (
             f"the show reached its time limit of {time_limit_s:g} s of simulated time; the "

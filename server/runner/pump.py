@@ -47,7 +47,7 @@ class CapturedOutput:
 @dataclass
 class PumpResult:
     timed_out: bool
-    #: Why the host stopped listening to the script early (a frame it could not accept).
+    #: Why the host stopped the script early: it sent what cannot be a request frame.
     violation: str | None
     #: time.monotonic() of the first request (the sandbox is up and talking), or None.
     first_request_at: float | None
@@ -57,7 +57,8 @@ class PumpResult:
 
 def pump(*, pidfd: int, requests_fd: int, replies_fd: int, stdout_fd: int, stderr_fd: int,
          handle: Callable[[bytes], bytes], deadline: float, output_cap: int) -> PumpResult:
-    """Serve the script until its process exits (True ``timed_out`` if the deadline came first).
+    """Serve the script until its process exits, it sends what cannot be a request frame
+    (``violation``; the caller then kills it), or the deadline (``timed_out``).
 
     ``handle`` maps a request body to a reply body. The fds are the host's ends; none is closed
     here.
@@ -72,7 +73,6 @@ def pump(*, pidfd: int, requests_fd: int, replies_fd: int, stdout_fd: int, stder
     pending = bytearray()
     first_request_at = None
     violation = None
-    replying = True
     while True:
         remaining = deadline - time.monotonic()
         if remaining <= 0:
@@ -89,14 +89,11 @@ def pump(*, pidfd: int, requests_fd: int, replies_fd: int, stdout_fd: int, stder
                 poller.unregister(fd)
             elif fd in streams:
                 streams[fd].feed(chunk)
-            elif replying:
+            else:
                 pending += chunk
                 first_request_at = first_request_at or time.monotonic()
                 violation = _serve_frames(pending, handle, replies_fd)
-                if violation is not None:  # stop listening; the script's calls now fail
-                    replying = False
-                    poller.unregister(requests_fd)
-        if exited:
+        if exited or violation is not None:  # a violation ends the run: the caller kills it
             for fd, stream in streams.items():
                 _drain(fd, stream)
             return PumpResult(False, violation, first_request_at, out, err)

@@ -228,24 +228,24 @@ def start(script_text: str, limits: Limits, mode: Mode = "auto") -> Iterator[San
     resolved = resolve_mode(mode)
     account = _account() if resolved != "none" else None
     with contextlib.ExitStack() as stack:
-        req_r, req_w = _pipe(stack)   # script -> host
-        rep_r, rep_w = _pipe(stack)   # host -> script
+        fds = _Fds()
+        stack.callback(fds.close_all)
+        req_r, req_w = fds.pipe()   # script -> host
+        rep_r, rep_w = fds.pipe()   # host -> script
         env = {"PATH": "/usr/bin:/bin", "SHOWLAB_PIPE_FD": f"{rep_r},{req_w}", **_THREAD_ENV}
-        launch = (_bubblewrap(stack, script_text, limits, env) if resolved == "bubblewrap"
+        launch = (_bubblewrap(fds, script_text, limits, env) if resolved == "bubblewrap"
                   else _plain(stack, script_text, limits, env, account, resolved))
         process = subprocess.Popen(
             launch.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
             stderr=subprocess.PIPE, pass_fds=(rep_r, req_w, *launch.fds), env=launch.env,
             cwd=launch.cwd, start_new_session=True, **_credentials(account))
-        for fd in (req_w, rep_r, *launch.fds):  # the child has its copies
-            os.close(fd)
-        sandbox = Sandbox(process, os.pidfd_open(process.pid), req_r, rep_w,
+        fds.close(req_w, rep_r, *launch.fds)  # the child has its copies
+        sandbox = Sandbox(process, fds.keep(os.pidfd_open(process.pid)), req_r, rep_w,
                           _ISOLATION[resolved])
-        stack.callback(os.close, sandbox.pidfd)
         if launch.info_fd is not None:
             sandbox.namespace_pidfd = _namespace_pidfd(launch.info_fd)
             if sandbox.namespace_pidfd is not None:
-                stack.callback(os.close, sandbox.namespace_pidfd)
+                fds.keep(sandbox.namespace_pidfd)
         try:
             yield sandbox
         finally:
@@ -255,16 +255,28 @@ def start(script_text: str, limits: Limits, mode: Mode = "auto") -> Iterator[San
             process.stderr.close()
 
 
-def _pipe(stack: contextlib.ExitStack) -> tuple[int, int]:
-    r, w = os.pipe()
-    for fd in (r, w):
-        stack.callback(_close_quietly, fd)
-    return r, w
+class _Fds:
+    """The file descriptors one start() opened; each is closed exactly once (a number closed
+    twice could by then be another thread's file)."""
 
+    def __init__(self) -> None:
+        self._open: set[int] = set()
 
-def _close_quietly(fd: int) -> None:
-    with contextlib.suppress(OSError):
-        os.close(fd)
+    def keep(self, fd: int) -> int:
+        self._open.add(fd)
+        return fd
+
+    def pipe(self) -> tuple[int, int]:
+        r, w = os.pipe()
+        return self.keep(r), self.keep(w)
+
+    def close(self, *fds: int) -> None:
+        for fd in fds:
+            self._open.remove(fd)
+            os.close(fd)
+
+    def close_all(self) -> None:
+        self.close(*list(self._open))
 
 
 def _namespace_pidfd(info_fd: int, timeout_s: float = 10.0) -> int | None:
@@ -281,10 +293,9 @@ def _namespace_pidfd(info_fd: int, timeout_s: float = 10.0) -> int | None:
         return None
 
 
-def _memfd(stack: contextlib.ExitStack, name: str, text: str) -> int:
+def _memfd(fds: _Fds, name: str, text: str) -> int:
     """An inheritable in-memory file holding ``text``, read from its start by bwrap."""
-    fd = os.memfd_create(name, 0)
-    stack.callback(_close_quietly, fd)
+    fd = fds.keep(os.memfd_create(name, 0))
     os.write(fd, text.encode())
     os.lseek(fd, 0, os.SEEK_SET)
     return fd
@@ -300,12 +311,12 @@ def _python(guest_path: str, script: str) -> list[str]:
     return [guest_python(), "-I", "-S", "-B", guest_path, script]
 
 
-def _bubblewrap(stack: contextlib.ExitStack, script_text: str, limits: Limits,
+def _bubblewrap(fds: _Fds, script_text: str, limits: Limits,
                 env: dict[str, str]) -> _Launch:
     """prlimit → bwrap → python; the script and the bootstrap are copied in from memfds."""
-    script_fd = _memfd(stack, "script.py", script_text)
-    guest_fd = _memfd(stack, "guest.py", Path(guest.__file__).read_text())
-    info_r, info_w = _pipe(stack)
+    script_fd = _memfd(fds, "script.py", script_text)
+    guest_fd = _memfd(fds, "guest.py", Path(guest.__file__).read_text())
+    info_r, info_w = fds.pipe()
     lib = {"client_api": Path(client_api.__path__[0]), "planner": Path(planner.__path__[0])}
     env = {**env, "HOME": _JOB_DIR, "SHOWLAB_GUEST_PATH": f"{guest.LIB_DIR}:{guest.SITE_DIR}"}
     argv = [*_prlimit(limits), shutil.which("bwrap") or "bwrap", *_BWRAP_NAMESPACES,
