@@ -44,6 +44,7 @@ def main(argv: list[str]) -> int:
     transport = show.transport  # kept: the script may replace the show's
     use_show(show)
     sys.argv = [str(script), *argv[2:]]
+    sys.stdout.reconfigure(line_buffering=True)  # what it printed survives a kill at the timeout
     try:
         runpy.run_path(str(script), run_name="__main__")
         ended = ScriptEnded(ok=True)

@@ -171,8 +171,9 @@ def test_allocating_far_beyond_the_memory_limit_is_a_memory_error():
 
 def test_an_endless_loop_is_stopped_by_the_wall_clock():
     t0 = time.monotonic()
-    result = run("while True:\n    pass\n", Limits(wall_s=3.0), takeoff=True)
+    result = run("print('looping')\nwhile True:\n    pass\n", Limits(wall_s=3.0), takeoff=True)
     assert result.outcome is Outcome.TIMEOUT and "after 3 s of real time" in result.message
+    assert result.stdout == "looping\n"  # printed before the loop: kept for the student
     assert time.monotonic() - t0 < 8.0
     assert result.recording.pos[:, 0, 2].max() == pytest.approx(1.0, abs=0.1)  # still scored
 

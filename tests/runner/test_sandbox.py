@@ -4,6 +4,7 @@ outcomes a student reads, and the logged fallback where namespaces are not allow
 from __future__ import annotations
 
 import logging
+import os
 import textwrap
 
 import pytest
@@ -76,3 +77,12 @@ def test_asking_for_bubblewrap_where_it_cannot_run_says_what_to_install(monkeypa
                         lambda: "bubblewrap is not installed (apt-get install -y bubblewrap)")
     with pytest.raises(sandbox.SandboxUnavailable, match="apt-get install -y bubblewrap"):
         run_sandboxed("pass\n", EngineConfig(n_drones=1), QUICK, mode="bubblewrap")
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="the dedicated account is used only by root")
+def test_as_root_the_script_runs_as_the_sandbox_account_without_root_groups():
+    account = sandbox.ensure_sandbox_user()
+    assert account.pw_uid != 0
+    script = "import os\nprint(os.getuid(), os.getgid(), os.getgroups())\n"
+    result = run_sandboxed(script, EngineConfig(n_drones=1), QUICK, mode="rlimits")
+    assert result.stdout == f"{account.pw_uid} {account.pw_gid} []\n"
