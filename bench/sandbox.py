@@ -26,8 +26,8 @@ import statistics
 import time
 from pathlib import Path
 
-from client_api.show import Show, use_show
-from server.cli.script_runner import run_student_script
+from client_api.show import Show
+from server.runner.embedded import fly_embedded
 from server.runner.run import run_sandboxed
 from server.runner.sandbox import Limits
 from server.sim.config import EngineConfig
@@ -60,13 +60,7 @@ def _sandboxed(script: str, config: EngineConfig, mode: str) -> dict:
 
 def _embedded(path: Path, config: EngineConfig) -> dict:
     t0 = time.perf_counter()
-    show = Show.from_config(config)
-    use_show(show)
-    try:
-        outcome = run_student_script(path)
-    finally:
-        use_show(None)
-    show.finish()
+    outcome, _ = fly_embedded(path, config)
     if not outcome.ok:
         raise SystemExit(f"bench/sandbox.py: the embedded run failed: {outcome.message}")
     return {"total_s": time.perf_counter() - t0}

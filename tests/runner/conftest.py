@@ -10,8 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from client_api.show import Show, use_show
-from server.cli.script_runner import run_student_script
+from server.runner.embedded import fly_embedded
 
 needs_bwrap = pytest.mark.skipif(
     shutil.which("bwrap") is None,
@@ -43,14 +42,9 @@ def embedded_recording(script_text: str, config, tmp_path: Path):
     """The recording ``showlab run`` makes of the script: in this process, no pipe."""
     path = tmp_path / "embedded.py"
     path.write_text(script_text)
-    show = Show.from_config(config)
-    use_show(show)
-    try:
-        outcome = run_student_script(path)
-    finally:
-        use_show(None)
+    outcome, recording = fly_embedded(path, config)
     assert outcome.ok, outcome.traceback_text
-    return show.finish()
+    return recording
 
 
 def assert_same_flight(a, b) -> None:
