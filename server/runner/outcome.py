@@ -17,6 +17,9 @@ from enum import StrEnum
 from client_api.protocol import ScriptEnded
 from server.runner.sandbox import Limits
 
+#: The script's own text (message, traceback) is kept up to this many characters.
+TEXT_CHARS = 20_000
+
 
 class Outcome(StrEnum):
     OK = "ok"
@@ -44,7 +47,7 @@ def decide(*, limits: Limits, timed_out: bool, returncode: int | None,
             "endless loop, or a wait that never ends"))
     if violation is not None:  # the host killed it for that
         return Verdict(Outcome.ERROR, violation)
-    killed = _killed_by(returncode)
+    killed = _killed_by(returncode, reported=ended is not None)
     if killed == signal.SIGXCPU:
         return Verdict(Outcome.TIMEOUT, (
             f"your script used more than {limits.cpu_s} s of CPU time and was stopped: look "
@@ -58,9 +61,10 @@ def decide(*, limits: Limits, timed_out: bool, returncode: int | None,
         return Verdict(Outcome.TIME_LIMIT, (
             f"the show reached its time limit of {time_limit_s:g} s of simulated time; the "
             "script was cut off there (end the script sooner, or fly faster)"),
-            ended.traceback_text if ended is not None and not ended.ok else None)
+            _clip(ended.traceback_text) if ended is not None and not ended.ok else None)
     if ended is not None and not ended.ok:
-        return Verdict(Outcome.ERROR, _error_message(ended, limits), ended.traceback_text)
+        return Verdict(Outcome.ERROR, _clip(_error_message(ended, limits)),
+                       _clip(ended.traceback_text))
     if returncode not in (0, None):
         return Verdict(Outcome.ERROR, (
             f"your script stopped with exit status {returncode} before it finished "
@@ -68,15 +72,24 @@ def decide(*, limits: Limits, timed_out: bool, returncode: int | None,
     return Verdict(Outcome.OK, "the script ran to its end")
 
 
-def _killed_by(returncode: int | None) -> signal.Signals | None:
-    """The signal that ended the process: Popen's negative code, or bwrap's 128 + N."""
+def _killed_by(returncode: int | None, reported: bool) -> signal.Signals | None:
+    """The signal that ended the process: Popen's negative code, or bwrap's 128 + N (only for
+    a script that did not report its end: ``sys.exit(130)`` is not a signal)."""
     if returncode is None:
         return None
-    number = -returncode if returncode < 0 else returncode - 128 if returncode > 128 else None
+    number = (-returncode if returncode < 0
+              else returncode - 128 if returncode > 128 and not reported else None)
     try:
         return signal.Signals(number) if number else None
     except ValueError:
         return None
+
+
+def _clip(text: str | None) -> str | None:
+    """The script's text bounded (it comes from the untrusted side)."""
+    if text is None or len(text) <= TEXT_CHARS:
+        return text
+    return text[:TEXT_CHARS] + f" [... {len(text) - TEXT_CHARS} more characters cut]"
 
 
 def _error_message(ended: ScriptEnded, limits: Limits) -> str:

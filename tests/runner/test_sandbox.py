@@ -86,3 +86,26 @@ def test_as_root_the_script_runs_as_the_sandbox_account_without_root_groups():
     script = "import os\nprint(os.getuid(), os.getgid(), os.getgroups())\n"
     result = run_sandboxed(script, EngineConfig(n_drones=1), QUICK, mode="rlimits")
     assert result.stdout == f"{account.pw_uid} {account.pw_gid} []\n"
+
+
+def test_the_scripts_own_account_of_its_end_is_bounded_and_cannot_override_the_hosts():
+    from client_api.protocol import ScriptEnded
+    from server.runner.outcome import TEXT_CHARS, decide
+
+    huge = ScriptEnded(ok=False, error_type="ValueError", message="x" * (10 * TEXT_CHARS),
+                       traceback_text="y" * (10 * TEXT_CHARS))
+    verdict = decide(limits=QUICK, timed_out=False, returncode=1, ended=huge, violation=None,
+                     time_limit_s=60.0, time_limit_reached=False)
+    assert verdict.outcome is Outcome.ERROR
+    assert len(verdict.message) < TEXT_CHARS + 100 and len(verdict.traceback_text) < \
+        TEXT_CHARS + 100
+    claims_ok, exits = ScriptEnded(ok=True), ScriptEnded(ok=False, error_type="SystemExit")
+    for observed, outcome in (({"timed_out": True}, Outcome.TIMEOUT),
+                              ({"time_limit_reached": True}, Outcome.TIME_LIMIT),
+                              ({"returncode": 128 + 24, "ended": None}, Outcome.TIMEOUT),  # XCPU
+                              ({"returncode": 152, "ended": exits}, Outcome.ERROR),  # exit(152)
+                              ({"returncode": 3}, Outcome.ERROR)):
+        facts = {"timed_out": False, "returncode": 0, "time_limit_reached": False,
+                 "ended": claims_ok, **observed}
+        assert decide(limits=QUICK, violation=None, time_limit_s=60.0, **facts).outcome \
+            is outcome, observed
