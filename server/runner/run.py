@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from server.runner.host import ShowHost
 from server.runner.outcome import Outcome, decide
 from server.runner.pump import pump
-from server.runner.sandbox import Isolation, Limits, Mode, start
+from server.runner.sandbox import Isolation, Limits, Mode, SandboxStartError, start
 
 
 @dataclass
@@ -50,6 +50,8 @@ def run_sandboxed(script_text: str, engine_config, limits: Limits | None = None,
     ``mode``: ``auto`` (bubblewrap where the machine allows it, else rlimits, logged),
     ``bubblewrap`` (or :class:`~server.runner.sandbox.SandboxUnavailable`), ``rlimits``, or
     ``none`` (no isolation: trusted scripts and the benchmark's baseline only).
+    Raises :class:`~server.runner.sandbox.SandboxStartError` if the sandbox failed before the
+    script began (a machine problem, not the student's: the worker may retry).
     """
     limits = limits or Limits()
     host = ShowHost(engine_config)
@@ -69,6 +71,10 @@ def run_sandboxed(script_text: str, engine_config, limits: Limits | None = None,
         t_script = time.monotonic()
         timed_out = pumped.timed_out or t_script >= deadline
     returncode = sandbox.process.returncode
+    if pumped.first_request_at is None:  # the bootstrap's hello comes before any student code
+        raise SandboxStartError(
+            f"the sandbox did not start ({'timed out' if timed_out else f'exit {returncode}'})"
+            f": {pumped.stderr.text().strip()[-2000:]}")
     time_limit_reached = host.engine.time_limit_reached
     recording = host.finish()
     t_end = time.monotonic()

@@ -4,13 +4,14 @@ The command is ``prlimit`` (memory, CPU, file size, open files, processes) → `
 namespace, no capabilities, no new user namespaces, a new session, dies with its parent, a
 cleared environment, a size-bounded tmpfs ``/tmp`` holding the working folder, and read-only
 only ``/usr``, the project's ``client_api`` and ``planner`` and the venv's site-packages) →
-``python3 -I -S -B guest.py script.py``. When the host runs as root the whole chain runs as the
-dedicated unprivileged account ``showlab-sandbox`` (root's uid would keep root-owned files
-readable and ignore RLIMIT_NPROC). The script's only channel out is the inherited pipe.
+``python3 -I -S -B guest.py script.py``. When the host runs as root the whole chain runs as an
+unprivileged account of the run's own (:mod:`server.runner.accounts`; root's uid would keep
+root-owned files readable and ignore RLIMIT_NPROC). The script's only channel out is the
+inherited pipe.
 
 Where the machine forbids bubblewrap's namespaces (some Docker set-ups), ``auto`` falls back to
 the account + rlimits + a new session + a cleared environment, and logs what that leaves
-open (network, the visible file system, children that detach with ``setsid``).
+open (network, the visible file system, the disk beyond one file's size).
 See docs/runner.md.
 """
 
@@ -21,7 +22,6 @@ import functools
 import json
 import logging
 import os
-import pwd
 import select
 import shutil
 import signal
@@ -37,11 +37,12 @@ from typing import Literal
 import client_api
 import planner
 from server.runner import guest
+from server.runner.accounts import SandboxUnavailable, claim_account, popen_credentials
+
+__all__ = ["Isolation", "Limits", "Sandbox", "SandboxStartError", "SandboxUnavailable",
+           "bubblewrap_problem", "guest_python", "resolve_mode", "start"]
 
 log = logging.getLogger(__name__)
-
-#: The unprivileged account scripts run as when the host is root.
-SANDBOX_USER = "showlab-sandbox"
 
 Mode = Literal["auto", "bubblewrap", "rlimits", "none"]
 
@@ -108,36 +109,18 @@ _ISOLATION = {
         *_RLIMITS)),
     "rlimits": Isolation("rlimits", _RLIMITS, (
         "network isolation", "file-system isolation (world-readable files are readable)",
-        "bounded disk use (per file only)", "children that detach with setsid() may outlive "
-        "the run")),
+        "bounded disk use (per file only)", "ending children that detach with setsid() "
+        "(done only as root, by killing the run's account)")),
     "none": Isolation("none", ("wall-clock timeout",), ("any isolation: trusted scripts and "
                                                         "the benchmark's baseline only",)),
 }
 
 
-class SandboxUnavailable(RuntimeError):
-    """The sandbox asked for cannot start on this machine (the message says what to install)."""
+class SandboxStartError(RuntimeError):
+    """The sandbox failed before the script could start (no fault of the script's): retry."""
 
 
 # ------------------------------------------------------------------ set-up and probing
-def ensure_sandbox_user() -> pwd.struct_passwd:
-    """The ``showlab-sandbox`` account, created (``useradd --system``) if missing. Root only."""
-    with contextlib.suppress(KeyError):
-        return pwd.getpwnam(SANDBOX_USER)
-    if os.geteuid() != 0:
-        raise SandboxUnavailable(f"the account {SANDBOX_USER!r} is missing and only root can "
-                                 f"create it: sudo useradd --system {SANDBOX_USER}")
-    useradd = shutil.which("useradd") or "/usr/sbin/useradd"
-    subprocess.run([useradd, "--system", "--no-create-home", "--shell", "/usr/sbin/nologin",
-                    SANDBOX_USER], check=True, capture_output=True)
-    return pwd.getpwnam(SANDBOX_USER)
-
-
-def _account() -> pwd.struct_passwd | None:
-    """Whom the sandbox runs as: the dedicated account when we are root, else ourselves."""
-    return ensure_sandbox_user() if os.geteuid() == 0 else None
-
-
 def guest_python() -> str:
     """The interpreter run inside: the system's ``/usr/bin/python3.X`` of our minor version
     (the one in /usr is the one the sandbox can see; site-packages is built for ``3.X``)."""
@@ -156,10 +139,11 @@ def bubblewrap_problem() -> str | None:
     if bwrap is None:
         return "bubblewrap is not installed (apt-get install -y bubblewrap)"
     try:
-        account = _account()
-        done = subprocess.run(
-            [bwrap, *_BWRAP_NAMESPACES, *_BWRAP_SYSTEM, "--", "/usr/bin/true"],
-            capture_output=True, text=True, timeout=10, env={}, cwd="/", **_credentials(account))
+        with claim_account() as account:
+            done = subprocess.run(
+                [bwrap, *_BWRAP_NAMESPACES, *_BWRAP_SYSTEM, "--", "/usr/bin/true"],
+                capture_output=True, text=True, timeout=10, env={}, cwd="/",
+                **popen_credentials(account))
     except (OSError, subprocess.SubprocessError, SandboxUnavailable) as exc:
         return f"bubblewrap could not start: {exc}"
     if done.returncode != 0:
@@ -226,8 +210,8 @@ class _Launch:
 def start(script_text: str, limits: Limits, mode: Mode = "auto") -> Iterator[Sandbox]:
     """Start ``script_text`` in a sandbox; on leaving, kill it and release everything."""
     resolved = resolve_mode(mode)
-    account = _account() if resolved != "none" else None
     with contextlib.ExitStack() as stack:
+        account = stack.enter_context(claim_account()) if resolved != "none" else None
         fds = _Fds()
         stack.callback(fds.close_all)
         req_r, req_w = fds.pipe()   # script -> host
@@ -238,7 +222,7 @@ def start(script_text: str, limits: Limits, mode: Mode = "auto") -> Iterator[San
         process = subprocess.Popen(
             launch.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
             stderr=subprocess.PIPE, pass_fds=(rep_r, req_w, *launch.fds), env=launch.env,
-            cwd=launch.cwd, start_new_session=True, **_credentials(account))
+            cwd=launch.cwd, start_new_session=True, **popen_credentials(account))
         fds.close(req_w, rep_r, *launch.fds)  # the child has its copies
         sandbox = Sandbox(process, fds.keep(os.pidfd_open(process.pid)), req_r, rep_w,
                           _ISOLATION[resolved])
@@ -335,7 +319,7 @@ def _bubblewrap(fds: _Fds, script_text: str, limits: Limits,
 
 
 def _plain(stack: contextlib.ExitStack, script_text: str, limits: Limits, env: dict[str, str],
-           account: pwd.struct_passwd | None, mode: str) -> _Launch:
+           account, mode: str) -> _Launch:
     """No namespaces: a temporary folder of the account's own; rlimits unless ``none``."""
     job = Path(tempfile.mkdtemp(prefix="showlab-job-"))
     stack.callback(shutil.rmtree, job, ignore_errors=True)
@@ -349,10 +333,3 @@ def _plain(stack: contextlib.ExitStack, script_text: str, limits: Limits, env: d
     prefix = _prlimit(limits) if mode == "rlimits" else []
     return _Launch([*prefix, *_python(guest.__file__, str(job / "script.py"))], str(job), (),
                    env)
-
-
-def _credentials(account: pwd.struct_passwd | None) -> dict:
-    """Popen arguments that drop to ``account`` (uid, gid and no supplementary groups)."""
-    if account is None:
-        return {}
-    return {"user": account.pw_uid, "group": account.pw_gid, "extra_groups": []}

@@ -1,5 +1,6 @@
 """Shared pieces of the runner tests: a small show script, the embedded run to compare with,
-and the marker that skips sandbox tests where bubblewrap is not installed."""
+a search for live processes, and the marker that skips sandbox tests where bubblewrap is not
+installed."""
 
 from __future__ import annotations
 
@@ -55,3 +56,17 @@ def assert_same_flight(a, b) -> None:
     assert a.link.keys() == b.link.keys()
     for key in a.link:
         assert np.array_equal(a.link[key], b.link[key]), key
+
+
+def live_pids_with(marker: str) -> list[int]:
+    """Live processes on this machine whose command line contains ``marker``."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            cmdline = (entry / "cmdline").read_bytes()
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            continue
+        if marker.encode() in cmdline and state != "Z":
+            found.append(int(entry.name))
+    return found

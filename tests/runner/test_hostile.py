@@ -11,6 +11,7 @@ import socket
 import textwrap
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -19,7 +20,7 @@ from server.runner.outcome import Outcome
 from server.runner.run import run_sandboxed
 from server.runner.sandbox import Limits
 from server.sim.config import EngineConfig
-from tests.runner.conftest import needs_bwrap
+from tests.runner.conftest import live_pids_with, needs_bwrap
 
 pytestmark = needs_bwrap
 
@@ -32,20 +33,6 @@ def run(script: str, limits: Limits = LIMITS, takeoff: bool = False):
     """Run the (indented) ``script``, after a 1 m takeoff of drone 0 if asked."""
     text = (TAKEOFF if takeoff else "") + textwrap.dedent(script)
     return run_sandboxed(text, EngineConfig(n_drones=1), limits, mode="bubblewrap")
-
-
-def _live_pids_with(marker: str) -> list[int]:
-    """Live processes on this machine whose command line contains ``marker``."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        try:
-            cmdline = (entry / "cmdline").read_bytes()
-            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
-        except (OSError, IndexError):
-            continue
-        if marker.encode() in cmdline and state != "Z":
-            found.append(int(entry.name))
-    return found
 
 
 def test_the_servers_environment_is_not_visible(monkeypatch):
@@ -160,7 +147,7 @@ def test_a_fork_bomb_is_bounded_by_the_process_limit_and_killed_with_the_run():
     assert result.outcome is Outcome.OK, result.stderr
     forked = int(result.stdout.split()[2])
     assert 0 < forked < 32
-    assert _live_pids_with("61.4242") == []
+    assert live_pids_with("61.4242") == []
 
 
 def test_allocating_far_beyond_the_memory_limit_is_a_memory_error():
@@ -191,7 +178,7 @@ def test_a_detached_child_does_not_outlive_the_run():
     """)
     assert result.outcome is Outcome.OK and result.stdout == "parent leaves\n"
     assert time.monotonic() - t0 < 8.0
-    assert _live_pids_with("62.4242") == []
+    assert live_pids_with("62.4242") == []
 
 
 def test_printing_gigabytes_is_captured_up_to_the_cap():
@@ -251,3 +238,22 @@ def test_patching_client_api_cannot_fake_the_recording():
     z = result.recording.pos[:, 0, 2]
     assert z.max() == pytest.approx(1.0, abs=0.1)  # what was flown: the takeoff, nothing more
     assert result.recording.meta["script_outcome"] == "error"
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="per-run accounts need root; as one user, all "
+                    "runs share that user's process limit")
+def test_other_runs_carry_on_beside_a_fork_bomb():
+    from tests.runner.conftest import FLY
+
+    bomb = "import os\nwhile True:\n    try:\n        os.fork()\n    except OSError:\n" \
+           "        pass\n"
+    with ThreadPoolExecutor(1) as pool:
+        hostile = pool.submit(run, bomb, Limits(wall_s=15.0))
+        deadline = time.monotonic() + 12
+        while len(live_pids_with("/opt/showlab/guest.py")) < LIMITS.processes - 8:
+            assert time.monotonic() < deadline, "the fork bomb never filled its process limit"
+            time.sleep(0.05)
+        normal = run_sandboxed(FLY, EngineConfig(n_drones=4, seed=2), LIMITS, "bubblewrap")
+        assert hostile.result().outcome is Outcome.TIMEOUT
+    assert normal.outcome is Outcome.OK, (normal.message, normal.stderr)
+    assert normal.stdout.startswith("time ")

@@ -5,16 +5,23 @@ from __future__ import annotations
 
 import logging
 import os
+import pwd
 import textwrap
 
 import pytest
 
-from server.runner import sandbox
+from server.runner import accounts, sandbox
 from server.runner.outcome import Outcome
 from server.runner.run import run_sandboxed
 from server.runner.sandbox import Limits
 from server.sim.config import EngineConfig
-from tests.runner.conftest import FLY, assert_same_flight, embedded_recording, needs_bwrap
+from tests.runner.conftest import (
+    FLY,
+    assert_same_flight,
+    embedded_recording,
+    live_pids_with,
+    needs_bwrap,
+)
 
 QUICK = Limits(wall_s=20.0)
 
@@ -79,13 +86,33 @@ def test_asking_for_bubblewrap_where_it_cannot_run_says_what_to_install(monkeypa
         run_sandboxed("pass\n", EngineConfig(n_drones=1), QUICK, mode="bubblewrap")
 
 
-@pytest.mark.skipif(os.geteuid() != 0, reason="the dedicated account is used only by root")
-def test_as_root_the_script_runs_as_the_sandbox_account_without_root_groups():
-    account = sandbox.ensure_sandbox_user()
-    assert account.pw_uid != 0
+@pytest.mark.skipif(os.geteuid() != 0, reason="the sandbox accounts are used only by root")
+def test_as_root_the_script_runs_as_a_sandbox_account_without_root_groups():
     script = "import os\nprint(os.getuid(), os.getgid(), os.getgroups())\n"
     result = run_sandboxed(script, EngineConfig(n_drones=1), QUICK, mode="rlimits")
-    assert result.stdout == f"{account.pw_uid} {account.pw_gid} []\n"
+    uid, gid, groups = result.stdout.split(maxsplit=2)
+    account = pwd.getpwuid(int(uid))
+    assert account.pw_name.startswith(accounts.SANDBOX_USER) and account.pw_uid != 0
+    assert int(gid) == account.pw_gid and groups == "[]\n"
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="the sandbox accounts are used only by root")
+def test_without_namespaces_a_detached_child_dies_with_the_runs_account():
+    script = textwrap.dedent("""
+        import os
+        if os.fork() == 0:
+            os.setsid()
+            os.execv("/usr/bin/sleep", ["sleep", "63.4242"])
+    """)
+    result = run_sandboxed(script, EngineConfig(n_drones=1), QUICK, mode="rlimits")
+    assert result.outcome is Outcome.OK
+    assert live_pids_with("63.4242") == []
+
+
+def test_a_sandbox_that_cannot_start_is_the_machines_fault_not_the_students():
+    with pytest.raises(sandbox.SandboxStartError, match="the sandbox did not start"):
+        run_sandboxed("print('never runs')\n", EngineConfig(n_drones=1),
+                      Limits(wall_s=20.0, memory_bytes=32 << 20), mode="rlimits")
 
 
 def test_the_scripts_own_account_of_its_end_is_bounded_and_cannot_override_the_hosts():
