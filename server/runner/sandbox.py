@@ -40,7 +40,7 @@ from server.runner import guest
 from server.runner.accounts import SandboxUnavailable, claim_account, popen_credentials
 
 __all__ = ["Isolation", "Limits", "Sandbox", "SandboxStartError", "SandboxUnavailable",
-           "bubblewrap_problem", "guest_python", "resolve_mode", "start"]
+           "bubblewrap_problem", "guest_python", "isolation_of", "resolve_mode", "start"]
 
 log = logging.getLogger(__name__)
 
@@ -101,19 +101,25 @@ class Isolation:
 
 _RLIMITS = ("rlimits on memory, CPU, file size, open files and processes",
             "wall-clock timeout", "cleared environment", "new session")
-_ISOLATION = {
-    "bubblewrap": Isolation("bubblewrap", (
-        "every namespace (user, pid, net, ipc, uts, cgroup, mount)", "no capabilities",
-        "no new user namespaces", "only /usr, client_api, planner and site-packages visible "
-        "(read-only)", "size-bounded tmpfs /tmp", "killing the namespace ends every process",
-        *_RLIMITS)),
-    "rlimits": Isolation("rlimits", _RLIMITS, (
-        "network isolation", "file-system isolation (world-readable files are readable)",
-        "bounded disk use (per file only)", "ending children that detach with setsid() "
-        "(done only as root, by killing the run's account)")),
-    "none": Isolation("none", ("wall-clock timeout",), ("any isolation: trusted scripts and "
-                                                        "the benchmark's baseline only",)),
-}
+_DETACHED = "children that detach with setsid() ended with the run's own account"
+_BUBBLEWRAP = Isolation("bubblewrap", (
+    "every namespace (user, pid, net, ipc, uts, cgroup, mount)", "no capabilities",
+    "no new user namespaces", "only /usr, client_api, planner and site-packages visible "
+    "(read-only)", "size-bounded tmpfs /tmp", "killing the namespace ends every process",
+    *_RLIMITS))
+_NO_NAMESPACES = ("network isolation", "file-system isolation (world-readable files are "
+                  "readable)", "bounded disk use (per file only)")
+
+
+def isolation_of(mode: str, as_root: bool) -> Isolation:
+    """What ``mode`` enforces; without namespaces, detached children end only as root."""
+    if mode == "bubblewrap":
+        return _BUBBLEWRAP
+    if mode == "rlimits":
+        return (Isolation(mode, (*_RLIMITS, _DETACHED), _NO_NAMESPACES) if as_root
+                else Isolation(mode, _RLIMITS, (*_NO_NAMESPACES, _DETACHED)))
+    return Isolation("none", ("wall-clock timeout",),
+                     ("any isolation: trusted scripts and the benchmark's baseline only",))
 
 
 class SandboxStartError(RuntimeError):
@@ -159,7 +165,8 @@ def resolve_mode(mode: Mode) -> str:
             return "bubblewrap"
         if mode == "bubblewrap":
             raise SandboxUnavailable(problem)
-        log.warning("sandbox: %s; falling back to %s", problem, _ISOLATION["rlimits"].describe())
+        log.warning("sandbox: %s; falling back to %s", problem,
+                    isolation_of("rlimits", os.geteuid() == 0).describe())
         return "rlimits"
     return mode
 
@@ -225,7 +232,7 @@ def start(script_text: str, limits: Limits, mode: Mode = "auto") -> Iterator[San
             cwd=launch.cwd, start_new_session=True, **popen_credentials(account))
         fds.close(req_w, rep_r, *launch.fds)  # the child has its copies
         sandbox = Sandbox(process, fds.keep(os.pidfd_open(process.pid)), req_r, rep_w,
-                          _ISOLATION[resolved])
+                          isolation_of(resolved, account is not None))
         if launch.info_fd is not None:
             sandbox.namespace_pidfd = _namespace_pidfd(launch.info_fd)
             if sandbox.namespace_pidfd is not None:
