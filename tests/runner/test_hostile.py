@@ -257,3 +257,17 @@ def test_other_runs_carry_on_beside_a_fork_bomb():
         assert hostile.result().outcome is Outcome.TIMEOUT
     assert normal.outcome is Outcome.OK, (normal.message, normal.stderr)
     assert normal.stdout.startswith("time ")
+
+
+def test_a_script_that_never_reads_its_replies_cannot_block_the_host():
+    t0 = time.monotonic()
+    result = run("""
+        import os
+        import client_api.transports.pipe as pipe
+        read_fd, write_fd = (int(x) for x in os.environ["SHOWLAB_PIPE_FD"].split(","))
+        hello = pipe.encode_frame(b'{"type": "hello"}')
+        while True:
+            os.write(write_fd, hello)
+    """, Limits(wall_s=3.0))
+    assert result.outcome is Outcome.TIMEOUT and "after 3 s of real time" in result.message
+    assert time.monotonic() - t0 < 8.0
