@@ -132,6 +132,8 @@ def test_no_network_and_no_unix_socket_reaches_the_host(tmp_path):
     assert accepted == []
 
 
+@pytest.mark.skipif(os.geteuid() != 0, reason="as an ordinary user the process limit counts "
+                    "all of that user's processes, not the run's")
 def test_a_fork_bomb_is_bounded_by_the_process_limit_and_killed_with_the_run():
     result = run("""
         import os, time
