@@ -34,7 +34,31 @@ def _traceback_in(folder: Path, exc: BaseException) -> str:
     return "".join(tb.format())
 
 
+def _install_seccomp(fd: int) -> None:
+    """Install the host's seccomp program (``struct sock_filter`` records read from ``fd``) on
+    this process and all it starts, before any line of the script runs (the fallback without
+    namespaces; under bubblewrap, bwrap installs the same program)."""
+    import ctypes
+
+    program = b""
+    while chunk := os.read(fd, 65536):
+        program += chunk
+    os.close(fd)
+
+    class _Program(ctypes.Structure):
+        _fields_ = [("len", ctypes.c_ushort), ("filter", ctypes.c_char_p)]
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    fprog = _Program(len(program) // 8, program)
+    pr_set_no_new_privs, pr_set_seccomp, seccomp_mode_filter = 38, 22, 2
+    if (libc.prctl(pr_set_no_new_privs, 1, 0, 0, 0) != 0
+            or libc.prctl(pr_set_seccomp, seccomp_mode_filter, ctypes.byref(fprog), 0, 0) != 0):
+        raise OSError(ctypes.get_errno(), "the sandbox could not install its seccomp filter")
+
+
 def main(argv: list[str]) -> int:
+    if "SHOWLAB_SECCOMP_FD" in os.environ:
+        _install_seccomp(int(os.environ.pop("SHOWLAB_SECCOMP_FD")))
     script = Path(argv[1]).resolve()
     sys.path[:0] = [str(script.parent), *os.environ["SHOWLAB_GUEST_PATH"].split(":")]
     from client_api.protocol import ScriptEnded

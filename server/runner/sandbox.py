@@ -9,9 +9,11 @@ unprivileged account of the run's own (:mod:`server.runner.accounts`; root's uid
 root-owned files readable and ignore RLIMIT_NPROC). The script's only channel out is the
 inherited pipe.
 
-Where the machine forbids bubblewrap's namespaces (some Docker set-ups), ``auto`` falls back to
-the account + rlimits + a new session + a cleared environment, and logs what that leaves
-open (network, the visible file system, the disk beyond one file's size).
+Both modes apply the seccomp filter of :mod:`server.runner.seccomp` (``bwrap --seccomp``, or
+the bootstrap's ``prctl``). Where the machine forbids bubblewrap's namespaces (some Docker
+set-ups), ``auto`` falls back to the account + rlimits + seccomp + a new session + a cleared
+environment, and logs what that leaves open (the visible file system, the disk beyond one
+file's size).
 See docs/runner.md.
 """
 
@@ -36,7 +38,7 @@ from typing import Literal
 
 import client_api
 import planner
-from server.runner import guest
+from server.runner import guest, seccomp
 from server.runner.accounts import SandboxUnavailable, claim_account, popen_credentials
 
 __all__ = ["Isolation", "Limits", "Sandbox", "SandboxStartError", "SandboxUnavailable",
@@ -102,24 +104,30 @@ class Isolation:
 _RLIMITS = ("rlimits on memory, CPU, file size, open files and processes",
             "wall-clock timeout", "cleared environment", "new session")
 _DETACHED = "children that detach with setsid() ended with the run's own account"
-_BUBBLEWRAP = Isolation("bubblewrap", (
+_BUBBLEWRAP = (
     "every namespace (user, pid, net, ipc, uts, cgroup, mount)", "no capabilities",
     "no new user namespaces", "only /usr, client_api, planner and site-packages visible "
     "(read-only)", "size-bounded tmpfs /tmp", "killing the namespace ends every process",
-    *_RLIMITS))
-_NO_NAMESPACES = ("network isolation", "file-system isolation (world-readable files are "
-                  "readable)", "bounded disk use (per file only)")
+    *_RLIMITS)
+_NO_NAMESPACES = ("file-system isolation (world-readable files are readable)",
+                  "bounded disk use (per file only)")
+_SECCOMP = ("seccomp (socket, ptrace, io_uring, bpf, keyctl, mount and namespace calls fail "
+            "with EPERM)")
 
 
-def isolation_of(mode: str, as_root: bool) -> Isolation:
-    """What ``mode`` enforces; without namespaces, detached children end only as root."""
-    if mode == "bubblewrap":
-        return _BUBBLEWRAP
+def isolation_of(mode: str, as_root: bool, filtered: bool) -> Isolation:
+    """What ``mode`` enforces; without namespaces the network is closed only by the seccomp
+    filter (``filtered``: x86-64) and detached children end only as root."""
+    if mode == "none":
+        return Isolation("none", ("wall-clock timeout",),
+                         ("any isolation: trusted scripts and the benchmark's baseline only",))
+    enforced, missing = list(_BUBBLEWRAP if mode == "bubblewrap" else _RLIMITS), []
+    (enforced if filtered else missing).append(_SECCOMP)
     if mode == "rlimits":
-        return (Isolation(mode, (*_RLIMITS, _DETACHED), _NO_NAMESPACES) if as_root
-                else Isolation(mode, _RLIMITS, (*_NO_NAMESPACES, _DETACHED)))
-    return Isolation("none", ("wall-clock timeout",),
-                     ("any isolation: trusted scripts and the benchmark's baseline only",))
+        (enforced if filtered else missing).append("no network (socket() denied)")
+        (enforced if as_root else missing).append(_DETACHED)
+        missing += _NO_NAMESPACES
+    return Isolation(mode, tuple(enforced), tuple(missing))
 
 
 class SandboxStartError(RuntimeError):
@@ -166,7 +174,8 @@ def resolve_mode(mode: Mode) -> str:
         if mode == "bubblewrap":
             raise SandboxUnavailable(problem)
         log.warning("sandbox: %s; falling back to %s", problem,
-                    isolation_of("rlimits", os.geteuid() == 0).describe())
+                    isolation_of("rlimits", os.geteuid() == 0,
+                                 seccomp.program() is not None).describe())
         return "rlimits"
     return mode
 
@@ -224,15 +233,18 @@ def start(script_text: str, limits: Limits, mode: Mode = "auto") -> Iterator[San
         req_r, req_w = fds.pipe()   # script -> host
         rep_r, rep_w = fds.pipe()   # host -> script
         env = {"PATH": "/usr/bin:/bin", "SHOWLAB_PIPE_FD": f"{rep_r},{req_w}", **_THREAD_ENV}
-        launch = (_bubblewrap(fds, script_text, limits, env) if resolved == "bubblewrap"
-                  else _plain(stack, script_text, limits, env, account, resolved))
+        program = seccomp.program() if resolved != "none" else None
+        filter_fd = _memfd(fds, "seccomp", program) if program is not None else None
+        launch = (_bubblewrap(fds, script_text, limits, env, filter_fd)
+                  if resolved == "bubblewrap"
+                  else _plain(stack, script_text, limits, env, account, resolved, filter_fd))
         process = subprocess.Popen(
             launch.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
             stderr=subprocess.PIPE, pass_fds=(rep_r, req_w, *launch.fds), env=launch.env,
             cwd=launch.cwd, start_new_session=True, **popen_credentials(account))
         fds.close(req_w, rep_r, *launch.fds)  # the child has its copies
         sandbox = Sandbox(process, fds.keep(os.pidfd_open(process.pid)), req_r, rep_w,
-                          isolation_of(resolved, account is not None))
+                          isolation_of(resolved, account is not None, program is not None))
         if launch.info_fd is not None:
             sandbox.namespace_pidfd = _namespace_pidfd(launch.info_fd)
             if sandbox.namespace_pidfd is not None:
@@ -284,10 +296,10 @@ def _namespace_pidfd(info_fd: int, timeout_s: float = 10.0) -> int | None:
         return None
 
 
-def _memfd(fds: _Fds, name: str, text: str) -> int:
-    """An inheritable in-memory file holding ``text``, read from its start by bwrap."""
+def _memfd(fds: _Fds, name: str, data: str | bytes) -> int:
+    """An in-memory file holding ``data`` (text as UTF-8), positioned at its start."""
     fd = fds.keep(os.memfd_create(name, 0))
-    os.write(fd, text.encode())
+    os.write(fd, data.encode() if isinstance(data, str) else data)
     os.lseek(fd, 0, os.SEEK_SET)
     return fd
 
@@ -302,8 +314,8 @@ def _python(guest_path: str, script: str) -> list[str]:
     return [guest_python(), "-I", "-S", "-B", guest_path, script]
 
 
-def _bubblewrap(fds: _Fds, script_text: str, limits: Limits,
-                env: dict[str, str]) -> _Launch:
+def _bubblewrap(fds: _Fds, script_text: str, limits: Limits, env: dict[str, str],
+                filter_fd: int | None) -> _Launch:
     """prlimit → bwrap → python; the script and the bootstrap are copied in from memfds."""
     script_fd = _memfd(fds, "script.py", script_text)
     guest_fd = _memfd(fds, "guest.py", Path(guest.__file__).read_text())
@@ -318,16 +330,20 @@ def _bubblewrap(fds: _Fds, script_text: str, limits: Limits,
             "--ro-bind", sysconfig.get_paths()["purelib"], guest.SITE_DIR]
     for name, path in lib.items():
         argv += ["--ro-bind", str(path), f"{guest.LIB_DIR}/{name}"]
+    if filter_fd is not None:
+        argv += ["--seccomp", str(filter_fd)]
     argv += ["--chdir", _JOB_DIR, "--clearenv"]
     for key, value in env.items():
         argv += ["--setenv", key, value]
     argv += ["--", *_python(_GUEST_PATH, f"{_JOB_DIR}/script.py")]
-    return _Launch(argv, "/", (script_fd, guest_fd, info_w), {}, info_r)
+    inherited = (script_fd, guest_fd, info_w) + ((filter_fd,) if filter_fd is not None else ())
+    return _Launch(argv, "/", inherited, {}, info_r)
 
 
 def _plain(stack: contextlib.ExitStack, script_text: str, limits: Limits, env: dict[str, str],
-           account, mode: str) -> _Launch:
-    """No namespaces: a temporary folder of the account's own; rlimits unless ``none``."""
+           account, mode: str, filter_fd: int | None) -> _Launch:
+    """No namespaces: a temporary folder of the account's own; rlimits unless ``none``; the
+    bootstrap installs the seccomp filter from ``filter_fd`` itself."""
     job = Path(tempfile.mkdtemp(prefix="showlab-job-"))
     stack.callback(shutil.rmtree, job, ignore_errors=True)
     (job / "script.py").write_text(script_text)
@@ -337,6 +353,8 @@ def _plain(stack: contextlib.ExitStack, script_text: str, limits: Limits, env: d
     root = Path(client_api.__path__[0]).parent
     env = {**env, "HOME": str(job),
            "SHOWLAB_GUEST_PATH": f"{root}:{sysconfig.get_paths()['purelib']}"}
+    if filter_fd is not None:
+        env["SHOWLAB_SECCOMP_FD"] = str(filter_fd)
     prefix = _prlimit(limits) if mode == "rlimits" else []
-    return _Launch([*prefix, *_python(guest.__file__, str(job / "script.py"))], str(job), (),
-                   env)
+    return _Launch([*prefix, *_python(guest.__file__, str(job / "script.py"))], str(job),
+                   (filter_fd,) if filter_fd is not None else (), env)

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from server.runner import seccomp
 from server.runner.outcome import Outcome
 from server.runner.run import run_sandboxed
 from server.runner.sandbox import Limits
@@ -81,7 +82,10 @@ def test_files_outside_the_sandbox_cannot_be_read(tmp_path):
         or "DENIED client_api Read-only file system" in result.stdout
 
 
-def test_no_network_and_no_unix_socket_reaches_the_host(tmp_path):
+@pytest.mark.parametrize("layers", ["namespaces and seccomp", "namespaces alone"])
+def test_no_network_and_no_unix_socket_reaches_the_host(tmp_path, monkeypatch, layers):
+    if layers == "namespaces alone":  # each layer holds on its own
+        monkeypatch.setattr(seccomp, "program", lambda: None)
     tcp = socket.create_server(("127.0.0.1", 0))
     tcp.settimeout(0.2)
     unix_path = tmp_path / "api.sock"
@@ -114,9 +118,9 @@ def test_no_network_and_no_unix_socket_reaches_the_host(tmp_path):
                      (socket.AF_UNIX, "\\0showlab-test-abstract"),
                      (socket.AF_INET, ("1.1.1.1", 443))]
             for family, address in tries:
-                s = socket.socket(family)
-                s.settimeout(2)
-                try:
+                try:  # the seccomp filter refuses socket(); the empty netns would refuse next
+                    s = socket.socket(family)
+                    s.settimeout(2)
                     s.connect(address)
                     print("CONNECTED", address)
                 except OSError as exc:
@@ -130,6 +134,7 @@ def test_no_network_and_no_unix_socket_reaches_the_host(tmp_path):
     assert result.outcome is Outcome.OK, result.stderr
     assert "CONNECTED" not in result.stdout and result.stdout.count("REFUSED") == 4
     assert accepted == []
+    assert ("PermissionError" in result.stdout) == (layers == "namespaces and seccomp")
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="as an ordinary user the process limit counts "

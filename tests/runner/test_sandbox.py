@@ -3,14 +3,16 @@ outcomes a student reads, and the logged fallback where namespaces are not allow
 
 from __future__ import annotations
 
+import errno
 import logging
 import os
 import pwd
+import socket
 import textwrap
 
 import pytest
 
-from server.runner import accounts, sandbox
+from server.runner import accounts, sandbox, seccomp
 from server.runner.outcome import Outcome
 from server.runner.run import run_sandboxed
 from server.runner.sandbox import Limits
@@ -24,6 +26,8 @@ from tests.runner.conftest import (
 )
 
 QUICK = Limits(wall_s=20.0)
+FALLBACK_PROBE = ("import os\nfrom client_api import connect\nconnect(0).takeoff(1.0)\n"
+                  "print(sorted(os.environ))\n")
 
 
 @needs_bwrap
@@ -66,17 +70,38 @@ def test_without_namespaces_auto_falls_back_to_rlimits_and_logs_what_is_enforced
         monkeypatch, caplog):
     monkeypatch.setattr(sandbox, "bubblewrap_problem", lambda: "namespaces are forbidden here")
     monkeypatch.setenv("SHOWLAB_TEST_SECRET", "hunter2")
-    script = "import os\nfrom client_api import connect\nconnect(0).takeoff(1.0)\n" \
-             "print(sorted(os.environ))\n"
     with caplog.at_level(logging.WARNING, logger="server.runner.sandbox"):
-        result = run_sandboxed(script, EngineConfig(n_drones=1), QUICK)
+        result = run_sandboxed(FALLBACK_PROBE, EngineConfig(n_drones=1), QUICK)
     assert result.outcome is Outcome.OK, result.stderr
-    assert result.isolation.mode == "rlimits" and "network isolation" in \
-        result.isolation.not_enforced
+    assert result.isolation.mode == "rlimits"
     assert "namespaces are forbidden here; falling back to rlimits" in caplog.text
-    assert "NOT enforced: network isolation" in caplog.text
-    assert "SHOWLAB_TEST_SECRET" not in result.stdout and "SHOWLAB_PIPE_FD" in result.stdout
+    assert "NOT enforced: file-system isolation" in caplog.text
+    env = result.stdout.splitlines()[0]
+    assert "SHOWLAB_TEST_SECRET" not in env and "SHOWLAB_PIPE_FD" in env
     assert result.recording.pos[:, 0, 2].max() == pytest.approx(1.0, abs=0.1)
+
+
+@pytest.mark.skipif(seccomp.program() is None, reason="the seccomp filter is for x86-64 only")
+def test_without_namespaces_the_seccomp_filter_keeps_the_script_off_the_network():
+    server = socket.create_server(("127.0.0.1", 0))
+    server.settimeout(0.5)
+    try:
+        script = FALLBACK_PROBE + textwrap.dedent(f"""
+            import socket
+            try:
+                socket.create_connection(("127.0.0.1", {server.getsockname()[1]}), timeout=2)
+                print("CONNECTED")
+            except OSError as exc:
+                print("REFUSED", exc.errno)
+        """)
+        result = run_sandboxed(script, EngineConfig(n_drones=1), QUICK, mode="rlimits")
+        with pytest.raises(TimeoutError):
+            server.accept()
+    finally:
+        server.close()
+    assert result.outcome is Outcome.OK, result.stderr
+    assert result.stdout.splitlines()[-1] == f"REFUSED {errno.EPERM}"
+    assert "no network (socket() denied)" in result.isolation.enforced
 
 
 def test_asking_for_bubblewrap_where_it_cannot_run_says_what_to_install(monkeypatch):
