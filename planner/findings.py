@@ -17,14 +17,24 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any, Literal
+from enum import StrEnum
+from typing import Any
 
 import numpy as np
 
 from planner.envelope import Envelope, LimitCheck
 from planner.recording import DroneState, EventKind, Recording
 
-Outcome = Literal["ok", "error", "timeout", "time_limit"]
+
+class Outcome(StrEnum):
+    """How a script ended: ran to its end; raised (or exited non-zero); stopped by a wall-clock
+    limit; stopped by the show's time limit (simulated seconds)."""
+
+    OK = "ok"
+    ERROR = "error"
+    TIMEOUT = "timeout"
+    TIME_LIMIT = "time_limit"
+
 
 #: Every warning code and what it means.
 WARNING_CODES = {
@@ -50,6 +60,11 @@ class ScriptOutcome:
     outcome: Outcome
     message: str | None
 
+    def to_meta(self) -> dict[str, Any]:
+        """What a script runner stores as ``recording.meta["script"]``."""
+        return {"name": self.name, "outcome": Outcome(self.outcome).value,
+                "message": self.message}
+
 
 @dataclass(frozen=True)
 class Finding:
@@ -67,11 +82,11 @@ def script_outcome(meta: dict[str, Any]) -> ScriptOutcome | None:
         return None
     if isinstance(script, dict):
         outcome = script.get("outcome", "ok")
-        if outcome not in ("ok", "error", "timeout", "time_limit"):
+        if outcome not in tuple(Outcome):
             raise ValueError(f"recording meta: unknown script outcome {outcome!r}")
-        return ScriptOutcome(script.get("name"), outcome, script.get("message"))
+        return ScriptOutcome(script.get("name"), Outcome(outcome), script.get("message"))
     old = meta.get("script_outcome", "ok")
-    return ScriptOutcome(str(script), "ok" if old == "ok" else "error",
+    return ScriptOutcome(str(script), Outcome.OK if old == "ok" else Outcome.ERROR,
                          None if old == "ok" else str(old))
 
 

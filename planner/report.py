@@ -271,7 +271,9 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
 def _type_name(schema: dict, defs: dict) -> str:
     """A short readable type for a JSON-schema property."""
     if "$ref" in schema:
-        return schema["$ref"].rsplit("/", 1)[-1]
+        name = schema["$ref"].rsplit("/", 1)[-1]
+        values = defs.get(name, {}).get("enum")
+        return name if values is None else " / ".join(f'"{v}"' for v in values)
     if "anyOf" in schema:
         return " or ".join(_type_name(s, defs) for s in schema["anyOf"])
     kind = schema.get("type", "any")
@@ -324,6 +326,8 @@ def schema_markdown() -> str:
              "", f"## Report (schema_version {REPORT_SCHEMA_VERSION})", "",
              schema.get("description", ""), "", *_field_table(schema, defs)]
     for name, sub in defs.items():
+        if "properties" not in sub:  # an enum: its values are written where it is used
+            continue
         lines += ["", f"## {name}", "", sub.get("description", "").strip(), "",
                   *_field_table(sub, defs)]
     lines += ["", "## JSON schema", "", "```json", json.dumps(schema, indent=2), "```", ""]

@@ -27,6 +27,7 @@ import planner
 import server
 from client_api.errors import ShowTimeLimitError
 from client_api.show import Show, use_show
+from planner.findings import Outcome, ScriptOutcome
 from server.cli.script_watch import (
     DEFAULT_SPIN_WARNING_S,
     ScriptWatch,
@@ -49,34 +50,29 @@ _NOT_STUDENT_ROOTS = tuple(sorted({
 }))
 _PACKAGE_FOLDERS = ("/site-packages/", "/dist-packages/")  # installed packages anywhere
 
-#: ``ScriptOutcome.outcome`` values: ran to its end; raised; stopped by the wall-clock limit;
-#: stopped by the show's time limit.
-OUTCOMES = ("ok", "error", "timeout", "time_limit")
-
-
 @dataclass
-class ScriptOutcome:
-    """How the script ended: ``outcome`` (one of :data:`OUTCOMES`), the exception's type and
-    text as ``message`` (None when ok), and the student-facing ``traceback_text``."""
+class ScriptEnd:
+    """How the script ended: ``outcome``, the exception's type and text as ``message`` (None
+    when ok), and the student-facing ``traceback_text``."""
 
-    outcome: str
+    outcome: Outcome
     message: str | None = None
     traceback_text: str | None = None
 
     @property
     def ok(self) -> bool:
-        return self.outcome == "ok"
+        return self.outcome is Outcome.OK
 
     def meta(self, name: str) -> dict:
-        """What ``recording.meta["script"]`` holds: the file name, the outcome, the message."""
-        return {"name": name, "outcome": self.outcome, "message": self.message}
+        """What ``recording.meta["script"]`` holds (:class:`planner.findings.ScriptOutcome`)."""
+        return ScriptOutcome(name, self.outcome, self.message).to_meta()
 
 
 @dataclass
 class ScriptRun:
     """A script flown on a show: how it ended and the show's finished recording."""
 
-    outcome: ScriptOutcome
+    outcome: ScriptEnd
     recording: object  # planner.recording.Recording (None where it stays on a server)
 
 
@@ -90,7 +86,7 @@ def fly_script(path: Path, show: Show, *, argv: list[str] | None = None,
     ``timeout``); ``spin_warning_s``: wall-clock seconds without a show call before a message
     on ``stderr`` names the line the script is on (None: no message). When the script did not
     end ``ok`` the show lands every drone still flying (an ``auto_land`` event) before it ends.
-    ``recording.meta["script"]`` is :meth:`ScriptOutcome.meta`.
+    ``recording.meta["script"]`` is :meth:`ScriptEnd.meta`.
     """
     watch = ScriptWatch(_is_students_frame, wall_limit_s=wall_limit_s,
                         spin_warning_s=spin_warning_s, stderr=stderr)
@@ -103,13 +99,13 @@ def fly_script(path: Path, show: Show, *, argv: list[str] | None = None,
     finally:
         use_show(None)
         show.transport = transport
-    recording = show.finish(land_reason=None if outcome.ok else outcome.outcome)
+    recording = show.finish(land_reason=None if outcome.ok else outcome.outcome.value)
     if recording is not None:
         recording.meta["script"] = outcome.meta(path.name)
     return ScriptRun(outcome, recording)
 
 
-def run_student_script(path: Path, argv: list[str] | None = None) -> ScriptOutcome:
+def run_student_script(path: Path, argv: list[str] | None = None) -> ScriptEnd:
     """Execute ``path`` as ``python path`` would (its folder first on sys.path)."""
     path = path.resolve()
     saved_argv, saved_path = sys.argv[:], sys.path[:]
@@ -119,24 +115,24 @@ def run_student_script(path: Path, argv: list[str] | None = None) -> ScriptOutco
         runpy.run_path(str(path), run_name="__main__")
     except SystemExit as exc:
         if exc.code in (None, 0):
-            return ScriptOutcome("ok")
-        return ScriptOutcome("error", f"SystemExit: the script exited with status {exc.code}",
+            return ScriptEnd(Outcome.OK)
+        return ScriptEnd(Outcome.ERROR, f"SystemExit: the script exited with status {exc.code}",
                              f"SystemExit: {exc.code}\n")
     except BaseException as exc:  # noqa: BLE001 - whatever the student's code raised is reported
         hint = interpreter_hint(exc)
-        return ScriptOutcome(_outcome_of(exc), f"{type(exc).__name__}: {exc}{hint}",
+        return ScriptEnd(_outcome_of(exc), f"{type(exc).__name__}: {exc}{hint}",
                              student_traceback(exc, hint))
     finally:
         sys.argv, sys.path[:] = saved_argv, saved_path
-    return ScriptOutcome("ok")
+    return ScriptEnd(Outcome.OK)
 
 
-def _outcome_of(exc: BaseException) -> str:
+def _outcome_of(exc: BaseException) -> Outcome:
     if isinstance(exc, ShowTimeLimitError):
-        return "time_limit"
+        return Outcome.TIME_LIMIT
     if isinstance(exc, WallTimeLimitError):
-        return "timeout"
-    return "error"
+        return Outcome.TIMEOUT
+    return Outcome.ERROR
 
 
 def _is_showlab_frame(filename: str) -> bool:
