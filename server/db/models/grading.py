@@ -1,0 +1,193 @@
+"""Assignments, submissions, grading runs, manual adjustments, extensions and background jobs.
+
+Defined in full now so the runner and grading parts add no surprise tables. Scores are points
+(floats); ``max_score`` beside every score. Paths in ``artefacts`` are relative to the data
+folder.
+"""
+
+from __future__ import annotations
+
+import enum
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import ForeignKey, Index, String, Text, UniqueConstraint
+from sqlalchemy.orm import Mapped, mapped_column, relationship
+
+from server.db.base import Base, JSONDoc, UTCDateTime, str_enum, utcnow
+
+
+class Assignment(Base):
+    """An assignment of a course. ``spec`` is the validated assignment.yaml (scenarios, rubric,
+    constraints); the dates and policies below are what instructors edit through the API.
+
+    ``late_penalty_per_day`` and ``late_penalty_cap`` are fractions of the score (0.1 = 10 %).
+    ``submission_limit`` submissions per ``submission_period_s`` (None: the whole assignment).
+    ``published``: students see it (from ``release_at``); ``scores_published``: students see
+    their hidden-test scores.
+    """
+
+    __tablename__ = "assignments"
+    __table_args__ = (UniqueConstraint("course_id", "slug"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    course_id: Mapped[int] = mapped_column(ForeignKey("courses.id", ondelete="CASCADE"))
+    slug: Mapped[str] = mapped_column(String(100))
+    title: Mapped[str] = mapped_column(String(200))
+    summary: Mapped[str] = mapped_column(Text, default="")
+    spec: Mapped[dict[str, Any]] = mapped_column(JSONDoc)
+    spec_sha256: Mapped[str] = mapped_column(String(64))
+    max_score: Mapped[float]
+    release_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    due_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    late_penalty_per_day: Mapped[float] = mapped_column(default=0.0)
+    late_penalty_cap: Mapped[float] = mapped_column(default=1.0)
+    submission_limit: Mapped[int | None]
+    submission_period_s: Mapped[int | None]
+    published: Mapped[bool] = mapped_column(default=False)
+    scores_published: Mapped[bool] = mapped_column(default=False)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow, onupdate=utcnow)
+
+
+class Extension(Base):
+    """A later due date for one student on one assignment."""
+
+    __tablename__ = "extensions"
+    __table_args__ = (UniqueConstraint("assignment_id", "user_id"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    assignment_id: Mapped[int] = mapped_column(ForeignKey("assignments.id", ondelete="CASCADE"))
+    user_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"))
+    due_at: Mapped[datetime] = mapped_column(UTCDateTime)
+    granted_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+
+class Submission(Base):
+    """One version of a student's script for an assignment (versions count from 1 per student
+    and assignment). ``late_days`` is the whole days past the due date (0 when on time)."""
+
+    __tablename__ = "submissions"
+    __table_args__ = (UniqueConstraint("assignment_id", "user_id", "version"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    assignment_id: Mapped[int] = mapped_column(ForeignKey("assignments.id", ondelete="CASCADE"))
+    user_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"), index=True)
+    version: Mapped[int]
+    script: Mapped[str] = mapped_column(Text)
+    sha256: Mapped[str] = mapped_column(String(64))
+    submitted_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+    late: Mapped[bool] = mapped_column(default=False)
+    late_days: Mapped[int] = mapped_column(default=0)
+
+    runs: Mapped[list[Run]] = relationship(back_populates="submission",
+                                           cascade="all, delete-orphan")
+    adjustments: Mapped[list[Adjustment]] = relationship(back_populates="submission",
+                                                         cascade="all, delete-orphan")
+
+
+class RunStatus(enum.StrEnum):
+    """Where a grading run is. ``done`` means graded (the score may be 0); ``failed`` means
+    the run could not grade (``failure_reason`` says why)."""
+
+    QUEUED = "queued"
+    RUNNING = "running"
+    DONE = "done"
+    FAILED = "failed"
+    TIMED_OUT = "timed_out"
+    CANCELLED = "cancelled"
+
+
+class ScenarioVisibility(enum.StrEnum):
+    """``validation``: students see the scenario and its result; ``test``: hidden, only the
+    score shows, and only once scores are published after the due date."""
+
+    VALIDATION = "validation"
+    TEST = "test"
+
+
+class Run(Base):
+    """One scenario of one submission through the sandbox and the simulator.
+
+    ``criteria`` is the rubric result (a list of {name, points, max_points, message});
+    ``artefacts`` maps names (recording, report, skybrush, playback, stdout) to paths relative
+    to the data folder. ``attempts`` counts starts (a run interrupted by a crash is retried
+    once). ``worker`` names who holds a running run.
+    """
+
+    __tablename__ = "runs"
+    __table_args__ = (Index("ix_runs_status_queued_at", "status", "queued_at"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    submission_id: Mapped[int] = mapped_column(ForeignKey("submissions.id", ondelete="CASCADE"),
+                                               index=True)
+    scenario: Mapped[str] = mapped_column(String(100))
+    visibility: Mapped[ScenarioVisibility] = mapped_column(
+        str_enum(ScenarioVisibility, "scenario_visibility"))
+    status: Mapped[RunStatus] = mapped_column(str_enum(RunStatus, "run_status"),
+                                              default=RunStatus.QUEUED)
+    attempts: Mapped[int] = mapped_column(default=0)
+    worker: Mapped[str | None] = mapped_column(String(200))
+    queued_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+    started_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    failure_reason: Mapped[str | None] = mapped_column(Text)
+    report: Mapped[dict[str, Any] | None] = mapped_column(JSONDoc)
+    score: Mapped[float | None]
+    max_score: Mapped[float | None]
+    criteria: Mapped[list[dict[str, Any]] | None] = mapped_column(JSONDoc)
+    artefacts: Mapped[dict[str, str] | None] = mapped_column(JSONDoc)
+    spec_sha256: Mapped[str | None] = mapped_column(String(64))
+
+    submission: Mapped[Submission] = relationship(back_populates="runs")
+
+
+class Adjustment(Base):
+    """A manual score change kept beside the automatic score: who, when, how many points
+    (positive or negative) and why."""
+
+    __tablename__ = "adjustments"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    submission_id: Mapped[int] = mapped_column(ForeignKey("submissions.id", ondelete="CASCADE"),
+                                               index=True)
+    author_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
+    points: Mapped[float]
+    comment: Mapped[str] = mapped_column(Text, default="")
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+    submission: Mapped[Submission] = relationship(back_populates="adjustments")
+
+
+class JobStatus(enum.StrEnum):
+    """Where a background job (regrade, similarity) is."""
+
+    QUEUED = "queued"
+    RUNNING = "running"
+    DONE = "done"
+    FAILED = "failed"
+
+
+class Job(Base):
+    """A background job with progress: ``kind`` (``regrade``, ``similarity``), its target, and
+    ``done`` of ``total`` steps; ``result`` its output (e.g. the similarity pairs)."""
+
+    __tablename__ = "jobs"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    kind: Mapped[str] = mapped_column(String(32))
+    assignment_id: Mapped[int | None] = mapped_column(
+        ForeignKey("assignments.id", ondelete="CASCADE"))
+    submission_id: Mapped[int | None] = mapped_column(
+        ForeignKey("submissions.id", ondelete="CASCADE"))
+    requested_by_id: Mapped[int | None] = mapped_column(
+        ForeignKey("users.id", ondelete="SET NULL"))
+    status: Mapped[JobStatus] = mapped_column(str_enum(JobStatus, "job_status"),
+                                              default=JobStatus.QUEUED)
+    total: Mapped[int] = mapped_column(default=0)
+    done: Mapped[int] = mapped_column(default=0)
+    result: Mapped[dict[str, Any] | None] = mapped_column(JSONDoc)
+    error: Mapped[str | None] = mapped_column(Text)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)

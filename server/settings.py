@@ -1,0 +1,125 @@
+"""The course server's settings: every one defaulted, each overridable by a ``SHOWLAB_*``
+environment variable (``SHOWLAB_DATA_DIR``, ``SHOWLAB_DATABASE_URL``, ``SHOWLAB_DEMO``, ...).
+
+With no configuration at all the server keeps everything in ``./showlab-data``: the SQLite
+database ``showlab.db``, the secret key ``secret_key`` (generated on first use, mode 0600) and,
+later, recordings, reports and logs as files beside them.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+from functools import cached_property
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+#: Name of the SQLite file in the data folder (the embedded default database).
+SQLITE_FILE = "showlab.db"
+#: Name of the secret key file in the data folder.
+SECRET_KEY_FILE = "secret_key"
+
+
+class Settings(BaseSettings):
+    """Server settings. Durations are in seconds unless the name says otherwise; sizes in bytes."""
+
+    model_config = SettingsConfigDict(env_prefix="SHOWLAB_", extra="ignore")
+
+    data_dir: Path = Path("showlab-data")
+    #: SQLAlchemy URL; empty means the SQLite file in ``data_dir``. PostgreSQL:
+    #: ``postgresql+psycopg://user:password@host/dbname``.
+    database_url: str = ""
+    #: Key for the CSRF tokens' HMAC. Empty: read from (or generated once into) the data folder.
+    secret_key: str = ""
+    #: Create demo logins and a demo course on first start. ``None``: only for the embedded
+    #: SQLite default, never for an external database unless asked with ``SHOWLAB_DEMO=1``.
+    demo: bool | None = None
+
+    # --- sessions and cookies
+    session_cookie: str = "showlab_session"
+    csrf_cookie: str = "showlab_csrf"
+    csrf_header: str = "X-CSRF-Token"
+    #: ``auto``: the cookies are Secure when the request came over https (directly or as
+    #: reported by a trusted proxy's X-Forwarded-Proto); ``always`` / ``never`` force it.
+    cookie_secure: Literal["auto", "always", "never"] = "auto"
+    session_lifetime_s: int = Field(default=12 * 3600, gt=0)
+
+    # --- API tokens
+    token_default_lifetime_days: int = Field(default=90, gt=0)
+    token_max_lifetime_days: int = Field(default=366, gt=0)
+
+    # --- login rate limits: failed attempts within the window, per account and per address
+    login_window_s: int = Field(default=15 * 60, gt=0)
+    login_max_failures_per_account: int = Field(default=5, gt=0)
+    login_max_failures_per_address: int = Field(default=20, gt=0)
+
+    # --- password hashing (argon2id; the defaults are argon2-cffi's RFC 9106 low-memory profile)
+    argon2_time_cost: int = Field(default=3, gt=0)
+    argon2_memory_kib: int = Field(default=64 * 1024, ge=8)
+    argon2_parallelism: int = Field(default=4, gt=0)
+
+    # --- request limits
+    max_request_bytes: int = Field(default=4 * 1024 * 1024, gt=0)
+    max_formation_points: int = Field(default=10_000, gt=0)
+    page_size_default: int = Field(default=50, gt=0)
+    page_size_max: int = Field(default=200, gt=0)
+
+    # --- `showlab serve`
+    host: str = "127.0.0.1"
+    port: int = Field(default=8000, ge=0, le=65535)
+
+    @property
+    def database(self) -> str:
+        """The SQLAlchemy URL actually used (the SQLite file in the data folder by default)."""
+        return self.database_url or f"sqlite:///{(self.data_dir / SQLITE_FILE).resolve()}"
+
+    @property
+    def is_embedded(self) -> bool:
+        """True for the zero-configuration default: the SQLite file in the data folder."""
+        return not self.database_url
+
+    @property
+    def demo_enabled(self) -> bool:
+        """Whether first start seeds demo data (see :attr:`demo`)."""
+        return self.is_embedded if self.demo is None else self.demo
+
+    @cached_property
+    def secret(self) -> bytes:
+        """The secret key: ``SHOWLAB_SECRET_KEY``, or the data folder's key (created once)."""
+        if self.secret_key:
+            return self.secret_key.encode()
+        return load_or_create_secret(self.data_dir / SECRET_KEY_FILE)
+
+    def ensure_data_dir(self) -> Path:
+        """Create the data folder (owner-only) if needed and return it."""
+        self.data_dir.mkdir(mode=0o700, parents=True, exist_ok=True)
+        return self.data_dir
+
+
+def load_or_create_secret(path: Path) -> bytes:
+    """Read the key at ``path``; create a new random 256-bit one (mode 0600) if there is none.
+
+    The new key is written to a private temporary file and hard-linked into place, which fails
+    if another process got there first: then that process's key is read, so concurrent first
+    starts agree on one key and no reader ever sees a half-written file.
+    """
+    if not path.exists():
+        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.name}.{secrets.token_hex(8)}.partial")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        try:
+            with os.fdopen(fd, "w") as f:
+                f.write(secrets.token_hex(32) + "\n")
+            try:
+                os.link(tmp, path)
+            except FileExistsError:
+                pass
+        finally:
+            tmp.unlink(missing_ok=True)
+    key_text = path.read_text().strip()
+    if len(key_text) < 32:
+        raise ValueError(f"{path}: the secret key is too short (delete the file to make a new one)")
+    return key_text.encode()

@@ -1,0 +1,63 @@
+"""Fixtures of the course server tests: a database of each kind (SQLite file, PostgreSQL),
+fast password hashing, settings with a temporary data folder.
+
+PostgreSQL comes from ``SHOWLAB_TEST_POSTGRES_URL`` (scripts/test.sh sets it up when run as
+root with apt; CI does). Each test gets a database of its own, created and dropped here.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from sqlalchemy import Engine, create_engine, text
+from sqlalchemy.engine import make_url
+
+from server.db.engine import make_engine
+from server.settings import Settings
+
+POSTGRES_URL = os.environ.get("SHOWLAB_TEST_POSTGRES_URL", "")
+NO_POSTGRES = ("PostgreSQL tests need SHOWLAB_TEST_POSTGRES_URL (a role allowed to create "
+               "databases); bash scripts/test.sh sets one up when run as root with apt")
+
+
+@pytest.fixture
+def postgres_url() -> Iterator[str]:
+    """The URL of a fresh, empty PostgreSQL database, dropped after the test."""
+    if not POSTGRES_URL:
+        pytest.skip(NO_POSTGRES)
+    admin = create_engine(make_url(POSTGRES_URL).set(drivername="postgresql+psycopg"),
+                          isolation_level="AUTOCOMMIT")
+    name = f"showlab_t_{secrets.token_hex(6)}"
+    with admin.connect() as conn:
+        conn.execute(text(f'CREATE DATABASE "{name}"'))
+    try:
+        yield make_url(POSTGRES_URL).set(database=name).render_as_string(hide_password=False)
+    finally:
+        with admin.connect() as conn:
+            conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+        admin.dispose()
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """An empty database of each kind: the SQLite file in a temporary folder, and PostgreSQL."""
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'db' / 'showlab.db'}"
+    return request.getfixturevalue("postgres_url")
+
+
+@pytest.fixture
+def engine(database_url: str) -> Iterator[Engine]:
+    eng = make_engine(database_url)
+    yield eng
+    eng.dispose()
+
+
+def fast_settings(data_dir: Path, database_url: str = "", **overrides: object) -> Settings:
+    """Settings for tests: a temporary data folder and cheap Argon2 parameters."""
+    return Settings(data_dir=data_dir, database_url=database_url, argon2_time_cost=1,
+                    argon2_memory_kib=64, argon2_parallelism=1, **overrides)
