@@ -13,7 +13,7 @@ from importlib.metadata import PackageNotFoundError, version
 from server.cli.help_text import CommandParser
 
 #: Sub-command modules under server.cli, in the order ``showlab --help`` lists them.
-COMMANDS = ("run", "score", "view", "plan", "formation", "export")
+COMMANDS = ("run", "score", "view", "plan", "formation", "export", "serve", "admin")
 
 
 def showlab_version() -> str:

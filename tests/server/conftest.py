@@ -61,3 +61,20 @@ def fast_settings(data_dir: Path, database_url: str = "", **overrides: object) -
     """Settings for tests: a temporary data folder and cheap Argon2 parameters."""
     return Settings(data_dir=data_dir, database_url=database_url, argon2_time_cost=1,
                     argon2_memory_kib=64, argon2_parallelism=1, **overrides)
+
+
+@pytest.fixture
+def db_factory(engine: Engine):
+    """A session factory on a freshly migrated database of each kind."""
+    from server.db.engine import make_session_factory
+    from server.db.migrate import upgrade
+
+    upgrade(engine)
+    return make_session_factory(engine)
+
+
+@pytest.fixture
+def hasher():
+    from argon2 import PasswordHasher
+
+    return PasswordHasher(time_cost=1, memory_cost=64, parallelism=1)

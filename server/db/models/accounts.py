@@ -95,6 +95,8 @@ class LoginAttempt(Base):
 
     Rows older than the window are deleted as new ones come in. The account is keyed by the
     username as typed (lower case), so guessing at a name that does not exist is limited too.
+    A successful login sets ``cleared`` on the account's rows: they stop counting against the
+    account but still count against the address.
     """
 
     __tablename__ = "login_attempts"
@@ -105,3 +107,4 @@ class LoginAttempt(Base):
     username: Mapped[str] = mapped_column(String(64))
     address: Mapped[str] = mapped_column(String(64))
     at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+    cleared: Mapped[bool] = mapped_column(default=False)

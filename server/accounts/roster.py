@@ -1,0 +1,114 @@
+"""Reading a Canvas roster (the gradebook CSV export) into accounts and enrolments.
+
+Canvas's export has the columns ``Student`` ("Last, First"), ``ID`` (Canvas user id),
+``SIS User ID``, ``SIS Login ID`` and ``Section``, then one column per assignment; its second
+row may be ``Points Possible`` (and ``Test Student`` rows appear when an instructor used the
+student view). The SIS Login ID becomes the username; without one, the SIS User ID, then
+the Canvas ID prefixed ``canvas-``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import secrets
+from dataclasses import dataclass
+
+from argon2 import PasswordHasher
+from sqlalchemy.orm import Session as DbSession
+
+from server.accounts.courses import enrol
+from server.accounts.users import create_user, find_user
+from server.db.models import Course, CourseRole, UserRole
+from server.errors import InvalidInput
+
+REQUIRED_COLUMNS = ("Student", "ID")
+SKIPPED_NAMES = frozenset({"points possible", "test student", "student, test"})
+
+
+@dataclass(frozen=True)
+class RosterRow:
+    """One student of a roster; ``line`` is the CSV line it came from."""
+
+    line: int
+    display_name: str
+    username: str
+    canvas_id: str
+    sis_user_id: str
+    sis_login_id: str
+    section: str
+
+
+def display_name(canvas_name: str) -> str:
+    """"Last, First" -> "First Last" (other forms unchanged)."""
+    last, sep, first = canvas_name.partition(",")
+    return f"{first.strip()} {last.strip()}" if sep and first.strip() else canvas_name.strip()
+
+
+def parse_roster(text: str) -> list[RosterRow]:
+    """The students of a Canvas CSV export; InvalidInput naming the line of a bad row."""
+    reader = csv.DictReader(io.StringIO(text.lstrip("\ufeff")))
+    header = [h.strip() for h in reader.fieldnames or []]
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    if missing:
+        raise InvalidInput(f"roster: missing column(s) {', '.join(missing)} (a Canvas export "
+                           "has Student, ID, SIS User ID, SIS Login ID, Section)")
+    reader.fieldnames = header
+    rows: list[RosterRow] = []
+    for rec in reader:
+        line = reader.line_num
+        get = {k: (v or "").strip() for k, v in rec.items() if k is not None}
+        name = get.get("Student", "")
+        if not name or name.lower() in SKIPPED_NAMES:
+            continue
+        canvas_id, sis_user, sis_login = get.get("ID", ""), get.get("SIS User ID", ""), \
+            get.get("SIS Login ID", "")
+        username = sis_login or sis_user or (f"canvas-{canvas_id}" if canvas_id else "")
+        if not username:
+            raise InvalidInput(f"roster line {line}: {name!r} has no SIS Login ID, SIS User ID "
+                               "or ID to make a username from")
+        rows.append(RosterRow(line, display_name(name), username, canvas_id, sis_user,
+                              sis_login, get.get("Section", "")))
+    return rows
+
+
+@dataclass(frozen=True)
+class ImportedStudent:
+    """What the import did for one roster row; ``password`` is set only for a new account
+    made with a generated password."""
+
+    username: str
+    created_user: bool
+    created_enrolment: bool
+    password: str | None
+
+
+def import_roster(db: DbSession, hasher: PasswordHasher, course: Course, rows: list[RosterRow],
+                  *, make_passwords: bool) -> list[ImportedStudent]:
+    """Create the missing accounts and enrol every row as a student of ``course`` (in the
+    caller's transaction: one bad row leaves nothing imported). Existing accounts keep their
+    password and get the Canvas identifiers; an existing staff enrolment is not demoted."""
+    done: list[ImportedStudent] = []
+    for row in rows:
+        try:
+            user = find_user(db, row.username)
+            password = new_password() if (user is None and make_passwords) else None
+            created = user is None
+            if user is None:
+                user = create_user(db, hasher, row.username, role=UserRole.STUDENT,
+                                   password=password, display_name=row.display_name)
+        except InvalidInput as exc:
+            raise InvalidInput(f"roster line {row.line}: {exc.message}") from exc
+        user.canvas_id = row.canvas_id or user.canvas_id
+        user.sis_user_id = row.sis_user_id or user.sis_user_id
+        user.sis_login_id = row.sis_login_id or user.sis_login_id
+        current = next((e for e in user.enrolments if e.course_id == course.id), None)
+        role = current.role if current is not None else CourseRole.STUDENT
+        _, new_enrolment = enrol(db, course, user, role, row.section)
+        done.append(ImportedStudent(user.username, created, new_enrolment, password))
+    return done
+
+
+def new_password() -> str:
+    """A random initial password (16 URL-safe characters, 96 bits)."""
+    return secrets.token_urlsafe(12)

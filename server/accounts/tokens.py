@@ -1,0 +1,70 @@
+"""API tokens: named, expiring, revocable; the secret is shown once and stored as SHA-256."""
+
+from __future__ import annotations
+
+from datetime import timedelta
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session as DbSession
+
+from server.accounts.credentials import (
+    DISPLAY_PREFIX_LENGTH,
+    TOKEN_PREFIX,
+    hash_secret,
+    new_secret,
+)
+from server.accounts.sessions import LAST_SEEN_RESOLUTION
+from server.db.base import utcnow
+from server.db.models import ApiToken, User
+from server.errors import InvalidInput, NotFound
+
+
+def create_token(db: DbSession, user: User, name: str, lifetime_days: int,
+                 max_lifetime_days: int) -> tuple[ApiToken, str]:
+    """Make a token for ``user``; returns the row and the secret (shown once, never stored)."""
+    name = name.strip()
+    if not name:
+        raise InvalidInput("give the token a name (e.g. where it is used)")
+    if not 1 <= lifetime_days <= max_lifetime_days:
+        raise InvalidInput(f"a token lives 1 to {max_lifetime_days} days, not {lifetime_days}")
+    secret = new_secret(TOKEN_PREFIX)
+    now = utcnow()
+    row = ApiToken(user_id=user.id, name=name[:100], token_hash=hash_secret(secret),
+                   prefix=secret[:DISPLAY_PREFIX_LENGTH], created_at=now,
+                   expires_at=now + timedelta(days=lifetime_days))
+    db.add(row)
+    db.flush()
+    return row, secret
+
+
+def token_user(db: DbSession, secret: str) -> User | None:
+    """The active owner of a valid (known, unexpired, unrevoked) token, or None; records the
+    use in ``last_used_at`` (to the minute)."""
+    if not secret.startswith(TOKEN_PREFIX):
+        return None
+    row = db.scalar(select(ApiToken).where(ApiToken.token_hash == hash_secret(secret)))
+    now = utcnow()
+    if row is None or row.revoked_at is not None or row.expires_at <= now:
+        return None
+    if row.last_used_at is None or now - row.last_used_at >= LAST_SEEN_RESOLUTION:
+        row.last_used_at = now
+    return row.user if row.user.is_active else None
+
+
+def list_tokens(db: DbSession, user: User, offset: int, limit: int) -> tuple[list[ApiToken], int]:
+    """The user's tokens, newest first, with the total count."""
+    where = ApiToken.user_id == user.id
+    total = db.scalar(select(func.count()).select_from(ApiToken).where(where)) or 0
+    rows = db.scalars(select(ApiToken).where(where)
+                      .order_by(ApiToken.id.desc()).offset(offset).limit(limit)).all()
+    return list(rows), total
+
+
+def revoke_token(db: DbSession, user: User, token_id: int) -> ApiToken:
+    """Revoke one of the user's tokens (NotFound for anyone else's); revoking twice is fine."""
+    row = db.get(ApiToken, token_id)
+    if row is None or row.user_id != user.id:
+        raise NotFound(f"no token {token_id}")
+    if row.revoked_at is None:
+        row.revoked_at = utcnow()
+    return row

@@ -1,0 +1,82 @@
+"""``GET|POST /formations``, ``GET|DELETE /formations/{id}``: the current user's formations.
+
+The body of a POST is the planner's formation JSON (``"format": "showlab-formation"``, or
+just ``name``, ``points`` (N,3) metres and ``colors`` (N,3) 0..255), read by
+``planner.io.formation_from_json_dict``: whatever it refuses answers 422 with its message.
+At most ``max_formation_points`` points. Someone else's formation answers 404.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, Response, status
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session as DbSession
+
+from planner.io import formation_from_json_dict, formation_to_json_dict
+from server.api.deps import CurrentUser, Db, Page, State
+from server.api.schemas import FormationOut, FormationSummary
+from server.api.schemas import Page as PageOut
+from server.db.models import Formation, User
+from server.errors import InvalidInput, NotFound, TooLarge
+
+router = APIRouter(prefix="/formations", tags=["formations"])
+MAX_NAME_LENGTH = 200
+FormationBody = Annotated[dict[str, Any], Body(examples=[{
+    "format": "showlab-formation", "version": 1, "name": "pair",
+    "points": [[0, 0, 10], [2, 0, 10]], "colors": [[255, 0, 0], [0, 0, 255]]}])]
+
+
+def _own(db: DbSession, user: User, formation_id: int) -> Formation:
+    row = db.get(Formation, formation_id)
+    if row is None or row.owner_id != user.id:
+        raise NotFound(f"no formation {formation_id}")
+    return row
+
+
+@router.get("", response_model=PageOut[FormationSummary], responses={401: {}})
+def get_formations(user: CurrentUser, db: Db, page: Page) -> PageOut[FormationSummary]:
+    """Your formations, newest first (without their points: GET one for those)."""
+    where = Formation.owner_id == user.id
+    total = db.scalar(select(func.count()).select_from(Formation).where(where)) or 0
+    rows = db.scalars(select(Formation).where(where).order_by(Formation.id.desc())
+                      .offset(page.offset).limit(page.limit)).all()
+    return PageOut[FormationSummary](items=[FormationSummary.model_validate(r) for r in rows],
+                                     total=total, offset=page.offset, limit=page.limit)
+
+
+@router.post("", response_model=FormationOut, status_code=status.HTTP_201_CREATED,
+             responses={401: {}, 413: {}, 422: {}})
+def post_formation(body: FormationBody, user: CurrentUser, db: Db, state: State) -> FormationOut:
+    """Store a formation (normalised: float points, integer colours, the format tag)."""
+    most = state.settings.max_formation_points
+    points = body.get("points")
+    if isinstance(points, list) and len(points) > most:
+        raise TooLarge(f"the formation has {len(points)} points; at most {most} are accepted",
+                       {"max_points": most})
+    try:
+        formation = formation_from_json_dict(body)
+    except (ValueError, TypeError) as exc:
+        raise InvalidInput(f"not a valid formation: {exc}") from exc
+    if len(formation) == 0:
+        raise InvalidInput("not a valid formation: it has no points")
+    if not 0 < len(formation.name.strip()) <= MAX_NAME_LENGTH:
+        raise InvalidInput(f"the formation's name must have 1 to {MAX_NAME_LENGTH} characters")
+    row = Formation(owner_id=user.id, name=formation.name.strip(), n_points=len(formation),
+                    data=formation_to_json_dict(formation))
+    db.add(row)
+    db.flush()
+    return FormationOut.model_validate(row)
+
+
+@router.get("/{formation_id}", response_model=FormationOut, responses={401: {}, 404: {}})
+def get_formation(formation_id: int, user: CurrentUser, db: Db) -> FormationOut:
+    return FormationOut.model_validate(_own(db, user, formation_id))
+
+
+@router.delete("/{formation_id}", status_code=status.HTTP_204_NO_CONTENT,
+               responses={401: {}, 404: {}})
+def delete_formation(formation_id: int, user: CurrentUser, db: Db) -> Response:
+    db.delete(_own(db, user, formation_id))
+    return Response(status_code=status.HTTP_204_NO_CONTENT)

@@ -1,0 +1,49 @@
+"""``showlab serve [--host HOST] [--port PORT]``: run the course server (the JSON API under
+/api/v1, OpenAPI at /docs) with uvicorn.
+
+Settings come from SHOWLAB_* variables; with none, everything is kept in ./showlab-data (an
+SQLite database). The database is upgraded to the newest schema at start. On the first start
+of that embedded default, demo logins (an instructor, two students, a demo course) are made and
+printed once; SHOWLAB_DEMO=0 turns that off (an external database gets none unless
+SHOWLAB_DEMO=1). Stop it with Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+EXIT_BAD_INPUT = 2
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("serve", help="run the course server (API, later workers and pages)",
+                       description=__doc__)
+    p.add_argument("--host", default=None, help="address to listen on (default 127.0.0.1; "
+                   "0.0.0.0 for every interface)")
+    p.add_argument("--port", type=int, default=None, help="port (default 8000; 0: any free)")
+    p.set_defaults(func=serve)
+
+
+def serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from server.accounts.demo import format_logins
+    from server.api.app import create_app
+    from server.api.state import open_state
+    from server.errors import ShowlabError
+    from server.settings import Settings
+
+    overrides = {k: v for k, v in (("host", args.host), ("port", args.port)) if v is not None}
+    settings = Settings(**overrides)
+    try:
+        state, logins = open_state(settings)
+    except (ShowlabError, OSError) as exc:
+        print(f"showlab serve: {getattr(exc, 'message', exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if logins:
+        print(format_logins(logins, f"http://{settings.host}:{settings.port}"), flush=True)
+    app = create_app(settings, state)
+    uvicorn.run(app, host=settings.host, port=settings.port, log_level="info",
+                proxy_headers=True)
+    return 0
