@@ -1,0 +1,81 @@
+"""A real course server for integration tests: ``python -m server.cli serve`` in a subprocess
+on a free loopback port, with its own data folder and database, driven with httpx."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+
+ROOT = Path(__file__).resolve().parents[2]
+#: Cheap Argon2 for tests (the hashing cost is not what these tests measure).
+FAST_HASHING = {"SHOWLAB_ARGON2_TIME_COST": "1", "SHOWLAB_ARGON2_MEMORY_KIB": "64",
+                "SHOWLAB_ARGON2_PARALLELISM": "1"}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class LiveServer:
+    """``start()`` waits until /api/v1/healthz answers; ``kill()`` is SIGKILL (a crash),
+    ``stop()`` SIGTERM. ``output`` is what the server printed (stdout and stderr)."""
+
+    def __init__(self, data_dir: Path, database_url: str = "", **env: str) -> None:
+        self.data_dir = data_dir
+        self.env = {**os.environ, **FAST_HASHING, "SHOWLAB_DATA_DIR": str(data_dir),
+                    "SHOWLAB_DATABASE_URL": database_url, **env}
+        self.proc: subprocess.Popen[str] | None = None
+        self.port = 0
+        self.log = data_dir.parent / f"{data_dir.name}-server.log"
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def start(self, timeout_s: float = 60.0) -> LiveServer:
+        self.port = free_port()
+        with open(self.log, "a") as log:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "server.cli", "serve", "--host", "127.0.0.1",
+                 "--port", str(self.port)], cwd=ROOT, env=self.env, stdout=log,
+                stderr=subprocess.STDOUT, text=True)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"the server exited ({self.proc.returncode}):\n{self.output}")
+            try:
+                if httpx.get(f"{self.url}/api/v1/healthz", timeout=1.0).status_code == 200:
+                    return self
+            except httpx.TransportError:
+                pass
+            time.sleep(0.1)
+        self.kill()
+        raise RuntimeError(f"the server did not come up in {timeout_s} s:\n{self.output}")
+
+    @property
+    def output(self) -> str:
+        return self.log.read_text() if self.log.exists() else ""
+
+    def client(self, **kwargs) -> httpx.Client:
+        return httpx.Client(base_url=f"{self.url}/api/v1", timeout=30.0, **kwargs)
+
+    def _end(self, sig: int) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            self.proc.wait(timeout=30)
+        self.proc = None
+
+    def kill(self) -> None:
+        self._end(signal.SIGKILL)
+
+    def stop(self) -> None:
+        self._end(signal.SIGTERM)

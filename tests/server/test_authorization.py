@@ -1,0 +1,168 @@
+"""The authorization matrix, through a real server on each database: every role x every
+route x own object / another user's / another course's / a guessed id.
+
+Expected answers come from one rule per route (``expect``), so the table below is the spec:
+an object the user may not see answers 404 exactly like one that does not exist; 403 only
+where the user sees the course but their role may not do the action (members list).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import httpx
+import pytest
+
+from tests.server.conftest import fresh_postgres_database
+from tests.server.live import LiveServer
+from tests.server.seed import PASSWORD, PEOPLE, World, seed_world
+
+GUESSED_ID = 987654
+ANON = "anonymous"
+USERS = [*PEOPLE, ANON]
+Clients = dict[str, httpx.Client]
+
+
+@pytest.fixture(scope="module", params=["sqlite", "postgresql"])
+def world(request, tmp_path_factory) -> Iterator[tuple[LiveServer, World, Clients]]:
+    """A server with the seeded population, and a client per user (by API token)."""
+    root = tmp_path_factory.mktemp(f"authz-{request.param}")
+    if request.param == "sqlite":
+        url = f"sqlite:///{root / 'data' / 'showlab.db'}"
+        yield from _serve(root, url)
+    else:
+        with fresh_postgres_database() as url:
+            yield from _serve(root, url)
+
+
+def _serve(root, url):
+    seeded = seed_world(url)
+    server = LiveServer(root / "data", url).start()
+    tokens = {}
+    try:
+        for name in PEOPLE:
+            with server.client() as c:
+                login = c.post("/auth/login", json={"username": name, "password": PASSWORD})
+                assert login.status_code == 200, login.text
+                made = c.post("/tokens", json={"name": "matrix"},
+                              headers={"X-CSRF-Token": login.json()["csrf_token"]})
+                assert made.status_code == 201, made.text
+                tokens[name] = made.json()["secret"]
+        clients = {user: server.client(headers={} if user == ANON else
+                                       {"Authorization": f"Bearer {tokens[user]}"})
+                   for user in USERS}
+        yield server, seeded, clients
+        for c in clients.values():
+            c.close()
+    finally:
+        server.stop()
+
+
+def courses_of(user: str) -> set[str]:
+    if user == ANON:
+        return set()
+    role, memberships = PEOPLE[user]
+    return {"course-a", "course-b"} if role.value == "admin" else set(memberships)
+
+
+def course_status(user: str, code: str | None, staff_only: bool = False) -> int:
+    """GET /courses/{id}[/members]: 401 anonymous; 404 unknown id or not a member (admins see
+    all); members list 403 for a member who is not staff."""
+    if user == ANON:
+        return 401
+    if code is None or code not in courses_of(user):
+        return 404
+    role, memberships = PEOPLE[user]
+    if staff_only and role.value != "admin" and memberships[code].value == "student":
+        return 403
+    return 200
+
+
+def owned_status(user: str, owner: str | None) -> int:
+    """An object owned by one user (formation, token): only its owner sees it."""
+    if user == ANON:
+        return 401
+    return 200 if owner == user else 404
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_me_and_course_list(world, user: str) -> None:
+    c = world[2][user]
+    me, courses = c.get("/me"), c.get("/courses")
+    if user == ANON:
+        assert (me.status_code, courses.status_code) == (401, 401)
+        assert me.json()["error"]["code"] == "not_authenticated"
+        return
+    assert me.status_code == 200 and me.json()["username"] == user
+    assert {m["code"] for m in me.json()["courses"]} == set(PEOPLE[user][1])
+    assert courses.status_code == 200
+    assert {c["code"] for c in courses.json()["items"]} == courses_of(user)
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("target", ["course-a", "course-b", None])
+@pytest.mark.parametrize("members", [False, True])
+def test_course_routes(world, user: str, target: str | None, members: bool) -> None:
+    _, seeded, clients = world
+    course_id = seeded.courses[target] if target else GUESSED_ID
+    path = f"/courses/{course_id}" + ("/members" if members else "")
+    answer = clients[user].get(path)
+    expected = course_status(user, target, staff_only=members)
+    assert answer.status_code == expected, (user, path, answer.text)
+    if expected == 200 and members:
+        listed = {m["username"] for m in answer.json()["items"]}
+        assert listed == {n for n, (_, m) in PEOPLE.items() if target in m}
+    if expected == 404:
+        assert answer.json()["error"] == {"code": "not_found", "detail": None,
+                                          "message": f"no course {course_id}"}
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("owner", ["stu_a", "stu_a2", "instr_a", "stu_b", None])
+def test_formation_routes(world, user: str, owner: str | None) -> None:
+    """Own formation / same course's other user / other course / guessed id, read and
+    delete (a refused delete leaves the formation in place)."""
+    _, seeded, clients = world
+    c = clients[user]
+    fid = seeded.formations[owner] if owner else GUESSED_ID
+    expected = owned_status(user, owner)
+    got = c.get(f"/formations/{fid}")
+    assert got.status_code == expected, (user, owner, got.text)
+    if expected != 200:
+        assert c.delete(f"/formations/{fid}").status_code == expected
+    if expected == 404:
+        assert got.json()["error"]["message"] == f"no formation {fid}"
+    if user != ANON:
+        listed = c.get("/formations").json()["items"]
+        assert [f["id"] for f in listed] == [seeded.formations[user]]
+    if owner is not None and expected != 200:
+        assert clients[owner].get(f"/formations/{fid}").status_code == 200   # still there
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("owner", ["stu_a", "stu_b", "admin", None])
+def test_token_routes(world, user: str, owner: str | None) -> None:
+    """Tokens: each user lists only theirs; revoking another's answers 404 and it keeps
+    working (revoking one's own is in test_api_flows)."""
+    clients = world[2]
+    theirs = clients[owner].get("/tokens").json()["items"][0]["id"] if owner else GUESSED_ID
+    expected = owned_status(user, owner)
+    if expected == 200:
+        return
+    assert clients[user].delete(f"/tokens/{theirs}").status_code == expected
+    if user != ANON:
+        listed = clients[user].get("/tokens").json()
+        assert [t["name"] for t in listed["items"]] == ["matrix"] and listed["total"] == 1
+    if owner is not None:
+        assert clients[owner].get("/me").status_code == 200
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_writes_need_a_login(world, user: str) -> None:
+    c = world[2][user]
+    made = c.post("/formations", json={"name": "x", "points": [[0, 0, 1]],
+                                       "colors": [[1, 2, 3]]})
+    assert made.status_code == (401 if user == ANON else 201)
+    if made.status_code == 201:
+        assert c.delete(f"/formations/{made.json()['id']}").status_code == 204
+    assert c.get("/healthz").status_code == 200
