@@ -1,6 +1,10 @@
-"""The request body size limit (``Settings.max_request_bytes``), as plain ASGI middleware:
-a declared Content-Length over the limit is refused before reading, and a body streamed
-without one is counted as it arrives and cut off at the limit (413 ``too_large``)."""
+"""The request body size limit (``Settings.max_request_bytes``), as plain ASGI middleware.
+
+A declared Content-Length over the limit is refused before anything is read. Otherwise the
+body (chunked or not) is read here, up to the limit, and replayed to the app; one byte more
+and the answer is 413 ``too_large`` without the app ever running. Buffering is bounded by the
+limit (a few MiB), and the app's body parsing then never sees a truncated body.
+"""
 
 from __future__ import annotations
 
@@ -15,9 +19,10 @@ class BodySizeLimit:
         self.app = app
         self.max_bytes = max_bytes
 
-    def _too_large(self) -> TooLarge:
-        return TooLarge(f"the request body is larger than {self.max_bytes} bytes",
-                        {"max_bytes": self.max_bytes})
+    async def _refuse(self, scope: Scope, receive: Receive, send: Send) -> None:
+        exc = TooLarge(f"the request body is larger than {self.max_bytes} bytes",
+                       {"max_bytes": self.max_bytes})
+        await error_response(exc.status, exc.code, exc.message, exc.detail)(scope, receive, send)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -25,19 +30,26 @@ class BodySizeLimit:
             return
         declared = dict(scope["headers"]).get(b"content-length")
         if declared is not None and (not declared.isdigit() or int(declared) > self.max_bytes):
-            exc = self._too_large()
-            await error_response(exc.status, exc.code, exc.message, exc.detail)(
-                scope, receive, send)
+            await self._refuse(scope, receive, send)
             return
-        seen = 0
-
-        async def counted() -> Message:
-            nonlocal seen
+        body = bytearray()
+        while True:
             message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > self.max_bytes:
-                    raise self._too_large()
-            return message
+            if message["type"] != "http.request":   # the client went away
+                return
+            body += message.get("body", b"")
+            if len(body) > self.max_bytes:
+                await self._refuse(scope, receive, send)
+                return
+            if not message.get("more_body", False):
+                break
+        replayed = False
 
-        await self.app(scope, counted, send)
+        async def replay() -> Message:
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                return {"type": "http.request", "body": bytes(body), "more_body": False}
+            return await receive()
+
+        await self.app(scope, replay, send)
