@@ -2,8 +2,9 @@
 
 Domain errors (``server.errors``) keep their status and code; request validation errors are
 422 ``invalid_request`` with pydantic's list in ``detail``; Starlette's own HTTP errors (unknown
-route, wrong method) keep their status; anything else is a 500 ``internal_error`` that says
-nothing about the server's insides (the traceback goes to the log).
+route, wrong method) keep their status; a database constraint violation (two requests racing
+to make the same unique thing) is 409 ``conflict``; anything else is a 500 ``internal_error``
+that says nothing about the server's insides (the traceback goes to the log).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import IntegrityError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from server.errors import RateLimited, ShowlabError
@@ -51,6 +53,12 @@ def _http(_request: Request, exc: Exception) -> JSONResponse:
     return error_response(exc.status_code, code, message, None, exc.headers)
 
 
+def _integrity(request: Request, exc: Exception) -> JSONResponse:
+    log.info("constraint violation on %s %s: %s", request.method, request.url.path, exc)
+    return error_response(409, "conflict", "the change conflicts with the stored data (another "
+                          "request may have made the same thing just now); reload and retry")
+
+
 def _internal(request: Request, exc: Exception) -> JSONResponse:
     log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
     return error_response(500, "internal_error",
@@ -61,4 +69,5 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(ShowlabError, _domain)
     app.add_exception_handler(RequestValidationError, _validation)
     app.add_exception_handler(StarletteHTTPException, _http)
+    app.add_exception_handler(IntegrityError, _integrity)
     app.add_exception_handler(Exception, _internal)

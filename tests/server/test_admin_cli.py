@@ -76,7 +76,8 @@ def test_bad_input_is_one_line_and_exit_2(admin, capsys) -> None:
     assert run("create-user", "prof", "--role", "admin") == 0
     capsys.readouterr()
     assert run("create-user", "PROF", "--role", "student") == 2
-    assert capsys.readouterr().err.strip() == "showlab admin create-user: user 'prof' already exists"
+    err = capsys.readouterr().err.strip()
+    assert err == "showlab admin create-user: user 'prof' already exists"
     assert run("create-user", "x", "--role", "student", "--password-stdin", stdin="short\n") == 2
     assert "at least 8" in capsys.readouterr().err
     assert run("enrol", "nope", "prof", "--role", "ta") == 2

@@ -200,3 +200,26 @@ def test_cookies_are_secure_behind_an_https_proxy(server: LiveServer) -> None:
         answer = login(c, "stu_a")
     assert answer.status_code == 200
     assert all("secure" in h.lower() for h in answer.headers.get_list("set-cookie"))
+
+
+def test_concurrent_writes_all_succeed(server: LiveServer) -> None:
+    """Many clients writing at once: each request waits its turn for the database instead of
+    failing (SQLite raises 'database is locked' on a deferred transaction's late write)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with server.client() as c:
+        csrf = {CSRF: login(c, "instr_b").json()["csrf_token"]}
+        secret = c.post("/tokens", json={"name": "load"}, headers=csrf).json()["secret"]
+
+    def work(i: int) -> list[int]:
+        with server.client(headers={"Authorization": f"Bearer {secret}"}) as mine:
+            codes = []
+            for k in range(6):
+                made = mine.post("/formations", json={"name": f"c{i}-{k}", "points": [[0, 0, 1]],
+                                                      "colors": [[0, 0, 0]]})
+                codes += [made.status_code, mine.get("/formations").status_code]
+            return codes
+
+    with ThreadPoolExecutor(8) as pool:
+        codes = [code for result in pool.map(work, range(8)) for code in result]
+    assert codes.count(201) == 48 and codes.count(200) == 48, sorted(set(codes))

@@ -103,3 +103,21 @@ def test_a_request_failing_half_way_leaves_no_record(tmp_path, monkeypatch,
     assert answer.json()["error"]["code"] == "internal_error"
     assert "disk on fire" not in answer.text
     assert count(state, Formation) == before
+
+
+def test_a_constraint_violation_is_a_conflict(tmp_path, monkeypatch) -> None:
+    """Two requests racing to make the same unique row: the loser gets 409, not 500."""
+    from sqlalchemy.exc import IntegrityError
+
+    settings = fast_settings(tmp_path / "data", demo=False)
+    seed_world(settings.database)
+    client = TestClient(create_app(settings), raise_server_exceptions=False)
+    csrf = client.post("/api/v1/auth/login", json={"username": "loner", "password": PASSWORD}
+                       ).json()["csrf_token"]
+
+    def race(*_args, **_kwargs):
+        raise IntegrityError("INSERT ...", {}, Exception("UNIQUE constraint failed"))
+
+    monkeypatch.setattr("server.api.routes.tokens.create_token", race)
+    answer = client.post("/api/v1/tokens", json={"name": "x"}, headers={"X-CSRF-Token": csrf})
+    assert answer.status_code == 409 and answer.json()["error"]["code"] == "conflict"
