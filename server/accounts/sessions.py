@@ -22,9 +22,11 @@ LAST_SEEN_RESOLUTION = timedelta(minutes=1)
 
 def create_session(db: DbSession, user: User, lifetime_s: int, *, address: str | None = None,
                    user_agent: str | None = None) -> tuple[str, Session]:
-    """Start a session for ``user``; returns its secret (the cookie value) and its row."""
+    """Start a session for ``user``; returns its secret (the cookie value) and its row.
+    The user's expired sessions are deleted on the way (they are never read again)."""
     secret = new_secret(SESSION_PREFIX)
     now = utcnow()
+    db.execute(delete(Session).where(Session.user_id == user.id, Session.expires_at <= now))
     row = Session(user_id=user.id, token_hash=hash_secret(secret), created_at=now,
                   last_seen_at=now, expires_at=now + timedelta(seconds=lifetime_s),
                   address=address, user_agent=(user_agent or "")[:300] or None)

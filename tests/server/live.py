@@ -9,9 +9,15 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import httpx
+
+if TYPE_CHECKING:
+    from tests.server.seed import World
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Cheap Argon2 for tests (the hashing cost is not what these tests measure).
@@ -79,3 +85,21 @@ class LiveServer:
 
     def stop(self) -> None:
         self._end(signal.SIGTERM)
+
+
+@contextmanager
+def seeded_server(kind: str, root: Path, **env: str) -> Iterator[tuple[LiveServer, World]]:
+    """A started server with the seeded population (tests/server/seed.py) on a fresh
+    database of ``kind`` (``sqlite`` or ``postgresql``), stopped afterwards."""
+    from tests.server.conftest import fresh_postgres_database
+    from tests.server.seed import seed_world
+
+    with ExitStack() as stack:
+        if kind == "sqlite":
+            url = f"sqlite:///{root / 'data' / 'showlab.db'}"
+        else:
+            url = stack.enter_context(fresh_postgres_database())
+        world = seed_world(url)
+        server = LiveServer(root / "data", url, **env).start()
+        stack.callback(server.stop)
+        yield server, world

@@ -8,6 +8,7 @@ from datetime import timedelta
 
 import pytest
 from argon2 import PasswordHasher
+from sqlalchemy import select
 
 from server.accounts import passwords, ratelimit, sessions, tokens, users
 from server.accounts.credentials import TOKEN_PREFIX, hash_secret, new_secret
@@ -75,6 +76,12 @@ def test_sessions_expire_and_end_with_a_password_reset(db_factory, hasher) -> No
         assert sessions.session_user(db, other) is None
         db.flush()
         assert db.get(Session, old.id) is None           # the expired row is gone
+        stale, row3 = sessions.create_session(db, user, 3600)
+        row3.expires_at = utcnow() - timedelta(seconds=1)
+        db.flush()
+        sessions.create_session(db, user, 3600)          # a new login sweeps expired ones
+        swept = select(Session).where(Session.token_hash == hash_secret(stale))
+        assert db.scalar(swept.execution_options(populate_existing=True)) is None
         users.set_password(db, hasher, user, "password2")
         db.expire_all()
         assert sessions.session_user(db, secret) is None

@@ -9,9 +9,8 @@ from collections.abc import Iterator
 import httpx
 import pytest
 
-from tests.server.conftest import fresh_postgres_database
-from tests.server.live import LiveServer
-from tests.server.seed import PASSWORD, seed_world
+from tests.server.live import LiveServer, seeded_server
+from tests.server.seed import PASSWORD
 
 LIMITS = {"SHOWLAB_MAX_REQUEST_BYTES": "65536", "SHOWLAB_MAX_FORMATION_POINTS": "50",
           "SHOWLAB_PAGE_SIZE_MAX": "5", "SHOWLAB_PAGE_SIZE_DEFAULT": "2",
@@ -23,21 +22,8 @@ CSRF = "X-CSRF-Token"
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
 def server(request, tmp_path_factory) -> Iterator[LiveServer]:
     root = tmp_path_factory.mktemp(f"flows-{request.param}")
-    if request.param == "sqlite":
-        url = f"sqlite:///{root / 'data' / 'showlab.db'}"
-        yield from _serve(root, url)
-    else:
-        with fresh_postgres_database() as url:
-            yield from _serve(root, url)
-
-
-def _serve(root, url):
-    seed_world(url)
-    live = LiveServer(root / "data", url, **LIMITS).start()
-    try:
+    with seeded_server(request.param, root, **LIMITS) as (live, _):
         yield live
-    finally:
-        live.stop()
 
 
 def login(c: httpx.Client, user: str, password: str = PASSWORD) -> httpx.Response:

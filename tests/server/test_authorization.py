@@ -13,9 +13,8 @@ from collections.abc import Iterator
 import httpx
 import pytest
 
-from tests.server.conftest import fresh_postgres_database
-from tests.server.live import LiveServer
-from tests.server.seed import PASSWORD, PEOPLE, World, seed_world
+from tests.server.live import LiveServer, seeded_server
+from tests.server.seed import PASSWORD, PEOPLE, World
 
 GUESSED_ID = 987654
 ANON = "anonymous"
@@ -27,19 +26,8 @@ Clients = dict[str, httpx.Client]
 def world(request, tmp_path_factory) -> Iterator[tuple[LiveServer, World, Clients]]:
     """A server with the seeded population, and a client per user (by API token)."""
     root = tmp_path_factory.mktemp(f"authz-{request.param}")
-    if request.param == "sqlite":
-        url = f"sqlite:///{root / 'data' / 'showlab.db'}"
-        yield from _serve(root, url)
-    else:
-        with fresh_postgres_database() as url:
-            yield from _serve(root, url)
-
-
-def _serve(root, url):
-    seeded = seed_world(url)
-    server = LiveServer(root / "data", url).start()
-    tokens = {}
-    try:
+    with seeded_server(request.param, root) as (server, seeded):
+        tokens = {}
         for name in PEOPLE:
             with server.client() as c:
                 login = c.post("/auth/login", json={"username": name, "password": PASSWORD})
@@ -54,8 +42,6 @@ def _serve(root, url):
         yield server, seeded, clients
         for c in clients.values():
             c.close()
-    finally:
-        server.stop()
 
 
 def courses_of(user: str) -> set[str]:
