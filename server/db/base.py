@@ -13,7 +13,7 @@ from typing import Any
 
 from sqlalchemy import JSON, DateTime, Enum, MetaData, TypeDecorator
 from sqlalchemy.dialects.postgresql import JSONB
-from sqlalchemy.orm import DeclarativeBase
+from sqlalchemy.orm import DeclarativeBase, declared_attr
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -58,7 +58,22 @@ def str_enum(cls: type[enum.Enum], name: str) -> Enum:
                 validate_strings=True)
 
 
+#: Ids are never reused, also on SQLite (AUTOINCREMENT): a deleted run's id must not come back
+#: as another run (artefact folders and audit entries name objects by id).
+NEVER_REUSE_IDS = {"sqlite_autoincrement": True}
+
+
+def table_args(*items: Any) -> tuple[Any, ...]:
+    """``__table_args__`` of a table with its own constraints or indexes (keeps
+    :data:`NEVER_REUSE_IDS`)."""
+    return (*items, NEVER_REUSE_IDS)
+
+
 class Base(DeclarativeBase):
     """Base of every Showlab table."""
 
     metadata = MetaData(naming_convention=NAMING_CONVENTION)
+
+    @declared_attr.directive
+    def __table_args__(cls) -> Any:
+        return NEVER_REUSE_IDS

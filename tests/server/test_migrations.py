@@ -56,3 +56,18 @@ def test_sqlite_runs_in_wal_mode(tmp_path) -> None:
         assert conn.execute(text("PRAGMA journal_mode")).scalar() == "wal"
         assert conn.execute(text("PRAGMA foreign_keys")).scalar() == 1
     eng.dispose()
+
+
+def test_ids_are_never_reused(db_factory, hasher) -> None:
+    """A deleted row's id does not come back (SQLite would reuse the highest id without
+    AUTOINCREMENT; artefacts and audit entries name objects by id)."""
+    from server.accounts.users import create_user
+    from server.db.engine import transaction
+
+    with transaction(db_factory) as db:
+        first = create_user(db, hasher, "first")
+        second = create_user(db, hasher, "second")
+        old = second.id
+        db.delete(second)
+    with transaction(db_factory) as db:
+        assert create_user(db, hasher, "third").id > old > first.id

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 from sqlalchemy import ForeignKey, Index, String
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
-from server.db.base import Base, UTCDateTime, str_enum, utcnow
+from server.db.base import Base, UTCDateTime, str_enum, table_args, utcnow
 
 if TYPE_CHECKING:
     from server.db.models.courses import Enrolment
@@ -100,8 +100,8 @@ class LoginAttempt(Base):
     """
 
     __tablename__ = "login_attempts"
-    __table_args__ = (Index("ix_login_attempts_username_at", "username", "at"),
-                      Index("ix_login_attempts_address_at", "address", "at"))
+    __table_args__ = table_args(Index("ix_login_attempts_username_at", "username", "at"),
+                                Index("ix_login_attempts_address_at", "address", "at"))
 
     id: Mapped[int] = mapped_column(primary_key=True)
     username: Mapped[str] = mapped_column(String(64))

@@ -8,7 +8,7 @@ from datetime import datetime
 from sqlalchemy import ForeignKey, String, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
-from server.db.base import Base, UTCDateTime, str_enum, utcnow
+from server.db.base import Base, UTCDateTime, str_enum, table_args, utcnow
 from server.db.models.accounts import User
 
 
@@ -40,7 +40,7 @@ class Enrolment(Base):
     roster (Canvas's "Section" column)."""
 
     __tablename__ = "enrolments"
-    __table_args__ = (UniqueConstraint("course_id", "user_id"),)
+    __table_args__ = table_args(UniqueConstraint("course_id", "user_id"))
 
     id: Mapped[int] = mapped_column(primary_key=True)
     course_id: Mapped[int] = mapped_column(ForeignKey("courses.id", ondelete="CASCADE"))

@@ -14,7 +14,7 @@ from typing import Any
 from sqlalchemy import ForeignKey, Index, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
-from server.db.base import Base, JSONDoc, UTCDateTime, str_enum, utcnow
+from server.db.base import Base, JSONDoc, UTCDateTime, str_enum, table_args, utcnow
 
 
 class Assignment(Base):
@@ -28,7 +28,7 @@ class Assignment(Base):
     """
 
     __tablename__ = "assignments"
-    __table_args__ = (UniqueConstraint("course_id", "slug"),)
+    __table_args__ = table_args(UniqueConstraint("course_id", "slug"))
 
     id: Mapped[int] = mapped_column(primary_key=True)
     course_id: Mapped[int] = mapped_column(ForeignKey("courses.id", ondelete="CASCADE"))
@@ -54,7 +54,7 @@ class Extension(Base):
     """A later due date for one student on one assignment."""
 
     __tablename__ = "extensions"
-    __table_args__ = (UniqueConstraint("assignment_id", "user_id"),)
+    __table_args__ = table_args(UniqueConstraint("assignment_id", "user_id"))
 
     id: Mapped[int] = mapped_column(primary_key=True)
     assignment_id: Mapped[int] = mapped_column(ForeignKey("assignments.id", ondelete="CASCADE"))
@@ -69,7 +69,7 @@ class Submission(Base):
     and assignment). ``late_days`` is the whole days past the due date (0 when on time)."""
 
     __tablename__ = "submissions"
-    __table_args__ = (UniqueConstraint("assignment_id", "user_id", "version"),)
+    __table_args__ = table_args(UniqueConstraint("assignment_id", "user_id", "version"))
 
     id: Mapped[int] = mapped_column(primary_key=True)
     assignment_id: Mapped[int] = mapped_column(ForeignKey("assignments.id", ondelete="CASCADE"))
@@ -117,7 +117,7 @@ class Run(Base):
     """
 
     __tablename__ = "runs"
-    __table_args__ = (Index("ix_runs_status_queued_at", "status", "queued_at"),)
+    __table_args__ = table_args(Index("ix_runs_status_queued_at", "status", "queued_at"))
 
     id: Mapped[int] = mapped_column(primary_key=True)
     submission_id: Mapped[int] = mapped_column(ForeignKey("submissions.id", ondelete="CASCADE"),

@@ -32,6 +32,7 @@ def upgrade() -> None:
         sa.Column("created_at", server.db.base.UTCDateTime(), nullable=False),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_courses")),
         sa.UniqueConstraint("code", name=op.f("uq_courses_code")),
+        sqlite_autoincrement=True,
     )
     op.create_table(
         "login_attempts",
@@ -41,6 +42,7 @@ def upgrade() -> None:
         sa.Column("at", server.db.base.UTCDateTime(), nullable=False),
         sa.Column("cleared", sa.Boolean(), nullable=False),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_login_attempts")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("login_attempts", schema=None) as batch_op:
         batch_op.create_index("ix_login_attempts_address_at", ["address", "at"], unique=False)
@@ -74,6 +76,7 @@ def upgrade() -> None:
         sa.Column("password_changed_at", server.db.base.UTCDateTime(), nullable=True),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_users")),
         sa.UniqueConstraint("username", name=op.f("uq_users_username")),
+        sqlite_autoincrement=True,
     )
     op.create_table(
         "api_tokens",
@@ -91,6 +94,7 @@ def upgrade() -> None:
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_api_tokens")),
         sa.UniqueConstraint("token_hash", name=op.f("uq_api_tokens_token_hash")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("api_tokens", schema=None) as batch_op:
         batch_op.create_index(batch_op.f("ix_api_tokens_user_id"), ["user_id"], unique=False)
@@ -127,6 +131,7 @@ def upgrade() -> None:
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_assignments")),
         sa.UniqueConstraint("course_id", "slug", name=op.f("uq_assignments_course_id_slug")),
+        sqlite_autoincrement=True,
     )
     op.create_table(
         "audit_log",
@@ -156,6 +161,7 @@ def upgrade() -> None:
             ondelete="SET NULL",
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_audit_log")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("audit_log", schema=None) as batch_op:
         batch_op.create_index(batch_op.f("ix_audit_log_at"), ["at"], unique=False)
@@ -192,6 +198,7 @@ def upgrade() -> None:
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_enrolments")),
         sa.UniqueConstraint("course_id", "user_id", name=op.f("uq_enrolments_course_id_user_id")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("enrolments", schema=None) as batch_op:
         batch_op.create_index(batch_op.f("ix_enrolments_user_id"), ["user_id"], unique=False)
@@ -215,6 +222,7 @@ def upgrade() -> None:
             ondelete="CASCADE",
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_formations")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("formations", schema=None) as batch_op:
         batch_op.create_index(batch_op.f("ix_formations_owner_id"), ["owner_id"], unique=False)
@@ -234,6 +242,7 @@ def upgrade() -> None:
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_sessions")),
         sa.UniqueConstraint("token_hash", name=op.f("uq_sessions_token_hash")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("sessions", schema=None) as batch_op:
         batch_op.create_index(batch_op.f("ix_sessions_user_id"), ["user_id"], unique=False)
@@ -255,6 +264,7 @@ def upgrade() -> None:
             ["owner_id"], ["users.id"], name=op.f("fk_shows_owner_id_users"), ondelete="CASCADE"
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_shows")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("shows", schema=None) as batch_op:
         batch_op.create_index(batch_op.f("ix_shows_owner_id"), ["owner_id"], unique=False)
@@ -286,6 +296,7 @@ def upgrade() -> None:
         sa.UniqueConstraint(
             "assignment_id", "user_id", name=op.f("uq_extensions_assignment_id_user_id")
         ),
+        sqlite_autoincrement=True,
     )
     op.create_table(
         "submissions",
@@ -314,6 +325,7 @@ def upgrade() -> None:
             "version",
             name=op.f("uq_submissions_assignment_id_user_id_version"),
         ),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("submissions", schema=None) as batch_op:
         batch_op.create_index(batch_op.f("ix_submissions_user_id"), ["user_id"], unique=False)
@@ -339,6 +351,7 @@ def upgrade() -> None:
             ondelete="CASCADE",
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_adjustments")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("adjustments", schema=None) as batch_op:
         batch_op.create_index(
@@ -395,6 +408,7 @@ def upgrade() -> None:
             ondelete="CASCADE",
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_jobs")),
+        sqlite_autoincrement=True,
     )
     op.create_table(
         "runs",
@@ -460,6 +474,7 @@ def upgrade() -> None:
             ondelete="CASCADE",
         ),
         sa.PrimaryKeyConstraint("id", name=op.f("pk_runs")),
+        sqlite_autoincrement=True,
     )
     with op.batch_alter_table("runs", schema=None) as batch_op:
         batch_op.create_index("ix_runs_status_queued_at", ["status", "queued_at"], unique=False)
