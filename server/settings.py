@@ -48,8 +48,9 @@ class Settings(BaseSettings):
     session_lifetime_s: int = Field(default=12 * 3600, gt=0)
 
     # --- API tokens
-    token_default_lifetime_days: int = Field(default=90, gt=0)
-    token_max_lifetime_days: int = Field(default=366, gt=0)
+    #: Lifetime of a new token when the request names none (at most
+    #: ``server.accounts.tokens.MAX_LIFETIME_DAYS``).
+    token_default_lifetime_days: int = Field(default=90, gt=0, le=366)
 
     # --- login rate limits: failed attempts within the window, per account and per address
     login_window_s: int = Field(default=15 * 60, gt=0)

@@ -18,15 +18,18 @@ from server.db.base import utcnow
 from server.db.models import ApiToken, User
 from server.errors import InvalidInput, NotFound
 
+#: The longest a token may live, days (a leaked token must die on its own eventually).
+MAX_LIFETIME_DAYS = 366
 
-def create_token(db: DbSession, user: User, name: str, lifetime_days: int,
-                 max_lifetime_days: int) -> tuple[ApiToken, str]:
+
+def create_token(db: DbSession, user: User, name: str,
+                 lifetime_days: int) -> tuple[ApiToken, str]:
     """Make a token for ``user``; returns the row and the secret (shown once, never stored)."""
     name = name.strip()
     if not name:
         raise InvalidInput("give the token a name (e.g. where it is used)")
-    if not 1 <= lifetime_days <= max_lifetime_days:
-        raise InvalidInput(f"a token lives 1 to {max_lifetime_days} days, not {lifetime_days}")
+    if not 1 <= lifetime_days <= MAX_LIFETIME_DAYS:
+        raise InvalidInput(f"a token lives 1 to {MAX_LIFETIME_DAYS} days, not {lifetime_days}")
     secret = new_secret(TOKEN_PREFIX)
     now = utcnow()
     row = ApiToken(user_id=user.id, name=name[:100], token_hash=hash_secret(secret),

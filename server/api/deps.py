@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Annotated
 
-from fastapi import Depends, Query, Request
+from fastapi import Depends, Path, Query, Request
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.csrf import csrf_valid
@@ -15,9 +15,13 @@ from server.accounts.sessions import session_user
 from server.accounts.tokens import token_user
 from server.api.state import ServerState
 from server.db.models import User
-from server.errors import CsrfFailed, InvalidInput, NotAuthenticated
+from server.errors import CsrfFailed, NotAuthenticated
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+#: The largest id (and offset) the databases store: ids are 32-bit integers on PostgreSQL.
+MAX_ID = 2**31 - 1
+#: An object id in a path: 1 .. MAX_ID (anything else cannot exist: 422, not a database error).
+ObjectId = Annotated[int, Path(ge=1, le=MAX_ID)]
 
 
 def get_state(request: Request) -> ServerState:
@@ -79,13 +83,12 @@ class PageParams:
     limit: int
 
 
-def page_params(state: State, offset: Annotated[int, Query(ge=0)] = 0,
-                limit: Annotated[int | None, Query(ge=1)] = None) -> PageParams:
-    """``?offset=&limit=``; limit defaults to, and may not exceed, the settings' page sizes."""
-    most = state.settings.page_size_max
-    if limit is not None and limit > most:
-        raise InvalidInput(f"limit may be at most {most}", {"max_limit": most})
-    return PageParams(offset, limit or state.settings.page_size_default)
+def page_params(state: State, offset: Annotated[int, Query(ge=0, le=MAX_ID)] = 0,
+                limit: Annotated[int | None, Query(ge=1, le=MAX_ID)] = None) -> PageParams:
+    """``?offset=&limit=``: limit defaults to the settings' page size and is capped at their
+    maximum (the answer's ``limit`` says what was used)."""
+    s = state.settings
+    return PageParams(offset, min(limit or s.page_size_default, s.page_size_max))
 
 
 Page = Annotated[PageParams, Depends(page_params)]

@@ -4,13 +4,21 @@ UTC; ids are integers."""
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Generic, TypeVar
+from typing import Annotated, Any, Generic, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field
+
+from server.accounts.tokens import MAX_LIFETIME_DAYS
 
 
 class Out(BaseModel):
     model_config = ConfigDict(from_attributes=True)
+
+
+class In(BaseModel):
+    """A request body: unknown fields are refused (a misspelt field is an error, not ignored)."""
+
+    model_config = ConfigDict(extra="forbid")
 
 
 T = TypeVar("T")
@@ -25,7 +33,7 @@ class Page(BaseModel, Generic[T]):
     limit: int
 
 
-class LoginIn(BaseModel):
+class LoginIn(In):
     username: str = Field(min_length=1, max_length=64)
     password: str = Field(min_length=1, max_length=1024)
 
@@ -52,9 +60,9 @@ class LoginOut(BaseModel):
     expires_at: datetime
 
 
-class TokenIn(BaseModel):
+class TokenIn(In):
     name: str = Field(min_length=1, max_length=100)
-    lifetime_days: int | None = Field(default=None, ge=1,
+    lifetime_days: int | None = Field(default=None, ge=1, le=MAX_LIFETIME_DAYS,
                                       description="default: the server's (90 days)")
 
 
@@ -87,6 +95,21 @@ class MemberOut(BaseModel):
     display_name: str
     role: str
     section: str
+
+
+Coordinate = Annotated[float, Field(allow_inf_nan=False)]
+Channel = Annotated[int, Field(ge=0, le=255)]
+
+
+class FormationIn(In):
+    """The planner's formation JSON: ``points`` (N,3) metres, x east, y north, z up;
+    ``colors`` (N,3) 0..255, one per point."""
+
+    format: Literal["showlab-formation"] = "showlab-formation"
+    version: Literal[1] = 1
+    name: str = Field(default="formation", min_length=1, max_length=200)
+    points: list[tuple[Coordinate, Coordinate, Coordinate]] = Field(min_length=1)
+    colors: list[tuple[Channel, Channel, Channel]] = Field(min_length=1)
 
 
 class FormationSummary(Out):

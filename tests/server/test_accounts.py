@@ -91,20 +91,20 @@ def test_api_tokens_expire_revoke_and_record_use(db_factory, hasher) -> None:
     with transaction(db_factory) as db:
         user = users.create_user(db, hasher, "alice", password="password1")
         other = users.create_user(db, hasher, "bob", password="password1")
-        row, secret = tokens.create_token(db, user, "laptop", 30, 366)
+        row, secret = tokens.create_token(db, user, "laptop", 30)
         assert row.token_hash == hash_secret(secret) and secret.startswith(row.prefix)
         assert row.last_used_at is None
         assert tokens.token_user(db, secret) is user
         assert row.last_used_at is not None
         with pytest.raises(InvalidInput, match="1 to 366 days"):
-            tokens.create_token(db, user, "long", 400, 366)
+            tokens.create_token(db, user, "long", 400)
         with pytest.raises(InvalidInput, match="name"):
-            tokens.create_token(db, user, "  ", 30, 366)
+            tokens.create_token(db, user, "  ", 30)
         with pytest.raises(Exception, match="no token"):
             tokens.revoke_token(db, other, row.id)       # someone else's: not found
         tokens.revoke_token(db, user, row.id)
         assert tokens.token_user(db, secret) is None
-        row2, secret2 = tokens.create_token(db, user, "ci", 1, 366)
+        row2, secret2 = tokens.create_token(db, user, "ci", 1)
         row2.expires_at = utcnow() - timedelta(seconds=1)
         assert tokens.token_user(db, secret2) is None
         assert db.get(ApiToken, row.id).revoked_at is not None

@@ -118,15 +118,23 @@ def test_formations_are_validated_and_size_limited(server: LiveServer) -> None:
         assert made.status_code == 201
         stored = c.get(f"/formations/{made.json()['id']}").json()
         assert stored["n_points"] == 2 and stored["data"]["points"][1] == [2.0, 0.0, 10.0]
-        for doc, words in [({"points": [[0, 0, 1]]}, "colors"),
-                           ({"points": [[0, 0]], "colors": [[0, 0, 0]]}, "shape"),
-                           ({"points": [[0, 0, 1]], "colors": [[300, 0, 0]]}, "0..255"),
-                           ({"points": [[0, 0, "x"]], "colors": [[0, 0, 0]]}, "valid"),
-                           ({"points": [], "colors": []}, "shape"),
-                           ({"format": "showlab-plan", "points": [], "colors": []}, "format")]:
+        for doc, code, words in [
+                ({"points": [[0, 0, 1]]}, "invalid_request", "body.colors: Field required"),
+                ({"points": [[0, 0]], "colors": [[0, 0, 0]]}, "invalid_request", "points"),
+                ({"points": [[0, 0, 1]], "colors": [[300, 0, 0]]}, "invalid_request", "255"),
+                ({"points": [[0, 0, "x"]], "colors": [[0, 0, 0]]}, "invalid_request", "number"),
+                ({"points": [], "colors": []}, "invalid_request", "at least 1"),
+                ({"format": "showlab-plan", "points": [[0, 0, 1]], "colors": [[0, 0, 0]]},
+                 "invalid_request", "format"),
+                ({"points": [[0, 0, 1]], "colors": [[0, 0, 0]], "colour": 1}, "invalid_request",
+                 "colour: Extra inputs are not permitted"),
+                ({"name": " ", "points": [[0, 0, 1]], "colors": [[0, 0, 0]]}, "invalid_input",
+                 "blank"),
+                ({"points": [[0, 0, 1], [1, 0, 1]], "colors": [[0, 0, 0]]}, "invalid_input",
+                 "colors must have shape (2, 3)")]:
             bad = post(doc)
             assert bad.status_code == 422, doc
-            assert error(bad)["code"] == "invalid_input" and words in error(bad)["message"]
+            assert error(bad)["code"] == code and words in error(bad)["message"], error(bad)
         many = post({"points": [[i, 0, 1] for i in range(51)], "colors": [[0, 0, 0]] * 51})
         assert many.status_code == 413 and error(many)["detail"] == {"max_points": 50}
         huge = c.post("/formations", content=b"{" + b" " * 70000 + b"}", headers={
@@ -161,8 +169,8 @@ def test_lists_are_paginated(server: LiveServer) -> None:
         rest = c.get("/formations", params={"offset": 2, "limit": 5}).json()
         ids = [f["id"] for f in first["items"] + rest["items"]]
         assert len(ids) == 4 == len(set(ids)) and ids == sorted(ids, reverse=True)
-        over = c.get("/formations", params={"limit": 6})
-        assert over.status_code == 422 and error(over)["detail"] == {"max_limit": 5}
+        capped = c.get("/formations", params={"limit": 6}).json()    # the maximum is 5
+        assert (capped["limit"], len(capped["items"])) == (5, 4)
         assert c.get("/formations", params={"offset": -1}).status_code == 422
 
 

@@ -8,7 +8,7 @@ from fastapi import APIRouter
 from sqlalchemy import func, select
 
 from server.accounts.courses import is_staff, visible_course
-from server.api.deps import CurrentUser, Db, Page
+from server.api.deps import CurrentUser, Db, ObjectId, Page
 from server.api.schemas import CourseOut, MemberOut
 from server.api.schemas import Page as PageOut
 from server.db.models import Course, Enrolment, User, UserRole
@@ -34,7 +34,7 @@ def get_courses(user: CurrentUser, db: Db, page: Page) -> PageOut[CourseOut]:
 
 
 @router.get("/{course_id}", response_model=CourseOut, responses={401: {}, 404: {}})
-def get_course(course_id: int, user: CurrentUser, db: Db) -> CourseOut:
+def get_course(course_id: ObjectId, user: CurrentUser, db: Db) -> CourseOut:
     course, role = visible_course(db, user, course_id)
     return CourseOut(id=course.id, code=course.code, title=course.title, term=course.term,
                      role=role.value if role else None)
@@ -42,7 +42,7 @@ def get_course(course_id: int, user: CurrentUser, db: Db) -> CourseOut:
 
 @router.get("/{course_id}/members", response_model=PageOut[MemberOut],
             responses={401: {}, 403: {}, 404: {}})
-def get_members(course_id: int, user: CurrentUser, db: Db, page: Page) -> PageOut[MemberOut]:
+def get_members(course_id: ObjectId, user: CurrentUser, db: Db, page: Page) -> PageOut[MemberOut]:
     """Everyone in the course with role and section, by username (staff only)."""
     course, role = visible_course(db, user, course_id)
     if not is_staff(user, role):

@@ -1,29 +1,30 @@
 """``GET|POST /formations``, ``GET|DELETE /formations/{id}``: the current user's formations.
 
 The body of a POST is the planner's formation JSON (``"format": "showlab-formation"``, or
-just ``name``, ``points`` (N,3) metres and ``colors`` (N,3) 0..255), read by
-``planner.io.formation_from_json_dict``: whatever it refuses answers 422 with its message.
-At most ``max_formation_points`` points. Someone else's formation answers 404.
+just ``name``, ``points`` (N,3) metres and ``colors`` (N,3) 0..255): its shape is checked by
+``FormationIn`` (422 ``invalid_request`` naming the field), then it is read by
+``planner.io.formation_from_json_dict`` (422 ``invalid_input`` with its message, e.g. a colour
+count that does not match). At most ``max_formation_points`` points (413). Someone else's
+formation answers 404.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import APIRouter, Body, Response, status
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
 
 from planner.io import formation_from_json_dict, formation_to_json_dict
-from server.api.deps import CurrentUser, Db, Page, State
-from server.api.schemas import FormationOut, FormationSummary
+from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.schemas import FormationIn, FormationOut, FormationSummary
 from server.api.schemas import Page as PageOut
 from server.db.models import Formation, User
 from server.errors import InvalidInput, NotFound, TooLarge
 
 router = APIRouter(prefix="/formations", tags=["formations"])
-MAX_NAME_LENGTH = 200
-FormationBody = Annotated[dict[str, Any], Body(examples=[{
+FormationBody = Annotated[FormationIn, Body(examples=[{
     "format": "showlab-formation", "version": 1, "name": "pair",
     "points": [[0, 0, 10], [2, 0, 10]], "colors": [[255, 0, 0], [0, 0, 255]]}])]
 
@@ -51,19 +52,17 @@ def get_formations(user: CurrentUser, db: Db, page: Page) -> PageOut[FormationSu
 def post_formation(body: FormationBody, user: CurrentUser, db: Db, state: State) -> FormationOut:
     """Store a formation (normalised: float points, integer colours, the format tag)."""
     most = state.settings.max_formation_points
-    points = body.get("points")
-    if isinstance(points, list) and len(points) > most:
-        raise TooLarge(f"the formation has {len(points)} points; at most {most} are accepted",
-                       {"max_points": most})
+    if len(body.points) > most:
+        raise TooLarge(f"the formation has {len(body.points)} points; at most {most} are "
+                       "accepted", {"max_points": most})
+    name = body.name.strip()
+    if not name:
+        raise InvalidInput("the formation's name must not be blank")
     try:
-        formation = formation_from_json_dict(body)
-    except (ValueError, TypeError) as exc:
+        formation = formation_from_json_dict(body.model_dump())
+    except ValueError as exc:
         raise InvalidInput(f"not a valid formation: {exc}") from exc
-    if len(formation) == 0:
-        raise InvalidInput("not a valid formation: it has no points")
-    if not 0 < len(formation.name.strip()) <= MAX_NAME_LENGTH:
-        raise InvalidInput(f"the formation's name must have 1 to {MAX_NAME_LENGTH} characters")
-    row = Formation(owner_id=user.id, name=formation.name.strip(), n_points=len(formation),
+    row = Formation(owner_id=user.id, name=name, n_points=len(formation),
                     data=formation_to_json_dict(formation))
     db.add(row)
     db.flush()
@@ -71,12 +70,12 @@ def post_formation(body: FormationBody, user: CurrentUser, db: Db, state: State)
 
 
 @router.get("/{formation_id}", response_model=FormationOut, responses={401: {}, 404: {}})
-def get_formation(formation_id: int, user: CurrentUser, db: Db) -> FormationOut:
+def get_formation(formation_id: ObjectId, user: CurrentUser, db: Db) -> FormationOut:
     return FormationOut.model_validate(_own(db, user, formation_id))
 
 
 @router.delete("/{formation_id}", status_code=status.HTTP_204_NO_CONTENT,
                responses={401: {}, 404: {}})
-def delete_formation(formation_id: int, user: CurrentUser, db: Db) -> Response:
+def delete_formation(formation_id: ObjectId, user: CurrentUser, db: Db) -> Response:
     db.delete(_own(db, user, formation_id))
     return Response(status_code=status.HTTP_204_NO_CONTENT)

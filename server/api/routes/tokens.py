@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Response, status
 
 from server.accounts.tokens import create_token, list_tokens, revoke_token
-from server.api.deps import CurrentUser, Db, Page, State
+from server.api.deps import CurrentUser, Db, ObjectId, Page, State
 from server.api.schemas import Page as PageOut
 from server.api.schemas import TokenCreatedOut, TokenIn, TokenOut
 
@@ -25,16 +25,14 @@ def get_tokens(user: CurrentUser, db: Db, page: Page) -> PageOut[TokenOut]:
 def post_token(body: TokenIn, user: CurrentUser, db: Db, state: State) -> TokenCreatedOut:
     """Make a token; its ``secret`` is in this answer only (use it as
     ``Authorization: Bearer <secret>``, e.g. in ``SHOWLAB_TOKEN``)."""
-    s = state.settings
     row, secret = create_token(db, user, body.name,
-                               body.lifetime_days or s.token_default_lifetime_days,
-                               s.token_max_lifetime_days)
+                               body.lifetime_days or state.settings.token_default_lifetime_days)
     return TokenCreatedOut(token=TokenOut.model_validate(row), secret=secret)
 
 
 @router.delete("/{token_id}", status_code=status.HTTP_204_NO_CONTENT,
                responses={401: {}, 404: {}})
-def delete_token(token_id: int, user: CurrentUser, db: Db) -> Response:
+def delete_token(token_id: ObjectId, user: CurrentUser, db: Db) -> Response:
     """Revoke one of your tokens (at once; it stays listed as revoked)."""
     revoke_token(db, user, token_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
