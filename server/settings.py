@@ -17,6 +17,8 @@ from typing import Literal
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from server.errors import ConfigError
+
 #: Name of the SQLite file in the data folder (the embedded default database).
 SQLITE_FILE = "showlab.db"
 #: Name of the secret key file in the data folder.
@@ -91,6 +93,9 @@ class Settings(BaseSettings):
     def secret(self) -> bytes:
         """The secret key: ``SHOWLAB_SECRET_KEY``, or the data folder's key (created once)."""
         if self.secret_key:
+            if len(self.secret_key) < 32:
+                raise ConfigError("SHOWLAB_SECRET_KEY must have at least 32 characters "
+                                  "(e.g. python -c 'import secrets; print(secrets.token_hex(32))')")
             return self.secret_key.encode()
         return load_or_create_secret(self.data_dir / SECRET_KEY_FILE)
 

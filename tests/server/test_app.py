@@ -13,6 +13,7 @@ from server.api import create_app
 from server.api.state import open_state
 from server.db.engine import transaction
 from server.db.models import Course, Formation, User
+from server.errors import ConfigError
 from server.settings import Settings, load_or_create_secret
 from tests.server.conftest import fast_settings
 from tests.server.seed import PASSWORD, seed_world
@@ -70,6 +71,9 @@ def test_secret_key_is_made_once_and_private(tmp_path) -> None:
     path.write_text("short\n")
     with pytest.raises(ValueError, match="too short"):
         load_or_create_secret(path)
+    assert Settings(data_dir=tmp_path, secret_key="k" * 32).secret == b"k" * 32
+    with pytest.raises(ConfigError, match="at least 32"):
+        _ = Settings(data_dir=tmp_path, secret_key="short").secret
 
 
 def test_cookie_secure_always(tmp_path) -> None:
