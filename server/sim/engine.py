@@ -9,7 +9,8 @@ every drone at once (arrays of shape (N, ...); Python touches only the sparse co
 1. drones with a received command and nothing running start it as a setpoint segment;
 2. the TDMA slots beginning in the step run (:mod:`server.sim.link`): beacons, commands,
    telemetry; acknowledgements and completions reach the ground station;
-3. the fleet integrates towards the setpoint (sampled at the step start);
+3. the fleet integrates towards the setpoint (sampled at the step start; the kinematic fleet
+   also takes the one at the step end, where its drones on their track arrive);
 4. the collider checks every pair's motion within the step; touching drones crash, and so
    does a drone hitting the ground faster than ``ground_impact_mps``;
 5. command packets that have arrived are taken in by their drones; finished segments complete
@@ -140,7 +141,9 @@ class Engine:
         self._everyone = np.ones(n, dtype=bool)
         # positions (3, N rows, as the fleets keep them) and vertical speeds at a step's start
         self._p0_rows = np.empty((3, n))
-        self._setpoint = tuple(np.empty((3, n)) for _ in range(3))  # sampled each step
+        # the setpoint buffers at a step's start and end (the end's become the next start's)
+        self._setpoint = tuple(np.empty((3, n)) for _ in range(3))
+        self._setpoint_end = tuple(np.empty((3, n)) for _ in range(3))
         self._vz0 = np.empty(n)
         self.leds = LedState(n)
         self.events: list[Event] = []
@@ -321,8 +324,13 @@ class Engine:
         p0, vz0 = self._p0_rows.T, self._vz0
         np.copyto(self._p0_rows, fleet.pos.T)
         np.copyto(vz0, fleet.vel[:, 2])
-        sp_pos, sp_vel, sp_acc = self.tracks.sample(t0, self._setpoint)
-        fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed, self.tracks.settled)
+        start, tracks = self._setpoint, self.tracks
+        sp_pos, sp_vel, sp_acc = tracks.sample(t0, start)  # free after a step, but for new segments
+        end = None
+        if fleet.follows_end:
+            end = tracks.sample(t1, self._setpoint_end)[:2]
+            self._setpoint, self._setpoint_end = self._setpoint_end, start
+        fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed, tracks.settled(start), end)
         p1 = fleet.pos
         self._collide(p0, p1, vz0, t0)
         self._step_index += 1

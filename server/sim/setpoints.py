@@ -11,11 +11,28 @@ along the straight line; before ``t0`` it rests at ``start``, after the end at `
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from planner.limits import DroneLimits
 from planner.profiles import Trapezoid
 from server.sim.kernels.segments import BAD_ID, NOT_FINITE, begin_segments, sample_segments
+
+#: How many sets of reused buffers :meth:`SetpointTracks.sample` remembers at once.
+REUSED_BUFFER_SETS = 2
+
+
+@dataclass
+class _Filled:
+    """What :meth:`SetpointTracks.sample` last wrote into one set of buffers ``out``: at
+    ``t_s``, with every drone flagged in ``settled`` (N,) holding its ended segment's final
+    values; ``current`` while no segment has begun since."""
+
+    out: tuple[np.ndarray, ...]
+    settled: np.ndarray
+    t_s: float = -np.inf
+    current: bool = False
 
 
 class SetpointTracks:
@@ -31,11 +48,9 @@ class SetpointTracks:
         self._goal = np.zeros((3, n))
         self._direction = np.zeros((3, n))
         self.t0_s = np.zeros(n)
-        # which drones' ended segments :meth:`sample` has written to ``_filled`` already
-        self._settled = np.zeros(n, dtype=bool)
         self._never_settled = np.zeros(n, dtype=bool)
-        self._filled: tuple[np.ndarray, ...] | None = None
-        self._filled_at_s = -np.inf
+        # what :meth:`sample` last wrote into each set of reused buffers, newest last
+        self._filled: list[_Filled] = []
         accel = np.full(n, self.limits.max_accel_mps2)
         self._profile = Trapezoid.of(np.zeros(n), np.ones(n), accel)
 
@@ -56,12 +71,11 @@ class SetpointTracks:
         ``direction`` (3, N)."""
         return (self.t0_s, *self._profile, self._start, self._direction)
 
-    @property
-    def settled(self) -> np.ndarray:
-        """(N,) bool, read-only view: drones whose segment had ended at the last :meth:`sample`
-        into reused buffers (their setpoint there is the segment's end point, at rest, until
-        a new segment begins)."""
-        view = self._settled.view()
+    def settled(self, out: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        """(N,) bool, read-only view: drones whose segment had ended when :meth:`sample` last
+        wrote into the buffers ``out`` (their setpoint there is the segment's end point, at
+        rest, until a new segment begins)."""
+        view = self._entry(out).settled.view()
         view.flags.writeable = False
         return view
 
@@ -97,7 +111,9 @@ class SetpointTracks:
             raise ValueError(f"begin: drone ids must be in 0..{self.n - 1}, got {ids.tolist()}")
         if outcome == NOT_FINITE:
             raise ValueError("begin: start and goal must be finite coordinates in metres")
-        self._settled[ids] = False
+        for filled in self._filled:
+            filled.settled[ids] = False
+            filled.current = False
         return duration
 
     def hold(self, ids: np.ndarray, position: np.ndarray, t0_s: float) -> None:
@@ -111,21 +127,38 @@ class SetpointTracks:
 
         The arrays are transposed views of (3, N) arrays (``.T`` of each is contiguous): fresh
         ones, or the three (3, N) C-contiguous arrays ``out`` (a caller stepping every few
-        milliseconds reuses its buffers). When the same ``out`` comes back at a later time, the
+        milliseconds reuses its buffers; up to :data:`REUSED_BUFFER_SETS` sets are remembered,
+        so a caller may alternate two). When the same ``out`` comes back at a later time, the
         drones whose segment had ended at the last call are not written again (a show holding
-        still costs almost nothing), so the caller must not write into ``out`` itself.
+        still costs almost nothing); at the same time, with no segment begun since, nothing is
+        written at all (it holds those values already). So the caller must not write into
+        ``out`` itself.
         """
         if out is None:
             pos, vel, acc = (np.empty((3, self.n)) for _ in range(3))
             sample_segments(t_s, *self.segments, self._never_settled, False, pos, vel, acc)
             return pos.T, vel.T, acc.T
-        if out is not self._filled or t_s < self._filled_at_s:
-            self._settled.fill(False)  # other buffers, or back in time: write every drone
-            self._filled = out
-        self._filled_at_s = t_s
+        filled = self._entry(out)
+        if filled.current and t_s == filled.t_s:
+            return out[0].T, out[1].T, out[2].T
+        if t_s < filled.t_s:
+            filled.settled.fill(False)  # back in time: write every drone
+        filled.t_s, filled.current = t_s, True
         pos, vel, acc = out
-        sample_segments(t_s, *self.segments, self._settled, True, pos, vel, acc)
+        sample_segments(t_s, *self.segments, filled.settled, True, pos, vel, acc)
         return pos.T, vel.T, acc.T
+
+    def _entry(self, out: tuple[np.ndarray, ...]) -> _Filled:
+        """The record of the buffers ``out`` (new ones replace the least recently used)."""
+        for k, filled in enumerate(self._filled):
+            if filled.out is out:
+                self._filled.append(self._filled.pop(k))
+                return filled
+        if len(self._filled) == REUSED_BUFFER_SETS:
+            self._filled.pop(0)
+        filled = _Filled(out, np.zeros(self.n, dtype=bool))
+        self._filled.append(filled)
+        return filled
 
     def finished(self, t_s: float) -> np.ndarray:
         """(N,) True where the current segment has ended by ``t_s``."""

@@ -2,11 +2,13 @@
 
 :class:`Fleet` is what the engine drives. Each step it passes the setpoint sampled at the
 start of the step (``sp_pos`` m, ``sp_vel`` m/s, ``sp_acc`` m/s^2, each (N,3)) and which
-drones have their motors ``armed`` (N,); the fleet advances ``dt_s`` seconds.
+drones have their motors ``armed`` (N,); the fleet advances ``dt_s`` seconds. A fleet whose
+:attr:`Fleet.follows_end` is true also takes the setpoint at the end of the step (``end``).
 
 * :class:`KinematicFleet` follows the setpoint exactly while it is feasible (the setpoint
-  segments already respect the limits) and otherwise closes the gap within the speed and
-  acceleration limits. For very large shows.
+  segments already respect the limits): each step ends at the setpoint's state at the end of
+  the step. Otherwise it closes the gap within the speed and acceleration limits. For very
+  large shows.
 * :class:`DynamicFleet` is a rigid-body quadrotor per drone with four lagged motors, linear
   drag, gravity and ground contact, flown by a geometric (SE(3)) controller.
 
@@ -57,6 +59,9 @@ class Fleet(ABC):
     m/s; ``attitude`` (N,3,3) body-to-world rotation matrices; ``crashed``, ``on_ground`` (N,)
     bool; ``battery_pct`` (N,) float64.
     """
+
+    #: Whether :meth:`step` needs the setpoint at the end of the step too (its ``end``).
+    follows_end = False
 
     def __init__(self, n: int, params: QuadrotorParams | None = None,
                  limits: DroneLimits | None = None) -> None:
@@ -123,14 +128,17 @@ class Fleet(ABC):
 
     @abstractmethod
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
-             armed: np.ndarray, holding: np.ndarray | None = None) -> None:
+             armed: np.ndarray, holding: np.ndarray | None = None,
+             end: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         """Advance every drone by ``dt_s`` seconds towards the setpoints (each (N,3)) given
         for the start of the step; ``armed`` (N,) says whose motors may run.
 
         ``holding`` (N,) bool, optional, marks drones whose setpoint is the end point of a
         finished segment (at rest, and the same as at the last step unless the drone was still
         on its way to it): a fleet may skip the work for drones at rest there
-        (:attr:`SetpointTracks.settled <server.sim.setpoints.SetpointTracks.settled>`).
+        (:meth:`SetpointTracks.settled <server.sim.setpoints.SetpointTracks.settled>`).
+        ``end`` is the setpoint position and velocity (each (N,3)) at the end of the step,
+        required when :attr:`follows_end` is true and not used otherwise.
         """
 
     def _account_energy(self, dt_s: float, thrust_n: Callable[[], np.ndarray]) -> None:
@@ -155,18 +163,20 @@ class Fleet(ABC):
 class KinematicFleet(Fleet):
     """Point masses that fly the setpoint itself whenever it is feasible.
 
-    Each step a drone on its track moves to where the setpoint will be at the end of the step
-    (``sp_pos + dt (sp_vel + dt sp_acc / 2)``, exact within one phase of a trapezoidal
-    segment, off by at most ``a dt^2 / 2`` across a phase corner; a drone stays on its track
-    while no coordinate is off by more than ``a dt^2``). A drone off its setpoint (placed
-    elsewhere, or the setpoint jumped) instead closes the gap along the discrete braking curve,
-    with its velocity change limited to ``max_accel_mps2 dt`` and its speed (direction kept)
-    to the axis limits, until it is back on the track.
+    Each step a drone on its track (no coordinate further than 1 nm from the setpoint at the
+    start of the step) ends the step at the setpoint's position and velocity at the end of the
+    step (``end``): its motion is the trapezoid sampled at the step times, corners inside a
+    step included, so it never exceeds a limit the segments keep. A drone off its setpoint
+    (placed elsewhere, knocked down, or the setpoint jumped) instead closes the gap along the
+    discrete braking curve, with its velocity change limited to ``max_accel_mps2 dt`` and its
+    speed (direction kept) to the axis limits, until it is back on the track.
 
     Its thrust, for the battery, is ``m |sp_acc + g|`` while the motors run. Drones a step
     would not change (at rest on a ``holding`` setpoint, or motors off on the ground) are
     skipped, with the same result.
     """
+
+    follows_end = True
 
     def __init__(self, n: int, params: QuadrotorParams | None = None,
                  limits: DroneLimits | None = None) -> None:
@@ -181,16 +191,20 @@ class KinematicFleet(Fleet):
         self._resting[self._ids(ids)] = False
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
-             armed: np.ndarray, holding: np.ndarray | None = None) -> None:
+             armed: np.ndarray, holding: np.ndarray | None = None,
+             end: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        if end is None:
+            raise ValueError("KinematicFleet.step needs end=(position, velocity): the setpoint "
+                             "at the end of the step, which the drones on their track reach")
         # (3, N) views; free when the arrays come from SetpointTracks.sample.
-        sp_p, sp_v, sp_a = (np.ascontiguousarray(a.T) for a in (sp_pos, sp_vel, sp_acc))
+        sp_p, sp_v, sp_a, end_p, end_v = (np.ascontiguousarray(a.T)
+                                          for a in (sp_pos, sp_vel, sp_acc, *end))
         p, v = self._p, self._v
         powered = armed & ~self.crashed
-        track_tol = self.limits.max_accel_mps2 * dt_s * dt_s + _EXACT_TOLERANCE_M
         holding = self._not_holding if holding is None else holding
-        if step_kinematic(dt_s, track_tol, _EXACT_TOLERANCE_M, GRAVITY_MPS2, sp_p, sp_v, sp_a,
-                          holding, powered, self.crashed, p, v, self._on_track, self.on_ground,
-                          self._resting, self._lift):
+        if step_kinematic(dt_s, _EXACT_TOLERANCE_M, GRAVITY_MPS2, sp_p, sp_v, sp_a, end_p,
+                          end_v, holding, powered, self.crashed, p, v, self._on_track,
+                          self.on_ground, self._resting, self._lift):
             chasing = np.flatnonzero(powered & ~self._on_track)
             self._chase(dt_s, chasing, sp_p[:, chasing] - p[:, chasing], sp_v[:, chasing],
                         sp_a[:, chasing])
@@ -318,8 +332,9 @@ class DynamicFleet(Fleet):
         self._omega[:, ids] = 0.0
 
     def step(self, dt_s: float, sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
-             armed: np.ndarray, holding: np.ndarray | None = None) -> None:
-        # ``holding`` is not used: a rigid body keeps moving (settling, wind, noise)
+             armed: np.ndarray, holding: np.ndarray | None = None,
+             end: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        # ``holding`` and ``end`` are not used: a rigid body keeps moving (settling, wind, noise)
         if dt_s != self._dt_s:  # constants scaled by the step, recomputed when it changes
             self._dt_s = dt_s
             self._constants = dynamics.constants(self.params, self.gains, dt_s)

@@ -32,7 +32,8 @@ class Flight:
 @pytest.fixture
 def fly() -> Callable[..., Flight]:
     """``fly(fleet, tracks, t0_s, seconds, dt_s=0.005, armed=None) -> Flight``: step the fleet
-    along the tracks' setpoints (sampled at the start of each step, as the engine does)."""
+    along the tracks' setpoints (sampled at the start of each step, as the engine does, and
+    at its end for a fleet that :attr:`~server.sim.vehicles.Fleet.follows_end`)."""
 
     def run(fleet: Fleet, tracks: SetpointTracks, t0_s: float, seconds: float,
             dt_s: float = 0.005, armed: np.ndarray | None = None) -> Flight:
@@ -41,7 +42,8 @@ def fly() -> Callable[..., Flight]:
         log: dict[str, list] = {k: [] for k in ("t", "pos", "sp_pos", "vel", "thrust")}
         for k in range(steps):
             t = t0_s + k * dt_s
-            fleet.step(dt_s, *tracks.sample(t), armed)
+            end = tracks.sample(t + dt_s)[:2] if fleet.follows_end else None
+            fleet.step(dt_s, *tracks.sample(t), armed, end=end)
             log["t"].append(t + dt_s)
             log["pos"].append(fleet.pos.copy())
             log["sp_pos"].append(tracks.sample(t + dt_s)[0].copy())

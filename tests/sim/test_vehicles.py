@@ -233,7 +233,7 @@ def test_kinematic_fleet_skipping_drones_at_rest_changes_nothing():
         fleet.place(np.arange(n), home)
     tracks.hold(np.arange(n), home, 0.0)
     armed = np.zeros(n, dtype=bool)
-    buffers = tuple(np.empty((3, n)) for _ in range(3))
+    start, end = (tuple(np.empty((3, n)) for _ in range(3)) for _ in range(2))
     for k in range(220):
         t = k * dt
         if k == 10:  # two thirds take off
@@ -251,8 +251,11 @@ def test_kinematic_fleet_skipping_drones_at_rest_changes_nothing():
                 fleet.place([3], [[50.0, 5.0, 0.0]])
             armed[6] = True
             tracks.begin([6], home[[6]], home[[6]] + [0, 0, 2.0], 1.0, t)
-        skipping.step(dt, *tracks.sample(t, buffers), armed, tracks.settled)
-        stepping.step(dt, *tracks.sample(t), armed)
+        # as the engine does: the end buffers of one step are the start buffers of the next
+        sp = tracks.sample(t, start)
+        skipping.step(dt, *sp, armed, tracks.settled(start), tracks.sample(t + dt, end)[:2])
+        start, end = end, start
+        stepping.step(dt, *tracks.sample(t), armed, end=tracks.sample(t + dt)[:2])
         for name in ("pos", "vel", "on_ground", "battery_pct"):
             np.testing.assert_array_equal(getattr(skipping, name), getattr(stepping, name),
                                           err_msg=f"{name} at step {k}")

@@ -1,15 +1,16 @@
 """The kinematic fidelity's step in one pass, for every drone that does not chase its setpoint.
 
-A powered drone is *on its track* while no coordinate is further than ``track_tol_m`` from the
-setpoint at the start of the step, and it was on the track the step before or is within
-``exact_tol_m`` of it now (see :class:`server.sim.vehicles.KinematicFleet`). Such a drone moves
-to where the setpoint will be at the end of the step, ``sp_pos + dt (sp_vel + v1) / 2`` with
-``v1 = sp_vel + dt sp_acc``. A drone whose motors are off falls under gravity (no drag) or, on
-the ground, rests. A powered drone off its track is left to the caller (it chases the
-setpoint). Every drone this kernel moves then meets the ground: nothing stays below ``z = 0``,
-and a drone there that is moving down, or has crashed, stops. For every drone ``lift`` gets
-``|sp_acc + g|`` (m/s^2), from which the caller draws the battery. Drones for which a step
-would change nothing are skipped (see :func:`step_kinematic`).
+A powered drone is *on its track* while no coordinate is further than ``exact_tol_m`` from the
+setpoint at the start of the step (``sp_pos``: it ended the last step there, so only rounding
+or a knock — ground contact, a crash, a jump of the setpoint — puts it further). Such a drone
+ends the step exactly at the setpoint's state at the end of the step, ``end_pos`` and
+``end_vel``: its recorded motion is the trapezoid itself, sampled, whatever phase corners fall
+inside the step. A drone whose motors are off falls under gravity (no drag) or, on the ground,
+rests. A powered drone off its track is left to the caller (it chases the setpoint). Every
+drone this kernel moves then meets the ground: nothing stays below ``z = 0``, and a drone there
+that is moving down, or has crashed, stops. For every drone ``lift`` gets ``|sp_acc + g|``
+(m/s^2) at the start of the step, from which the caller draws the battery. Drones for which a
+step would change nothing are skipped (see :func:`step_kinematic`).
 
 (Computing the setpoint inside this pass instead of sampling it first was tried: the fused
 loop has too many branches for the compiler to vectorize, and took longer than the two.)
@@ -27,13 +28,15 @@ from server.sim.kernels.jit import kernel
 
 
 @kernel
-def step_kinematic(dt_s: float, track_tol_m: float, exact_tol_m: float, gravity_mps2: float,
+def step_kinematic(dt_s: float, exact_tol_m: float, gravity_mps2: float,
                    sp_pos: np.ndarray, sp_vel: np.ndarray, sp_acc: np.ndarray,
-                   holding: np.ndarray, powered: np.ndarray, crashed: np.ndarray,
+                   end_pos: np.ndarray, end_vel: np.ndarray, holding: np.ndarray,
+                   powered: np.ndarray, crashed: np.ndarray,
                    pos: np.ndarray, vel: np.ndarray, on_track: np.ndarray, on_ground: np.ndarray,
                    resting: np.ndarray, lift: np.ndarray) -> int:
-    """Step every drone but the chasing ones towards the setpoint arrays; returns how many
-    chase (their state is untouched).
+    """Step every drone but the chasing ones from the setpoint at the start of the step
+    (``sp_*``) to the one at its end (``end_*``); returns how many chase (their state is
+    untouched).
 
     ``resting`` (N,) is the kernel's own record of drones for which a step changes nothing:
     on their track at a setpoint at rest, or motors off on the ground. Such a drone is skipped
@@ -41,7 +44,6 @@ def step_kinematic(dt_s: float, track_tol_m: float, exact_tol_m: float, gravity_
     (N,) saying its setpoint is still the end point of a finished segment.
     """
     chasing = 0
-    half_dt = 0.5 * dt_s
     for i in range(pos.shape[1]):
         if resting[i]:
             if powered[i]:
@@ -55,14 +57,12 @@ def step_kinematic(dt_s: float, track_tol_m: float, exact_tol_m: float, gravity_
         up = saz + gravity_mps2
         lift[i] = math.sqrt(sax * sax + say * say + up * up)
         gap = max(abs(spx - pos[0, i]), abs(spy - pos[1, i]), abs(spz - pos[2, i]))
-        on = powered[i] and gap <= track_tol_m and (on_track[i] or gap <= exact_tol_m)
+        on = powered[i] and gap <= exact_tol_m
         on_track[i] = on
         if on:
-            vx, vy, vz = sax * dt_s + svx, say * dt_s + svy, saz * dt_s + svz
-            vel[0, i], vel[1, i], vel[2, i] = vx, vy, vz
-            pos[0, i] = (svx + vx) * half_dt + spx
-            pos[1, i] = (svy + vy) * half_dt + spy
-            pos[2, i] = (svz + vz) * half_dt + spz
+            for c in range(3):
+                pos[c, i] = end_pos[c, i]
+                vel[c, i] = end_vel[c, i]
             resting[i] = (svx == 0.0 and svy == 0.0 and svz == 0.0 and sax == 0.0
                           and say == 0.0 and saz == 0.0)
         elif powered[i]:
