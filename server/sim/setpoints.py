@@ -74,8 +74,9 @@ class SetpointTracks:
     def settled(self, out: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
         """(N,) bool, read-only view: drones whose segment had ended when :meth:`sample` last
         wrote into the buffers ``out`` (their setpoint there is the segment's end point, at
-        rest, until a new segment begins)."""
-        view = self._entry(out).settled.view()
+        rest, until a new segment begins); none for buffers it does not remember."""
+        known = [filled.settled for filled in self._filled if filled.out is out]
+        view = (known or [self._never_settled])[0].view()
         view.flags.writeable = False
         return view
 

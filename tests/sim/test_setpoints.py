@@ -142,3 +142,31 @@ def test_reused_buffers_give_what_fresh_sampling_gives():
     other = tuple(np.zeros((3, n)) for _ in range(3))
     for a, b in zip(tracks.sample(20.0, other), tracks.sample(20.0), strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_two_alternating_buffer_sets_each_give_what_fresh_sampling_gives():
+    """The engine's kinematic step samples a step's end into one set and starts the next step
+    from it: a set sampled again at its own time is not rewritten, unless a segment began in
+    between (then the new segments are there); a third set replaces the least recent."""
+    rng = np.random.default_rng(9)
+    n, dt = 40, 0.04
+    tracks = SetpointTracks(n)
+    start = rng.uniform(-10, 10, (n, 3))
+    tracks.begin(np.arange(n), start, start + rng.uniform(-5, 5, (n, 3)), 3.0, 0.0)
+    now, later = (tuple(np.empty((3, n)) for _ in range(3)) for _ in range(2))
+    tracks.sample(0.0, now)
+    for k in range(200):
+        t = k * dt
+        if k in (30, 31, 120):  # new segments at a step's start, from where each setpoint is
+            ids = rng.choice(n, 7, replace=False)
+            tracks.begin(ids, tracks.goal[ids], rng.uniform(-10, 10, (7, 3)), 2.0, t)
+        for out, at in ((now, t), (later, t + dt)):
+            for a, b in zip(tracks.sample(at, out), tracks.sample(at), strict=True):
+                np.testing.assert_array_equal(a, b, err_msg=f"k={k}")
+        np.testing.assert_array_equal(tracks.settled(now), tracks.finished(t))
+        now, later = later, now
+    third = tuple(np.zeros((3, n)) for _ in range(3))
+    for a, b in zip(tracks.sample(9.0, third), tracks.sample(9.0), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not tracks.settled(later).any()  # the least recent set, forgotten
+    np.testing.assert_array_equal(tracks.settled(now), tracks.finished(t + dt))
