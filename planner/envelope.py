@@ -17,11 +17,16 @@ Everything is judged from the recorded velocities (what the drone did), per dron
   :data:`PEAK_ACCEL_ALLOWANCE`: catches velocity jumps (a bounce, a teleport) that a window
   would dilute.
 
-Measured on the flight of tests/planner/test_envelope.py (25 Hz; square corners, climbs, 8 m/s
-dashes, a goto replaced in mid-flight): the rigid-body model reaches 1.42x the limit sustained
-(at 90-degree corners; below 1.3x on straight gotos, asserted in tests/sim/test_vehicles.py)
-and 2.09x at peak; the kinematic model 1.10x sustained and 2.29x at peak.  A sampled plan
-meets the limits themselves.
+The allowances depend on what made the recording (:func:`allowances_for`).  A flown rigid body
+(``meta["fidelity"] == "dynamic"``, and any recording that does not say) gets
+:data:`FLOWN`.  Measured on the flight of tests/planner/test_envelope.py (25 Hz; square
+corners, climbs, 8 m/s dashes, a goto replaced in mid-flight) it reaches 1.03x the speed
+limits, 1.42x the acceleration limit sustained (at 90-degree corners; below 1.3x on straight
+gotos, asserted in tests/sim/test_vehicles.py) and 2.09x at peak.  The kinematic model
+(``"kinematic"``) flies the trapezoid itself, sampled, so it gets only the rounding of the
+float32 samples, :data:`EXACT`: on that flight it reads 1.00x on every check (it read 1.04x
+the descent limit and 2.29x at peak when it extrapolated each step from its start).  A
+sampled plan meets the limits themselves too.
 """
 
 from __future__ import annotations
@@ -42,6 +47,30 @@ ACCEL_WINDOW_S = 0.5
 SUSTAINED_ACCEL_ALLOWANCE = 1.5
 #: Acceleration over one sample interval may exceed ``max_accel_mps2`` by this factor.
 PEAK_ACCEL_ALLOWANCE = 2.5
+#: What a recording that samples the limited trapezoid itself may exceed every limit by: the
+#: rounding of float32 velocities (relative 6e-8; over one interval of 1/400 s or longer, at
+#: most 2e-4 of a 4 m/s^2 limit at 8 m/s).
+ROUNDING_ALLOWANCE = 1.001
+
+
+@dataclass(frozen=True)
+class Allowances:
+    """Factors on the limits that a recording's speeds and accelerations may reach."""
+
+    speed: float
+    sustained_accel: float
+    peak_accel: float
+
+
+#: A flown rigid body: tracking overshoot of speed and acceleration (see the module docstring).
+FLOWN = Allowances(SPEED_TRACKING_ALLOWANCE, SUSTAINED_ACCEL_ALLOWANCE, PEAK_ACCEL_ALLOWANCE)
+#: The kinematic fidelity: the setpoint's trapezoid, sampled (float32 rounding only).
+EXACT = Allowances(ROUNDING_ALLOWANCE, ROUNDING_ALLOWANCE, ROUNDING_ALLOWANCE)
+
+
+def allowances_for(recording: Recording) -> Allowances:
+    """:data:`EXACT` for a kinematic recording (``meta["fidelity"]``), else :data:`FLOWN`."""
+    return EXACT if recording.meta.get("fidelity") == "kinematic" else FLOWN
 
 
 @dataclass(frozen=True)
@@ -119,8 +148,9 @@ def _max_mean_accel(t: np.ndarray, vel: np.ndarray, seen: np.ndarray, w: int) ->
 
 
 def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
-    """The speed and acceleration checks of a recording (see the module docstring).
-    Samples of a crashed drone are left out (a falling wreck is not flying)."""
+    """The speed and acceleration checks of a recording, with the allowances of what made it
+    (see the module docstring). Samples of a crashed drone are left out (a falling wreck is
+    not flying)."""
     n, n_samples, t = recording.n_drones, recording.n_samples, recording.t
     w = window_samples(t)
     peaks = np.zeros((5, n))  # horizontal, climb, descent, sustained, peak accel
@@ -140,7 +170,7 @@ def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
             np.cumsum(grounded, axis=0, out=seen[1:])
             np.maximum(peaks[3], _max_mean_accel(t[k0:k1], vel, seen, w), out=peaks[3])
             np.maximum(peaks[4], _max_mean_accel(t[k0:k1], vel, seen, 1), out=peaks[4])
-    a = limits.max_accel_mps2
+    a, allow = limits.max_accel_mps2, allowances_for(recording)
 
     def check(row: int, key: str, name: str, unit: str, limit: float,
               allowance: float) -> LimitCheck:
@@ -148,13 +178,13 @@ def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
 
     return Envelope(
         check(0, "max_speed_horizontal_mps", "horizontal speed", "m/s",
-              limits.max_speed_horizontal_mps, SPEED_TRACKING_ALLOWANCE),
+              limits.max_speed_horizontal_mps, allow.speed),
         check(1, "max_speed_up_mps", "climb speed", "m/s", limits.max_speed_up_mps,
-              SPEED_TRACKING_ALLOWANCE),
+              allow.speed),
         check(2, "max_speed_down_mps", "descent speed", "m/s", limits.max_speed_down_mps,
-              SPEED_TRACKING_ALLOWANCE),
+              allow.speed),
         check(3, "max_accel_mps2", f"acceleration (mean over {ACCEL_WINDOW_S:g} s)", "m/s^2",
-              a, SUSTAINED_ACCEL_ALLOWANCE),
+              a, allow.sustained_accel),
         check(4, "max_accel_mps2", "acceleration (over one sample interval)", "m/s^2", a,
-              PEAK_ACCEL_ALLOWANCE),
+              allow.peak_accel),
     )

@@ -16,12 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from planner.atomic import write_atomic
 from planner.collision import closest_approach
-from planner.envelope import (
-    ACCEL_WINDOW_S,
-    PEAK_ACCEL_ALLOWANCE,
-    SPEED_TRACKING_ALLOWANCE,
-    SUSTAINED_ACCEL_ALLOWANCE,
-)
+from planner.envelope import ACCEL_WINDOW_S, EXACT, FLOWN
 from planner.findings import WARNING_CODES, Outcome, findings, script_outcome
 from planner.limits import DroneLimits, ScoringParams
 from planner.metrics import (
@@ -140,11 +135,13 @@ class Report(BaseModel):
                     "airborne at both ends, m/s^2")
     speed_within_limits: bool = Field(
         description=f"horizontal/climb/descent speeds within DroneLimits (x "
-                    f"{SPEED_TRACKING_ALLOWANCE:g}: tracking allowance)")
+                    f"{FLOWN.speed:g}: tracking allowance; x {EXACT.speed:g} for a kinematic "
+                    f"recording)")
     accel_within_limits: bool = Field(
-        description=f"max_accel_mps2 within {SUSTAINED_ACCEL_ALLOWANCE:g}x and "
-                    f"peak_accel_mps2 within {PEAK_ACCEL_ALLOWANCE:g}x DroneLimits' "
-                    f"max_accel_mps2 (see planner/envelope.py)")
+        description=f"max_accel_mps2 within {FLOWN.sustained_accel:g}x and "
+                    f"peak_accel_mps2 within {FLOWN.peak_accel:g}x DroneLimits' "
+                    f"max_accel_mps2 ({EXACT.peak_accel:g}x both for a kinematic recording; "
+                    f"see planner/envelope.py)")
     smoothness_jerk_m2ps5: float = Field(
         description="mean over drones of the squared-jerk integral, m^2/s^5 (lower: smoother)")
     energy_wh_total: float = Field(description="energy estimate of all drones, Wh")

@@ -9,8 +9,11 @@ import pytest
 from client_api import Show
 from client_api.show import use_show
 from planner.envelope import (
+    EXACT,
+    FLOWN,
     PEAK_ACCEL_ALLOWANCE,
     SUSTAINED_ACCEL_ALLOWANCE,
+    allowances_for,
     envelope,
     window_samples,
 )
@@ -58,6 +61,8 @@ def test_a_compliant_script_passes_every_check_at_both_fidelities(fidelity):
     finally:
         use_show(None)
     env = envelope(recording, LIMITS)
+    # the kinematic fidelity flies the trapezoid itself: it gets float32 rounding only
+    assert allowances_for(recording) is (EXACT if fidelity == "kinematic" else FLOWN)
     assert all(check.ok for check in env.checks), [
         (check.name, check.peak, check.allowed) for check in env.checks]
     report = build_report(recording)
@@ -104,6 +109,24 @@ def test_a_trapezoid_at_the_limit_passes_exactly_at_coarse_sampling():
     env = envelope(_straight_run(v, 5.0), LIMITS)
     assert env.sustained_accel.peak <= LIMITS.max_accel_mps2 * (1 + 1e-6)
     assert env.peak_accel.peak <= LIMITS.max_accel_mps2 * (1 + 1e-6)
+
+
+def test_a_kinematic_recording_is_held_to_the_limits_themselves():
+    """1 % over the speed limit, or 1 % over the acceleration limit throughout: within a flown
+    rigid body's tracking allowances, caught in a kinematic recording (which flies the
+    limited trapezoid exactly)."""
+    t = np.arange(0, 4.0, 0.04)
+    fast = _straight_run(np.minimum(1.01 * LIMITS.max_accel_mps2 * t, 1.01 * 8.0))
+    assert allowances_for(fast) is FLOWN and envelope(fast, LIMITS).speed_ok
+    assert envelope(fast, LIMITS).accel_ok
+    fast.meta["fidelity"] = "kinematic"
+    env = envelope(fast, LIMITS)
+    assert allowances_for(fast) is EXACT
+    assert not env.horizontal.ok and env.horizontal.allowed == pytest.approx(8.0 * 1.001)
+    assert not env.sustained_accel.ok and not env.peak_accel.ok
+    exact = _straight_run(np.minimum(LIMITS.max_accel_mps2 * t, 8.0))
+    exact.meta["fidelity"] = "kinematic"
+    assert envelope(exact, LIMITS).speed_ok and envelope(exact, LIMITS).accel_ok
 
 
 def test_touchdown_and_wrecks_are_not_manoeuvres():
