@@ -189,10 +189,20 @@ def test_battery_drains_at_hover_power(fly, fleet_cls):
 
 
 def test_kinematic_fleet_flies_the_setpoint_exactly(fly):
+    """On its track a drone ends every step at the setpoint of the step's end, bit for bit,
+    at 200 Hz and at 25 Hz (phase corners inside steps); a crashed one falls."""
     fleet, tracks, flight = _hovering(fly, fleet_cls=KinematicFleet)
-    np.testing.assert_allclose(flight.pos, flight.sp_pos, rtol=0, atol=4.0 * 0.005**2)
+    np.testing.assert_array_equal(flight.pos, flight.sp_pos)
+    fleet, tracks = KinematicFleet(3), SetpointTracks(3)
+    fleet.place(ALL3, HOME)
+    tracks.begin(ALL3, HOME, HOME + [[0, 0, 7.0], [9.0, 0, 2.0], [0, -4.0, 1.0]], 3.0, 0.0)
+    flight = fly(fleet, tracks, 0.0, 6.0, dt_s=0.04)
+    np.testing.assert_array_equal(flight.pos, flight.sp_pos)
+    np.testing.assert_array_equal(flight.vel, [tracks.sample(t)[1] for t in flight.t])
+    with pytest.raises(ValueError, match="end="):
+        fleet.step(0.04, *tracks.sample(6.0), np.ones(3, dtype=bool))
     fleet.crash([0])
-    flight = fly(fleet, tracks, 8.0, 3.0)
+    flight = fly(fleet, tracks, 6.0, 3.0)
     assert flight.pos[-1, 0, 2] == 0.0 and np.all(flight.pos[:, 0, 2] >= 0)
     assert np.all(flight.vel[-1, 0] == 0.0)
 
@@ -210,6 +220,28 @@ def test_kinematic_fleet_closes_a_gap_within_the_limits(fly):
         limits.max_accel_mps2 * (1 + 1e-9))
     np.testing.assert_allclose(fleet.pos, HOME + [[30.0, 0, 10], [0, 0, 20], [0, 0, 0]],
                                atol=1e-6)
+
+
+def test_a_kinematic_drone_knocked_off_its_track_chases_it_and_rejoins_it_exactly(fly):
+    """Put 3 m off in the middle of a 6 m/s goto, a drone closes the gap within the limits,
+    is back on the moving setpoint before the goto ends and then follows it bit for bit."""
+    limits, dt = DroneLimits(), 0.04
+    fleet, tracks = KinematicFleet(3, limits=limits), SetpointTracks(3, limits)
+    start = HOME + [0, 0, 10.0]
+    fleet.place(ALL3, start)
+    duration = tracks.begin(ALL3, start, start + [60.0, 0, 0], 6.0, 0.0)
+    fly(fleet, tracks, 0.0, 2.0, dt_s=dt)
+    fleet.place([1], fleet.pos[[1]] + [0, 3.0, 0])  # knocked aside, stopped
+    flight = fly(fleet, tracks, 2.0, duration.max() - 2.0, dt_s=dt)
+    off = flight.error[:, 1] > 0
+    assert off[0] and not off[-1] and not flight.error[:, [0, 2]].any()
+    back = int(np.flatnonzero(off)[-1]) + 1  # the first step back on the track
+    assert flight.t[back] < duration[1] - 1.0
+    np.testing.assert_array_equal(flight.pos[back:, 1], flight.sp_pos[back:, 1])
+    v = np.concatenate([np.zeros((1, 3)), flight.vel[:, 1]])
+    assert np.hypot(v[:, 0], v[:, 1]).max() <= limits.max_speed_horizontal_mps + 1e-9
+    assert np.linalg.norm(np.diff(v, axis=0), axis=1).max() <= (
+        limits.max_accel_mps2 * dt * (1 + 1e-9))
 
 
 def test_fleet_calls_check_their_arguments():
