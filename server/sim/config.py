@@ -20,9 +20,9 @@ from planner.limits import DroneLimits, Geofence
 Fidelity = Literal["dynamic", "kinematic"]
 
 #: Physics rate used when ``physics_rate_hz`` is not given, per fidelity (Hz). The rigid-body
-#: model needs 200 Hz for its motor lag and attitude loop. The kinematic model is exact on a
-#: trapezoidal segment at any step (off by at most ``a dt^2 / 2`` across a phase corner), so
-#: it steps at the record rate, and never coarser than this.
+#: model needs 200 Hz for its motor lag and attitude loop. The kinematic model ends every
+#: step at the setpoint of the step's end, exact at any step, so it steps at the record rate,
+#: and never coarser than this.
 DEFAULT_PHYSICS_RATE_HZ: dict[str, float] = {"dynamic": 200.0, "kinematic": 25.0}
 
 
