@@ -186,10 +186,13 @@ def _time_steps(fleet, n: int, dt: float, steps: int) -> float:
     fleet.place(np.arange(n), home)
     tracks.begin(np.arange(n), home, home + [0.0, 0.0, 10.0], 3.0, 0.0)
     armed = np.ones(n, dtype=bool)
-    samples = [tracks.sample(k * dt) for k in range(steps)]
+    samples = [tracks.sample(k * dt) for k in range(steps + 1)]
+    # a fleet that ends each step at the setpoint of the step's end is given that one too
+    follows_end = getattr(fleet, "follows_end", False)
+    ends = [{"end": sp[:2]} if follows_end else {} for sp in samples[1:]]
     start = time.perf_counter()
-    for sp in samples:
-        fleet.step(dt, *sp, armed)
+    for sp, end in zip(samples[:-1], ends, strict=True):
+        fleet.step(dt, *sp, armed, **end)
     return (time.perf_counter() - start) / steps
 
 
