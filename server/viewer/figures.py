@@ -1,9 +1,10 @@
 """The show's figures the viewer displays, taken from the planner's report (never recomputed here).
 
 :class:`ShowFigures` is the viewer's read-only digest of a :mod:`planner.report` report: the
-hotspot list (closest approach of each risky pair), the minimum-separation timeline, max P_coll
-and makespan, plus the candidate pairs for proximity lines (every pair whose continuous closest
-approach comes within the warning distance).
+hotspot list (closest approach of each pair below the warning distance), the
+minimum-separation timeline, max P_coll and makespan (the longest flight), plus the candidate
+pairs for proximity lines (every pair whose continuous closest approach comes within the
+warning distance).
 """
 
 from __future__ import annotations

@@ -68,7 +68,8 @@ def legend_html(params: ScoringParams, grid_cell_m: float) -> str:
         for (r, g, b), label, limit in zip(SEVERITY_RGB.tolist(), SEVERITY_LABELS, limits,
                                             strict=True))
     return (f'<div style="font-size:0.85em;line-height:1.6">{rows}'
-            "<div>◆ white: report hotspot (closest approach of a risky pair)</div>"
+            "<div>◆ white: report hotspot (a pair's closest approach below the warning "
+            "distance; next ▶ visits them most severe first)</div>"
             "<div>● glowing disc: a lit drone, in its LED colour (white included)</div>"
             "<div>✱ grey cross, no glow: a crashed drone</div>"
             "<div>● faint blue: target formation</div>"

@@ -225,7 +225,7 @@ class ViewerSession:
             ("max P_coll", "—" if figs is None or figs.max_p_coll is None
              else f"{figs.max_p_coll:.3g}" + (
                  " (meets ε)" if figs.max_p_coll < self.params.epsilon else " (above ε)")),
-            ("makespan", "—" if figs is None or figs.makespan_m is None
+            ("longest flight", "—" if figs is None or figs.makespan_m is None
              else f"{figs.makespan_m:.1f} m"),
         ]
         self.panel.show_figures(rows)

@@ -31,6 +31,6 @@ def test_live_view_follows_a_simulated_show_and_keeps_it_for_playback():
         live.switch_to_playback(recording, build_report(recording))
         live.session.render_now()
         assert not live.session.panel.time.disabled
-        assert "makespan" in live.session.panel.figures.content
+        assert "longest flight" in live.session.panel.figures.content
     finally:
         live.close()
