@@ -253,8 +253,9 @@ class Engine:
 
         The ground station stops taking commands and fails every outstanding one; commands
         waiting on board are dropped. Each drone that is armed (flying, taking off or landing;
-        not crashed, not in failsafe, which lands on its own) holds where it is for
-        ``AUTO_LAND_HOLD_S``, then descends straight down at the descent limit and stops its
+        not crashed, not in failsafe, which lands on its own) brakes to rest straight on at the
+        acceleration limit (:meth:`SetpointTracks.brake`: no limit is exceeded), hovers there
+        for ``AUTO_LAND_HOLD_S``, then descends straight down at the descent limit and stops its
         motors on the ground (state ``landing`` meanwhile). One ``auto_land`` event names the
         drones, with ``reason``. The landing may run past the time limit: the limit is extended
         by a bound on the time the slowest drone needs to come down.
@@ -268,11 +269,10 @@ class Engine:
         ids = np.flatnonzero(self.armed & ~self.fleet.crashed & ~self.failsafe)
         if not ids.size:
             return ids
-        here = self.fleet.pos[ids].copy()
-        self.tracks.hold(ids, here, t_s)
+        at_rest_s = self.tracks.brake(ids, t_s)
         self._kind[ids] = _AUTO_HOLD
         self.state[ids] = DroneState.LANDING
-        self._set_end(ids, np.full(ids.size, t_s + AUTO_LAND_HOLD_S))
+        self._set_end(ids, at_rest_s + AUTO_LAND_HOLD_S)
         self._stop_s = max(self._stop_s, t_s + self._landing_bound_s())
         self.events.append(Event(EventKind.AUTO_LAND, t_s, tuple(ids.tolist()),
                                  {"reason": reason}))
@@ -509,9 +509,9 @@ class Engine:
         self.failsafe[silent] = True
         self.state[silent] = DroneState.FAILSAFE
         here = self.fleet.pos[silent].copy()
-        self.tracks.hold(silent, here, t_s)
+        at_rest_s = self.tracks.brake(silent, t_s)
         self._kind[silent] = _FS_HOVER
-        self._set_end(silent, np.full(silent.size, t_s + self.config.link.failsafe_hover_s))
+        self._set_end(silent, at_rest_s + self.config.link.failsafe_hover_s)
         for d, p in zip(silent.tolist(), here.tolist(), strict=True):
             silent_s = t_s - float(self.link.last_heard_s[d])
             self.onboard.clear(d)

@@ -105,6 +105,33 @@ class SetpointTracks:
         position = np.asarray(position, dtype=np.float64).reshape(-1, 3)
         self.begin(ids, position, position, 1.0, t0_s)
 
+    def brake(self, ids: np.ndarray, t_s: float) -> np.ndarray:
+        """Bring drones ``ids`` to rest from their setpoint's state at ``t_s``: straight on along
+        their current direction, slowing at the path acceleration ``max_accel_mps2``. Position
+        and velocity stay continuous and no limit is exceeded (the speed only falls). Returns
+        (k,) the time each comes to rest, s (``t_s`` for one already at rest).
+
+        The braking is the second half of a triangular trapezoid segment whose peak speed is the
+        drone's speed now: it began ``v / a`` before ``t_s``, ``v^2 / 2a`` behind the drone.
+        """
+        ids = np.asarray(ids, dtype=np.intp).reshape(-1)
+        pos, vel, _ = self.sample(t_s)
+        pos, vel = pos[ids], vel[ids]
+        speed = np.linalg.norm(vel, axis=1)
+        moving = speed > 0.0
+        accel = self.limits.max_accel_mps2
+        stop_s = np.full(ids.size, t_s)
+        self.hold(ids[~moving], pos[~moving], t_s)
+        if moving.any():
+            v = speed[moving]
+            half = (v * v / (2.0 * accel))[:, None] * (vel[moving] / v[:, None])
+            here = pos[moving]
+            self.begin(ids[moving], here - half, here + half, v, t_s)
+            ramp_s = v / accel
+            self.t0_s[ids[moving]] -= ramp_s
+            stop_s[moving] = t_s + ramp_s
+        return stop_s
+
     def sample(self, t_s: float, out: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Setpoint position (m), velocity (m/s) and acceleration (m/s^2) at ``t_s``, each (N,3).
