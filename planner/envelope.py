@@ -3,19 +3,16 @@
 Everything is judged from the recorded velocities (what the drone did), per drone:
 
 * **speeds**: horizontal ``|(v_x, v_y)|``, climb ``v_z`` and descent ``-v_z`` at every sample,
-  against ``DroneLimits`` times :data:`SPEED_TRACKING_ALLOWANCE`.
+  against ``DroneLimits`` times the speed allowance.
 * **sustained acceleration**: ``|v(t_k+w) - v(t_k)| / (t_k+w - t_k)``, the mean acceleration
   over windows of about :data:`ACCEL_WINDOW_S` (``w`` samples), airborne (neither LANDED nor
   CRASHED) at every sample of the window.  A mean acceleration never exceeds the largest
   instantaneous one, so a show that keeps its limits passes whatever the sample rate, and
   the window averages out what one sample interval would amplify: the rigid-body model's
   tracking overshoot (its acceleration peaks for ~0.1-0.2 s after each step of a trapezoid's
-  acceleration while it tilts) and the kinematic model's velocity, exact only to
-  ``max_accel * physics_dt`` across a phase corner of its trapezoid.  Limit: ``max_accel``
-  times :data:`SUSTAINED_ACCEL_ALLOWANCE`.
-* **peak acceleration**: the same over one sample interval, against ``max_accel`` times
-  :data:`PEAK_ACCEL_ALLOWANCE`: catches velocity jumps (a bounce, a teleport) that a window
-  would dilute.
+  acceleration while it tilts).  Limit: ``max_accel`` times the sustained allowance.
+* **peak acceleration**: the same over one sample interval, against ``max_accel`` times the
+  peak allowance: catches velocity jumps (a bounce, a teleport) that a window would dilute.
 
 The allowances depend on what made the recording (:func:`allowances_for`).  A flown rigid body
 (``meta["fidelity"] == "dynamic"``, and any recording that does not say) gets
