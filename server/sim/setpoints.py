@@ -17,7 +17,13 @@ import numpy as np
 
 from planner.limits import DroneLimits
 from planner.profiles import Trapezoid
-from server.sim.kernels.segments import BAD_ID, NOT_FINITE, begin_segments, sample_segments
+from server.sim.kernels.segments import (
+    BAD_ID,
+    NOT_FINITE,
+    begin_segments,
+    resample_begun,
+    sample_segments,
+)
 
 #: How many sets of reused buffers :meth:`SetpointTracks.sample` remembers at once.
 REUSED_BUFFER_SETS = 2
@@ -27,12 +33,13 @@ REUSED_BUFFER_SETS = 2
 class _Filled:
     """What :meth:`SetpointTracks.sample` last wrote into one set of buffers ``out``: at
     ``t_s``, with every drone flagged in ``settled`` (N,) holding its ended segment's final
-    values; ``current`` while no segment has begun since."""
+    values; the drones flagged in ``begun`` (N,) have begun a segment since (``any_begun``)."""
 
     out: tuple[np.ndarray, ...]
     settled: np.ndarray
+    begun: np.ndarray
     t_s: float = -np.inf
-    current: bool = False
+    any_begun: bool = False
 
 
 class SetpointTracks:
@@ -114,7 +121,8 @@ class SetpointTracks:
             raise ValueError("begin: start and goal must be finite coordinates in metres")
         for filled in self._filled:
             filled.settled[ids] = False
-            filled.current = False
+            filled.begun[ids] = True
+            filled.any_begun = True
         return duration
 
     def hold(self, ids: np.ndarray, position: np.ndarray, t0_s: float) -> None:
@@ -158,21 +166,27 @@ class SetpointTracks:
         milliseconds reuses its buffers; up to :data:`REUSED_BUFFER_SETS` sets are remembered,
         so a caller may alternate two). When the same ``out`` comes back at a later time, the
         drones whose segment had ended at the last call are not written again (a show holding
-        still costs almost nothing); at the same time, with no segment begun since, nothing is
-        written at all (it holds those values already). So the caller must not write into
-        ``out`` itself.
+        still costs almost nothing); at the same time, only the drones that have begun a segment
+        since are written (the others hold those values already). So the caller must not write
+        into ``out`` itself.
         """
         if out is None:
             pos, vel, acc = (np.empty((3, self.n)) for _ in range(3))
             sample_segments(t_s, *self.segments, self._never_settled, False, pos, vel, acc)
             return pos.T, vel.T, acc.T
         filled = self._entry(out)
-        if filled.current and t_s == filled.t_s:
-            return out[0].T, out[1].T, out[2].T
+        pos, vel, acc = out
+        if t_s == filled.t_s:
+            if filled.any_begun:
+                resample_begun(t_s, *self.segments, filled.begun, filled.settled, pos, vel, acc)
+                filled.any_begun = False
+            return pos.T, vel.T, acc.T
         if t_s < filled.t_s:
             filled.settled.fill(False)  # back in time: write every drone
-        filled.t_s, filled.current = t_s, True
-        pos, vel, acc = out
+        if filled.any_begun:
+            filled.begun.fill(False)
+            filled.any_begun = False
+        filled.t_s = t_s
         sample_segments(t_s, *self.segments, filled.settled, True, pos, vel, acc)
         return pos.T, vel.T, acc.T
 
@@ -184,7 +198,7 @@ class SetpointTracks:
                 return filled
         if len(self._filled) == REUSED_BUFFER_SETS:
             self._filled.pop(0)
-        filled = _Filled(out, np.zeros(self.n, dtype=bool))
+        filled = _Filled(out, np.zeros(self.n, dtype=bool), np.zeros(self.n, dtype=bool))
         self._filled.append(filled)
         return filled
 

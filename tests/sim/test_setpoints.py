@@ -146,8 +146,8 @@ def test_reused_buffers_give_what_fresh_sampling_gives():
 
 def test_two_alternating_buffer_sets_each_give_what_fresh_sampling_gives():
     """The engine's kinematic step samples a step's end into one set and starts the next step
-    from it: a set sampled again at its own time is not rewritten, unless a segment began in
-    between (then the new segments are there); a third set replaces the least recent."""
+    from it: a set sampled again at its own time is rewritten only for the segments begun in
+    between; a third set replaces the least recent."""
     rng = np.random.default_rng(9)
     n, dt = 40, 0.04
     tracks = SetpointTracks(n)
@@ -160,6 +160,9 @@ def test_two_alternating_buffer_sets_each_give_what_fresh_sampling_gives():
         if k in (30, 31, 120):  # new segments at a step's start, from where each setpoint is
             ids = rng.choice(n, 7, replace=False)
             tracks.begin(ids, tracks.goal[ids], rng.uniform(-10, 10, (7, 3)), 2.0, t)
+        if k in (31, 150):  # and holds, ended as they begin
+            ids = rng.choice(n, 5, replace=False)
+            tracks.hold(ids, rng.uniform(-10, 10, (5, 3)), t)
         for out, at in ((now, t), (later, t + dt)):
             for a, b in zip(tracks.sample(at, out), tracks.sample(at), strict=True):
                 np.testing.assert_array_equal(a, b, err_msg=f"k={k}")

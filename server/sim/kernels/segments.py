@@ -1,5 +1,5 @@
 """Every drone's straight trapezoidal setpoint segment: starting segments, and sampling all of
-them at one time, each in one pass.
+them at one time (or only those begun since a sample at that time), each in one pass.
 
 A segment starts at ``start`` (3, N) m at ``t0_s`` (N,) and runs along the unit ``direction``
 (3, N) with the arc length of a trapezoidal profile (``length_m``, ``accel_mps2``,
@@ -41,6 +41,24 @@ def arc(elapsed_s: float, length_m: float, accel_mps2: float, peak_mps: float, r
     return s, s_dot, s_ddot
 
 
+@kernel(inline=True)
+def write_sample(i: int, t_s: float, t0_s: np.ndarray, length_m: np.ndarray,
+                 accel_mps2: np.ndarray, peak_mps: np.ndarray, ramp_s: np.ndarray,
+                 duration_s: np.ndarray, start: np.ndarray, direction: np.ndarray,
+                 pos: np.ndarray, vel: np.ndarray, acc: np.ndarray) -> bool:
+    """Write drone ``i``'s setpoint at ``t_s`` into column ``i`` of ``pos``, ``vel``, ``acc``;
+    returns whether its segment has ended by then."""
+    elapsed = t_s - t0_s[i]
+    s, s_dot, s_ddot = arc(elapsed, length_m[i], accel_mps2[i], peak_mps[i], ramp_s[i],
+                           duration_s[i])
+    for c in range(3):
+        d = direction[c, i]
+        pos[c, i] = d * s + start[c, i]
+        vel[c, i] = d * s_dot
+        acc[c, i] = d * s_ddot
+    return elapsed >= duration_s[i]
+
+
 @kernel
 def sample_segments(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mps2: np.ndarray,
                     peak_mps: np.ndarray, ramp_s: np.ndarray, duration_s: np.ndarray,
@@ -56,16 +74,27 @@ def sample_segments(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mp
     for i in range(t0_s.shape[0]):
         if settled[i]:
             continue
-        elapsed = t_s - t0_s[i]
-        s, s_dot, s_ddot = arc(elapsed, length_m[i], accel_mps2[i], peak_mps[i], ramp_s[i],
-                               duration_s[i])
-        for c in range(3):
-            d = direction[c, i]
-            pos[c, i] = d * s + start[c, i]
-            vel[c, i] = d * s_dot
-            acc[c, i] = d * s_ddot
-        if remember and elapsed >= duration_s[i]:
+        ended = write_sample(i, t_s, t0_s, length_m, accel_mps2, peak_mps, ramp_s, duration_s,
+                             start, direction, pos, vel, acc)
+        if remember and ended:
             settled[i] = True
+
+
+@kernel
+def resample_begun(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mps2: np.ndarray,
+                   peak_mps: np.ndarray, ramp_s: np.ndarray, duration_s: np.ndarray,
+                   start: np.ndarray, direction: np.ndarray, begun: np.ndarray,
+                   settled: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+                   acc: np.ndarray) -> None:
+    """Rewrite, at ``t_s``, only the drones flagged in ``begun`` (N,) (segments begun since the
+    outputs were written at that same time), clearing the flags; those whose new segment has
+    ended by ``t_s`` are flagged in ``settled``. The other drones hold their values already."""
+    for i in range(t0_s.shape[0]):
+        if begun[i]:
+            begun[i] = False
+            if write_sample(i, t_s, t0_s, length_m, accel_mps2, peak_mps, ramp_s, duration_s,
+                            start, direction, pos, vel, acc):
+                settled[i] = True
 
 
 #: :func:`begin_segments` results besides success
