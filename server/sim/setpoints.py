@@ -11,7 +11,7 @@ along the straight line; before ``t0`` it rests at ``start``, after the end at `
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from server.sim.kernels.segments import (
     BAD_ID,
     NOT_FINITE,
     begin_segments,
-    resample_begun,
+    resample_drones,
     sample_segments,
 )
 
@@ -33,13 +33,14 @@ REUSED_BUFFER_SETS = 2
 class _Filled:
     """What :meth:`SetpointTracks.sample` last wrote into one set of buffers ``out``: at
     ``t_s``, with every drone flagged in ``settled`` (N,) holding its ended segment's final
-    values; the drones flagged in ``begun`` (N,) have begun a segment since (``any_begun``)."""
+    values; ``begun`` holds the ids (arrays) of the drones that have begun a segment since,
+    ``begun_count`` how many (more than N: rewrite every drone)."""
 
     out: tuple[np.ndarray, ...]
     settled: np.ndarray
-    begun: np.ndarray
     t_s: float = -np.inf
-    any_begun: bool = False
+    begun: list[np.ndarray] = field(default_factory=list)
+    begun_count: int = 0
 
 
 class SetpointTracks:
@@ -119,10 +120,12 @@ class SetpointTracks:
             raise ValueError(f"begin: drone ids must be in 0..{self.n - 1}, got {ids.tolist()}")
         if outcome == NOT_FINITE:
             raise ValueError("begin: start and goal must be finite coordinates in metres")
+        begun = ids.copy()  # the caller may reuse its array
         for filled in self._filled:
             filled.settled[ids] = False
-            filled.begun[ids] = True
-            filled.any_begun = True
+            if filled.begun_count <= self.n:  # past N the next sample rewrites every drone
+                filled.begun.append(begun)
+            filled.begun_count += ids.size
         return duration
 
     def hold(self, ids: np.ndarray, position: np.ndarray, t0_s: float) -> None:
@@ -176,16 +179,16 @@ class SetpointTracks:
             return pos.T, vel.T, acc.T
         filled = self._entry(out)
         pos, vel, acc = out
-        if t_s == filled.t_s:
-            if filled.any_begun:
-                resample_begun(t_s, *self.segments, filled.begun, filled.settled, pos, vel, acc)
-                filled.any_begun = False
+        begun, many = filled.begun, filled.begun_count > self.n
+        if begun:
+            filled.begun, filled.begun_count = [], 0
+        if t_s == filled.t_s and not many:
+            if begun:
+                ids = begun[0] if len(begun) == 1 else np.concatenate(begun)
+                resample_drones(t_s, ids, *self.segments, filled.settled, pos, vel, acc)
             return pos.T, vel.T, acc.T
         if t_s < filled.t_s:
             filled.settled.fill(False)  # back in time: write every drone
-        if filled.any_begun:
-            filled.begun.fill(False)
-            filled.any_begun = False
         filled.t_s = t_s
         sample_segments(t_s, *self.segments, filled.settled, True, pos, vel, acc)
         return pos.T, vel.T, acc.T
@@ -198,7 +201,7 @@ class SetpointTracks:
                 return filled
         if len(self._filled) == REUSED_BUFFER_SETS:
             self._filled.pop(0)
-        filled = _Filled(out, np.zeros(self.n, dtype=bool), np.zeros(self.n, dtype=bool))
+        filled = _Filled(out, np.zeros(self.n, dtype=bool))
         self._filled.append(filled)
         return filled
 

@@ -163,6 +163,10 @@ def test_two_alternating_buffer_sets_each_give_what_fresh_sampling_gives():
         if k in (31, 150):  # and holds, ended as they begin
             ids = rng.choice(n, 5, replace=False)
             tracks.hold(ids, rng.uniform(-10, 10, (5, 3)), t)
+        if k == 60:  # more segments begun than there are drones: every drone is rewritten
+            for _ in range(n + 1):
+                tracks.begin([0], tracks.goal[[0]], rng.uniform(-10, 10, (1, 3)), 3.0, t)
+            tracks.begin([1], tracks.goal[[1]], [[5.0, 5.0, 5.0]], 3.0, t)
         for out, at in ((now, t), (later, t + dt)):
             for a, b in zip(tracks.sample(at, out), tracks.sample(at), strict=True):
                 np.testing.assert_array_equal(a, b, err_msg=f"k={k}")

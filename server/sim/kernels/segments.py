@@ -81,20 +81,19 @@ def sample_segments(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mp
 
 
 @kernel
-def resample_begun(t_s: float, t0_s: np.ndarray, length_m: np.ndarray, accel_mps2: np.ndarray,
-                   peak_mps: np.ndarray, ramp_s: np.ndarray, duration_s: np.ndarray,
-                   start: np.ndarray, direction: np.ndarray, begun: np.ndarray,
-                   settled: np.ndarray, pos: np.ndarray, vel: np.ndarray,
-                   acc: np.ndarray) -> None:
-    """Rewrite, at ``t_s``, only the drones flagged in ``begun`` (N,) (segments begun since the
-    outputs were written at that same time), clearing the flags; those whose new segment has
-    ended by ``t_s`` are flagged in ``settled``. The other drones hold their values already."""
-    for i in range(t0_s.shape[0]):
-        if begun[i]:
-            begun[i] = False
-            if write_sample(i, t_s, t0_s, length_m, accel_mps2, peak_mps, ramp_s, duration_s,
-                            start, direction, pos, vel, acc):
-                settled[i] = True
+def resample_drones(t_s: float, ids: np.ndarray, t0_s: np.ndarray, length_m: np.ndarray,
+                    accel_mps2: np.ndarray, peak_mps: np.ndarray, ramp_s: np.ndarray,
+                    duration_s: np.ndarray, start: np.ndarray, direction: np.ndarray,
+                    settled: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+                    acc: np.ndarray) -> None:
+    """Rewrite, at ``t_s``, only drones ``ids`` (k,) (segments begun since the outputs were
+    written at that same time; repeats are harmless); those whose new segment has ended by
+    ``t_s`` are flagged in ``settled``. The other drones hold their values already."""
+    for j in range(ids.shape[0]):
+        i = ids[j]
+        if write_sample(i, t_s, t0_s, length_m, accel_mps2, peak_mps, ramp_s, duration_s, start,
+                        direction, pos, vel, acc):
+            settled[i] = True
 
 
 #: :func:`begin_segments` results besides success
