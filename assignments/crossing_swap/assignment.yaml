@@ -21,10 +21,10 @@ reference:
   makespan_m: 19.4      # solution.py's makespan (min-sum-squares, arrivals together)
 scenarios:
   - {name: calm, kind: validation, seed: 1}
-  - name: noisy-gps
+  - name: slow-link
     kind: test
     seed: 2
-    disturbances: {sensor_noise_m: 0.05}
+    link: {latency_s: 0.05, loss_prob: 0.02}
 rubric:
   - name: safe
     weight: 40

@@ -34,11 +34,13 @@ class _Model(BaseModel):
 class FormationSpec(_Model):
     """A formation by generator (``shape`` + ``spacing_m`` + ``params``, the generator's
     keyword arguments) or by ``file`` (JSON from ``showlab formation``, or CSV of x,y,z with
-    ``spacing_m``) beside the YAML."""
+    ``spacing_m``) beside the YAML. ``count``: its number of points (default: one per drone;
+    more points than drones make a shape the drones trace rather than hold)."""
 
     shape: Literal[tuple(GENERATORS)] | None = None  # type: ignore[valid-type]
     file: str | None = None
     spacing_m: float | None = Field(None, gt=0)
+    count: int | None = Field(None, ge=1, le=100_000)
     params: dict[str, Any] = Field(default_factory=dict)
 
     @model_validator(mode="after")
@@ -51,8 +53,10 @@ class FormationSpec(_Model):
             raise ValueError("'params' only go with 'shape'")
         return self
 
-    def points(self, n: int, base_dir: Path) -> np.ndarray:
-        """(n, 3) float64 metres. ValueError saying what is wrong (spacing, count, file)."""
+    def points(self, drones: int, base_dir: Path) -> np.ndarray:
+        """(count or drones, 3) float64 metres. ValueError saying what is wrong (spacing,
+        count, file)."""
+        n = self.count or drones
         if self.shape is not None:
             return GENERATORS[self.shape](n, self.spacing_m, **self.params).points
         path = base_dir / self.file
@@ -63,7 +67,7 @@ class FormationSpec(_Model):
         else:
             pts = load_formation(path).points
         if len(pts) != n:
-            raise ValueError(f"{self.file} has {len(pts)} points, the assignment flies {n} drones")
+            raise ValueError(f"{self.file} has {len(pts)} points, {n} are wanted")
         return pts
 
 
@@ -224,6 +228,9 @@ class Assignment(_Model):
                 self.engine_config(s)
             except ValueError as exc:
                 out.append((("scenarios", k), _first_line(exc)))
+            if self.constraints.fidelity == "kinematic" and s.disturbances != DisturbanceConfig():
+                out.append((("scenarios", k, "disturbances"), "wind and position noise act on "
+                            "the dynamic model only: set constraints.fidelity: dynamic"))
         names = self.names()
         for k, c in enumerate(self.rubric):
             check = c.parsed
