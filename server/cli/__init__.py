@@ -17,7 +17,7 @@ from server.cli.help_text import CommandParser
 EXIT_BROKEN_PIPE = 141
 
 #: Sub-command modules under server.cli, in the order ``showlab --help`` lists them.
-COMMANDS = ("run", "score", "view", "plan", "formation", "export", "serve", "admin")
+COMMANDS = ("run", "score", "view", "plan", "formation", "export", "serve", "admin", "grade")
 
 
 def showlab_version() -> str:
