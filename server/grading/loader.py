@@ -112,24 +112,29 @@ def load_assignments(root: str | Path) -> Catalogue:
 
 
 def _line(node: yaml.Node | None, loc: tuple) -> int | None:
-    """1-based line of the deepest node along ``loc``."""
+    """1-based line of the deepest node along ``loc``: a scalar's own line, a mapping's or
+    list's key line (where ``target:`` is written, not its first entry)."""
     if node is None:
         return None
+    line = node.start_mark.line
     for part in loc:
-        child = _child(node, part)
-        if child is None:
+        found = _child(node, part)
+        if found is None:
             break
-        node = child
-    return node.start_mark.line + 1
+        key, node = found
+        scalar = isinstance(node, yaml.ScalarNode)
+        line = node.start_mark.line if scalar or key is None else key.start_mark.line
+    return line + 1
 
 
-def _child(node: yaml.Node, part: object) -> yaml.Node | None:
+def _child(node: yaml.Node, part: object) -> tuple[yaml.Node | None, yaml.Node] | None:
+    """``(key node or None, value node)`` of ``part`` in a mapping or sequence node."""
     if isinstance(node, yaml.MappingNode):
         for key, value in node.value:
             if key.value == str(part):
-                return value
+                return key, value
     if isinstance(node, yaml.SequenceNode) and isinstance(part, int) and part < len(node.value):
-        return node.value[part]
+        return None, node.value[part]
     return None
 
 
