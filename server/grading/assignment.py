@@ -18,8 +18,14 @@ from scipy.spatial import cKDTree
 from planner import formations
 from planner.formation_files import load_formation
 from planner.limits import DroneLimits, Geofence, ScoringParams
-from server.grading.criteria import Check, Operand, Scale, check_partial_side, parse_check, \
-    parse_operand
+from server.grading.criteria import (
+    Check,
+    Operand,
+    Scale,
+    check_partial_side,
+    parse_check,
+    parse_operand,
+)
 from server.sim.config import DisturbanceConfig, EngineConfig, Fidelity, LinkConfig
 
 #: Formation generators an assignment may name (``planner.formations``), by ``shape``.

@@ -71,14 +71,16 @@ def load_assignment(folder: str | Path) -> LoadedAssignment:
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise AssignmentFileError([Problem(path, None, "", f"cannot be read: {exc.strerror}")])
+        problem = Problem(path, None, "", f"cannot be read: {exc.strerror}")
+        raise AssignmentFileError([problem]) from None
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
         data = yaml.safe_load(text)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        raise AssignmentFileError([Problem(path, mark.line + 1 if mark else None, "",
-                                           f"not valid YAML: {exc.problem or exc.context}")])
+        problem = Problem(path, mark.line + 1 if mark else None, "",
+                          f"not valid YAML: {exc.problem or exc.context}")
+        raise AssignmentFileError([problem]) from None
     if not isinstance(data, dict):
         raise AssignmentFileError([Problem(path, 1, "", "must be a mapping of fields "
                                                         "(title: ..., drones: ..., ...)")])
