@@ -77,22 +77,11 @@ class FormationSpec(_Model):
         return pts
 
 
-class Constraints(_Model):
-    """Scoring parameters, the flight envelope, the geofence and the show's settings. The
-    names are those of ScoringParams / DroneLimits, so a criterion names them as they are."""
+class Constraints(ScoringParams, DroneLimits):
+    """Scoring parameters (every :class:`ScoringParams` field), the flight envelope (every
+    :class:`DroneLimits` field), the geofence and the show's settings. The names are those of
+    the planner's models, so a criterion names them as they are (``epsilon``, ``d_safe_m``)."""
 
-    d_safe_m: float = Field(1.0, gt=0)
-    warning_distance_m: float = Field(2.0, gt=0)
-    sigma_m: float = Field(0.1, gt=0)
-    eta: float = Field(1.0, gt=0)
-    epsilon: float = Field(1e-9, gt=0, lt=1)
-    sigma_pos_m: float = Field(0.02, gt=0)
-    drone_radius_m: float = Field(0.15, gt=0)
-    completion_tolerance_m: float = Field(0.5, gt=0)
-    max_speed_horizontal_mps: float = Field(8.0, gt=0)
-    max_speed_up_mps: float = Field(3.0, gt=0)
-    max_speed_down_mps: float = Field(2.0, gt=0)
-    max_accel_mps2: float = Field(4.0, gt=0)
     geofence: Geofence = Geofence()
     fidelity: Fidelity = "kinematic"
     time_limit_s: float = Field(120.0, gt=0, description="simulated show time, s")

@@ -126,3 +126,24 @@ def test_a_folder_with_one_bad_file_still_gives_the_others(tmp_path):
     assert len(catalogue.errors) == 1
     assert "two/assignment.yaml:3: drones: Input should be greater than or equal to 1" in str(
         catalogue.errors[0])
+
+
+FILE_TARGET = """\
+target:
+  file: target.csv
+  spacing_m: 2.0
+"""
+
+
+def test_a_formation_by_file_beside_the_yaml(tmp_path):
+    text = GOOD.replace(GOOD[GOOD.index("target:"):GOOD.index("constraints:")], FILE_TARGET)
+    folder = write(tmp_path / "byfile", text)
+    (folder / "target.csv").write_text("x,y,z\n0,0,5\n3,0,5\n0,3,5\n3,3,5\n")
+    a = load_assignment(folder)
+    assert a.spec.target_points(folder)[3].tolist() == [3.0, 3.0, 5.0]
+    (folder / "target.csv").write_text("x,y,z\n0,0,5\n3,0,5\n")
+    with pytest.raises(AssignmentFileError, match=r":4: target: target.csv has 2 points, 4 are"):
+        load_assignment(folder)
+    (folder / "target.csv").unlink()
+    with pytest.raises(AssignmentFileError, match=r":4: target: .*target.csv"):
+        load_assignment(folder)
