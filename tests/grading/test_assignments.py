@@ -10,8 +10,10 @@ import pytest
 
 from planner.findings import Outcome
 from planner.recording import DroneState
+from server.grading.assignment import Scenario
 from server.grading.grade import Graded, grade
-from server.grading.loader import load_assignments
+from server.grading.loader import LoadedAssignment, load_assignments
+from server.sim.config import LinkConfig
 from tests.grading.conftest import ASSIGNMENTS, needs_bwrap
 
 pytestmark = needs_bwrap
@@ -89,3 +91,23 @@ def test_scores_count_the_hidden_test_scenarios():
     assert r.counted == "test" and r.score == pytest.approx(np.mean(tests)) == r.test_score
     assert r.validation_score is not None
     assert sum(c.points for c in r.criteria) == pytest.approx(r.score)
+
+
+def test_drones_in_failsafe_land_and_the_show_is_scored_as_flown():
+    """Long loss bursts against a short failsafe timeout: drones fail safe mid-show; the
+    solution carries on without them, they land by themselves, and the rubric scores it."""
+    loaded = CATALOGUE.assignments["link_dropouts"]
+    burst = Scenario(name="blackout", kind="test", seed=4, link=LinkConfig(
+        loss_prob=0.3, latency_s=0.05, max_retries=1, loss_model="gilbert_elliott",
+        burst_length_packets=200, failsafe_timeout_s=0.5))
+    harsh = LoadedAssignment(loaded.slug, loaded.folder,
+                             loaded.spec.model_copy(update={"scenarios": [burst]}))
+    g = grade(harsh, loaded.read("solution.py"), "solution.py", mode="bubblewrap")
+    (s,) = g.result.scenarios
+    run = g.runs["blackout"]
+    codes = [w.code for w in run.report.warnings]
+    assert "failsafe" in codes and "not_landed" not in codes
+    assert np.all(run.recording.state[-1] == DroneState.LANDED)
+    by_name = {c.name: c for c in s.criteria}
+    assert by_name["landed"].passed and not by_name["ring"].passed
+    assert 0 < s.points < s.max_points
