@@ -35,7 +35,7 @@ CSV_NAME = "grades.csv"
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("grade", help="grade scripts against an assignment: reports and a CSV",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=__doc__)
     p.add_argument("assignment", help="an assignment folder, or a slug under ./assignments")
     p.add_argument("scripts", nargs="+", type=Path, metavar="SCRIPT", help="student scripts")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",

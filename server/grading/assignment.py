@@ -8,6 +8,7 @@ Every field is described in docs/assignments.md. Units are SI and named.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal
 
@@ -202,7 +203,8 @@ class Assignment(_Model):
     def max_points(self) -> float:
         return float(sum(c.weight for c in self.rubric))
 
-    def problems(self, base_dir: Path, known_field: Any) -> list[tuple[tuple, str]]:
+    def problems(self, base_dir: Path, known_field: Callable[[str], bool]
+                 ) -> list[tuple[tuple, str]]:
         """What is wrong beyond the types, as ``(location, message)``: formations that cannot
         be built or sit closer than twice the completion tolerance, scenarios the simulator
         refuses, criteria naming unknown fields or values. ``known_field(path)`` says whether
