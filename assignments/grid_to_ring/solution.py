@@ -1,7 +1,7 @@
 """Grid to ring, solved: slots by the least sum of squared distances, every drone arriving
 at the same moment (speed proportional to its distance), the ring held for 3 s."""
 
-import math
+import numpy as np
 
 from client_api import current_show, parallel, sleep
 from planner.assignment import min_sum_squares
@@ -10,20 +10,20 @@ from planner.formations import ring
 FLIGHT_S = 4.0
 
 show = current_show()
-drones = [show.connect(i) for i in range(show.n_drones)]
-slots = ring(show.n_drones, 2.0, radius_m=6.0, plane="horizontal", center_m=(0, 0, 6)).points
+fleet = [show.connect(i) for i in range(show.n_drones)]
+ring_slots = ring(len(fleet), 2.0, radius_m=6.0, plane="horizontal", center_m=(0, 0, 6)).points
 
 with parallel():
-    for d in drones:
+    for d in fleet:
         d.takeoff(3.0)
-        d.set_led(40, 40, 255)
-here = [d.get_position() for d in drones]
-goals = slots[min_sum_squares(here, slots).goal_of]
+airborne = np.array([d.get_position() for d in fleet])
+goals = ring_slots[min_sum_squares(airborne, ring_slots).goal_of]
+speeds = np.maximum(0.2, np.linalg.norm(goals - airborne, axis=1) / FLIGHT_S)
 with parallel():
-    for d, p, g in zip(drones, here, goals, strict=True):
-        d.goto(*g, speed=max(0.2, math.dist(p, g) / FLIGHT_S))
+    for d, goal, speed in zip(fleet, goals, speeds, strict=True):
         d.set_led(255, 255, 255)
+        d.goto(*goal, speed=float(speed))
 sleep(3.0)
 with parallel():
-    for d in drones:
+    for d in fleet:
         d.land()
