@@ -93,3 +93,11 @@ class RateLimited(ShowlabError):
     def __init__(self, message: str, retry_after_s: int) -> None:
         super().__init__(message, {"retry_after_s": retry_after_s})
         self.retry_after_s = retry_after_s
+
+
+class LimitReached(ShowlabError):
+    """A quota is used up (the assignment's submission limit); ``detail`` says when it
+    frees again, if ever."""
+
+    code = "limit_reached"
+    status = 429

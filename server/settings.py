@@ -21,6 +21,8 @@ from server.errors import ConfigError
 
 #: Name of the SQLite file in the data folder (the embedded default database).
 SQLITE_FILE = "showlab.db"
+#: The repository's assignment folders (the default of ``assignments_dir``).
+REPO_ASSIGNMENTS = Path(__file__).resolve().parents[1] / "assignments"
 #: Name of the secret key file in the data folder.
 SECRET_KEY_FILE = "secret_key"
 
@@ -69,6 +71,17 @@ class Settings(BaseSettings):
     max_formation_points: int = Field(default=10_000, gt=0)
     page_size_default: int = Field(default=50, gt=0)
     page_size_max: int = Field(default=200, gt=0)
+
+    # --- assignments and grading
+    #: Folder of ``<slug>/assignment.yaml`` folders, loaded at start (a bad one is logged and
+    #: skipped).
+    assignments_dir: Path = REPO_ASSIGNMENTS
+    #: Grading worker threads of ``showlab serve`` (0: none; runs stay queued).
+    workers: int = Field(default=2, ge=0, le=64)
+    #: Largest submitted script, bytes (UTF-8).
+    max_script_bytes: int = Field(default=256 * 1024, gt=0)
+    #: How often an idle worker looks for a queued run, s.
+    worker_poll_s: float = Field(default=0.5, gt=0)
 
     # --- `showlab serve`
     host: str = "127.0.0.1"

@@ -1,8 +1,8 @@
 """Demo data for a first start of the embedded default: an instructor, two students and a
-course, with random passwords returned once (the caller prints them).
+course holding every loaded assignment (published, no due date), with random passwords
+returned once (the caller prints them).
 
-Seeded only into an empty database (no users yet), so it happens once. Later parts (the
-assignments) extend :func:`seed_demo`.
+Seeded only into an empty database (no users yet), so it happens once.
 """
 
 from __future__ import annotations
@@ -14,10 +14,12 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts import audit
+from server.accounts.assignments import create_assignment
 from server.accounts.courses import create_course, enrol
 from server.accounts.roster import new_password
 from server.accounts.users import create_user
 from server.db.models import CourseRole, User, UserRole
+from server.grading.loader import Catalogue
 
 DEMO_COURSE = "demo"
 #: (username, server role, course role, display name)
@@ -33,7 +35,8 @@ class DemoLogin:
     role: str
 
 
-def seed_demo(db: DbSession, hasher: PasswordHasher) -> list[DemoLogin]:
+def seed_demo(db: DbSession, hasher: PasswordHasher,
+              catalogue: Catalogue | None = None) -> list[DemoLogin]:
     """Create the demo course and logins in an empty database and return the logins; return
     [] (and change nothing) when the database already has users."""
     if db.scalar(select(func.count()).select_from(User)):
@@ -46,6 +49,8 @@ def seed_demo(db: DbSession, hasher: PasswordHasher) -> list[DemoLogin]:
                            display_name=name)
         enrol(db, course, user, course_role)
         logins.append(DemoLogin(username, password, course_role.value))
+    for loaded in (catalogue.assignments.values() if catalogue else ()):
+        create_assignment(db, course, loaded, published=True)
     audit.record(db, None, "demo.seed", target_type="course", target_id=course.id,
                  course_id=course.id)
     return logins

@@ -10,7 +10,17 @@ from fastapi import APIRouter, FastAPI
 from server.accounts.demo import format_logins
 from server.api.errors import install_error_handlers
 from server.api.limits import BodySizeLimit
-from server.api.routes import auth, courses, formations, health, me, tokens
+from server.api.routes import (
+    assignments,
+    auth,
+    courses,
+    formations,
+    health,
+    me,
+    runs,
+    submissions,
+    tokens,
+)
 from server.api.state import ServerState, open_state
 from server.settings import Settings
 
@@ -33,7 +43,8 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     install_error_handlers(app)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_request_bytes)
     api = APIRouter(prefix=API_PREFIX)
-    for module in (health, auth, me, tokens, courses, formations):
+    for module in (health, auth, me, tokens, courses, formations, assignments, submissions,
+                   runs):
         api.include_router(module.router)
     app.include_router(api)
     return app

@@ -127,3 +127,127 @@ class HealthOut(BaseModel):
     status: str
     database: str
     revision: str | None
+
+
+Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+class AssignmentPolicyIn(In):
+    """What an instructor sets on a course assignment (every field optional in a PATCH).
+    Fractions are of the score (0.1 = 10 %); timestamps ISO 8601 with a zone."""
+
+    title: str | None = Field(default=None, min_length=1, max_length=200)
+    release_at: datetime | None = Field(default=None, description="students see it from then")
+    due_at: datetime | None = None
+    late_penalty_per_day: Fraction | None = None
+    late_penalty_cap: Fraction | None = Field(default=None, description="largest penalty")
+    submission_limit: int | None = Field(default=None, ge=1, le=10_000)
+    submission_period_s: int | None = Field(
+        default=None, ge=60, le=366 * 86400,
+        description="the limit counts per this many seconds (null: the whole assignment)")
+    published: bool | None = Field(default=None, description="students see it (when released)")
+    scores_published: bool | None = Field(
+        default=None, description="students see hidden-test scores (after the due date)")
+
+
+class AssignmentCreateIn(AssignmentPolicyIn):
+    slug: str = Field(min_length=1, max_length=100,
+                      description="the assignment folder (GET /courses/{id}/assignments "
+                      "lists the loaded ones to staff under 'available')")
+
+
+class AssignmentSummary(Out):
+    id: int
+    course_id: int
+    slug: str
+    title: str
+    summary: str
+    max_score: float
+    release_at: datetime | None
+    due_at: datetime | None
+    late_penalty_per_day: float
+    late_penalty_cap: float
+    submission_limit: int | None
+    submission_period_s: int | None
+    published: bool
+    scores_published: bool
+
+
+class AssignmentList(Page[AssignmentSummary]):
+    available: list[str] | None = Field(
+        description="assignment folders the server loaded (staff only; null for students)")
+
+
+class ScenarioOut(BaseModel):
+    name: str
+    kind: str
+    seed: int
+    link: dict[str, Any] | None = None
+    disturbances: dict[str, Any] | None = None
+
+
+class AssignmentOut(AssignmentSummary):
+    readme: str = Field(description="the assignment's README.md (Markdown)")
+    drones: int
+    constraints: dict[str, Any]
+    rubric: list[dict[str, Any]]
+    scenarios: list[ScenarioOut] = Field(
+        description="students: the validation scenarios only; staff: all")
+
+
+class ScriptIn(In):
+    script: str = Field(description="the Python script's text (UTF-8)")
+
+
+class RunSummary(Out):
+    id: int
+    scenario: str
+    visibility: str
+    status: str
+    score: float | None = Field(description="null until graded, or while hidden")
+    max_score: float | None
+
+
+class SubmissionOut(Out):
+    id: int
+    assignment_id: int
+    user_id: int
+    version: int
+    sha256: str
+    submitted_at: datetime
+    late: bool
+    late_days: int
+    status: str = Field(description="queued, running, or done once every run finished")
+    score: float | None = Field(
+        description="mean over the counted scenarios after the late penalty and adjustments; "
+        "null until every run finished, or while hidden")
+    raw_score: float | None = Field(description="before the late penalty and adjustments")
+    max_score: float
+    runs: list[RunSummary]
+
+
+class CriterionOut(BaseModel):
+    name: str
+    points: float
+    max_points: float
+    passed: bool
+    value: Any = None
+    message: str
+
+
+class RunOut(Out):
+    id: int
+    submission_id: int
+    scenario: str
+    visibility: str
+    status: str
+    attempts: int
+    queued_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+    score: float | None
+    max_score: float | None
+    criteria: list[CriterionOut] | None = Field(description="null while hidden or not graded")
+    report: dict[str, Any] | None = Field(description="planner.report JSON; null while hidden")
+    failure_reason: str | None = Field(description="why the script or the run failed")
+    hidden: bool = Field(description="a test scenario whose details you may not see")

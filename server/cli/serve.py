@@ -1,5 +1,7 @@
-"""``showlab serve [--host HOST] [--port PORT]``: run the course server (the JSON API under
-/api/v1, OpenAPI at /docs) with uvicorn.
+"""``showlab serve [--host HOST] [--port PORT] [--workers N]``: run the course server (the JSON
+API under /api/v1, OpenAPI at /docs) with uvicorn, and N grading workers (threads that take
+queued runs from the database and grade them in the sandbox; default 2, SHOWLAB_WORKERS).
+Runs a previous server left unfinished are queued again (once) at start.
 
 Settings come from SHOWLAB_* variables; with none, everything is kept in ./showlab-data (an
 SQLite database). The database is upgraded to the newest schema at start. On the first start
@@ -17,11 +19,13 @@ EXIT_BAD_INPUT = 2
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("serve", help="run the course server (API, later workers and pages)",
+    p = sub.add_parser("serve", help="run the course server (API and grading workers; later pages)",
                        description=__doc__)
     p.add_argument("--host", default=None, help="address to listen on (default 127.0.0.1; "
                    "0.0.0.0 for every interface)")
     p.add_argument("--port", type=int, default=None, help="port (default 8000; 0: any free)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="grading worker threads (default 2; 0: grade nothing, runs stay queued)")
     p.set_defaults(func=serve)
 
 
@@ -32,18 +36,26 @@ def serve(args: argparse.Namespace) -> int:
     from server.api.app import create_app
     from server.api.state import open_state
     from server.errors import ShowlabError
+    from server.grading.queue import WorkerPool, recover
     from server.settings import Settings
 
-    overrides = {k: v for k, v in (("host", args.host), ("port", args.port)) if v is not None}
-    settings = Settings(**overrides)
+    overrides = {k: v for k, v in (("host", args.host), ("port", args.port),
+                                   ("workers", args.workers)) if v is not None}
     try:
+        settings = Settings(**overrides)
         state, logins = open_state(settings)
-    except (ShowlabError, OSError) as exc:
+    except (ShowlabError, OSError, ValueError) as exc:
         print(f"showlab serve: {getattr(exc, 'message', exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if logins:
         print(format_logins(logins, f"http://{settings.host}:{settings.port}"), flush=True)
     app = create_app(settings, state)
-    uvicorn.run(app, host=settings.host, port=settings.port, log_level="info",
-                proxy_headers=True)
+    recover(state.sessions)
+    pool = WorkerPool(state.sessions, state.catalogue, settings.data_dir, settings.workers,
+                      settings.worker_poll_s).start()
+    try:
+        uvicorn.run(app, host=settings.host, port=settings.port, log_level="info",
+                    proxy_headers=True)
+    finally:
+        pool.stop()
     return 0

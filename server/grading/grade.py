@@ -31,6 +31,9 @@ class ScenarioRun:
     recording: Recording
     #: What held the script (the sandbox's description).
     isolation: str
+    #: The script's stdout and stderr, capped by the sandbox.
+    stdout: str = ""
+    stderr: str = ""
 
 
 @dataclass(frozen=True)
@@ -81,7 +84,8 @@ def grade_scenario(loaded: LoadedAssignment, scenario_name: str, script_text: st
         name=scenario.name, kind=scenario.kind, seed=scenario.seed, outcome=run.outcome,
         message=run.message, points=sum(c.points for c in criteria), max_points=spec.max_points,
         criteria=criteria, run_s=run.timings.get("total_s", 0.0))
-    return ScenarioRun(result, report, run.recording, run.isolation.describe())
+    return ScenarioRun(result, report, run.recording, run.isolation.describe(), run.stdout,
+                       run.stderr)
 
 
 def grade(loaded: LoadedAssignment, script_text: str, script_name: str = "script.py",

@@ -23,6 +23,8 @@ ROOT = Path(__file__).resolve().parents[2]
 #: Cheap Argon2 for tests (the hashing cost is not what these tests measure).
 FAST_HASHING = {"SHOWLAB_ARGON2_TIME_COST": "1", "SHOWLAB_ARGON2_MEMORY_KIB": "64",
                 "SHOWLAB_ARGON2_PARALLELISM": "1"}
+#: No grading unless a test asks for workers (``SHOWLAB_WORKERS``): runs stay queued.
+NO_WORKERS = {"SHOWLAB_WORKERS": "0", "SHOWLAB_WORKER_POLL_S": "0.1"}
 
 
 def free_port() -> int:
@@ -37,7 +39,7 @@ class LiveServer:
 
     def __init__(self, data_dir: Path, database_url: str = "", **env: str) -> None:
         self.data_dir = data_dir
-        self.env = {**os.environ, **FAST_HASHING, "SHOWLAB_DATA_DIR": str(data_dir),
+        self.env = {**os.environ, **FAST_HASHING, **NO_WORKERS, "SHOWLAB_DATA_DIR": str(data_dir),
                     "SHOWLAB_DATABASE_URL": database_url, **env}
         self.proc: subprocess.Popen[str] | None = None
         self.port = 0
@@ -73,6 +75,17 @@ class LiveServer:
 
     def client(self, **kwargs) -> httpx.Client:
         return httpx.Client(base_url=f"{self.url}/api/v1", timeout=30.0, **kwargs)
+
+    def token_client(self, username: str, password: str) -> httpx.Client:
+        """A client authenticated by a fresh API token of ``username`` (logged in, token
+        made with the session's CSRF token)."""
+        with self.client() as c:
+            login = c.post("/auth/login", json={"username": username, "password": password})
+            assert login.status_code == 200, login.text
+            made = c.post("/tokens", json={"name": "tests"},
+                          headers={"X-CSRF-Token": login.json()["csrf_token"]})
+            assert made.status_code == 201, made.text
+        return self.client(headers={"Authorization": f"Bearer {made.json()['secret']}"})
 
     def _end(self, sig: int) -> None:
         if self.proc is not None and self.proc.poll() is None:

@@ -1,21 +1,33 @@
 """The population of the authorization tests: two courses with every role, an admin, a user
-in no course; each user with a password (``PASSWORD``) and a formation."""
+in no course; each user with a password (``PASSWORD``) and a formation. Each course has the
+published ``crossing_swap`` (quick: kinematic, two scenarios) and an unpublished
+``lit_shape``; each course's first student has one submission of ``crossing_swap`` (the
+starter), its runs queued."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 from argon2 import PasswordHasher
+from sqlalchemy import select
 
 from planner.formations.shapes import grid
 from planner.io import formation_to_json_dict
+from server.accounts.assignments import create_assignment
 from server.accounts.courses import create_course, enrol
+from server.accounts.submissions import create_submission
 from server.accounts.users import create_user
 from server.db.engine import make_engine, make_session_factory, transaction
 from server.db.migrate import upgrade
-from server.db.models import CourseRole, Formation, UserRole
+from server.db.models import Assignment, CourseRole, Formation, User, UserRole
+from server.grading.loader import load_assignments
+from server.settings import REPO_ASSIGNMENTS
 
 PASSWORD = "password-for-tests"
+#: The quick assignment the grading tests submit to, and one left unpublished.
+QUICK, UNPUBLISHED = "crossing_swap", "lit_shape"
+#: Who has a submission of QUICK in the seed (one per course).
+SUBMITTERS = ("stu_a", "stu_b")
 #: username -> (server role, {course code: course role})
 PEOPLE: dict[str, tuple[UserRole, dict[str, CourseRole]]] = {
     "admin": (UserRole.ADMIN, {}),
@@ -31,10 +43,14 @@ PEOPLE: dict[str, tuple[UserRole, dict[str, CourseRole]]] = {
 
 @dataclass
 class World:
-    """Ids of what was seeded: courses by code, formations by owner."""
+    """Ids of what was seeded: courses by code, formations by owner, assignments by
+    (course code, slug), submissions and their runs by submitter."""
 
     courses: dict[str, int] = field(default_factory=dict)
     formations: dict[str, int] = field(default_factory=dict)
+    assignments: dict[tuple[str, str], int] = field(default_factory=dict)
+    submissions: dict[str, int] = field(default_factory=dict)
+    runs: dict[str, list[int]] = field(default_factory=dict)
 
 
 def seed_world(database_url: str) -> World:
@@ -55,5 +71,18 @@ def seed_world(database_url: str) -> World:
             db.add(row)
             db.flush()
             world.formations[name] = row.id
+        catalogue = load_assignments(REPO_ASSIGNMENTS)
+        for code, course in courses.items():
+            for slug, published in ((QUICK, True), (UNPUBLISHED, False)):
+                a = create_assignment(db, course, catalogue.assignments[slug],
+                                      published=published)
+                world.assignments[code, slug] = a.id
+        for name in SUBMITTERS:
+            user = db.scalar(select(User).where(User.username == name))
+            code = next(iter(PEOPLE[name][1]))
+            a = db.get(Assignment, world.assignments[code, QUICK])
+            sub = create_submission(db, a, user, catalogue.assignments[QUICK].read("starter.py"))
+            world.submissions[name] = sub.id
+            world.runs[name] = [r.id for r in sub.runs]
     engine.dispose()
     return world

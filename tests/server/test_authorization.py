@@ -27,18 +27,8 @@ def world(request, tmp_path_factory) -> Iterator[tuple[LiveServer, World, Client
     """A server with the seeded population, and a client per user (by API token)."""
     root = tmp_path_factory.mktemp(f"authz-{request.param}")
     with seeded_server(request.param, root) as (server, seeded):
-        tokens = {}
-        for name in PEOPLE:
-            with server.client() as c:
-                login = c.post("/auth/login", json={"username": name, "password": PASSWORD})
-                assert login.status_code == 200, login.text
-                made = c.post("/tokens", json={"name": "matrix"},
-                              headers={"X-CSRF-Token": login.json()["csrf_token"]})
-                assert made.status_code == 201, made.text
-                tokens[name] = made.json()["secret"]
-        clients = {user: server.client(headers={} if user == ANON else
-                                       {"Authorization": f"Bearer {tokens[user]}"})
-                   for user in USERS}
+        clients = {user: server.client() if user == ANON else
+                   server.token_client(user, PASSWORD) for user in USERS}
         yield server, seeded, clients
         for c in clients.values():
             c.close()
@@ -138,7 +128,7 @@ def test_token_routes(world, user: str, owner: str | None) -> None:
     assert clients[user].delete(f"/tokens/{theirs}").status_code == expected
     if user != ANON:
         listed = clients[user].get("/tokens").json()
-        assert [t["name"] for t in listed["items"]] == ["matrix"] and listed["total"] == 1
+        assert [t["name"] for t in listed["items"]] == ["tests"] and listed["total"] == 1
     if owner is not None:
         assert clients[owner].get("/me").status_code == 200
 

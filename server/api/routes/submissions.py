@@ -1,0 +1,129 @@
+"""``POST|GET /assignments/{id}/submissions`` and ``GET /submissions/{id}``.
+
+A submission is a multipart upload with the file in the field ``script``, or JSON
+``{"script": "..."}``. It is checked (size, UTF-8, Python), versioned and its runs queued in
+the request's one transaction, so a refused upload leaves no record. A student sees only
+their own submissions; staff see every submission of their courses.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Request, status
+from pydantic import ValidationError
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session as DbSession
+from starlette.datastructures import UploadFile
+
+from server.accounts.assignments import visible_assignment
+from server.accounts.courses import course_role, is_staff, visible_course
+from server.accounts.scores import run_score_visible, submission_score
+from server.accounts.submissions import create_submission, decode_script
+from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.schemas import Page as PageOut
+from server.api.schemas import RunSummary, ScriptIn, SubmissionOut
+from server.db.models import Assignment, Submission, User
+from server.errors import InvalidInput, NotFound
+
+router = APIRouter(tags=["submissions"])
+
+SCRIPT_BODY = {"requestBody": {"required": True, "content": {
+    "multipart/form-data": {"schema": {
+        "type": "object", "required": ["script"],
+        "properties": {"script": {"type": "string", "format": "binary"}}}},
+    "application/json": {"schema": {
+        "type": "object", "required": ["script"], "additionalProperties": False,
+        "properties": {"script": {"type": "string"}}}}}}}
+
+
+async def script_bytes(request: Request) -> bytes:
+    """The uploaded script's bytes, from a multipart field ``script`` or JSON."""
+    kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if kind == "multipart/form-data":
+        form = await request.form()
+        part = form.get("script")
+        if isinstance(part, UploadFile):
+            return await part.read()
+        if isinstance(part, str):
+            return part.encode()
+        raise InvalidInput("send the script as the multipart file field 'script'")
+    if kind == "application/json":
+        try:
+            return ScriptIn.model_validate_json(await request.body()).script.encode()
+        except ValidationError as exc:
+            raise InvalidInput('send JSON {"script": "<the script text>"}',
+                               exc.errors(include_url=False, include_context=False)) from None
+    raise InvalidInput("send the script as multipart/form-data (file field 'script') or "
+                       'application/json {"script": "..."}')
+
+
+ScriptBytes = Annotated[bytes, Depends(script_bytes)]
+
+
+@router.post("/assignments/{assignment_id}/submissions", response_model=SubmissionOut,
+             status_code=status.HTTP_201_CREATED, openapi_extra=SCRIPT_BODY,
+             responses={401: {}, 404: {}, 413: {}, 422: {}, 429: {}})
+def post_submission(assignment_id: ObjectId, data: ScriptBytes, user: CurrentUser, db: Db,
+                    state: State) -> SubmissionOut:
+    """Submit a script: it is graded in every scenario (poll ``GET /submissions/{id}``).
+    429 ``limit_reached`` when the submission limit is used up."""
+    row, role = visible_assignment(db, user, assignment_id)
+    script = decode_script(data, state.settings.max_script_bytes)
+    sub = create_submission(db, row, user, script)
+    return submission_out(row, sub, is_staff(user, role))
+
+
+@router.get("/assignments/{assignment_id}/submissions", response_model=PageOut[SubmissionOut],
+            responses={401: {}, 404: {}})
+def get_submissions(assignment_id: ObjectId, user: CurrentUser, db: Db,
+                    page: Page) -> PageOut[SubmissionOut]:
+    """Your submissions of the assignment, newest first."""
+    row, role = visible_assignment(db, user, assignment_id)
+    where = [Submission.assignment_id == row.id, Submission.user_id == user.id]
+    total = db.scalar(select(func.count()).select_from(Submission).where(*where)) or 0
+    subs = db.scalars(select(Submission).where(*where).order_by(Submission.version.desc())
+                      .offset(page.offset).limit(page.limit)).all()
+    staff = is_staff(user, role)
+    return PageOut[SubmissionOut](items=[submission_out(row, s, staff) for s in subs],
+                                  total=total, offset=page.offset, limit=page.limit)
+
+
+@router.get("/submissions/{submission_id}", response_model=SubmissionOut,
+            responses={401: {}, 404: {}})
+def get_submission(submission_id: ObjectId, user: CurrentUser, db: Db) -> SubmissionOut:
+    """A submission with its runs and, once every run finished, its score."""
+    sub, row, staff = visible_submission(db, user, submission_id)
+    return submission_out(row, sub, staff)
+
+
+def visible_submission(db: DbSession, user: User, submission_id: int
+                       ) -> tuple[Submission, Assignment, bool]:
+    """The submission, its assignment and whether the user is staff there; NotFound unless
+    it is the user's own or the user is staff of its course."""
+    sub = db.get(Submission, submission_id)
+    row = db.get(Assignment, sub.assignment_id) if sub else None
+    if sub is None or row is None:
+        raise NotFound(f"no submission {submission_id}")
+    if sub.user_id == user.id:
+        return sub, row, is_staff(user, course_role(db, user, row.course_id))
+    try:
+        _, role = visible_course(db, user, row.course_id)
+    except NotFound:
+        raise NotFound(f"no submission {submission_id}") from None
+    if not is_staff(user, role):
+        raise NotFound(f"no submission {submission_id}")
+    return sub, row, True
+
+
+def submission_out(row: Assignment, sub: Submission, staff: bool) -> SubmissionOut:
+    score = submission_score(row, sub, staff)
+    runs = [RunSummary(id=r.id, scenario=r.scenario, visibility=r.visibility.value,
+                       status=r.status.value,
+                       score=r.score if run_score_visible(row, staff, r) else None,
+                       max_score=r.max_score) for r in sorted(sub.runs, key=lambda r: r.id)]
+    return SubmissionOut(id=sub.id, assignment_id=sub.assignment_id, user_id=sub.user_id,
+                         version=sub.version, sha256=sub.sha256, submitted_at=sub.submitted_at,
+                         late=sub.late, late_days=sub.late_days, status=score.status,
+                         score=score.score, raw_score=score.raw, max_score=row.max_score,
+                         runs=runs)

@@ -1,0 +1,206 @@
+"""The run queue: grading runs taken from the ``runs`` table by in-process worker threads.
+
+A submission queues one run per scenario (``server.accounts.submissions``): the scenarios of
+a submission are graded in parallel by as many workers as there are, a run interrupted by a
+crash retries only its own scenario, and each run has one visibility (validation or test).
+
+- **Claim** (:func:`claim`): one atomic statement turns the oldest ``queued`` run into
+  ``running`` for this worker, so two workers (threads or processes) never take the same run.
+  SQLite: ``UPDATE ... WHERE id = (SELECT ... LIMIT 1) AND status = 'queued' RETURNING id``
+  (SQLite serialises writers); PostgreSQL: ``SELECT ... FOR UPDATE SKIP LOCKED`` then the
+  UPDATE, in one transaction.
+- **Execute** (:func:`execute`): :func:`server.grading.grade.grade_scenario` in the real
+  sandbox, then the artefacts — ``runs/<id>/recording.npz``, ``report.json``,
+  ``output.txt`` (the script's stdout and stderr) under the data folder, each written
+  atomically — and finally the run's row (score, criteria, report, failure reason, timings)
+  in one transaction. A run is ``done`` when graded (whatever the score), ``timed_out`` when
+  the script hit its wall-clock limit (still graded as flown), ``failed`` with a reason when
+  it could not be graded.
+- **Recover** (:func:`recover`, at start): runs left ``running`` by a killed server go back
+  to ``queued`` if they were started once, and are ``failed`` with a reason after a second
+  interrupted start. Queued runs are untouched. This assumes one server process owns the
+  queue (the embedded default).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+import threading
+import traceback
+from pathlib import Path
+
+from sqlalchemy import select, text, update
+from sqlalchemy.orm import Session, sessionmaker
+
+from planner.atomic import write_atomic
+from planner.findings import Outcome
+from server.db.base import utcnow
+from server.db.engine import transaction
+from server.db.models import Assignment, Run, RunStatus, Submission
+from server.grading.grade import ScenarioRun, grade_scenario
+from server.grading.loader import Catalogue
+from server.runner.sandbox import Mode, SandboxStartError
+
+log = logging.getLogger("showlab.queue")
+#: Starts a run gets: the first, and one retry after an interrupted start.
+MAX_ATTEMPTS = 2
+RUNS_DIR = "runs"
+
+_CLAIM_SQLITE = text(
+    "UPDATE runs SET status = 'running', worker = :worker, attempts = attempts + 1, "
+    "started_at = :now WHERE id = (SELECT id FROM runs WHERE status = 'queued' "
+    "ORDER BY queued_at, id LIMIT 1) AND status = 'queued' RETURNING id")
+_PICK_POSTGRES = text(
+    "SELECT id FROM runs WHERE status = 'queued' ORDER BY queued_at, id LIMIT 1 "
+    "FOR UPDATE SKIP LOCKED")
+
+
+def claim(sessions: sessionmaker[Session], worker: str) -> int | None:
+    """Take the oldest queued run for ``worker`` (status ``running``, attempts + 1) and
+    return its id; None when nothing is queued."""
+    now = utcnow().replace(tzinfo=None)  # the column holds naive UTC
+    with transaction(sessions) as db:
+        if db.get_bind().dialect.name == "postgresql":
+            run_id = db.scalar(_PICK_POSTGRES)
+            if run_id is None:
+                return None
+            db.execute(update(Run).where(Run.id == run_id).values(
+                status=RunStatus.RUNNING, worker=worker, attempts=Run.attempts + 1,
+                started_at=utcnow()))
+            return run_id
+        return db.scalar(_CLAIM_SQLITE, {"worker": worker, "now": now})
+
+
+def recover(sessions: sessionmaker[Session]) -> tuple[int, int]:
+    """Runs a killed server left ``running``: re-queued (started once) or failed (started
+    twice). Returns (re-queued, failed)."""
+    with transaction(sessions) as db:
+        stuck = db.scalars(select(Run).where(Run.status == RunStatus.RUNNING)).all()
+        requeued = failed = 0
+        for run in stuck:
+            if run.attempts < MAX_ATTEMPTS:
+                run.status, run.worker, run.started_at = RunStatus.QUEUED, None, None
+                requeued += 1
+            else:
+                run.status, run.finished_at = RunStatus.FAILED, utcnow()
+                run.failure_reason = ("the server stopped twice while grading this run, so it "
+                                      "was not tried again; ask your instructor to regrade it")
+                failed += 1
+    if stuck:
+        log.warning("recovered interrupted runs: %d re-queued, %d failed", requeued, failed)
+    return requeued, failed
+
+
+def run_folder(data_dir: Path, run_id: int) -> Path:
+    return data_dir / RUNS_DIR / str(run_id)
+
+
+def write_artefacts(data_dir: Path, run_id: int, graded: ScenarioRun) -> dict[str, str]:
+    """The run's files, each written atomically; returns name -> path relative to
+    ``data_dir``."""
+    folder = run_folder(data_dir, run_id)
+    folder.mkdir(parents=True, exist_ok=True)
+    graded.recording.save(folder / "recording.npz")
+    report = graded.report.model_dump_json(indent=2)
+    write_atomic(folder / "report.json", lambda p: p.write_text(report, encoding="utf-8"))
+    output = f"--- stdout\n{graded.stdout}\n--- stderr\n{graded.stderr}\n"
+    write_atomic(folder / "output.txt", lambda p: p.write_text(output, encoding="utf-8"))
+    rel = folder.relative_to(data_dir)
+    return {"recording": str(rel / "recording.npz"), "report": str(rel / "report.json"),
+            "output": str(rel / "output.txt")}
+
+
+def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Path,
+            run_id: int, mode: Mode = "auto") -> RunStatus:
+    """Grade the claimed run ``run_id`` and store its result; returns its final status."""
+    with transaction(sessions) as db:
+        run = db.get(Run, run_id)
+        assert run is not None and run.status == RunStatus.RUNNING
+        sub = db.get(Submission, run.submission_id)
+        assert sub is not None
+        slug = db.scalar(select(Assignment.slug).where(Assignment.id == sub.assignment_id))
+        script, name, scenario = sub.script, f"v{sub.version}.py", run.scenario
+    loaded = catalogue.assignments.get(slug or "")
+    fields: dict[str, object]
+    if loaded is None or scenario not in {s.name for s in loaded.spec.scenarios}:
+        fields = _failed(f"the assignment {slug!r} (scenario {scenario!r}) is not loaded on "
+                         "the server; your instructor has to fix it and regrade")
+    else:
+        fields = _grade(loaded, scenario, script, name, data_dir, run_id, mode)
+    with transaction(sessions) as db:
+        run = db.get(Run, run_id)
+        assert run is not None
+        for key, value in fields.items():
+            setattr(run, key, value)
+        run.finished_at, run.worker = utcnow(), None
+        return run.status
+
+
+def _failed(reason: str) -> dict[str, object]:
+    return {"status": RunStatus.FAILED, "failure_reason": reason}
+
+
+def _grade(loaded, scenario: str, script: str, name: str, data_dir: Path, run_id: int,
+           mode: Mode) -> dict[str, object]:
+    try:
+        graded = grade_scenario(loaded, scenario, script, name, mode)
+        artefacts = write_artefacts(data_dir, run_id, graded)
+    except SandboxStartError as exc:
+        log.error("run %d: the sandbox could not start: %s", run_id, exc)
+        return _failed("the grading sandbox could not start on the server (not your "
+                       "script's fault); your instructor has been told")
+    except Exception:  # noqa: BLE001 - a grading fault must fail the run, not the worker
+        log.error("run %d: grading failed:\n%s", run_id, traceback.format_exc())
+        return _failed("the server could not grade this run (not your script's fault); "
+                       "your instructor has been told")
+    result = graded.result
+    ok = result.outcome == Outcome.OK
+    return {"status": RunStatus.TIMED_OUT if result.outcome == Outcome.TIMEOUT
+            else RunStatus.DONE,
+            "score": result.points, "max_score": result.max_points,
+            "criteria": [c.model_dump(mode="json") for c in result.criteria],
+            "report": graded.report.model_dump(mode="json"), "artefacts": artefacts,
+            "failure_reason": None if ok else result.message}
+
+
+class WorkerPool:
+    """``n`` daemon threads that claim and execute runs until :meth:`stop`. Each worker is
+    named ``host:pid:index`` (stored on the runs it holds)."""
+
+    def __init__(self, sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Path,
+                 n: int, poll_s: float = 0.5, mode: Mode = "auto") -> None:
+        self._args = (sessions, catalogue, data_dir)
+        self._mode, self._poll_s = mode, poll_s
+        self._stop = threading.Event()
+        prefix = f"{socket.gethostname()}:{os.getpid()}"
+        self._threads = [threading.Thread(target=self._loop, args=(f"{prefix}:{i}",),
+                                          name=f"showlab-worker-{i}", daemon=True)
+                         for i in range(n)]
+
+    def start(self) -> WorkerPool:
+        for t in self._threads:
+            t.start()
+        return self
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """Ask the workers to stop after their current run; wait up to ``timeout_s`` (a run
+        still going is re-queued at the next start)."""
+        self._stop.set()
+        for t in self._threads:
+            t.join(timeout_s)
+
+    def _loop(self, worker: str) -> None:
+        sessions, catalogue, data_dir = self._args
+        while not self._stop.is_set():
+            try:
+                run_id = claim(sessions, worker)
+                if run_id is None:
+                    self._stop.wait(self._poll_s)
+                    continue
+                status = execute(sessions, catalogue, data_dir, run_id, self._mode)
+                log.info("run %d: %s (%s)", run_id, status.value, worker)
+            except Exception:  # noqa: BLE001 - e.g. the database away: wait and go on
+                log.error("worker %s:\n%s", worker, traceback.format_exc())
+                self._stop.wait(self._poll_s)

@@ -1,0 +1,125 @@
+"""Submitting and grading through a real server with grading workers, on each database: log
+in, make a token, read the assignment, submit (multipart and JSON), watch the runs finish in
+the sandbox, fetch the report and the recording; the late penalty, the submission limit and
+hidden scores before and after publishing."""
+
+from __future__ import annotations
+
+import io
+import json
+import time
+import zipfile
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+
+import httpx
+import pytest
+
+from server.settings import REPO_ASSIGNMENTS
+from tests.server.live import seeded_server
+from tests.server.seed import PASSWORD, QUICK, UNPUBLISHED
+
+SOLUTION = (REPO_ASSIGNMENTS / QUICK / "solution.py").read_text()
+STARTER = (REPO_ASSIGNMENTS / QUICK / "starter.py").read_text()
+
+
+def wait_done(c: httpx.Client, submission_id: int, timeout_s: float = 120.0) -> dict:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        sub = c.get(f"/submissions/{submission_id}").json()
+        if sub["status"] == "done":
+            return sub
+        time.sleep(0.2)
+    raise AssertionError(f"submission {submission_id} not graded in {timeout_s} s: {sub}")
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def server(request, tmp_path: Path):
+    with seeded_server(request.param, tmp_path, SHOWLAB_WORKERS="2") as (live, world):
+        yield live, world
+
+
+def test_submit_grade_and_fetch(server) -> None:
+    live, world = server
+    aid = world.assignments["course-a", QUICK]
+    with live.token_client("stu_a", PASSWORD) as stu, \
+            live.token_client("instr_a", PASSWORD) as instr:
+        listed = stu.get(f"/courses/{world.courses['course-a']}/assignments").json()
+        assert [a["slug"] for a in listed["items"]] == [QUICK]  # the unpublished one hidden
+        assert listed["available"] is None
+        staff_list = instr.get(f"/courses/{world.courses['course-a']}/assignments").json()
+        assert {a["slug"] for a in staff_list["items"]} == {QUICK, UNPUBLISHED}
+        assert QUICK in staff_list["available"]
+        seen = stu.get(f"/assignments/{aid}").json()
+        assert "Crossing swap" in seen["readme"]
+        assert [s["kind"] for s in seen["scenarios"]] == ["validation"]
+        assert {s["kind"] for s in instr.get(f"/assignments/{aid}").json()["scenarios"]} == {
+            "validation", "test"}
+        starter = stu.get(f"/assignments/{aid}/starter")
+        assert starter.status_code == 200 and starter.text == STARTER
+
+        due = datetime.now(UTC) - timedelta(days=1, hours=1)  # 2 days late
+        patched = instr.patch(f"/assignments/{aid}", json={
+            "due_at": due.isoformat(), "late_penalty_per_day": 0.1, "late_penalty_cap": 0.15,
+            "submission_limit": 2})
+        assert patched.status_code == 200, patched.text
+
+        made = stu.post(f"/assignments/{aid}/submissions",
+                        files={"script": ("solution.py", SOLUTION.encode(), "text/x-python")})
+        assert made.status_code == 201, made.text
+        sub = made.json()
+        assert (sub["version"], sub["late"], sub["late_days"]) == (2, True, 2)
+        assert len(sub["runs"]) == 2 and sub["status"] == "queued"
+        second = stu.post(f"/assignments/{aid}/submissions", json={"script": SOLUTION})
+        assert second.status_code == 429, second.text  # the seeded one + this = the limit
+        assert second.json()["error"]["code"] == "limit_reached"
+        assert stu.get(f"/assignments/{aid}/submissions").json()["total"] == 2
+
+        done = wait_done(stu, sub["id"])
+        assert done["score"] is None  # the counted test scenario is hidden until published
+        by_kind = {r["visibility"]: r for r in done["runs"]}
+        assert by_kind["test"]["score"] is None
+        assert by_kind["validation"]["score"] == by_kind["validation"]["max_score"]
+
+        run = stu.get(f"/runs/{by_kind['validation']['id']}").json()
+        assert run["status"] == "done" and run["attempts"] == 1 and not run["hidden"]
+        assert all(c["passed"] for c in run["criteria"]) and run["failure_reason"] is None
+        assert run["report"]["collisions"] == 0
+        report = stu.get(f"/runs/{run['id']}/report")
+        assert report.status_code == 200 and json.loads(report.content) == run["report"]
+        recording = stu.get(f"/runs/{run['id']}/recording")
+        assert recording.status_code == 200
+        assert "pos.npy" in zipfile.ZipFile(io.BytesIO(recording.content)).namelist()
+
+        hidden_id = by_kind["test"]["id"]
+        hidden = stu.get(f"/runs/{hidden_id}").json()
+        assert hidden["hidden"] and hidden["criteria"] is None and hidden["report"] is None
+        assert stu.get(f"/runs/{hidden_id}/recording").status_code == 403
+        assert instr.get(f"/runs/{hidden_id}").json()["criteria"]  # staff see everything
+        staff_view = instr.get(f"/submissions/{sub['id']}").json()
+        assert staff_view["raw_score"] == pytest.approx(staff_view["max_score"])
+        assert staff_view["score"] == pytest.approx(0.85 * staff_view["max_score"])  # capped
+
+        assert instr.patch(f"/assignments/{aid}",
+                           json={"scores_published": True}).status_code == 200
+        published = stu.get(f"/submissions/{sub['id']}").json()
+        assert published["score"] == pytest.approx(staff_view["score"])
+
+
+def test_refused_uploads_leave_no_record(server) -> None:
+    live, world = server
+    aid = world.assignments["course-a", QUICK]
+    with live.token_client("stu_a2", PASSWORD) as stu:
+        bad = {"syntax": stu.post(f"/assignments/{aid}/submissions",
+                                  json={"script": "def broken(:\n"}),
+               "bytes": stu.post(f"/assignments/{aid}/submissions",
+                                 files={"script": ("x.py", b"\xff\xfe", "text/x-python")}),
+               "big": stu.post(f"/assignments/{aid}/submissions",
+                               json={"script": "#" * (256 * 1024 + 1)}),
+               "unpublished": stu.post(
+                   f"/assignments/{world.assignments['course-a', UNPUBLISHED]}/submissions",
+                   json={"script": SOLUTION})}
+        assert {k: r.status_code for k, r in bad.items()} == {
+            "syntax": 422, "bytes": 422, "big": 413, "unpublished": 404}
+        assert "line 1" in bad["syntax"].json()["error"]["message"]
+        assert stu.get(f"/assignments/{aid}/submissions").json()["total"] == 0
