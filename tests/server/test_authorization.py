@@ -1,5 +1,6 @@
 """The authorization matrix, through a real server on each database: every role x every
-route x own object / another user's / another course's / a guessed id.
+route x own object / another user's / another course's / a guessed id (courses, formations,
+tokens, assignments, submissions, runs).
 
 Expected answers come from one rule per route (``expect``), so the table below is the spec:
 an object the user may not see answers 404 exactly like one that does not exist; 403 only
@@ -14,7 +15,7 @@ import httpx
 import pytest
 
 from tests.server.live import LiveServer, seeded_server
-from tests.server.seed import PASSWORD, PEOPLE, World
+from tests.server.seed import PASSWORD, PEOPLE, QUICK, SUBMITTERS, UNPUBLISHED, World
 
 GUESSED_ID = 987654
 ANON = "anonymous"
@@ -142,3 +143,100 @@ def test_writes_need_a_login(world, user: str) -> None:
     if made.status_code == 201:
         assert c.delete(f"/formations/{made.json()['id']}").status_code == 204
     assert c.get("/healthz").status_code == 200
+
+
+def course_role_of(user: str, code: str) -> str | None:
+    """``admin`` for the admin, the course role of a member, None otherwise."""
+    role, memberships = PEOPLE[user]
+    if role.value == "admin":
+        return "admin"
+    return memberships[code].value if code in memberships else None
+
+
+def assignment_status(user: str, target: tuple[str, str] | None, edit: bool = False) -> int:
+    """An assignment: 404 outside its course, and for students while it is unpublished;
+    editing it is for instructors and admins (403 for TAs and students who see it)."""
+    if user == ANON:
+        return 401
+    role = course_role_of(user, target[0]) if target else None
+    if role is None or (role == "student" and target[1] == UNPUBLISHED):
+        return 404
+    return 403 if edit and role in ("student", "ta") else 200
+
+
+ASSIGNMENTS = [("course-a", QUICK), ("course-a", UNPUBLISHED), ("course-b", QUICK), None]
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("target", ASSIGNMENTS)
+def test_assignment_routes(world, user: str, target: tuple[str, str] | None) -> None:
+    _, seeded, clients = world
+    c = clients[user]
+    aid = seeded.assignments[target] if target else GUESSED_ID
+    expected = assignment_status(user, target)
+    for path in (f"/assignments/{aid}", f"/assignments/{aid}/starter",
+                 f"/assignments/{aid}/submissions"):
+        answer = c.get(path)
+        assert answer.status_code == expected, (user, path, answer.text)
+        if expected == 404:
+            assert answer.json()["error"]["message"] == f"no assignment {aid}"
+    edit = c.patch(f"/assignments/{aid}", json={})
+    assert edit.status_code == assignment_status(user, target, edit=True), (user, edit.text)
+    submit = c.post(f"/assignments/{aid}/submissions", json={"script": "def broken(:"})
+    assert submit.status_code == (422 if expected == 200 else expected), (user, submit.text)
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("code", ["course-a", "course-b"])
+def test_course_assignment_routes(world, user: str, code: str) -> None:
+    _, seeded, clients = world
+    c = clients[user]
+    cid = seeded.courses[code]
+    listed = c.get(f"/courses/{cid}/assignments")
+    assert listed.status_code == course_status(user, code)
+    if listed.status_code == 200:
+        slugs = {a["slug"] for a in listed.json()["items"]}
+        role = course_role_of(user, code)
+        assert slugs == ({QUICK} if role == "student" else {QUICK, UNPUBLISHED})
+    made = c.post(f"/courses/{cid}/assignments", json={"slug": QUICK})
+    role = course_role_of(user, code) if user != ANON else None
+    expected = 401 if user == ANON else 404 if role is None else \
+        403 if role in ("student", "ta") else 409  # editors: the course has it already
+    assert made.status_code == expected, (user, made.text)
+
+
+def submission_status(user: str, submitter: str | None) -> int:
+    """A submission (and its runs): its author and the staff of its course."""
+    if user == ANON:
+        return 401
+    if submitter is None:
+        return 404
+    if user == submitter:
+        return 200
+    role = course_role_of(user, next(iter(PEOPLE[submitter][1])))
+    return 200 if role in ("admin", "instructor", "ta") else 404
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("submitter", [*SUBMITTERS, None])
+def test_submission_and_run_routes(world, user: str, submitter: str | None) -> None:
+    _, seeded, clients = world
+    c = clients[user]
+    expected = submission_status(user, submitter)
+    sid = seeded.submissions[submitter] if submitter else GUESSED_ID
+    got = c.get(f"/submissions/{sid}")
+    assert got.status_code == expected, (user, submitter, got.text)
+    run_ids = seeded.runs[submitter] if submitter else [GUESSED_ID]
+    for run_id in run_ids:
+        run = c.get(f"/runs/{run_id}")
+        assert run.status_code == expected, (user, run_id, run.text)
+        for artefact in ("recording", "report"):
+            answer = c.get(f"/runs/{run_id}/{artefact}")
+            if expected != 200:
+                assert answer.status_code == expected
+                if expected == 404:
+                    assert answer.json()["error"]["message"] == f"no run {run_id}"
+            elif run.json()["hidden"]:
+                assert answer.status_code == 403  # a student's hidden test run
+            else:
+                assert answer.status_code == 404  # queued: nothing recorded yet
