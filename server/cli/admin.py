@@ -5,6 +5,8 @@
   enrol COURSE USER --role student|ta|instructor [--section SECTION]
   import-roster COURSE ROSTER.csv [--credentials FILE]
   reset-password NAME [--password-stdin]
+  add-assignment COURSE SLUG [--due WHEN] [--release WHEN] [--late-penalty-per-day F]
+                 [--late-penalty-cap F] [--limit N] [--period-s S] [--draft] [--publish-scores]
 
 Works on the database the server uses (SHOWLAB_DATA_DIR, SHOWLAB_DATABASE_URL) and brings it
 to the newest schema first. Without --password-stdin a random password is made and printed
@@ -19,6 +21,7 @@ import csv
 import io
 import os
 import sys
+from datetime import UTC, datetime
 from pathlib import Path
 
 EXIT_BAD_INPUT = 2
@@ -67,6 +70,39 @@ def register(sub: argparse._SubParsersAction) -> None:
     a.add_argument("name", metavar="NAME")
     _password_option(a)
     a.set_defaults(func=reset_password)
+
+    a = actions.add_parser(
+        "add-assignment", help="add an assignment folder to a course",
+        description="Add an assignment folder of SHOWLAB_ASSIGNMENTS_DIR (default the "
+        "repository's assignments/) to a course, with its policies. Times are ISO 8601 "
+        "(2027-03-01T23:59); without a zone they are UTC.")
+    a.add_argument("course", metavar="COURSE", help="course code")
+    a.add_argument("slug", metavar="SLUG", help="the assignment folder's name")
+    a.add_argument("--due", type=_when, default=None, metavar="WHEN", help="due date")
+    a.add_argument("--release", type=_when, default=None, metavar="WHEN",
+                   help="students see it from then (default: at once)")
+    a.add_argument("--late-penalty-per-day", type=float, default=None, metavar="F",
+                   help="fraction of the score lost per day late (0.1 = 10 %%; default 0)")
+    a.add_argument("--late-penalty-cap", type=float, default=None, metavar="F",
+                   help="largest late penalty (fraction; default 1)")
+    a.add_argument("--limit", type=int, default=None, metavar="N",
+                   help="submissions allowed per student (default: no limit)")
+    a.add_argument("--period-s", type=int, default=None, metavar="S",
+                   help="the limit counts per S seconds (default: the whole assignment)")
+    a.add_argument("--draft", action="store_true", help="do not publish it to students yet")
+    a.add_argument("--publish-scores", action="store_true",
+                   help="students see hidden-test scores after the due date")
+    a.set_defaults(func=add_assignment)
+
+
+def _when(text: str) -> datetime:
+    """An ISO 8601 time; a time without a zone is UTC."""
+    try:
+        value = datetime.fromisoformat(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an ISO 8601 time such as "
+                                         "2027-03-01T23:59") from None
+    return value if value.tzinfo else value.replace(tzinfo=UTC)
 
 
 def _password_option(parser: argparse.ArgumentParser) -> None:
@@ -209,5 +245,37 @@ def reset_password(args: argparse.Namespace) -> int:
         audit.record(db, None, "user.reset_password", target_type="user", target_id=user.id)
         return [f"password of {user.username} set; their sessions ended"] + (
             [f"password: {password}"] if generated else [])
+
+    return _run(args, action)
+
+
+def add_assignment(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    from server.accounts import assignments, audit, courses
+    from server.api.schemas import AssignmentPolicyIn
+    from server.api.state import load_catalogue
+    from server.settings import Settings
+
+    try:
+        policy = AssignmentPolicyIn(
+            release_at=args.release, due_at=args.due,
+            late_penalty_per_day=args.late_penalty_per_day,
+            late_penalty_cap=args.late_penalty_cap, submission_limit=args.limit,
+            submission_period_s=args.period_s, published=not args.draft,
+            scores_published=args.publish_scores)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        print(f"showlab admin add-assignment: {err['loc'][0]}: {err['msg']}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    def action(db, _hasher):
+        course = courses.find_course(db, args.course)
+        loaded = assignments.catalogue_entry(load_catalogue(Settings()), args.slug)
+        row = assignments.create_assignment(db, course, loaded, **policy.model_dump())
+        audit.record(db, None, "assignment.create", target_type="assignment",
+                     target_id=row.id, course_id=course.id, slug=row.slug)
+        state = "published" if row.published else "a draft"
+        return [f"added {row.slug} to {course.code} (assignment id {row.id}, {state})"]
 
     return _run(args, action)

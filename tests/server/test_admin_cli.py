@@ -145,3 +145,28 @@ def test_roster_parsing() -> None:
         parse_roster('"Name","Email"\n"x","y"\n')
     with pytest.raises(InvalidInput, match="line 2"):
         parse_roster('"Student","ID"\n"Roe, Rich",""\n')
+
+
+def test_add_assignment(admin, capsys) -> None:
+    from server.db.models import Assignment
+
+    run, factory = admin
+    assert run("create-course", "ae4320") == 0
+    assert run("add-assignment", "ae4320", "crossing_swap", "--due", "2027-03-01T23:59",
+               "--late-penalty-per-day", "0.1", "--late-penalty-cap", "0.3", "--limit", "5",
+               "--draft") == 0
+    assert "added crossing_swap to ae4320" in capsys.readouterr().out
+    assert run("add-assignment", "ae4320", "crossing_swap") == 2
+    assert "already has assignment 'crossing_swap'" in capsys.readouterr().err
+    assert run("add-assignment", "ae4320", "no_such") == 2
+    assert "no assignment folder 'no_such'" in capsys.readouterr().err
+    assert run("add-assignment", "ae4320", "lit_shape", "--late-penalty-cap", "2") == 2
+    assert "late_penalty_cap" in capsys.readouterr().err
+    with transaction(factory) as db:
+        row = db.scalar(select(Assignment))
+        assert (row.slug, row.published, row.submission_limit) == ("crossing_swap", False, 5)
+        assert row.due_at.isoformat() == "2027-03-01T23:59:00+00:00"
+        assert (row.late_penalty_per_day, row.late_penalty_cap) == (0.1, 0.3)
+        assert row.max_score == sum(c["weight"] for c in row.spec["rubric"])
+        actions = [a.action for a in db.scalars(select(AuditEntry))]
+    assert actions == ["course.create", "assignment.create"]
