@@ -251,3 +251,31 @@ class RunOut(Out):
     report: dict[str, Any] | None = Field(description="planner.report JSON; null while hidden")
     failure_reason: str | None = Field(description="why the script or the run failed")
     hidden: bool = Field(description="a test scenario whose details you may not see")
+
+
+class GradebookColumn(BaseModel):
+    id: int
+    slug: str
+    title: str
+    max_score: float
+
+
+class GradeCell(BaseModel):
+    score: float = Field(description="after the late penalty and manual adjustments")
+    submission_id: int
+    version: int
+    late_days: int
+
+
+class GradebookRow(BaseModel):
+    user_id: int
+    username: str
+    display_name: str
+    section: str
+    scores: dict[str, GradeCell | None] = Field(description="by assignment id")
+
+
+class GradebookOut(BaseModel):
+    policy: Literal["best", "latest"]
+    assignments: list[GradebookColumn]
+    students: list[GradebookRow]

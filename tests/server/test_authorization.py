@@ -240,3 +240,14 @@ def test_submission_and_run_routes(world, user: str, submitter: str | None) -> N
                 assert answer.status_code == 403  # a student's hidden test run
             else:
                 assert answer.status_code == 404  # queued: nothing recorded yet
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("target", ["course-a", "course-b", None])
+def test_gradebook_routes(world, user: str, target: str | None) -> None:
+    """The gradebook, JSON and CSV: staff only (403 for a student of the course)."""
+    _, seeded, clients = world
+    course_id = seeded.courses[target] if target else GUESSED_ID
+    for path in (f"/courses/{course_id}/gradebook", f"/courses/{course_id}/gradebook.csv"):
+        answer = clients[user].get(path)
+        assert answer.status_code == course_status(user, target, staff_only=True), (user, path)

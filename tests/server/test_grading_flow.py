@@ -5,6 +5,7 @@ hidden scores before and after publishing."""
 
 from __future__ import annotations
 
+import csv
 import io
 import json
 import time
@@ -105,6 +106,26 @@ def test_submit_grade_and_fetch(server) -> None:
         published = stu.get(f"/submissions/{sub['id']}").json()
         assert published["score"] == pytest.approx(staff_view["score"])
 
+        seeded = wait_done(instr, world.submissions["stu_a"])  # the starter, on time
+        course = world.courses["course-a"]
+        assert stu.get(f"/courses/{course}/gradebook").status_code == 403
+        for policy, counted in (("latest", staff_view), ("best", max(
+                (seeded, staff_view), key=lambda s: s["score"]))):
+            book = instr.get(f"/courses/{course}/gradebook", params={"policy": policy}).json()
+            row = next(r for r in book["students"] if r["username"] == "stu_a")
+            assert row["scores"][str(aid)]["score"] == pytest.approx(counted["score"])
+            assert row["scores"][str(aid)]["submission_id"] == counted["id"]
+            assert next(r for r in book["students"] if r["username"] == "stu_a2")[
+                "scores"][str(aid)] is None
+        table = list(csv.reader(io.StringIO(instr.get(f"/courses/{course}/gradebook.csv").text)))
+        column = f"{seen['title']} ({aid})"
+        assert table[0][:5] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section"]
+        assert table[1][:5] == ["Points Possible", "", "", "", ""]
+        at = table[0].index(column)
+        assert float(table[1][at]) == seen["max_score"]
+        cells = {r[3]: r[at] for r in table[2:]}
+        assert float(cells["stu_a"]) == pytest.approx(counted["score"], abs=0.005)
+        assert cells["stu_a2"] == ""
 
 def test_refused_uploads_leave_no_record(server) -> None:
     live, world = server
