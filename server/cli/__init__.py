@@ -17,7 +17,8 @@ from server.cli.help_text import CommandParser
 EXIT_BROKEN_PIPE = 141
 
 #: Sub-command modules under server.cli, in the order ``showlab --help`` lists them.
-COMMANDS = ("run", "score", "view", "plan", "formation", "export", "serve", "admin", "grade")
+COMMANDS = ("run", "score", "view", "plan", "formation", "export", "serve", "admin", "grade",
+            "submit")
 
 
 def showlab_version() -> str:

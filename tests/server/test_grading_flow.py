@@ -144,3 +144,24 @@ def test_refused_uploads_leave_no_record(server) -> None:
             "syntax": 422, "bytes": 422, "big": 413, "unpublished": 404}
         assert "line 1" in bad["syntax"].json()["error"]["message"]
         assert stu.get(f"/assignments/{aid}/submissions").json()["total"] == 0
+
+
+def test_showlab_submit_waits_and_prints(server, tmp_path, monkeypatch, capsys) -> None:
+    from server.cli import main
+
+    live, _ = server
+    script = tmp_path / "mine.py"
+    script.write_text(SOLUTION)
+    monkeypatch.delenv("SHOWLAB_TOKEN", raising=False)
+    assert main(["submit", QUICK, str(script)]) == 2
+    assert "set SHOWLAB_SERVER" in capsys.readouterr().err
+    with live.token_client("stu_a2", PASSWORD) as c:
+        token = c.headers["Authorization"].split()[1]
+    monkeypatch.setenv("SHOWLAB_SERVER", live.url)
+    monkeypatch.setenv("SHOWLAB_TOKEN", token)
+    assert main(["submit", UNPUBLISHED, str(script)]) == 2
+    assert f"no assignment '{UNPUBLISHED}' in your courses" in capsys.readouterr().err
+    assert main(["submit", QUICK, str(script), "--timeout", "120"]) == 0
+    out = capsys.readouterr().out
+    assert "submitted mine.py as version 1" in out
+    assert "calm" in out and "done" in out and "score: hidden" in out
