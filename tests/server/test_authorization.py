@@ -230,7 +230,7 @@ def test_submission_and_run_routes(world, user: str, submitter: str | None) -> N
     for run_id in run_ids:
         run = c.get(f"/runs/{run_id}")
         assert run.status_code == expected, (user, run_id, run.text)
-        for artefact in ("recording", "report"):
+        for artefact in ("recording", "report", "output"):
             answer = c.get(f"/runs/{run_id}/{artefact}")
             if expected != 200:
                 assert answer.status_code == expected

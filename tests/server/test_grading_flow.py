@@ -151,7 +151,7 @@ def test_showlab_submit_waits_and_prints(server, tmp_path, monkeypatch, capsys) 
 
     live, _ = server
     script = tmp_path / "mine.py"
-    script.write_text(SOLUTION)
+    script.write_text(f'print("hello from mine")\n{SOLUTION}')
     monkeypatch.delenv("SHOWLAB_TOKEN", raising=False)
     assert main(["submit", QUICK, str(script)]) == 2
     assert "set SHOWLAB_SERVER" in capsys.readouterr().err
@@ -165,3 +165,7 @@ def test_showlab_submit_waits_and_prints(server, tmp_path, monkeypatch, capsys) 
     out = capsys.readouterr().out
     assert "submitted mine.py as version 1" in out
     assert "calm" in out and "done" in out and "score: hidden" in out
+    calm = out.split("calm")[1].split("/api/v1/runs/")[1].split(")")[0]
+    with live.client(headers={"Authorization": f"Bearer {token}"}) as c:
+        printed = c.get(f"/runs/{calm}/output")
+    assert printed.status_code == 200 and "hello from mine" in printed.text

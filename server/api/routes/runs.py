@@ -1,4 +1,4 @@
-"""``GET /runs/{id}``, ``GET /runs/{id}/recording``, ``GET /runs/{id}/report``.
+"""``GET /runs/{id}``, ``GET /runs/{id}/recording``, ``/report`` and ``/output``.
 
 A run is one scenario of one submission. Its owner and the course's staff see it (anyone
 else: 404). A student sees a hidden ``test`` run's status, and its score once scores are
@@ -21,7 +21,8 @@ from server.errors import Forbidden, NotFound
 router = APIRouter(prefix="/runs", tags=["runs"])
 #: Artefact name -> (media type, download name).
 ARTEFACTS = {"recording": ("application/octet-stream", "recording.npz"),
-             "report": ("application/json", "report.json")}
+             "report": ("application/json", "report.json"),
+             "output": ("text/plain; charset=utf-8", "output.txt")}
 
 
 def visible_run(db: DbSession, user: User, run_id: int) -> tuple[Run, Assignment, bool]:
@@ -75,3 +76,10 @@ def get_recording(run_id: ObjectId, user: CurrentUser, db: Db, state: State) -> 
 def get_report(run_id: ObjectId, user: CurrentUser, db: Db, state: State) -> FileResponse:
     """The show's report (``planner.report`` JSON)."""
     return _artefact(state, db, user, run_id, "report")
+
+
+@router.get("/{run_id}/output", response_class=FileResponse,
+            responses={200: {"content": {"text/plain": {}}}, 401: {}, 403: {}, 404: {}})
+def get_output(run_id: ObjectId, user: CurrentUser, db: Db, state: State) -> FileResponse:
+    """What the script printed (stdout, then stderr; capped by the sandbox)."""
+    return _artefact(state, db, user, run_id, "output")
