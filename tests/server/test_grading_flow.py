@@ -169,3 +169,20 @@ def test_showlab_submit_waits_and_prints(server, tmp_path, monkeypatch, capsys) 
     with live.client(headers={"Authorization": f"Bearer {token}"}) as c:
         printed = c.get(f"/runs/{calm}/output")
     assert printed.status_code == 200 and "hello from mine" in printed.text
+
+
+def test_a_failing_script_is_graded_with_a_reason(server) -> None:
+    """A script that raises is still scored as flown (landed), and the validation run says
+    why in words the student can act on."""
+    live, world = server
+    aid = world.assignments["course-b", QUICK]
+    with live.token_client("stu_b", PASSWORD) as stu:
+        made = stu.post(f"/assignments/{aid}/submissions",
+                        json={"script": 'raise RuntimeError("my own mistake")\n'})
+        assert made.status_code == 201, made.text
+        done = wait_done(stu, made.json()["id"])
+        calm = next(r for r in done["runs"] if r["visibility"] == "validation")
+        run = stu.get(f"/runs/{calm['id']}").json()
+    assert run["status"] == "done" and run["score"] < run["max_score"]
+    assert "my own mistake" in run["failure_reason"]
+    assert any(not c["passed"] for c in run["criteria"])
