@@ -10,8 +10,9 @@ Mechanism and invariants:
 - **Tokens.** ``tokenize`` splits a script; comments and blank lines are dropped, every
   identifier that is not a keyword becomes ``N``, every number ``0``, every string ``S``. So
   renaming variables, rewording comments or changing constants does not hide a copy; keywords,
-  operators, line ends and indentation (the code's shape) do count. A script ``tokenize``
-  refuses (a syntax error) falls back to a coarse word/symbol split with the same normalization.
+  operators, line ends and indentation (the code's shape) do count. Past the point where
+  ``tokenize`` gives up on a broken script, a coarse word/symbol split with the same
+  normalization takes over.
 - **Fingerprints.** Every run of ``k`` consecutive tokens (a k-gram) is hashed (BLAKE2b, so
   results are the same in every process); winnowing keeps the minimum hash of each window of
   ``window`` consecutive k-gram hashes. Guarantee: a shared run of at least ``k + window - 1``
@@ -97,13 +98,26 @@ class _Fingerprint:
 
 
 def tokens(text: str) -> list[Token]:
-    """The script's normalized tokens with their 1-based line numbers."""
+    """The script's normalized tokens with their 1-based line numbers. Where ``tokenize``
+    gives up (an unterminated string, a bad dedent), the lines after the last token it gave
+    are split coarsely instead, so the code before the error still compares exactly."""
+    found: list[Token] = []
     try:
-        return [_normalize(t) for t in tokenize.generate_tokens(io.StringIO(text).readline)
-                if t.type not in _SKIP]
+        for t in tokenize.generate_tokens(io.StringIO(text).readline):
+            if t.type not in _SKIP:
+                found.append(_normalize(t))
     except (tokenize.TokenError, SyntaxError):
-        return [Token(_word(m.group()), text.count("\n", 0, m.start()) + 1)
-                for m in _FALLBACK.finditer(text)]
+        resume = found[-1].line + 1 if found else 1
+        return found + _coarse(text, resume)
+    return found
+
+
+def _coarse(text: str, first_line: int) -> list[Token]:
+    """Words, numbers, one-line strings and symbols of lines ``first_line`` on, normalized."""
+    out = []
+    for line, source in enumerate(text.splitlines()[first_line - 1:], start=first_line):
+        out.extend(Token(_word(m.group()), line) for m in _FALLBACK.finditer(source))
+    return out
 
 
 def _normalize(t: tokenize.TokenInfo) -> Token:
