@@ -19,6 +19,7 @@ from server.api.routes import (
     health,
     me,
     runs,
+    similarity,
     submissions,
     tokens,
 )
@@ -45,7 +46,7 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_request_bytes)
     api = APIRouter(prefix=API_PREFIX)
     for module in (health, auth, me, tokens, courses, formations, assignments, submissions,
-                   runs, gradebook):
+                   runs, gradebook, similarity):
         api.include_router(module.router)
     app.include_router(api)
     return app

@@ -1,0 +1,91 @@
+"""``GET /assignments/{id}/similarity``: which submitters' scripts share code, as data for the
+course's instructors and TAs (``server.grading.similarity``: winnowed fingerprints, the
+assignment's starter excluded as boilerplate).
+
+Each submitter's latest submission takes part. Pairs scoring at least ``threshold`` come best
+first, paginated. Students and anyone outside the course get 404, as for a missing id: the
+route does not exist for them. Computed per request (a class of 100 scripts compares in well
+under a second); nothing is stored.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Query
+from pydantic import BaseModel, Field
+from sqlalchemy import func, select
+
+from server.accounts.assignments import catalogue_entry, visible_assignment
+from server.accounts.courses import is_staff
+from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.schemas import Page as PageOut
+from server.db.models import Submission, User
+from server.errors import NotFound
+from server.grading.similarity import Pair, Script, compare
+
+router = APIRouter(tags=["similarity"])
+#: Pairs below this score are not listed unless ``?threshold=`` asks for them.
+DEFAULT_THRESHOLD = 0.5
+
+
+class SimilarSide(BaseModel):
+    submission_id: int
+    user_id: int
+    username: str
+    version: int
+    coverage: float = Field(description="fraction 0..1 of this script's own (non-starter) "
+                                        "code that the other script shares")
+
+
+class SimilarMatch(BaseModel):
+    a_lines: tuple[int, int] = Field(description="first and last line (1-based) in a")
+    b_lines: tuple[int, int] = Field(description="first and last line (1-based) in b")
+
+
+class SimilarPair(BaseModel):
+    score: float = Field(description="the larger of the two coverages, 0..1")
+    a: SimilarSide
+    b: SimilarSide
+    matches: list[SimilarMatch]
+
+
+@router.get("/assignments/{assignment_id}/similarity", response_model=PageOut[SimilarPair],
+            responses={401: {}, 404: {}})
+def get_similarity(assignment_id: ObjectId, user: CurrentUser, db: Db, state: State,
+                   page: Page, threshold: Annotated[float, Query(
+                       ge=0.0, le=1.0, description="the least score listed")] = DEFAULT_THRESHOLD,
+                   ) -> PageOut[SimilarPair]:
+    """Pairs of submitters whose latest scripts share code (the starter's excluded), the
+    most similar first, with the line ranges that match."""
+    row, role = visible_assignment(db, user, assignment_id)
+    if not is_staff(user, role):
+        raise NotFound(f"no assignment {assignment_id}")
+    latest = (select(Submission.user_id, func.max(Submission.version).label("version"))
+              .where(Submission.assignment_id == row.id).group_by(Submission.user_id)
+              .subquery())
+    found = db.execute(
+        select(Submission, User.username)
+        .join(latest, (Submission.user_id == latest.c.user_id)
+              & (Submission.version == latest.c.version))
+        .join(User, User.id == Submission.user_id)
+        .where(Submission.assignment_id == row.id)).all()
+    subs = {sub.id: sub for sub, _ in found}
+    starter = catalogue_entry(state.catalogue, row.slug).read("starter.py")
+    pairs = [p for p in compare([Script(sub.id, name, sub.script) for sub, name in found],
+                                starter) if p.score >= threshold]
+    items = [_pair_out(p, subs) for p in pairs[page.offset:page.offset + page.limit]]
+    return PageOut[SimilarPair](items=items, total=len(pairs), offset=page.offset,
+                                limit=page.limit)
+
+
+def _pair_out(p: Pair, subs: dict[int, Submission]) -> SimilarPair:
+    def side(script: Script, coverage: float) -> SimilarSide:
+        sub = subs[script.submission_id]
+        return SimilarSide(submission_id=sub.id, user_id=sub.user_id, username=script.student,
+                           version=sub.version, coverage=round(coverage, 4))
+
+    return SimilarPair(score=round(p.score, 4), a=side(p.a, p.a_coverage),
+                       b=side(p.b, p.b_coverage),
+                       matches=[SimilarMatch(a_lines=m.a_lines, b_lines=m.b_lines)
+                                for m in p.matches])
