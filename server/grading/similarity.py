@@ -23,7 +23,9 @@ Mechanism and invariants:
   look alike and a script that is mostly starter is not diluted.
 - **Score.** A script's *coverage* in a pair is the fraction of its own (non-boilerplate)
   tokens inside k-grams it shares with the other; the pair's ``score`` is the larger of the
-  two coverages (a copied block inside a longer script still shows). Scores do not depend on
+  two coverages (a copied block inside a longer script still shows). A fingerprint more than
+  ``max_holders`` scripts share is common code (``d.goto`` after ``d.goto``) and no match,
+  as in MOSS; it stays in the scripts' sizes. Scores do not depend on
   the order of the input; each pair is reported once with ``a`` the smaller submission id.
 """
 
@@ -42,6 +44,9 @@ from itertools import combinations
 NOISE_TOKENS = 25
 #: Default winnowing window (k-grams): runs of NOISE_TOKENS + WINDOW - 1 tokens are always found.
 WINDOW = 6
+#: A fingerprint in more scripts than this is common code (an idiom of the course), not a
+#: copy: MOSS's ``-m`` and its default.
+MAX_HOLDERS = 10
 #: At most this many positions of one hash per script take part in line matching (a hash
 #: repeated more often is repetitive code; its coverage still counts in full).
 MAX_POSITIONS = 8
@@ -166,7 +171,7 @@ def fingerprint(text: str, boilerplate: frozenset[int], k: int, window: int) -> 
     """The script's fingerprint with every k-gram hash in ``boilerplate`` left out."""
     toks = tokens(text)
     hashes = kgram_hashes(toks, k)
-    own = len(toks) - len(_expand([i for i, h in enumerate(hashes) if h in boilerplate], k))
+    own = len(toks) - _span_tokens([i for i, h in enumerate(hashes) if h in boilerplate], k)
     selected: dict[int, list[int]] = defaultdict(list)
     for pos in winnow(hashes, window):
         if hashes[pos] not in boilerplate:
@@ -174,15 +179,24 @@ def fingerprint(text: str, boilerplate: frozenset[int], k: int, window: int) -> 
     return _Fingerprint(toks, hashes, dict(selected), own)
 
 
-def _expand(starts: list[int], k: int) -> set[int]:
-    """The token positions inside the k-grams starting at ``starts``."""
-    return {p for s in starts for p in range(s, s + k)}
+def _span_tokens(starts: list[int], k: int) -> int:
+    """How many token positions lie inside the k-grams starting at ``starts`` (the length
+    of the union of ``[s, s + k)``)."""
+    total, reach = 0, -1
+    for s in sorted(starts):
+        end = s + k
+        if end > reach:
+            total += end - max(s, reach)
+            reach = end
+    return total
 
 
-def compare(scripts: list[Script], starter: str = "", *, k: int = NOISE_TOKENS,
+def compare(scripts: list[Script], starter: str = "", *, threshold: float = 0.0,
+            max_holders: int = MAX_HOLDERS, k: int = NOISE_TOKENS,
             window: int = WINDOW) -> list[Pair]:
-    """Every pair of ``scripts`` that shares a non-boilerplate fingerprint, best score first
-    (ties by submission ids). ``starter``'s code is boilerplate. ``k`` >= 1 tokens,
+    """The pairs of ``scripts`` that share code and score at least ``threshold``, best score
+    first (ties by submission ids). ``starter``'s code is boilerplate; a fingerprint found in
+    more than ``max_holders`` scripts is common code, not a copy. ``k`` >= 1 tokens,
     ``window`` >= 1 k-grams."""
     if k < 1 or window < 1:
         raise ValueError(f"k and window must be at least 1 (got k={k}, window={window})")
@@ -193,23 +207,25 @@ def compare(scripts: list[Script], starter: str = "", *, k: int = NOISE_TOKENS,
     for i, fp in enumerate(prints):
         for h in fp.selected:
             holders[h].append(i)
-    candidates = {pair for docs in holders.values() for pair in combinations(docs, 2)}
-    pairs = [_pair(ordered[i], ordered[j], prints[i], prints[j], k) for i, j in candidates]
+    common = {h for h, docs in holders.items() if len(docs) > max_holders}
+    candidates = {pair for h, docs in holders.items() if h not in common
+                  for pair in combinations(docs, 2)}
+    pairs = []
+    for i, j in candidates:
+        fa, fb = prints[i], prints[j]
+        shared = (fa.selected.keys() & fb.selected.keys()) - common
+        cov_a, cov_b = _coverage(fa, shared, k), _coverage(fb, shared, k)
+        if max(cov_a, cov_b) >= threshold:
+            pairs.append(Pair(ordered[i], ordered[j], max(cov_a, cov_b), cov_a, cov_b,
+                              _matches(fa, fb, shared, k)))
     return sorted(pairs, key=lambda p: (-p.score, p.a.submission_id, p.b.submission_id))
-
-
-def _pair(a: Script, b: Script, fa: _Fingerprint, fb: _Fingerprint, k: int) -> Pair:
-    shared = fa.selected.keys() & fb.selected.keys()
-    cov_a = _coverage(fa, shared, k)
-    cov_b = _coverage(fb, shared, k)
-    return Pair(a, b, max(cov_a, cov_b), cov_a, cov_b, _matches(fa, fb, shared, k))
 
 
 def _coverage(fp: _Fingerprint, shared: set[int], k: int) -> float:
     if fp.own_tokens <= 0:
         return 0.0
-    inside = _expand([p for h in shared for p in fp.selected[h]], k)
-    return min(1.0, len(inside) / fp.own_tokens)
+    inside = _span_tokens([p for h in shared for p in fp.selected[h]], k)
+    return min(1.0, inside / fp.own_tokens)
 
 
 def _matches(fa: _Fingerprint, fb: _Fingerprint, shared: set[int], k: int

@@ -127,6 +127,25 @@ def test_winnowing_guarantees_long_matches_are_found() -> None:
     assert winnow([], 4) == [] and winnow([3, 1], 4) == [1]
 
 
+def test_the_threshold_drops_lower_pairs() -> None:
+    texts = scripts(SOLUTION, disguise(SOLUTION), STARTER + OWN_WORK, OTHER)
+    everything = compare(texts, STARTER)
+    assert any(p.score < 0.5 for p in everything)
+    assert compare(texts, STARTER, threshold=0.5) == [p for p in everything if p.score >= 0.5]
+
+
+def test_code_most_of_the_class_shares_is_no_copy() -> None:
+    """Twelve students who each fly their own path with a run of goto calls (the same tokens
+    once numbers are ignored): common code above max_holders scripts, so no pair."""
+    rng = random.Random(7)
+    gotos = ["drone.goto({}, {}, {})".format(*(rng.randint(0, 9) for _ in range(3)))
+             for _ in range(12)]
+    texts = scripts(*(f"{STARTER}\ndrone = fleet[{i}]\n" + "\n".join(gotos) + "\n"
+                      for i in range(12)))
+    assert compare(texts, STARTER, max_holders=10) == []
+    assert len(compare(texts, STARTER, max_holders=12)) == 12 * 11 // 2
+
+
 @pytest.mark.parametrize("k, window", [(0, 4), (5, 0)])
 def test_bad_parameters_are_refused(k: int, window: int) -> None:
     with pytest.raises(ValueError, match="at least 1"):

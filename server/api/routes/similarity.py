@@ -72,8 +72,8 @@ def get_similarity(assignment_id: ObjectId, user: CurrentUser, db: Db, state: St
         .where(Submission.assignment_id == row.id)).all()
     subs = {sub.id: sub for sub, _ in found}
     starter = catalogue_entry(state.catalogue, row.slug).read("starter.py")
-    pairs = [p for p in compare([Script(sub.id, name, sub.script) for sub, name in found],
-                                starter) if p.score >= threshold]
+    pairs = compare([Script(sub.id, name, sub.script) for sub, name in found], starter,
+                    threshold=threshold)
     items = [_pair_out(p, subs) for p in pairs[page.offset:page.offset + page.limit]]
     return PageOut[SimilarPair](items=items, total=len(pairs), offset=page.offset,
                                 limit=page.limit)
