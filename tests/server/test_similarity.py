@@ -80,13 +80,15 @@ def test_a_renamed_copy_is_listed_with_its_lines(world) -> None:
     assert max(m["b_lines"][1] for m in pair["matches"]) <= COPY.count("\n")
 
 
-def test_pagination_and_a_bad_threshold(world) -> None:
+def test_pagination_common_code_and_a_bad_threshold(world) -> None:
     server, seeded = world
     assignment = seeded.assignments["course-a", QUICK]
     first = similarity(server, "ta_a", assignment, threshold=0.0, limit=1).json()
     assert (first["total"], len(first["items"]), first["limit"]) == (1, 1, 1)
     rest = similarity(server, "ta_a", assignment, threshold=0.0, offset=1, limit=5).json()
     assert (rest["total"], rest["items"], rest["offset"]) == (1, [], 1)
+    # in a class of two, code both hold is common once max_holders is 1
+    assert similarity(server, "ta_a", assignment, max_holders=1).json()["total"] == 0
     bad = similarity(server, "ta_a", assignment, threshold=1.5)
     assert bad.status_code == 422 and bad.json()["error"]["message"]
 

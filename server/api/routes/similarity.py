@@ -3,9 +3,10 @@ course's instructors and TAs (``server.grading.similarity``: winnowed fingerprin
 assignment's starter excluded as boilerplate).
 
 Each submitter's latest submission takes part. Pairs scoring at least ``threshold`` come best
-first, paginated. Students and anyone outside the course get 404, as for a missing id: the
-route does not exist for them. Computed per request (a class of 100 scripts compares in well
-under a second); nothing is stored.
+first, paginated; ``max_holders`` is the comparer's common-code cut (MOSS's ``-m``).
+Students and anyone outside the course get 404, as for a missing id: the route does not
+exist for them. Computed per request (100 scripts of about 100 lines take 1.5 to 2 s on the
+shared 2-core machine); nothing is stored.
 """
 
 from __future__ import annotations
@@ -18,11 +19,11 @@ from sqlalchemy import func, select
 
 from server.accounts.assignments import catalogue_entry, visible_assignment
 from server.accounts.courses import is_staff
-from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.deps import MAX_ID, CurrentUser, Db, ObjectId, Page, State
 from server.api.schemas import Page as PageOut
 from server.db.models import Submission, User
 from server.errors import NotFound
-from server.grading.similarity import Pair, Script, compare
+from server.grading.similarity import MAX_HOLDERS, Pair, Script, compare
 
 router = APIRouter(tags=["similarity"])
 #: Pairs below this score are not listed unless ``?threshold=`` asks for them.
@@ -55,7 +56,10 @@ class SimilarPair(BaseModel):
 def get_similarity(assignment_id: ObjectId, user: CurrentUser, db: Db, state: State,
                    page: Page, threshold: Annotated[float, Query(
                        ge=0.0, le=1.0, description="the least score listed")] = DEFAULT_THRESHOLD,
-                   ) -> PageOut[SimilarPair]:
+                   max_holders: Annotated[int, Query(
+                       ge=1, le=MAX_ID, description="code found in more scripts than this is "
+                       "common, not a copy (raise it to see a copy ring that large)")
+                   ] = MAX_HOLDERS) -> PageOut[SimilarPair]:
     """Pairs of submitters whose latest scripts share code (the starter's excluded), the
     most similar first, with the line ranges that match."""
     row, role = visible_assignment(db, user, assignment_id)
@@ -73,7 +77,7 @@ def get_similarity(assignment_id: ObjectId, user: CurrentUser, db: Db, state: St
     subs = {sub.id: sub for sub, _ in found}
     starter = catalogue_entry(state.catalogue, row.slug).read("starter.py")
     pairs = compare([Script(sub.id, name, sub.script) for sub, name in found], starter,
-                    threshold=threshold)
+                    threshold=threshold, max_holders=max_holders)
     items = [_pair_out(p, subs) for p in pairs[page.offset:page.offset + page.limit]]
     return PageOut[SimilarPair](items=items, total=len(pairs), offset=page.offset,
                                 limit=page.limit)
