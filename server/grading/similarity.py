@@ -92,7 +92,7 @@ class Token:
 
 
 @dataclass
-class _Fingerprint:
+class Fingerprint:
     """A script's tokens, the hash of every k-gram, its winnowed fingerprints (hash ->
     k-gram start positions, boilerplate removed) and its own (non-boilerplate) token count."""
 
@@ -167,7 +167,7 @@ def winnow(hashes: list[int], window: int) -> list[int]:
     return sorted(chosen)
 
 
-def fingerprint(text: str, boilerplate: frozenset[int], k: int, window: int) -> _Fingerprint:
+def fingerprint(text: str, boilerplate: frozenset[int], k: int, window: int) -> Fingerprint:
     """The script's fingerprint with every k-gram hash in ``boilerplate`` left out."""
     toks = tokens(text)
     hashes = kgram_hashes(toks, k)
@@ -176,7 +176,7 @@ def fingerprint(text: str, boilerplate: frozenset[int], k: int, window: int) -> 
     for pos in winnow(hashes, window):
         if hashes[pos] not in boilerplate:
             selected[hashes[pos]].append(pos)
-    return _Fingerprint(toks, hashes, dict(selected), own)
+    return Fingerprint(toks, hashes, dict(selected), own)
 
 
 def _span_tokens(starts: list[int], k: int) -> int:
@@ -221,14 +221,14 @@ def compare(scripts: list[Script], starter: str = "", *, threshold: float = 0.0,
     return sorted(pairs, key=lambda p: (-p.score, p.a.submission_id, p.b.submission_id))
 
 
-def _coverage(fp: _Fingerprint, shared: set[int], k: int) -> float:
+def _coverage(fp: Fingerprint, shared: set[int], k: int) -> float:
     if fp.own_tokens <= 0:
         return 0.0
     inside = _span_tokens([p for h in shared for p in fp.selected[h]], k)
     return min(1.0, inside / fp.own_tokens)
 
 
-def _matches(fa: _Fingerprint, fb: _Fingerprint, shared: set[int], k: int
+def _matches(fa: Fingerprint, fb: Fingerprint, shared: set[int], k: int
              ) -> tuple[Match, ...]:
     """Shared k-grams chained along diagonals (same offset between the two scripts, each
     next one starting within the previous k-gram) into spans, as line ranges, in a's order."""
