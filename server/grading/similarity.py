@@ -93,11 +93,10 @@ class Token:
 
 @dataclass
 class Fingerprint:
-    """A script's tokens, the hash of every k-gram, its winnowed fingerprints (hash ->
-    k-gram start positions, boilerplate removed) and its own (non-boilerplate) token count."""
+    """A script's tokens, its winnowed fingerprints (hash -> k-gram start positions,
+    boilerplate removed) and its own (non-boilerplate) token count."""
 
     tokens: list[Token]
-    hashes: list[int]
     selected: dict[int, list[int]]
     own_tokens: int
 
@@ -176,7 +175,7 @@ def fingerprint(text: str, boilerplate: frozenset[int], k: int, window: int) -> 
     for pos in winnow(hashes, window):
         if hashes[pos] not in boilerplate:
             selected[hashes[pos]].append(pos)
-    return Fingerprint(toks, hashes, dict(selected), own)
+    return Fingerprint(toks, dict(selected), own)
 
 
 def _span_tokens(starts: list[int], k: int) -> int:
