@@ -18,7 +18,8 @@ Two measurements in one run, on the same machine load:
   timestamps. Submit-to-result is a submission's ``submitted_at`` to its last run's
   ``finished_at``; ``graded_s`` is the first submission to the last result; throughput is
   runs (one per scenario: two a submission) per minute over that span.
-  Goal: a 100-student class graded within 3 minutes with 2 workers.
+  Goal: a 100-student class graded within 3 minutes with 2 workers. The line ends with the
+  machine's 1-minute load average: on a shared machine, other work slows the graders.
 
 Prints JSON lines: the sandbox lines (per mode, medians over ``--repeats``; then the ratio),
 the ``grade_scenario`` line, then one ``burst`` line. A run that is not graded ``done`` stops
@@ -36,6 +37,7 @@ import csv
 import io
 import json
 import math
+import os
 import statistics
 import subprocess
 import sys
@@ -207,7 +209,8 @@ def burst_line(submissions: list[dict], runs: list[dict], upload_s: list[float],
             "run_mean_s": round(busy_s / len(runs), 3),
             "upload_p50_s": round(percentile(upload_s, 50), 4),
             "mean_score": round(sum(s["score"] for s in submissions) / len(submissions), 2),
-            "goal_graded_s": goal_s, "goal_met": span_s <= goal_s}
+            "goal_graded_s": goal_s, "goal_met": span_s <= goal_s,
+            "loadavg_1m_at_end": round(os.getloadavg()[0], 2)}
 
 
 def sandbox_lines(loaded: LoadedAssignment, script: str, repeats: int) -> list[dict]:
