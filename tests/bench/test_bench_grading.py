@@ -4,29 +4,19 @@ started is stopped by PID whatever happens."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
-import sys
-from pathlib import Path
 
 import pytest
 
 from server.accounts.demo import DemoLogin, format_logins
-
-BENCH = Path(__file__).resolve().parents[2] / "bench"
+from tests.bench.loader import bench_module
 
 
 @pytest.fixture(scope="module")
 def bench_grading():
-    sys.path.insert(0, str(BENCH))
-    try:
-        spec = importlib.util.spec_from_file_location("bench_grading", BENCH / "grading.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+    with bench_module("grading") as module:
         yield module
-    finally:
-        sys.path.remove(str(BENCH))
 
 
 @pytest.fixture

@@ -3,29 +3,18 @@ refused command stops the benchmark instead of printing a figure."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pytest
 
 from client_api.protocol import Goto
 from server.sim.config import EngineConfig
 from server.sim.engine import Engine
-
-BENCH = Path(__file__).resolve().parents[2] / "bench"
+from tests.bench.loader import bench_module
 
 
 @pytest.fixture(scope="module")
 def bench_sim():
-    sys.path.insert(0, str(BENCH))
-    try:
-        spec = importlib.util.spec_from_file_location("bench_sim", BENCH / "sim.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+    with bench_module("sim") as module:
         yield module
-    finally:
-        sys.path.remove(str(BENCH))
 
 
 @pytest.mark.parametrize("n", [1, 10, 100])
