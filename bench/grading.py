@@ -253,7 +253,8 @@ def burst(n: int, workers: int, script: str, timeout_s: float) -> dict:
             demo = demo_logins(server.output)
             students = [(u, p) for u, (role, p) in demo.items() if role == "student"][:n]
             students += add_students(server, n - len(students), folder).items()
-            clients = [login(server, u, p) for u, p in students]
+            for username, password in students:
+                clients.append(login(server, username, password))
             staff = login(server, "instructor", demo["instructor"][1])
             clients.append(staff)
             aid = assignment_id(staff)
