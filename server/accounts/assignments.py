@@ -7,7 +7,8 @@ Rules (all times UTC):
 - A student sees an assignment of their course once it is *released*: ``published`` and
   ``release_at`` empty or past. Before that, and for anyone outside the course, it does not
   exist (NotFound). Staff (instructors, TAs, admins) see every assignment of their courses.
-- A submission ``late_days`` = whole days, rounded up, past the due date (1 s late is 1 day).
+- A submission ``late_days`` = whole days, rounded up, past the student's due date (the
+  assignment's, or their extension's; 1 s late is 1 day).
   The penalty is ``min(late_penalty_cap, late_penalty_per_day * late_days)`` of the score.
 - Hidden (``test``) scenario scores show to students once ``scores_published`` is set and
   the due date has passed.
@@ -118,11 +119,12 @@ def visible_assignment(db: DbSession, user: User, assignment_id: int
     return row, role
 
 
-def late_days(row: Assignment, at: datetime) -> int:
-    """Whole days (rounded up) ``at`` lies past the due date; 0 on time or with no due date."""
-    if row.due_at is None or at <= row.due_at:
+def late_days(due_at: datetime | None, at: datetime) -> int:
+    """Whole days (rounded up) ``at`` lies past ``due_at`` (the student's own due date:
+    ``server.accounts.extensions.due_for``); 0 on time or with no due date."""
+    if due_at is None or at <= due_at:
         return 0
-    return math.ceil((at - row.due_at) / DAY)
+    return math.ceil((at - due_at) / DAY)
 
 
 def late_factor(row: Assignment, days: int) -> float:

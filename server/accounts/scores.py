@@ -6,6 +6,10 @@ scores — the ``test`` scenarios, or the ``validation`` ones when the assignmen
 factor, plus the manual adjustments' points. It exists once every run has finished.
 A student sees a ``test`` run's score only when ``scores_visible``, and never its criteria,
 report or recording.
+
+Only the *current* runs count: the batch queued last (a submission's runs are queued
+together, one per scenario, with one ``queued_at``; a regrade queues a new batch). Earlier
+batches stay as history.
 """
 
 from __future__ import annotations
@@ -36,8 +40,16 @@ def run_score_visible(row: Assignment, staff: bool, run: Run) -> bool:
     return not hidden_from(staff, run) or scores_visible(row)
 
 
+def current_runs(sub: Submission) -> list[Run]:
+    """The runs of the latest batch (the newest ``queued_at``), by id."""
+    if not sub.runs:
+        return []
+    latest = max(r.queued_at for r in sub.runs)
+    return sorted((r for r in sub.runs if r.queued_at == latest), key=lambda r: r.id)
+
+
 def submission_score(row: Assignment, sub: Submission, staff: bool) -> SubmissionScore:
-    runs = sub.runs
+    runs = current_runs(sub)
     if all(r.status == RunStatus.QUEUED for r in runs):
         status = "queued"
     elif all(r.status in FINISHED for r in runs):

@@ -17,6 +17,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.assignments import late_days
+from server.accounts.extensions import due_for
 from server.db.base import utcnow
 from server.db.models import Assignment, Run, ScenarioVisibility, Submission, User
 from server.errors import InvalidInput, LimitReached, TooLarge
@@ -75,15 +76,24 @@ def create_submission(db: DbSession, row: Assignment, user: User, script: str) -
     version = 1 + (db.scalar(select(func.max(Submission.version)).where(
         Submission.assignment_id == row.id, Submission.user_id == user.id)) or 0)
     now = utcnow()
-    days = late_days(row, now)
+    days = late_days(due_for(db, row, user.id), now)
     sub = Submission(assignment_id=row.id, user_id=user.id, version=version, script=script,
                      sha256=hashlib.sha256(script.encode()).hexdigest(), submitted_at=now,
                      late=days > 0, late_days=days)
     db.add(sub)
     db.flush()
-    for scenario in row.spec["scenarios"]:
-        db.add(Run(submission_id=sub.id, scenario=scenario["name"],
-                   visibility=ScenarioVisibility(scenario["kind"]), queued_at=now,
-                   spec_sha256=row.spec_sha256))
-    db.flush()
+    queue_runs(db, row, sub)
     return sub
+
+
+def queue_runs(db: DbSession, row: Assignment, sub: Submission) -> list[Run]:
+    """Queue one run per scenario of ``row``'s stored spec for ``sub``, as one batch (one
+    ``queued_at``: the batch that counts, ``server.accounts.scores.current_runs``)."""
+    now = utcnow()
+    runs = [Run(submission_id=sub.id, scenario=scenario["name"],
+                visibility=ScenarioVisibility(scenario["kind"]), queued_at=now,
+                spec_sha256=row.spec_sha256) for scenario in row.spec["scenarios"]]
+    db.add_all(runs)
+    db.flush()
+    db.expire(sub, ["runs"])
+    return runs

@@ -11,13 +11,16 @@ from server.accounts.demo import format_logins
 from server.api.errors import install_error_handlers
 from server.api.limits import BodySizeLimit
 from server.api.routes import (
+    adjustments,
     assignments,
     auth,
     courses,
+    extensions,
     formations,
     gradebook,
     health,
     me,
+    regrade,
     runs,
     submissions,
     tokens,
@@ -47,5 +50,8 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     for module in (health, auth, me, tokens, courses, formations, assignments, submissions,
                    runs, gradebook):
         api.include_router(module.router)
+    api.include_router(adjustments.router)
+    api.include_router(extensions.router)
+    api.include_router(regrade.router)
     app.include_router(api)
     return app

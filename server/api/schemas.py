@@ -6,7 +6,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Any, Generic, Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field
 
 from server.accounts.tokens import MAX_LIFETIME_DAYS
 
@@ -199,6 +199,52 @@ class ScriptIn(In):
     script: str = Field(description="the Python script's text (UTF-8)")
 
 
+class AdjustmentIn(In):
+    points: float = Field(allow_inf_nan=False, description="added to the score (may be < 0)")
+    comment: str = Field(min_length=1, max_length=2000, description="why (students see it)")
+
+
+class AdjustmentOut(Out):
+    id: int
+    submission_id: int
+    points: float
+    comment: str
+    author_id: int | None = Field(description="who made it (null: a deleted user)")
+    author: str | None = Field(description="their username")
+    created_at: datetime
+
+
+class ExtensionIn(In):
+    user: Annotated[int, Field(ge=1, le=2**31 - 1)] | Annotated[
+        str, Field(min_length=1, max_length=100)] = Field(
+        description="the student: user id or username")
+    due_at: AwareDatetime = Field(description="their own due date (ISO 8601 with a zone)")
+
+
+class ExtensionOut(Out):
+    id: int
+    assignment_id: int
+    user_id: int
+    username: str
+    due_at: datetime
+    granted_by_id: int | None
+    created_at: datetime
+
+
+class JobOut(Out):
+    id: int
+    kind: str
+    status: str = Field(description="running, or done once every run finished")
+    assignment_id: int | None
+    submission_id: int | None
+    total: int = Field(description="runs queued by the job")
+    done: int = Field(description="of them finished (whatever the outcome)")
+    failed: int = Field(description="of them that could not be graded")
+    runs: list[int]
+    created_at: datetime
+    finished_at: datetime | None
+
+
 class RunSummary(Out):
     id: int
     scenario: str
@@ -223,7 +269,12 @@ class SubmissionOut(Out):
         "null until every run finished, or while hidden")
     raw_score: float | None = Field(description="before the late penalty and adjustments")
     max_score: float
-    runs: list[RunSummary]
+    runs: list[RunSummary] = Field(description="the runs that count (the latest batch)")
+    history: list[RunSummary] = Field(
+        description="earlier runs, replaced by a regrade (they no longer count)")
+    adjustments: list[AdjustmentOut] | None = Field(
+        description="manual adjustments (in the score); null for a student until the "
+        "score shows")
 
 
 class CriterionOut(BaseModel):

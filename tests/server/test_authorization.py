@@ -251,3 +251,85 @@ def test_gradebook_routes(world, user: str, target: str | None) -> None:
     for path in (f"/courses/{course_id}/gradebook", f"/courses/{course_id}/gradebook.csv"):
         answer = clients[user].get(path)
         assert answer.status_code == course_status(user, target, staff_only=True), (user, path)
+
+
+STAFF = ("admin", "instructor", "ta")
+
+
+def staff_action(user: str, code: str | None, seen: int, editors_only: bool = False) -> int:
+    """An action on an object the user sees (``seen`` == 200): staff only (403 otherwise);
+    ``editors_only``: TAs get 403 too. Unseen objects keep their 401/404."""
+    if seen != 200:
+        return seen
+    role = course_role_of(user, code) if code else None
+    allowed = ("admin", "instructor") if editors_only else STAFF
+    return 200 if role in allowed else 403
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("submitter", [*SUBMITTERS, None])
+def test_adjustment_and_submission_regrade_routes(world, user: str,
+                                                  submitter: str | None) -> None:
+    """Adjust and regrade a submission: staff of its course; its student 403; others 404."""
+    _, seeded, clients = world
+    c = clients[user]
+    sid = seeded.submissions[submitter] if submitter else GUESSED_ID
+    code = next(iter(PEOPLE[submitter][1])) if submitter else None
+    expected = staff_action(user, code, submission_status(user, submitter))
+    made = c.post(f"/submissions/{sid}/adjustments", json={"points": 0, "comment": "matrix"})
+    assert made.status_code == (201 if expected == 200 else expected), (user, made.text)
+    again = c.post(f"/submissions/{sid}/regrade")
+    assert again.status_code == (202 if expected == 200 else expected), (user, again.text)
+    if expected == 404:
+        assert made.json()["error"]["message"] == f"no submission {sid}"
+    if expected == 200:
+        job = again.json()
+        assert job["submission_id"] == sid and job["total"] == len(job["runs"]) > 0
+        assert c.get(f"/jobs/{job['id']}").status_code == 200
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("target", ASSIGNMENTS)
+def test_extension_and_assignment_regrade_routes(world, user: str,
+                                                 target: tuple[str, str] | None) -> None:
+    """Extensions: staff of the course (students who see the assignment 403); an assignment
+    regrade: its editors (TAs 403 too); unseen: 404."""
+    _, seeded, clients = world
+    c = clients[user]
+    aid = seeded.assignments[target] if target else GUESSED_ID
+    seen = assignment_status(user, target)
+    expected = staff_action(user, target[0] if target else None, seen)
+    listed = c.get(f"/assignments/{aid}/extensions")
+    assert listed.status_code == expected, (user, listed.text)
+    made = c.post(f"/assignments/{aid}/extensions",
+                  json={"user": "loner", "due_at": "2030-01-01T00:00:00Z"})
+    assert made.status_code == (422 if expected == 200 else expected), (user, made.text)
+    gone = c.delete(f"/assignments/{aid}/extensions/{GUESSED_ID}")
+    assert gone.status_code == (404 if expected == 200 else expected), (user, gone.text)
+    if expected == 404:
+        assert listed.json()["error"]["message"] == f"no assignment {aid}"
+    editor = staff_action(user, target[0] if target else None, seen, editors_only=True)
+    again = c.post(f"/assignments/{aid}/regrade")
+    assert again.status_code == (202 if editor == 200 else editor), (user, again.text)
+
+
+@pytest.mark.parametrize("user", USERS)
+@pytest.mark.parametrize("code", ["course-a", "course-b", None])
+def test_job_routes(world, user: str, code: str | None) -> None:
+    """A job: the staff of its course see it; to anyone else it does not exist."""
+    _, seeded, clients = world
+    if code is None:
+        job_id = GUESSED_ID
+    else:
+        aid = seeded.assignments[code, UNPUBLISHED]
+        made = clients["admin"].post(f"/assignments/{aid}/regrade")
+        assert made.status_code == 202, made.text
+        job_id = made.json()["id"]
+        assert made.json()["status"] == "done" and made.json()["total"] == 0  # no submission
+    expected = course_status(user, code)
+    if expected == 200 and course_role_of(user, code) == "student":
+        expected = 404
+    got = clients[user].get(f"/jobs/{job_id}")
+    assert got.status_code == expected, (user, got.text)
+    if expected == 404:
+        assert got.json()["error"]["message"] == f"no job {job_id}"

@@ -93,9 +93,9 @@ def test_policy_arithmetic() -> None:
     now = datetime.now(UTC)
     row = Assignment(due_at=now, late_penalty_per_day=0.1, late_penalty_cap=0.25,
                      published=True, release_at=None, scores_published=True)
-    assert late_days(row, now) == 0
-    assert late_days(row, now + timedelta(seconds=1)) == 1
-    assert late_days(row, now + timedelta(days=2, seconds=1)) == 3
+    assert late_days(row.due_at, now) == 0
+    assert late_days(row.due_at, now + timedelta(seconds=1)) == 1
+    assert late_days(row.due_at, now + timedelta(days=2, seconds=1)) == 3
     assert [late_factor(row, d) for d in (0, 1, 2, 5)] == pytest.approx([1, 0.9, 0.8, 0.75])
     assert scores_visible(row, now) and not scores_visible(row, now - timedelta(seconds=1))
     assert is_released(row, now)

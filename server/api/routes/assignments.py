@@ -66,7 +66,7 @@ def post_assignment(course_id: ObjectId, body: AssignmentCreateIn, user: Current
                     state: State) -> AssignmentOut:
     """Add a loaded assignment folder to the course with its policies (instructors)."""
     course, role = visible_course(db, user, course_id)
-    _require_editor(user, role)
+    require_editor(user, role)
     loaded = catalogue_entry(state.catalogue, body.slug)
     row = create_assignment(db, course, loaded, **body.model_dump(exclude={"slug"}))
     audit.record(db, user, "assignment.create", target_type="assignment", target_id=row.id,
@@ -90,7 +90,7 @@ def patch_assignment(assignment_id: ObjectId, body: AssignmentPolicyIn, user: Cu
     """Change policies (instructors): only the fields sent change; ``null`` clears a date
     or the limit."""
     row, role = visible_assignment(db, user, assignment_id)
-    _require_editor(user, role)
+    require_editor(user, role)
     changes = body.model_dump(exclude_unset=True)
     for name in ("title", "late_penalty_per_day", "late_penalty_cap", "published",
                  "scores_published"):
@@ -114,7 +114,7 @@ def get_starter(assignment_id: ObjectId, user: CurrentUser, db: Db,
         "Content-Disposition": f'attachment; filename="{row.slug}_starter.py"'})
 
 
-def _require_editor(user: User, role: CourseRole | None) -> None:
+def require_editor(user: User, role: CourseRole | None) -> None:
     """Instructors of the course and admins; a TA or student gets 403."""
     if not is_staff(user, role) or role == CourseRole.TA:
         raise Forbidden("only the course's instructors create and edit assignments")

@@ -14,16 +14,17 @@ from fastapi import APIRouter, Depends, Request, status
 from pydantic import ValidationError
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
+from sqlalchemy.orm import object_session
 from starlette.datastructures import UploadFile
 
 from server.accounts.assignments import visible_assignment
 from server.accounts.courses import course_role, is_staff, visible_course
-from server.accounts.scores import run_score_visible, submission_score
+from server.accounts.scores import current_runs, run_score_visible, submission_score
 from server.accounts.submissions import create_submission, decode_script
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.schemas import AdjustmentOut, RunSummary, ScriptIn, SubmissionOut
 from server.api.schemas import Page as PageOut
-from server.api.schemas import RunSummary, ScriptIn, SubmissionOut
-from server.db.models import Assignment, Submission, User
+from server.db.models import Adjustment, Assignment, Run, Submission, User
 from server.errors import InvalidInput, NotFound
 
 router = APIRouter(tags=["submissions"])
@@ -117,13 +118,33 @@ def visible_submission(db: DbSession, user: User, submission_id: int
 
 
 def submission_out(row: Assignment, sub: Submission, staff: bool) -> SubmissionOut:
+    """The submission as ``staff`` or its student sees it: the counted runs, the earlier
+    ones as history, and the adjustments once the score shows (always to staff)."""
     score = submission_score(row, sub, staff)
-    runs = [RunSummary(id=r.id, scenario=r.scenario, visibility=r.visibility.value,
-                       status=r.status.value,
-                       score=r.score if run_score_visible(row, staff, r) else None,
-                       max_score=r.max_score) for r in sorted(sub.runs, key=lambda r: r.id)]
+    current = current_runs(sub)
+    history = sorted(set(sub.runs) - set(current), key=lambda r: r.id)
+    adjustments = None
+    if staff or score.score is not None:
+        adjustments = [adjustment_out(a) for a in sorted(sub.adjustments, key=lambda a: a.id)]
     return SubmissionOut(id=sub.id, assignment_id=sub.assignment_id, user_id=sub.user_id,
                          version=sub.version, sha256=sub.sha256, submitted_at=sub.submitted_at,
                          late=sub.late, late_days=sub.late_days, status=score.status,
                          score=score.score, raw_score=score.raw, max_score=row.max_score,
-                         runs=runs)
+                         runs=[_summary(row, staff, r) for r in current],
+                         history=[_summary(row, staff, r) for r in history],
+                         adjustments=adjustments)
+
+
+def _summary(row: Assignment, staff: bool, r: Run) -> RunSummary:
+    return RunSummary(id=r.id, scenario=r.scenario, visibility=r.visibility.value,
+                      status=r.status.value,
+                      score=r.score if run_score_visible(row, staff, r) else None,
+                      max_score=r.max_score)
+
+
+def adjustment_out(a: Adjustment) -> AdjustmentOut:
+    db = object_session(a)
+    author = db.get(User, a.author_id) if db is not None and a.author_id else None
+    return AdjustmentOut(id=a.id, submission_id=a.submission_id, points=a.points,
+                         comment=a.comment, author_id=a.author_id,
+                         author=author.username if author else None, created_at=a.created_at)
