@@ -2,8 +2,10 @@
 
 - One submission, or every student's *latest* submission of an assignment. Before an
   assignment regrade its stored spec is re-read from its folder (a rubric or scenario
-  change takes effect: spec, its SHA-256 and the max score are updated, and the in-memory
-  catalogue the workers grade from gets the new folder).
+  change takes effect: the in-memory catalogue the workers grade from gets the new folder,
+  and the spec, its SHA-256 and the max score of every course's assignment made from that
+  folder follow it — the folder is their one source; only the asked assignment's
+  submissions are regraded).
 - Each submission gets a new batch of runs (one per scenario, ``queue_runs``); that batch is
   the one its score counts (``server.accounts.scores.current_runs``). Older runs stay as
   history; the ones still queued are cancelled (nobody waits for them). Running ones finish
@@ -43,9 +45,9 @@ class Progress:
 
 def reload_spec(db: DbSession, catalogue: Catalogue, assignments_dir: Path,
                 row: Assignment) -> bool:
-    """Re-read ``row``'s folder into the catalogue and the row; returns whether the spec
-    changed. InvalidInput listing the file's problems (line by line) when it no longer
-    validates — the stored spec is then kept."""
+    """Re-read ``row``'s folder into the catalogue and the rows made from it; returns
+    whether ``row``'s spec changed. InvalidInput listing the file's problems (line by line)
+    when it no longer validates — everything is then kept as it was."""
     known = catalogue.assignments.get(row.slug)
     folder = known.folder if known else assignments_dir / row.slug
     try:
@@ -56,11 +58,12 @@ def reload_spec(db: DbSession, catalogue: Catalogue, assignments_dir: Path,
                            [str(p) for p in exc.problems]) from None
     catalogue.assignments[row.slug] = loaded
     doc, sha = spec_document(loaded)
-    if sha == row.spec_sha256:
-        return False
-    row.spec, row.spec_sha256, row.max_score = doc, sha, loaded.spec.max_points
+    changed = sha != row.spec_sha256
+    for same in db.scalars(select(Assignment).where(Assignment.slug == row.slug,
+                                                    Assignment.spec_sha256 != sha)):
+        same.spec, same.spec_sha256, same.max_score = doc, sha, loaded.spec.max_points
     db.flush()
-    return True
+    return changed
 
 
 def latest_submissions(db: DbSession, row: Assignment) -> list[Submission]:
