@@ -9,7 +9,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -98,6 +98,20 @@ class LiveServer:
 
     def stop(self) -> None:
         self._end(signal.SIGTERM)
+
+
+def wait_for(c: httpx.Client, path: str, ready: Callable[[dict], bool],
+             timeout_s: float = 120.0) -> dict:
+    """Poll ``GET path`` until ``ready(answer JSON)``; AssertionError with the last answer
+    after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        got = c.get(path).json()
+        if ready(got):
+            return got
+        if time.monotonic() > deadline:
+            raise AssertionError(f"{path} not ready in {timeout_s} s: {got}")
+        time.sleep(0.2)
 
 
 @contextmanager

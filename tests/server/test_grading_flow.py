@@ -8,7 +8,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import time
 import zipfile
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
@@ -17,7 +16,7 @@ import httpx
 import pytest
 
 from server.settings import REPO_ASSIGNMENTS
-from tests.server.live import seeded_server
+from tests.server.live import seeded_server, wait_for
 from tests.server.seed import PASSWORD, QUICK, UNPUBLISHED
 
 SOLUTION = (REPO_ASSIGNMENTS / QUICK / "solution.py").read_text()
@@ -25,13 +24,8 @@ STARTER = (REPO_ASSIGNMENTS / QUICK / "starter.py").read_text()
 
 
 def wait_done(c: httpx.Client, submission_id: int, timeout_s: float = 120.0) -> dict:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        sub = c.get(f"/submissions/{submission_id}").json()
-        if sub["status"] == "done":
-            return sub
-        time.sleep(0.2)
-    raise AssertionError(f"submission {submission_id} not graded in {timeout_s} s: {sub}")
+    return wait_for(c, f"/submissions/{submission_id}", lambda s: s["status"] == "done",
+                    timeout_s)
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])

@@ -7,14 +7,13 @@ as a job with progress, the old runs kept as history."""
 from __future__ import annotations
 
 import shutil
-import time
 from datetime import UTC, datetime, timedelta
 
 import httpx
 import pytest
 
 from server.settings import REPO_ASSIGNMENTS
-from tests.server.live import seeded_server
+from tests.server.live import seeded_server, wait_for
 from tests.server.seed import PASSWORD, QUICK
 from tests.server.test_grading_flow import SOLUTION, wait_done
 
@@ -30,15 +29,11 @@ def server(request, tmp_path_factory):
         yield live, world, folders
 
 
-def wait_job(c: httpx.Client, job_id: int, timeout_s: float = 180.0) -> dict:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        job = c.get(f"/jobs/{job_id}").json()
-        if job["status"] == "done":
-            return job
+def wait_job(c: httpx.Client, job_id: int) -> dict:
+    def finished(job: dict) -> bool:
         assert job["done"] <= job["total"]
-        time.sleep(0.2)
-    raise AssertionError(f"job {job_id} not done in {timeout_s} s: {job}")
+        return job["status"] == "done"
+    return wait_for(c, f"/jobs/{job_id}", finished, timeout_s=180.0)
 
 
 def test_adjustment_counts_and_shows_with_the_score(server) -> None:
