@@ -22,6 +22,7 @@ from server.api.routes import (
     me,
     regrade,
     runs,
+    similarity,
     submissions,
     tokens,
 )
@@ -48,7 +49,7 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_request_bytes)
     api = APIRouter(prefix=API_PREFIX)
     for module in (health, auth, me, tokens, courses, formations, assignments, submissions,
-                   runs, gradebook):
+                   runs, gradebook, similarity):
         api.include_router(module.router)
     api.include_router(adjustments.router)
     api.include_router(extensions.router)
