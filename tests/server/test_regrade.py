@@ -84,6 +84,11 @@ def test_extension_moves_one_students_late_days_and_penalty(server) -> None:
         assert [e["username"] for e in instr.get(f"/assignments/{aid}/extensions").json()] == [
             "stu_a2"]
         assert stu.get(f"/assignments/{aid}/extensions").status_code == 403
+        mine = datetime.fromisoformat(stu.get(f"/assignments/{aid}").json()["due_at"])
+        assert mine == datetime.fromisoformat(own_due)  # the student reads their own date
+        with live.token_client("stu_a", PASSWORD) as other:
+            theirs = datetime.fromisoformat(other.get(f"/assignments/{aid}").json()["due_at"])
+            assert theirs < now
         on_time = wait_done(instr, first["id"])
         assert (on_time["late"], on_time["late_days"]) == (False, 0)
         assert on_time["score"] == pytest.approx(on_time["raw_score"])  # no penalty

@@ -20,6 +20,7 @@ from server.accounts.assignments import (
     visible_assignment,
 )
 from server.accounts.courses import is_staff, visible_course
+from server.accounts.extensions import due_for
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
 from server.api.schemas import (
     AssignmentCreateIn,
@@ -78,9 +79,12 @@ def post_assignment(course_id: ObjectId, body: AssignmentCreateIn, user: Current
             responses={401: {}, 404: {}})
 def get_assignment(assignment_id: ObjectId, user: CurrentUser, db: Db,
                    state: State) -> AssignmentOut:
-    """The README, drone count, constraints, rubric and scenarios (students: validation)."""
+    """The README, drone count, constraints, rubric and scenarios (students: validation;
+    ``due_at`` their own, an extension's when they have one)."""
     row, role = visible_assignment(db, user, assignment_id)
-    return assignment_out(state, row, staff=is_staff(user, role))
+    staff = is_staff(user, role)
+    out = assignment_out(state, row, staff=staff)
+    return out if staff else out.model_copy(update={"due_at": due_for(db, row, user.id)})
 
 
 @router.patch("/assignments/{assignment_id}", response_model=AssignmentOut,
