@@ -40,14 +40,20 @@ def test_brake_continues_the_setpoint_and_slows_at_the_acceleration_limit():
                                atol=1e-9)  # straight on, v^2 / 2a further
 
 
-@pytest.mark.parametrize("fidelity", ["dynamic", "kinematic"])
-def test_the_shows_own_landing_mid_move_keeps_every_limit(fidelity):
+def cruising_engine(fidelity: str, goal_x_m: float) -> Engine:
+    """One drone 4 s into an 8 m/s goto along x, 3 m up: well past its speed ramp."""
     engine = Engine(EngineConfig(n_drones=1, fidelity=fidelity, seed=2))
     engine.submit(Takeoff(drone=0, altitude_m=3.0))
     engine.advance(4.0)
-    engine.submit(Goto(drone=0, x_m=40.0, y_m=0.0, z_m=3.0, speed_mps=8.0))
-    engine.advance(4.0)  # at full speed now
+    engine.submit(Goto(drone=0, x_m=goal_x_m, y_m=0.0, z_m=3.0, speed_mps=8.0))
+    engine.advance(4.0)
     assert np.linalg.norm(engine.fleet.vel[0]) > 6.0
+    return engine
+
+
+@pytest.mark.parametrize("fidelity", ["dynamic", "kinematic"])
+def test_the_shows_own_landing_mid_move_keeps_every_limit(fidelity):
+    engine = cruising_engine(fidelity, goal_x_m=40.0)
     recording = engine.finish(land_reason="error")
     (landing,) = recording.events_of(EventKind.AUTO_LAND)
     report = build_report(recording)
@@ -60,11 +66,7 @@ def test_the_shows_own_landing_mid_move_keeps_every_limit(fidelity):
 
 @pytest.mark.parametrize("fidelity", ["dynamic", "kinematic"])
 def test_a_failsafe_mid_move_brakes_within_the_limits(fidelity):
-    engine = Engine(EngineConfig(n_drones=1, fidelity=fidelity, seed=3))
-    engine.submit(Takeoff(drone=0, altitude_m=3.0))
-    engine.advance(4.0)
-    engine.submit(Goto(drone=0, x_m=60.0, y_m=0.0, z_m=3.0, speed_mps=8.0))
-    engine.advance(4.0)
+    engine = cruising_engine(fidelity, goal_x_m=60.0)
     engine.link.channel.set_loss_prob(1.0)  # the radio goes dead while the drone cruises
     recording = engine.finish()
     assert recording.events_of(EventKind.FAILSAFE) and recording.state[-1, 0] == 0
