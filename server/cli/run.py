@@ -16,8 +16,8 @@ import sys
 from pathlib import Path
 
 from client_api.show import Show
-from server.cli.script_runner import fly_script
-from server.cli.script_watch import DEFAULT_SPIN_WARNING_S
+from server.runner.inprocess import fly_script
+from server.runner.watch import DEFAULT_SPIN_WARNING_S
 
 EXIT_SCRIPT_FAILED = 1
 EXIT_BAD_USAGE = 2

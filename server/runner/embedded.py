@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from client_api.show import Show, use_show
-from server.cli.script_runner import ScriptEnd, run_student_script
+from server.runner.inprocess import ScriptEnd, run_student_script
 
 
 def fly_embedded(script: Path, engine_config) -> tuple[ScriptEnd, object]:

@@ -22,7 +22,7 @@ DURATION_S = 0.2
 
 def _fly(script, n: int, fidelity: str) -> Recording:
     from client_api import Show, use_show
-    from server.cli.script_runner import run_student_script
+    from server.runner.inprocess import run_student_script
 
     show = Show.local(n_drones=n, fidelity=fidelity)
     use_show(show)

@@ -1,6 +1,7 @@
 """Run a student's script on a show, and report its failure as the student's, not ours.
 
-:func:`fly_script` is what ``showlab run`` (and a grader) calls: it runs the script as
+:func:`fly_script` is what ``showlab run`` calls (the grader's sandbox has its own bootstrap,
+:mod:`server.runner.guest`): it runs the script as
 ``__main__`` on a :class:`~client_api.show.Show` under a :class:`ScriptWatch` (wall-clock limit,
 spin warning), lands the drones still flying when the script stopped early, and returns the
 finished :class:`~planner.recording.Recording` with ``meta["script"]`` set.
@@ -28,7 +29,7 @@ import server
 from client_api.errors import ShowTimeLimitError
 from client_api.show import Show, use_show
 from planner.findings import Outcome, ScriptOutcome
-from server.cli.script_watch import (
+from server.runner.watch import (
     DEFAULT_SPIN_WARNING_S,
     ScriptWatch,
     WallTimeLimitError,

@@ -8,8 +8,8 @@ import pytest
 
 from client_api import Show
 from planner.recording import DroneState
-from server.cli.script_runner import fly_script
-from server.cli.script_watch import ScriptWatch
+from server.runner.inprocess import fly_script
+from server.runner.watch import ScriptWatch
 
 
 def test_a_show_call_longer_than_the_wall_limit_ends_before_the_script_is_stopped(tmp_path):

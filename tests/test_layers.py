@@ -1,0 +1,48 @@
+"""The one-way arrows of docs/architecture.md, checked on the source: which top-level parts
+each part may import (anywhere in a module, a lazy import included)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: part -> prefixes of Showlab modules it must never import
+FORBIDDEN = {
+    "planner": ("client_api", "server"),
+    "client_api": ("server.api", "server.db", "server.accounts", "server.runner",
+                   "server.grading", "server.cli", "server.viewer"),
+    "server/sim": ("server.api", "server.db", "server.accounts", "server.runner",
+                   "server.grading", "server.cli", "server.viewer"),
+    "server/viewer": ("server.api", "server.db", "server.accounts", "server.runner",
+                      "server.grading", "server.cli"),
+    "server/runner": ("server.api", "server.db", "server.accounts", "server.cli",
+                      "server.viewer"),
+    "server/grading": ("server.api", "server.cli", "server.viewer"),
+    "server/db": ("server.api", "server.accounts", "server.runner", "server.grading",
+                  "server.cli", "server.viewer", "server.sim"),
+    "server/accounts": ("server.api", "server.cli", "server.viewer"),
+    "server/api": ("server.cli",),
+}
+
+
+def imported_modules(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+    return names
+
+
+@pytest.mark.parametrize("part", sorted(FORBIDDEN))
+def test_a_part_imports_nothing_above_it(part):
+    wrong = [f"{path.relative_to(ROOT)} imports {name}"
+             for path in sorted((ROOT / part).rglob("*.py"))
+             for name in sorted(imported_modules(path))
+             if name.startswith(FORBIDDEN[part])]
+    assert not wrong, "\n".join(wrong)
