@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
-from sqlalchemy import text
 from sqlalchemy.exc import SQLAlchemyError
 
 from server.api.deps import State
@@ -17,9 +16,7 @@ router = APIRouter(tags=["health"])
 
 @router.get("/healthz", response_model=HealthOut, responses={503: {"model": HealthOut}})
 def healthz(state: State) -> HealthOut | JSONResponse:
-    try:
-        with state.engine.connect() as conn:
-            conn.execute(text("SELECT 1"))
+    try:  # reading the schema revision is itself the round trip that proves the database
         revision = current_revision(state.engine)
     except SQLAlchemyError:
         return JSONResponse(HealthOut(status="unavailable", database="unreachable",

@@ -15,10 +15,11 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query
 from pydantic import BaseModel, Field
-from sqlalchemy import func, select
+from sqlalchemy import select
 
 from server.accounts.assignments import catalogue_entry, visible_assignment
 from server.accounts.courses import is_staff
+from server.accounts.regrade import latest_submissions
 from server.api.deps import MAX_ID, CurrentUser, Db, ObjectId, Page, State
 from server.api.schemas import Page as PageOut
 from server.db.models import Submission, User
@@ -65,16 +66,11 @@ def get_similarity(assignment_id: ObjectId, user: CurrentUser, db: Db, state: St
     row, role = visible_assignment(db, user, assignment_id)
     if not is_staff(user, role):
         raise NotFound(f"no assignment {assignment_id}")
-    latest = (select(Submission.user_id, func.max(Submission.version).label("version"))
-              .where(Submission.assignment_id == row.id).group_by(Submission.user_id)
-              .subquery())
-    found = db.execute(
-        select(Submission, User.username)
-        .join(latest, (Submission.user_id == latest.c.user_id)
-              & (Submission.version == latest.c.version))
-        .join(User, User.id == Submission.user_id)
-        .where(Submission.assignment_id == row.id)).all()
-    subs = {sub.id: sub for sub, _ in found}
+    latest = latest_submissions(db, row)
+    names = dict(db.execute(select(User.id, User.username)
+                            .where(User.id.in_({sub.user_id for sub in latest}))).all())
+    found = [(sub, names[sub.user_id]) for sub in latest]
+    subs = {sub.id: sub for sub in latest}
     starter = catalogue_entry(state.catalogue, row.slug).read("starter.py")
     pairs = compare([Script(sub.id, name, sub.script) for sub, name in found], starter,
                     threshold=threshold, max_holders=max_holders)

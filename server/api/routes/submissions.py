@@ -14,7 +14,7 @@ from fastapi import APIRouter, Depends, Request, status
 from pydantic import ValidationError
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
-from sqlalchemy.orm import object_session
+from sqlalchemy.orm import object_session, selectinload
 from starlette.datastructures import UploadFile
 
 from server.accounts.assignments import visible_assignment
@@ -83,7 +83,9 @@ def get_submissions(assignment_id: ObjectId, user: CurrentUser, db: Db,
     row, role = visible_assignment(db, user, assignment_id)
     where = [Submission.assignment_id == row.id, Submission.user_id == user.id]
     total = db.scalar(select(func.count()).select_from(Submission).where(*where)) or 0
-    subs = db.scalars(select(Submission).where(*where).order_by(Submission.version.desc())
+    subs = db.scalars(select(Submission).where(*where)
+                      .options(selectinload(Submission.runs), selectinload(Submission.adjustments))
+                      .order_by(Submission.version.desc())
                       .offset(page.offset).limit(page.limit)).all()
     staff = is_staff(user, role)
     return PageOut[SubmissionOut](items=[submission_out(row, s, staff) for s in subs],
