@@ -329,9 +329,9 @@ class _WindowScan:
             keep = (self._worth(_box_gap_sq(lo, hi, q, a, b), a, b)
                     & ~(parked[q, a] & parked[q, b]))
             a, b, q = a[keep], b[keep], q[keep]
-        scored = (self.alive[q, a] & self.alive[q, b]
-                  & ~(self.parked[q, a] & self.parked[q, b]))
-        a, b, q = a[scored], b[scored], q[scored]
+        # (parked pairs were dropped at every level above, down to single intervals)
+        both_alive = self.alive[q, a] & self.alive[q, b]
+        a, b, q = a[both_alive], b[both_alive], q[both_alive]
         self.examined += int(a.size)
         P = self.P
         d, frac = segment_closest_approach(

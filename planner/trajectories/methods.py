@@ -60,6 +60,12 @@ def auto(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = Non
     return plan
 
 
+def check_method(name: str) -> None:
+    """ValueError naming the choices unless ``name`` is one of :data:`METHODS`."""
+    if name not in METHODS:
+        raise ValueError(f"unknown planning method {name!r}; choose one of {', '.join(METHODS)}")
+
+
 def plan_transition(method: str, starts: np.ndarray, goals: np.ndarray,
                     limits: DroneLimits | None = None, d_safe_m: float | None = None,
                     **options: Any) -> Plan:
@@ -73,9 +79,7 @@ def plan_transition(method: str, starts: np.ndarray, goals: np.ndarray,
     given to another method they are ignored). Every method records the assignment as
     ``plan.meta["goal_of"]``.
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown planning method {method!r}; choose one of "
-                         f"{', '.join(METHODS)}")
+    check_method(method)
     keep = keep_apart_m(d_safe_m)
     options = {k: v for k, v in options.items() if _ONLY_FOR.get(k, method) == method}
     if method == "auto":

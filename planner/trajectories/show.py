@@ -30,7 +30,7 @@ from planner.formations import Formation
 from planner.ground import HOME_SPACING_M, ground_grid
 from planner.leds import EFFECTS
 from planner.limits import DroneLimits
-from planner.trajectories.methods import METHODS, plan_transition
+from planner.trajectories.methods import check_method, plan_transition
 from planner.trajectories.plan import WHITE, Plan, concatenate, from_moves
 
 CLIMB_ALTITUDE_M = 5.0
@@ -127,7 +127,8 @@ class ShowStep(BaseModel):
     method: str | None = None
 
     def model_post_init(self, _context: Any) -> None:
-        _check_method(self.method)
+        if self.method is not None:  # None: the show's method
+            check_method(self.method)
 
 
 class ShowSpec(BaseModel):
@@ -147,8 +148,8 @@ class ShowSpec(BaseModel):
     base_dir: str = Field(".", description="folder formation paths are relative to")
 
     def model_post_init(self, _context: Any) -> None:
-        _check_method(self.method)
-        _check_method(self.landing_method)
+        check_method(self.method)
+        check_method(self.landing_method)
 
     @classmethod
     def load(cls, path: str | Path) -> ShowSpec:
@@ -174,11 +175,6 @@ class ShowSpec(BaseModel):
     def formations(self) -> list[Formation]:
         """Load every step's formation (paths relative to ``base_dir``)."""
         return [load_formation(Path(self.base_dir) / step.formation) for step in self.steps]
-
-
-def _check_method(name: str | None) -> None:
-    if name is not None and name not in METHODS:
-        raise ValueError(f"unknown planning method {name!r}; choose one of {', '.join(METHODS)}")
 
 
 def plan_show(show: ShowSpec | str | Path, method: str | None = None,
