@@ -103,8 +103,7 @@ def write_artefacts(data_dir: Path, run_id: int, graded: ScenarioRun) -> dict[st
     folder = run_folder(data_dir, run_id)
     folder.mkdir(parents=True, exist_ok=True)
     graded.recording.save(folder / "recording.npz")
-    report = graded.report.model_dump_json(indent=2)
-    write_atomic(folder / "report.json", lambda p: p.write_text(report, encoding="utf-8"))
+    graded.report.write(folder / "report.json")
     output = f"--- stdout\n{graded.stdout}\n--- stderr\n{graded.stderr}\n"
     write_atomic(folder / "output.txt", lambda p: p.write_text(output, encoding="utf-8"))
     rel = folder.relative_to(data_dir)
