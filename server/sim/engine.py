@@ -61,8 +61,8 @@ _STATE_NAMES = {int(s): s.name.lower() for s in DroneState}
 _FAILSAFE_CHECK_S = 0.1  # silence is checked this often (show time)
 _TIME_EPS_S = 1e-9
 _MAX_BEHIND_S = 0.25  # realtime pacing: how far behind the wall clock before re-anchoring
-#: The show's own landing (``Engine.land_everyone``) holds drones this long, seconds, so they
-#: brake where they are before descending.
+#: The show's own landing (``Engine.land_everyone``) hovers drones this long, seconds, once
+#: they have braked to rest, before they descend.
 AUTO_LAND_HOLD_S = 1.0
 
 FrameListener = Callable[[Frame], None]
@@ -206,13 +206,12 @@ class Engine:
         with the old one, older). A polling loop therefore makes progress as on a real swarm,
         and reading every drone of a big show in one go costs about one frame, not one each.
         """
-        telemetry = self.telemetry(drone)
         board_s = self.link.board.sampled_s
         last_s = self._last_read_s[drone]
         if board_s[drone] <= last_s:
             self.run_until(lambda: board_s[drone] > last_s,
                            timeout_s=self.link.frame_s + self.link.latency_s)
-            telemetry = self.telemetry(drone)
+        telemetry = self.telemetry(drone)
         self._last_read_s[drone] = telemetry.sampled_at_s
         return telemetry
 
