@@ -206,12 +206,13 @@ class Engine:
         with the old one, older). A polling loop therefore makes progress as on a real swarm,
         and reading every drone of a big show in one go costs about one frame, not one each.
         """
+        telemetry = self.telemetry(drone)  # first: it refuses an id outside the show
         board_s = self.link.board.sampled_s
         last_s = self._last_read_s[drone]
         if board_s[drone] <= last_s:
             self.run_until(lambda: board_s[drone] > last_s,
                            timeout_s=self.link.frame_s + self.link.latency_s)
-        telemetry = self.telemetry(drone)
+            telemetry = self.telemetry(drone)
         self._last_read_s[drone] = telemetry.sampled_at_s
         return telemetry
 
