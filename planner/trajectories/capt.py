@@ -17,7 +17,8 @@ import numpy as np
 
 from planner.limits import DroneLimits
 from planner.trajectories.goals import assign_goals
-from planner.trajectories.plan import Plan, closest_approach, from_moves
+from planner.trajectories.plan import Plan, from_moves
+from planner.trajectories.shortfall import check_separation
 
 #: Spread formations this much wider than Theorem 3.3 needs, so that a flown show (which
 #: tracks the plan within centimetres) still keeps the distance.
@@ -59,8 +60,8 @@ def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
     acceleration, for the chosen ``scaling``). Drones without a goal (M < N) hold still, or
     land below their start with ``extra="land"``.
     ``d_safe_m`` None keeps what the sets allow; a distance (m) makes it a requirement:
-    ValueError when the plan's exact closest approach is below it, naming both distances and
-    the formation spacing that would do (:func:`capt_spacing_m`).
+    :class:`~planner.trajectories.shortfall.SeparationShortfall` when the plan's exact closest
+    approach is below it, advising the formation spacing that would do (:func:`capt_spacing_m`).
     ``meta`` records the assignment (``goal_of``), the exact ``min_separation_m`` and the
     guaranteed clearance.
     """
@@ -74,15 +75,9 @@ def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
         meta["guaranteed_clearance_m"] = clearance
     plan = from_moves(positions, limits, scaling=scaling, t0_s=t0_s, targets=targets,
                       method="capt", meta=meta)
-    kept, pair = closest_approach(plan)
-    if np.isfinite(kept):
-        plan.meta["min_separation_m"] = kept
-    if d_safe_m is not None and kept < d_safe_m:
-        raise ValueError(
-            f"capt: drones {pair[0]} and {pair[1]} come {kept:.3f} m apart, but the plan must "
-            f"keep {d_safe_m:.3f} m; space both formations at least "
-            f"{capt_spacing_m(d_safe_m):.2f} m apart (showlab formation --spacing), or use "
-            "method 'auto' or 'staged'")
+    check_separation(plan, d_safe_m, f"space both formations at least "
+                     f"{capt_spacing_m(d_safe_m or 0.0):.2f} m apart (showlab formation "
+                     "--spacing), or use method 'auto' or 'staged'")
     return plan
 
 
@@ -111,7 +106,7 @@ def spread_synchronized(starts: np.ndarray, goals: np.ndarray,
     Each set is spread just enough (``sqrt(2) * d_safe_m`` times :data:`SPREAD_MARGIN`) for
     Theorem 3.3 to guarantee ``d_safe_m`` in the middle segment; spreading and gathering keep
     the formations' own spacing, so when both sets are at least ``d_safe_m`` apart the plan
-    keeps ``d_safe_m`` throughout (checked exactly: ValueError otherwise). Used by ``auto``
+    keeps ``d_safe_m`` throughout (checked exactly: SeparationShortfall otherwise). Used by ``auto``
     when plain CAPT comes too close; ``meta["spread_factors"]`` gives both factors.
     """
     limits = limits or DroneLimits()
@@ -131,10 +126,6 @@ def spread_synchronized(starts: np.ndarray, goals: np.ndarray,
             "spread_factors": [f_start, f_goal]}
     plan = from_moves(positions, limits, scaling=scaling, targets=targets, method="spread",
                       meta=meta)
-    kept, pair = closest_approach(plan)
-    if kept < d_safe_m:
-        raise ValueError(f"spread: drones {pair[0]} and {pair[1]} come {kept:.3f} m apart, but "
-                         f"the plan must keep {d_safe_m:.3f} m; are both formations at least "
-                         f"{d_safe_m:.2f} m apart?")
-    plan.meta["min_separation_m"] = kept
+    check_separation(plan, d_safe_m,
+                     f"are both formations at least {d_safe_m:.2f} m apart?")
     return plan

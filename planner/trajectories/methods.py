@@ -19,7 +19,8 @@ from planner.trajectories.astar import space_time_astar
 from planner.trajectories.capt import spread_synchronized, straight_synchronized
 from planner.trajectories.genetic import genetic
 from planner.trajectories.goals import keep_apart_m
-from planner.trajectories.plan import Plan, closest_approach
+from planner.trajectories.plan import Plan
+from planner.trajectories.shortfall import SeparationShortfall, check_separation
 from planner.trajectories.staged import staged
 
 #: Method names accepted by :func:`plan_transition` and ``showlab plan --method``.
@@ -34,15 +35,17 @@ def auto(starts: np.ndarray, goals: np.ndarray, limits: DroneLimits | None = Non
     """CAPT if it keeps ``d_safe_m`` (m) between every pair; else the quicker of ``spread``
     (CAPT between spread copies, every drone still flying together) and ``staged``; see the
     module docstring. ``options`` (``assignment``, ``extra``, ``scaling``) go to each;
-    ValueError naming every method's reason when none keeps ``d_safe_m``."""
+    ValueError naming every method's reason when none keeps ``d_safe_m``. CAPT's refusal
+    (:class:`~planner.trajectories.shortfall.SeparationShortfall`) is read for its reason,
+    without its advice; any other error of CAPT's (bad options) is the caller's to see."""
     try:
         plan = straight_synchronized(starts, goals, limits, d_safe_m=d_safe_m, **options)
         plan.meta["chosen_because"] = (f"capt keeps {plan.meta['min_separation_m']:.3f} m >= "
                                        f"{d_safe_m:.3f} m"
                                        if "min_separation_m" in plan.meta else "one drone")
         return plan
-    except ValueError as exc:
-        capt_refused = str(exc).split("; space both")[0]
+    except SeparationShortfall as exc:
+        capt_refused = exc.reason
     made, refusals = [], [capt_refused]
     for method in (spread_synchronized, staged):
         try:
@@ -74,7 +77,8 @@ def plan_transition(method: str, starts: np.ndarray, goals: np.ndarray,
     Every method keeps ``d_safe_m`` (m; default what the scoring needs,
     :func:`~planner.trajectories.goals.keep_apart_m`, about 1.64 m) between every pair or
     refuses with a ValueError saying what to change (``capt`` checks its exact result; the
-    ``genetic`` method only penalises coming closer, so its result is checked exactly).
+    ``genetic`` method only penalises coming closer, so its result is checked exactly; both
+    refuse with a :class:`~planner.trajectories.shortfall.SeparationShortfall`).
     ``options`` go to the method's function (e.g. ``seed`` for genetic, ``cell_m`` for astar;
     given to another method they are ignored). Every method records the assignment as
     ``plan.meta["goal_of"]``.
@@ -91,9 +95,6 @@ def plan_transition(method: str, starts: np.ndarray, goals: np.ndarray,
     if method == "astar":
         return space_time_astar(starts, goals, limits, d_safe_m=keep, **options)
     plan = genetic(starts, goals, limits, d_safe_m=keep, **options).plan
-    kept, pair = closest_approach(plan)
-    if kept < keep:
-        raise ValueError(f"genetic: its best plan brings drones {pair[0]} and {pair[1]} "
-                         f"{kept:.3f} m apart, but it must keep {keep:.3f} m; give it more "
-                         "generations or a larger population, or use method 'auto' or 'staged'")
+    check_separation(plan, keep, "give it more generations or a larger population, or use "
+                     "method 'auto' or 'staged'")
     return plan

@@ -8,7 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.risk import required_separation_m
-from planner.trajectories import closest_approach, ground_grid, plan_transition
+from planner.trajectories import (
+    SeparationShortfall,
+    closest_approach,
+    ground_grid,
+    plan_transition,
+)
 from planner.trajectories.capt import spread_about_base, spread_synchronized
 
 
@@ -30,6 +35,23 @@ def test_capt_refuses_a_distance_it_does_not_keep_and_says_what_to_change():
                         d_safe_m=1.7)
     plan = plan_transition("capt", GRID_2M, RING_2M, d_safe_m=1.4)
     assert closest_approach(plan)[0] == pytest.approx(plan.meta["min_separation_m"])
+
+
+def test_a_refusal_carries_the_distances_kept_and_needed_and_auto_reads_them():
+    with pytest.raises(SeparationShortfall) as refused:
+        plan_transition("capt", GRID_2M, RING_2M, d_safe_m=1.9)
+    capt = refused.value
+    assert (capt.method, capt.needed_m) == ("capt", 1.9)
+    assert capt.kept_m == pytest.approx(np.sqrt(2.0), abs=1e-3) and capt.pair[0] != capt.pair[1]
+    assert "2.69 m apart" in capt.advice and str(capt) == f"{capt.reason}; {capt.advice}"
+    why = plan_transition("auto", GRID_2M, RING_2M, d_safe_m=1.9).meta["chosen_because"]
+    assert why.startswith(capt.reason + "; ") and capt.advice not in why
+
+
+def test_genetic_refuses_through_the_same_shortfall():
+    with pytest.raises(SeparationShortfall, match=r"^genetic: drones .* must keep 5\.000 m; "
+                                                  "give it more generations"):
+        plan_transition("genetic", GRID_2M[:4], RING_2M[:4], d_safe_m=5.0, generations=0)
 
 
 @pytest.mark.parametrize("keep", [None, 1.9])
