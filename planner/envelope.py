@@ -32,9 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.chunks import time_chunks
+from planner.chunks import FlightChunk, flight_chunks
 from planner.limits import DroneLimits
-from planner.recording import DroneState, Recording
+from planner.recording import Recording
 
 #: A flown drone's speed may exceed its limit by this factor (it tracks the setpoint to 5 %).
 SPEED_TRACKING_ALLOWANCE = 1.05
@@ -144,44 +144,61 @@ def _max_mean_accel(t: np.ndarray, vel: np.ndarray, seen: np.ndarray, w: int) ->
     return np.where(flying, acc, np.float32(0)).max(axis=0, initial=0.0).astype(np.float64)
 
 
-def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
-    """The speed and acceleration checks of a recording, with the allowances of what made it
-    (see the module docstring). Samples of a crashed drone are left out (a falling wreck is
-    not flying)."""
-    n, n_samples, t = recording.n_drones, recording.n_samples, recording.t
-    w = window_samples(t)
-    peaks = np.zeros((5, n))  # horizontal, climb, descent, sustained, peak accel
-    for k0, k1 in time_chunks(n_samples, n, max(w, 1)):
-        vel = recording.vel[k0:k1]
-        state = recording.state[k0:k1]
-        crashed = state == DroneState.CRASHED
-        if crashed.any():
-            vel = np.where(crashed[..., None], np.float32(0), vel)
+class EnvelopeScan:
+    """The per-drone peaks of the five bounded quantities (horizontal, climb and descent
+    speed, sustained and peak acceleration), gathered chunk by chunk: feed it every
+    :class:`~planner.chunks.FlightChunk` of a recording walked with an overlap of at least
+    :attr:`overlap` (a sample seen twice does no harm: peaks are maxima), then read
+    :meth:`envelope`."""
+
+    def __init__(self, recording: Recording) -> None:
+        self.window = window_samples(recording.t)
+        #: Samples consecutive chunks must share, so that every window lies in one.
+        self.overlap = max(self.window, 1)
+        self.allowances = allowances_for(recording)
+        self.peaks = np.zeros((5, recording.n_drones))
+
+    def add(self, chunk: FlightChunk) -> None:
+        """Raise the peaks by one chunk's samples."""
+        vel, peaks, w = chunk.vel, self.peaks, self.window
         np.maximum(peaks[0], np.hypot(vel[..., 0], vel[..., 1]).max(axis=0), out=peaks[0])
         np.maximum(peaks[1], vel[..., 2].max(axis=0), out=peaks[1])
         np.maximum(peaks[2], (-vel[..., 2]).max(axis=0), out=peaks[2])
-        # Touching down (or being put down) stops a drone in one sample: contact, not flight.
-        grounded = crashed | (state == DroneState.LANDED)
         if w:
-            seen = np.zeros((grounded.shape[0] + 1, n), dtype=np.int32)
+            grounded = chunk.grounded
+            seen = np.zeros((grounded.shape[0] + 1, grounded.shape[1]), dtype=np.int32)
             np.cumsum(grounded, axis=0, out=seen[1:])
-            np.maximum(peaks[3], _max_mean_accel(t[k0:k1], vel, seen, w), out=peaks[3])
-            np.maximum(peaks[4], _max_mean_accel(t[k0:k1], vel, seen, 1), out=peaks[4])
-    a, allow = limits.max_accel_mps2, allowances_for(recording)
+            np.maximum(peaks[3], _max_mean_accel(chunk.t, vel, seen, w), out=peaks[3])
+            np.maximum(peaks[4], _max_mean_accel(chunk.t, vel, seen, 1), out=peaks[4])
 
-    def check(row: int, key: str, name: str, unit: str, limit: float,
-              allowance: float) -> LimitCheck:
-        return LimitCheck(key, name, unit, limit, limit * allowance, peaks[row])
+    def envelope(self, limits: DroneLimits) -> Envelope:
+        """The checks of the peaks gathered so far against ``limits``."""
+        a, allow, peaks = limits.max_accel_mps2, self.allowances, self.peaks
 
-    return Envelope(
-        check(0, "max_speed_horizontal_mps", "horizontal speed", "m/s",
-              limits.max_speed_horizontal_mps, allow.speed),
-        check(1, "max_speed_up_mps", "climb speed", "m/s", limits.max_speed_up_mps,
-              allow.speed),
-        check(2, "max_speed_down_mps", "descent speed", "m/s", limits.max_speed_down_mps,
-              allow.speed),
-        check(3, "max_accel_mps2", f"acceleration (mean over {ACCEL_WINDOW_S:g} s)", "m/s^2",
-              a, allow.sustained_accel),
-        check(4, "max_accel_mps2", "acceleration (over one sample interval)", "m/s^2", a,
-              allow.peak_accel),
-    )
+        def check(row: int, key: str, name: str, unit: str, limit: float,
+                  allowance: float) -> LimitCheck:
+            return LimitCheck(key, name, unit, limit, limit * allowance, peaks[row])
+
+        return Envelope(
+            check(0, "max_speed_horizontal_mps", "horizontal speed", "m/s",
+                  limits.max_speed_horizontal_mps, allow.speed),
+            check(1, "max_speed_up_mps", "climb speed", "m/s", limits.max_speed_up_mps,
+                  allow.speed),
+            check(2, "max_speed_down_mps", "descent speed", "m/s", limits.max_speed_down_mps,
+                  allow.speed),
+            check(3, "max_accel_mps2", f"acceleration (mean over {ACCEL_WINDOW_S:g} s)",
+                  "m/s^2", a, allow.sustained_accel),
+            check(4, "max_accel_mps2", "acceleration (over one sample interval)", "m/s^2", a,
+                  allow.peak_accel),
+        )
+
+
+def envelope(recording: Recording, limits: DroneLimits) -> Envelope:
+    """The speed and acceleration checks of a recording, with the allowances of what made it
+    (see the module docstring), in a pass of their own (:func:`planner.metrics.flight_metrics`
+    makes them in its pass). Samples of a crashed drone are left out (a falling wreck is
+    not flying)."""
+    scan = EnvelopeScan(recording)
+    for chunk in flight_chunks(recording, scan.overlap):
+        scan.add(chunk)
+    return scan.envelope(limits)

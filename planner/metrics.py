@@ -29,9 +29,9 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from planner.chunks import time_chunks
+from planner.chunks import flight_chunks
 from planner.collision import PairApproaches, min_separation_timeline, parked_mask
-from planner.envelope import Envelope, envelope
+from planner.envelope import Envelope, EnvelopeScan
 from planner.limits import DroneLimits, ScoringParams
 from planner.recording import DroneState, Recording
 from planner.risk import log10_p_coll_gaussian, p_coll_seed
@@ -80,17 +80,10 @@ class FlightMetrics:
     mean_distance_m: float
     mission_time_s: float
     max_speed_mps: float
-    max_horizontal_speed_mps: float
-    max_climb_mps: float
-    max_descent_mps: float
-    max_accel_mps2: float  # sustained: mean over planner.envelope.ACCEL_WINDOW_S
-    peak_accel_mps2: float  # over one sample interval
     mean_squared_jerk_integral: float  # m^2/s^5, mean over drones
     energy_wh: np.ndarray  # (N,)
     speed_max_per_sample_mps: np.ndarray  # (T,) fastest alive drone at each sample
-    envelope: Envelope  # the limit checks, per drone
-    speed_ok: bool  # horizontal, climb and descent speeds within DroneLimits (+ allowance)
-    accel_ok: bool  # sustained and peak acceleration within DroneLimits (+ allowances)
+    envelope: Envelope  # the limit checks, per drone: their peaks, speed_ok and accel_ok
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
@@ -100,41 +93,39 @@ def _norm(v: np.ndarray) -> np.ndarray:
 
 def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
                    energy: EnergyModel = DEFAULT_ENERGY) -> FlightMetrics:
-    """Distances, timing, speed/acceleration extremes, smoothness and energy of a recording,
-    in one pass over it (float32 arithmetic per sample, float64 accumulation per drone)."""
+    """Distances, timing, speed/acceleration extremes (the :class:`~planner.envelope.Envelope`),
+    smoothness and energy of a recording, in one pass over it (float32 arithmetic per sample,
+    float64 accumulation per drone)."""
     n, n_samples, t = recording.n_drones, recording.n_samples, recording.t
     path = np.zeros(n)
     jerk_sq = np.zeros(n)
     energy_j = np.zeros(n)
     moving = np.zeros(max(n_samples - 1, 0), dtype=bool)
     speed_max = np.zeros(n_samples)
-    # Consecutive chunks share two samples: every interval and jerk stencil lies in one.
-    for k0, k1 in time_chunks(n_samples, n, 2):
-        pos, vel = recording.pos[k0:k1], recording.vel[k0:k1]
-        state = recording.state[k0:k1]
-        crashed = state == DroneState.CRASHED
-        if crashed.any():
-            vel = np.where(crashed[..., None], np.float32(0), vel)
+    scan = EnvelopeScan(recording)
+    # Consecutive chunks share at least two samples: every interval and jerk stencil lies in
+    # one; each chunk counts those that start before its own_end.
+    for chunk in flight_chunks(recording, max(scan.overlap, 2)):
+        scan.add(chunk)
+        k0, vel = chunk.k0, chunk.vel
         speed = _norm(vel)
-        speed_max[k0:k1] = speed.max(axis=1, initial=0.0)
-        dt = np.diff(t[k0:k1]).astype(np.float32)
-        if dt.size == 0:
+        speed_max[k0:chunk.k1] = speed.max(axis=1, initial=0.0)
+        dt = np.diff(chunk.t).astype(np.float32)
+        own = min(chunk.own_end - k0, dt.size)  # intervals
+        if own == 0:
             continue
-        # Intervals: the chunk's last interval is the next chunk's first; count it there.
-        own = dt.size if k1 == n_samples else dt.size - 1
-        step = _norm(pos[1:own + 1] - pos[:own])
+        step = _norm(chunk.pos[1:own + 1] - chunk.pos[:own])
         path += step.sum(axis=0, dtype=np.float64)
         moving[k0:k0 + own] = (step > MOVING_SPEED_MPS * dt[:own, None]).any(axis=1)
-        motors_on = ~crashed[:own] & (state[:own] != DroneState.LANDED)
-        power = energy.power_w(vel[:own], speed[:own]) * motors_on
+        power = energy.power_w(vel[:own], speed[:own]) * ~chunk.grounded[:own]
         energy_j += np.einsum("tn,t->n", power, dt[:own], dtype=np.float64)
-        acc = np.diff(vel, axis=0) / dt[:, None, None]
-        if dt.size >= 2:
-            dt_mid = 0.5 * (dt[1:] + dt[:-1])
+        stencils = min(own, dt.size - 1)
+        if stencils > 0:
+            acc = np.diff(vel[:stencils + 2], axis=0) / dt[:stencils + 1, None, None]
+            dt_mid = 0.5 * (dt[1:stencils + 1] + dt[:stencils])
             jerk = np.diff(acc, axis=0) / dt_mid[:, None, None]
             jerk_sq += np.einsum("tn,t->n", _norm(jerk) ** 2, dt_mid, dtype=np.float64)
     hits = np.flatnonzero(moving)
-    env = envelope(recording, limits)
     return FlightMetrics(
         path_length_m=path,
         makespan_m=float(path.max(initial=0.0)),
@@ -142,13 +133,10 @@ def flight_metrics(recording: Recording, limits: DroneLimits = DEFAULT_LIMITS,
         mean_distance_m=float(path.mean()) if n else 0.0,
         mission_time_s=float(t[hits[-1] + 1] - t[hits[0]]) if hits.size else 0.0,
         max_speed_mps=float(speed_max.max(initial=0.0)),
-        max_horizontal_speed_mps=env.horizontal.peak, max_climb_mps=env.climb.peak,
-        max_descent_mps=env.descent.peak, max_accel_mps2=env.sustained_accel.peak,
-        peak_accel_mps2=env.peak_accel.peak,
         mean_squared_jerk_integral=float(jerk_sq.mean()) if n else 0.0,
         energy_wh=energy_j / 3600.0,
         speed_max_per_sample_mps=speed_max,
-        envelope=env, speed_ok=env.speed_ok, accel_ok=env.accel_ok,
+        envelope=scan.envelope(limits),
     )
 
 

@@ -212,6 +212,7 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
     within = max(params.warning_distance_m, params.d_safe_m)
     approaches = closest_approach(recording, within)
     m = flight_metrics(recording, limits)
+    env = m.envelope
     done = completion(recording, params.completion_tolerance_m, targets)
     spots = hotspots(approaches, params, MAX_HOTSPOTS,
                      [e.drones[:2] for e in recording.events_of(EventKind.COLLISION)])
@@ -227,11 +228,11 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
         drones=recording.n_drones, samples=recording.n_samples, duration_s=recording.duration_s,
         makespan_m=m.makespan_m, mission_time_s=m.mission_time_s,
         total_distance_m=m.total_distance_m, mean_distance_m=m.mean_distance_m,
-        max_speed_mps=m.max_speed_mps, max_horizontal_speed_mps=m.max_horizontal_speed_mps,
-        max_climb_mps=m.max_climb_mps, max_descent_mps=m.max_descent_mps,
-        max_accel_mps2=m.max_accel_mps2, peak_accel_mps2=m.peak_accel_mps2,
-        speed_within_limits=m.speed_ok,
-        accel_within_limits=m.accel_ok, smoothness_jerk_m2ps5=m.mean_squared_jerk_integral,
+        max_speed_mps=m.max_speed_mps, max_horizontal_speed_mps=env.horizontal.peak,
+        max_climb_mps=env.climb.peak, max_descent_mps=env.descent.peak,
+        max_accel_mps2=env.sustained_accel.peak, peak_accel_mps2=env.peak_accel.peak,
+        speed_within_limits=env.speed_ok,
+        accel_within_limits=env.accel_ok, smoothness_jerk_m2ps5=m.mean_squared_jerk_integral,
         energy_wh_total=float(m.energy_wh.sum()), energy_wh_max=float(m.energy_wh.max(initial=0)),
         min_separation_m=_finite(approaches.min_separation_m),
         min_separation_pair=approaches.min_pair if has_pair else None,
@@ -261,7 +262,7 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
         script=None if script is None else ScriptModel(
             name=script.name, outcome=script.outcome, message=script.message),
         warnings=[WarningModel(code=f.code, message=f.message, drones=f.drones)
-                  for f in findings(recording, m.envelope, script)],
+                  for f in findings(recording, env, script)],
     )
 
 

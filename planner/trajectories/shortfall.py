@@ -31,8 +31,8 @@ class SeparationShortfall(ValueError):
 
 def check_separation(plan: Plan, d_safe_m: float | None, advice: str = "") -> float:
     """The plan's exact closest approach (m), recorded as ``meta["min_separation_m"]`` when
-    finite (two drones or more); :class:`SeparationShortfall` (naming ``plan.method`` and ``advice``) when
-    it is below ``d_safe_m`` (None: no requirement)."""
+    finite (two drones or more); :class:`SeparationShortfall` (naming ``plan.method`` and
+    ``advice``) when it is below ``d_safe_m`` (None: no requirement)."""
     kept, pair = closest_approach(plan)
     if d_safe_m is not None and kept < d_safe_m:
         raise SeparationShortfall(plan.method, pair, kept, d_safe_m, advice)

@@ -7,6 +7,7 @@ import pytest
 
 import planner.chunks as chunks
 from planner.collision import closest_approach
+from planner.envelope import envelope
 from planner.limits import DroneLimits, ScoringParams
 from planner.metrics import (
     EnergyModel,
@@ -42,7 +43,7 @@ def test_a_drone_flying_a_3_4_5_triangle_flies_12_m_and_the_makespan_is_its_path
     assert m.total_distance_m == pytest.approx(12.0, abs=1e-4)
     assert m.mean_distance_m == pytest.approx(6.0, abs=1e-4)
     assert m.max_speed_mps == pytest.approx(2.0, rel=1e-3)
-    assert m.speed_ok
+    assert m.envelope.speed_ok
 
 
 def test_speed_against_the_limits_per_axis():
@@ -52,9 +53,9 @@ def test_speed_against_the_limits_per_axis():
                          ([0, 0, 3.2], False), ([0, 0, -2.5], False)):
         pos = (np.asarray(velocity)[None] * t[:, None])[:, None, :] + [0, 0, 50]
         m = flight_metrics(recording_from(t, pos), limits)
-        assert m.speed_ok is ok, velocity
+        assert m.envelope.speed_ok is ok, velocity
         assert m.max_speed_mps == pytest.approx(np.linalg.norm(velocity), rel=1e-5)
-    assert m.max_descent_mps == pytest.approx(2.5, rel=1e-5)
+    assert m.envelope.descent.peak == pytest.approx(2.5, rel=1e-5)
 
 
 def test_max_acceleration_of_a_constant_acceleration_run():
@@ -64,11 +65,12 @@ def test_max_acceleration_of_a_constant_acceleration_run():
     pos = np.zeros_like(vel)
     pos[:, 0, 0] = 1.5 * t ** 2
     m = flight_metrics(recording_from(t, pos, vel=vel))
-    assert m.max_accel_mps2 == pytest.approx(3.0, rel=1e-4)
-    assert m.peak_accel_mps2 == pytest.approx(3.0, rel=1e-4)
-    assert m.accel_ok
+    assert m.envelope.sustained_accel.peak == pytest.approx(3.0, rel=1e-4)
+    assert m.envelope.peak_accel.peak == pytest.approx(3.0, rel=1e-4)
+    assert m.envelope.accel_ok
     m_fast = flight_metrics(recording_from(t, 3 * pos, vel=3 * vel))
-    assert m_fast.max_accel_mps2 == pytest.approx(9.0, rel=1e-4) and not m_fast.accel_ok
+    assert m_fast.envelope.sustained_accel.peak == pytest.approx(9.0, rel=1e-4)
+    assert not m_fast.envelope.accel_ok
 
 
 def test_jerk_figure_is_zero_for_constant_velocity_and_larger_for_an_abrupt_stop():
@@ -122,7 +124,7 @@ def test_crashed_samples_do_not_count_as_flying():
     state = np.where(t < 1.0, DroneState.FLYING, DroneState.CRASHED)[:, None]
     m = flight_metrics(recording_from(t, np.column_stack([0 * t, 0 * t, z])[:, None],
                                       state=state))
-    assert m.max_descent_mps < 1.0 and m.speed_ok
+    assert m.envelope.descent.peak < 1.0 and m.envelope.speed_ok
 
 
 def test_chunked_pass_equals_a_single_chunk(monkeypatch):
@@ -138,9 +140,14 @@ def test_chunked_pass_equals_a_single_chunk(monkeypatch):
     chunked = flight_metrics(rec)
     for name in ("path_length_m", "energy_wh", "speed_max_per_sample_mps"):
         np.testing.assert_allclose(getattr(chunked, name), getattr(whole, name), rtol=1e-5)
-    for name in ("mission_time_s", "max_accel_mps2", "peak_accel_mps2",
-                 "max_horizontal_speed_mps", "max_climb_mps", "mean_squared_jerk_integral"):
+    for name in ("mission_time_s", "mean_squared_jerk_integral"):
         assert getattr(chunked, name) == pytest.approx(getattr(whole, name), rel=1e-5)
+    for one, many in zip(whole.envelope.checks, chunked.envelope.checks, strict=True):
+        np.testing.assert_allclose(many.peak_per_drone, one.peak_per_drone, rtol=1e-5)
+    alone = envelope(rec, DroneLimits())  # its own pass gives what the metrics' pass gives
+    for one, many in zip(alone.checks, chunked.envelope.checks, strict=True):
+        assert (one.key, one.allowed) == (many.key, many.allowed)
+        np.testing.assert_allclose(many.peak_per_drone, one.peak_per_drone, rtol=1e-5)
 
 
 def test_completion_names_the_drones_off_target_and_crashed_ones():
