@@ -130,18 +130,21 @@ def window_samples(t: np.ndarray, window_s: float = ACCEL_WINDOW_S) -> int:
     return int(min(t.size - 1, max(1, round(window_s / float(np.median(np.diff(t)))))))
 
 
-def _max_mean_accel(t: np.ndarray, vel: np.ndarray, seen: np.ndarray, w: int) -> np.ndarray:
+def _max_mean_accel(t: np.ndarray, vel: np.ndarray, seen: np.ndarray | None,
+                    w: int) -> np.ndarray:
     """(N,) largest ``|v[k+w] - v[k]| / (t[k+w] - t[k])`` (m/s^2, float32 arithmetic) over
     windows with no grounded sample, for velocities ``vel`` (T', N, 3) at times ``t`` (T',);
-    ``seen`` (T'+1, N) counts the grounded samples before each sample (a cumulative sum)."""
+    ``seen`` (T'+1, N) counts the grounded samples before each sample (a cumulative sum;
+    None: no sample is grounded)."""
     n = vel.shape[1]
     if vel.shape[0] <= w:
         return np.zeros(n)
-    flying = seen[w + 1:] == seen[:-(w + 1)]
     dv = vel[w:] - vel[:-w]
     acc = np.sqrt(dv[..., 0] ** 2 + dv[..., 1] ** 2 + dv[..., 2] ** 2)
     acc *= (1.0 / (t[w:] - t[:-w])).astype(np.float32)[:, None]
-    return np.where(flying, acc, np.float32(0)).max(axis=0, initial=0.0).astype(np.float64)
+    if seen is not None:
+        acc = np.where(seen[w + 1:] == seen[:-(w + 1)], acc, np.float32(0))
+    return acc.max(axis=0, initial=0.0).astype(np.float64)
 
 
 class EnvelopeScan:
@@ -163,11 +166,12 @@ class EnvelopeScan:
         vel, peaks, w = chunk.vel, self.peaks, self.window
         np.maximum(peaks[0], np.hypot(vel[..., 0], vel[..., 1]).max(axis=0), out=peaks[0])
         np.maximum(peaks[1], vel[..., 2].max(axis=0), out=peaks[1])
-        np.maximum(peaks[2], (-vel[..., 2]).max(axis=0), out=peaks[2])
+        np.maximum(peaks[2], -vel[..., 2].min(axis=0), out=peaks[2])
         if w:
-            grounded = chunk.grounded
-            seen = np.zeros((grounded.shape[0] + 1, grounded.shape[1]), dtype=np.int32)
-            np.cumsum(grounded, axis=0, out=seen[1:])
+            grounded, seen = chunk.grounded, None
+            if grounded.any():  # mid-show chunks, all airborne, need no count
+                seen = np.zeros((grounded.shape[0] + 1, grounded.shape[1]), dtype=np.int32)
+                np.cumsum(grounded, axis=0, out=seen[1:])
             np.maximum(peaks[3], _max_mean_accel(chunk.t, vel, seen, w), out=peaks[3])
             np.maximum(peaks[4], _max_mean_accel(chunk.t, vel, seen, 1), out=peaks[4])
 

@@ -10,8 +10,8 @@ import trimesh
 
 from planner.formations.base import Formation
 from planner.formations.colors import RGB, WHITE, check_rgb
-from planner.formations.raster import AREA_PER_DRONE, GROW_TRIES, OVERSAMPLE, grow_factor
-from planner.formations.spacing import SpacingError, check_count, check_spacing_value, sample_evenly
+from planner.formations.raster import AREA_PER_DRONE, OVERSAMPLE, grow_until_fits
+from planner.formations.spacing import check_count, check_spacing_value, sample_evenly
 from planner.formations.transforms import Vec3
 
 #: Bounds on the dense surface sample the drones are picked from.
@@ -48,20 +48,16 @@ def mesh(path: str | Path, n: int, spacing_m: float, *, size_m: float | None = N
         size = float(size_m)
     else:
         raise ValueError(f"{label}: size_m must be positive, got {size_m!r}")
-    tries = 1 if size_m is not None else GROW_TRIES
-    for attempt in range(tries):
+
+    def sample_at(size: float) -> np.ndarray:
         factor = size / extent
         area = model.area * factor**2
         count = int(np.clip(area * (OVERSAMPLE / spacing_m) ** 2,
                             MIN_CANDIDATES_PER_DRONE * n, MAX_CANDIDATES))
         dense, _ = trimesh.sample.sample_surface(model, count, seed=seed)
         candidates = (np.asarray(dense) - (lo + hi) / 2) * factor
-        try:
-            points = sample_evenly(candidates, n, spacing_m, label)
-            break
-        except SpacingError as err:
-            if attempt == tries - 1:
-                raise
-            size *= grow_factor(err, n)
+        return sample_evenly(candidates, n, spacing_m, label)
+
+    points = grow_until_fits(sample_at, size, size_m is None, n)
     return Formation(label, points + np.asarray(center_m, dtype=np.float64),
                      np.broadcast_to(colour, points.shape))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, TypeVar
 
 import numpy as np
 from scipy import ndimage
@@ -17,6 +17,7 @@ from scipy.spatial import cKDTree
 
 from planner.formations.spacing import SpacingError, check_count, check_spacing_value, sample_evenly
 
+T = TypeVar("T")
 Fill = Literal["inside", "outline"]
 FILLS: tuple[str, ...] = ("inside", "outline")
 
@@ -34,6 +35,18 @@ GROW, GROW_TRIES = 1.15, 8
 def grow_factor(err: SpacingError, n: int) -> float:
     """How much to enlarge a shape that held only ``err.largest_n`` of ``n`` drones."""
     return max(GROW, float(np.sqrt(n / max(err.largest_n, 1))))
+
+
+def grow_until_fits(sample_at: Callable[[float], T], size: float, grow: bool, n: int) -> T:
+    """``sample_at(size)``; with ``grow`` (an automatic size), a SpacingError (the shape at
+    that size holds fewer than ``n`` drones) enlarges it by :func:`grow_factor` and tries
+    again, up to :data:`GROW_TRIES` in all; the last try's SpacingError is the caller's."""
+    for _ in range(GROW_TRIES - 1 if grow else 0):
+        try:
+            return sample_at(size)
+        except SpacingError as err:
+            size *= grow_factor(err, n)
+    return sample_at(size)
 
 
 @dataclass(frozen=True)
@@ -90,17 +103,13 @@ def sample_shape(name: str, n: int, spacing_m: float, extent_m: float | None,
     check_spacing_value(spacing_m)
     if extent_m is not None and not extent_m > 0:
         raise ValueError(f"{name}: size must be positive, got {extent_m!r}")
-    size = auto_extent() if extent_m is None else extent_m
-    tries = 1 if extent_m is not None else GROW_TRIES
-    for attempt in range(tries):
+
+    def sample_at(size: float) -> tuple[np.ndarray, Candidates]:
         cand = candidates_at(size)
-        try:
-            uv = sample_evenly(cand.uv, n, spacing_m, name)
-            break
-        except SpacingError as err:
-            if attempt == tries - 1:
-                raise
-            size *= grow_factor(err, n)
+        return sample_evenly(cand.uv, n, spacing_m, name), cand
+
+    uv, cand = grow_until_fits(sample_at, auto_extent() if extent_m is None else extent_m,
+                               extent_m is None, n)
     points = np.column_stack([uv, np.zeros(len(uv))])
     if cand.colors is None:
         return points, None
