@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from datetime import timedelta
 
-from sqlalchemy import func, select
+from sqlalchemy import Select, select
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.credentials import (
@@ -54,13 +54,9 @@ def token_user(db: DbSession, secret: str) -> User | None:
     return row.user if row.user.is_active else None
 
 
-def list_tokens(db: DbSession, user: User, offset: int, limit: int) -> tuple[list[ApiToken], int]:
-    """The user's tokens, newest first, with the total count."""
-    where = ApiToken.user_id == user.id
-    total = db.scalar(select(func.count()).select_from(ApiToken).where(where)) or 0
-    rows = db.scalars(select(ApiToken).where(where)
-                      .order_by(ApiToken.id.desc()).offset(offset).limit(limit)).all()
-    return list(rows), total
+def tokens_of(user: User) -> Select[tuple[ApiToken]]:
+    """The query of the user's tokens, newest first (revoked ones too)."""
+    return select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id.desc())
 
 
 def revoke_token(db: DbSession, user: User, token_id: int) -> ApiToken:

@@ -55,8 +55,9 @@ def test_the_plan_contract_imports_none_of_its_consumers():
     assert graph["timing"] == set()
     assert graph["plan"] <= {"timing"}
     assert graph["goals"] == set()
+    assert graph["shortfall"] <= {"plan"}
     for method in ("capt", "staged", "astar", "genetic"):
-        assert graph[method] <= {"plan", "timing", "goals"}, method
+        assert graph[method] <= {"plan", "timing", "goals", "shortfall"}, method
     assert "script" not in graph["show"] and "show" not in graph["methods"]
 
 

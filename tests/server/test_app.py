@@ -125,3 +125,32 @@ def test_a_constraint_violation_is_a_conflict(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr("server.api.routes.tokens.create_token", race)
     answer = client.post("/api/v1/tokens", json={"name": "x"}, headers={"X-CSRF-Token": csrf})
     assert answer.status_code == 409 and answer.json()["error"]["code"] == "conflict"
+
+
+def test_paginate_counts_every_row_and_gives_the_page_in_order(tmp_path) -> None:
+    """One entity, one column or several: ``to_out`` gets the value or the row; ``total``
+    counts the whole query (joins and order included), a page past the end is empty."""
+    from server.api.deps import PageParams
+    from server.api.paging import paginate, paginate_list
+    from server.db.engine import make_engine, make_session_factory
+    from server.db.models import Enrolment
+
+    settings = fast_settings(tmp_path / "data", demo=False)
+    seed_world(settings.database)
+    with transaction(make_session_factory(make_engine(settings.database))) as db:
+        names = sorted(db.scalars(select(User.username)).all())
+        members = db.scalar(select(func.count()).select_from(Enrolment))
+        by_name = select(User).order_by(User.username)
+        page = paginate(db, by_name, PageParams(1, 2), lambda user: user.username)
+        assert (page.items, page.total, page.offset, page.limit) == (names[1:3], len(names), 1, 2)
+        column = paginate(db, select(User.username).order_by(User.username.desc()),
+                          PageParams(0, 3), str.upper)
+        assert column.items == [n.upper() for n in names[::-1][:3]]
+        joined = paginate(db, select(Enrolment, User).join(User)
+                          .order_by(User.username, Enrolment.id),
+                          PageParams(0, 1000), lambda row: (row[0].user_id == row[1].id))
+        assert joined.total == members == len(joined.items) and all(joined.items)
+        past = paginate(db, by_name, PageParams(len(names), 5), lambda user: user)
+        assert (past.items, past.total) == ([], len(names))
+    listed = paginate_list(names, PageParams(2, 2), len)
+    assert (listed.items, listed.total) == ([len(n) for n in names[2:4]], len(names))

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 from fastapi import APIRouter, status
 
+from server.accounts.access import visible_submission
 from server.accounts.adjustments import add_adjustment
 from server.api.deps import CurrentUser, Db, ObjectId
-from server.api.routes.submissions import adjustment_out, visible_submission
+from server.api.routes.submissions import adjustment_out
 from server.api.schemas import AdjustmentIn, AdjustmentOut
 from server.errors import Forbidden
 

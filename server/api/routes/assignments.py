@@ -10,9 +10,10 @@ from __future__ import annotations
 
 from fastapi import APIRouter, status
 from fastapi.responses import PlainTextResponse
-from sqlalchemy import func, select
+from sqlalchemy import select
 
 from server.accounts import audit
+from server.accounts.access import require_editor
 from server.accounts.assignments import (
     catalogue_entry,
     create_assignment,
@@ -22,6 +23,7 @@ from server.accounts.assignments import (
 from server.accounts.courses import is_staff, visible_course
 from server.accounts.extensions import due_for
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.paging import paginate
 from server.api.schemas import (
     AssignmentCreateIn,
     AssignmentList,
@@ -32,8 +34,8 @@ from server.api.schemas import (
 )
 from server.api.state import ServerState
 from server.db.base import utcnow
-from server.db.models import Assignment, CourseRole, User
-from server.errors import Forbidden, InvalidInput
+from server.db.models import Assignment
+from server.errors import InvalidInput
 
 router = APIRouter(tags=["assignments"])
 
@@ -51,13 +53,10 @@ def get_assignments(course_id: ObjectId, user: CurrentUser, db: Db, page: Page,
         now = utcnow()
         where += [Assignment.published.is_(True),
                   (Assignment.release_at.is_(None)) | (Assignment.release_at <= now)]
-    total = db.scalar(select(func.count()).select_from(Assignment).where(*where)) or 0
-    rows = db.scalars(select(Assignment).where(*where)
-                      .order_by(Assignment.due_at.is_(None), Assignment.due_at, Assignment.id)
-                      .offset(page.offset).limit(page.limit)).all()
-    return AssignmentList(items=[AssignmentSummary.model_validate(r) for r in rows],
-                          total=total, offset=page.offset, limit=page.limit,
-                          available=sorted(state.catalogue.assignments) if staff else None)
+    query = select(Assignment).where(*where).order_by(Assignment.due_at.is_(None),
+                                                      Assignment.due_at, Assignment.id)
+    return paginate(db, query, page, AssignmentSummary.model_validate, AssignmentList,
+                    available=sorted(state.catalogue.assignments) if staff else None)
 
 
 @router.post("/courses/{course_id}/assignments", response_model=AssignmentOut,
@@ -116,12 +115,6 @@ def get_starter(assignment_id: ObjectId, user: CurrentUser, db: Db,
     text = catalogue_entry(state.catalogue, row.slug).read("starter.py")
     return PlainTextResponse(text, media_type="text/x-python", headers={
         "Content-Disposition": f'attachment; filename="{row.slug}_starter.py"'})
-
-
-def require_editor(user: User, role: CourseRole | None) -> None:
-    """Instructors of the course and admins; a TA or student gets 403."""
-    if not is_staff(user, role) or role == CourseRole.TA:
-        raise Forbidden("only the course's instructors create and edit assignments")
 
 
 def assignment_out(state: ServerState, row: Assignment, staff: bool) -> AssignmentOut:

@@ -13,11 +13,12 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Body, Response, status
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.orm import Session as DbSession
 
 from planner.io import formation_from_json_dict, formation_to_json_dict
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.paging import paginate
 from server.api.schemas import FormationIn, FormationOut, FormationSummary
 from server.api.schemas import Page as PageOut
 from server.db.models import Formation, User
@@ -39,12 +40,8 @@ def _own(db: DbSession, user: User, formation_id: int) -> Formation:
 @router.get("", response_model=PageOut[FormationSummary], responses={401: {}})
 def get_formations(user: CurrentUser, db: Db, page: Page) -> PageOut[FormationSummary]:
     """Your formations, newest first (without their points: GET one for those)."""
-    where = Formation.owner_id == user.id
-    total = db.scalar(select(func.count()).select_from(Formation).where(where)) or 0
-    rows = db.scalars(select(Formation).where(where).order_by(Formation.id.desc())
-                      .offset(page.offset).limit(page.limit)).all()
-    return PageOut[FormationSummary](items=[FormationSummary.model_validate(r) for r in rows],
-                                     total=total, offset=page.offset, limit=page.limit)
+    query = select(Formation).where(Formation.owner_id == user.id).order_by(Formation.id.desc())
+    return paginate(db, query, page, FormationSummary.model_validate)
 
 
 @router.post("", response_model=FormationOut, status_code=status.HTTP_201_CREATED,

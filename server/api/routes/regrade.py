@@ -10,12 +10,11 @@ from __future__ import annotations
 
 from fastapi import APIRouter, status
 
+from server.accounts.access import require_editor, visible_submission
 from server.accounts.assignments import visible_assignment
 from server.accounts.courses import is_staff
 from server.accounts.regrade import job_progress, latest_submissions, regrade, reload_spec
 from server.api.deps import CurrentUser, Db, ObjectId, State
-from server.api.routes.assignments import require_editor
-from server.api.routes.submissions import visible_submission
 from server.api.schemas import JobOut
 from server.db.models import Job
 from server.errors import Forbidden, NotFound

@@ -11,9 +11,9 @@ from fastapi import APIRouter
 from fastapi.responses import FileResponse
 from sqlalchemy.orm import Session as DbSession
 
+from server.accounts.access import visible_submission
 from server.accounts.scores import hidden_from, run_score_visible
 from server.api.deps import CurrentUser, Db, ObjectId, State
-from server.api.routes.submissions import visible_submission
 from server.api.schemas import RunOut
 from server.db.models import Assignment, Run, User
 from server.errors import Forbidden, NotFound

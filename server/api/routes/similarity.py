@@ -21,6 +21,7 @@ from server.accounts.assignments import catalogue_entry, visible_assignment
 from server.accounts.courses import is_staff
 from server.accounts.regrade import latest_submissions
 from server.api.deps import MAX_ID, CurrentUser, Db, ObjectId, Page, State
+from server.api.paging import paginate_list
 from server.api.schemas import Page as PageOut
 from server.db.models import Submission, User
 from server.errors import NotFound
@@ -74,9 +75,7 @@ def get_similarity(assignment_id: ObjectId, user: CurrentUser, db: Db, state: St
     starter = catalogue_entry(state.catalogue, row.slug).read("starter.py")
     pairs = compare([Script(sub.id, name, sub.script) for sub, name in found], starter,
                     threshold=threshold, max_holders=max_holders)
-    items = [_pair_out(p, subs) for p in pairs[page.offset:page.offset + page.limit]]
-    return PageOut[SimilarPair](items=items, total=len(pairs), offset=page.offset,
-                                limit=page.limit)
+    return paginate_list(pairs, page, lambda p: _pair_out(p, subs))
 
 
 def _pair_out(p: Pair, subs: dict[int, Submission]) -> SimilarPair:

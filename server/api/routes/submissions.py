@@ -12,20 +12,21 @@ from typing import Annotated
 
 from fastapi import APIRouter, Depends, Request, status
 from pydantic import ValidationError
-from sqlalchemy import func, select
-from sqlalchemy.orm import Session as DbSession
+from sqlalchemy import select
 from sqlalchemy.orm import object_session, selectinload
 from starlette.datastructures import UploadFile
 
+from server.accounts.access import visible_submission
 from server.accounts.assignments import visible_assignment
-from server.accounts.courses import course_role, is_staff, visible_course
+from server.accounts.courses import is_staff
 from server.accounts.scores import current_runs, run_score_visible, submission_score
 from server.accounts.submissions import create_submission, decode_script
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.paging import paginate
 from server.api.schemas import AdjustmentOut, RunSummary, ScriptIn, SubmissionOut
 from server.api.schemas import Page as PageOut
 from server.db.models import Adjustment, Assignment, Run, Submission, User
-from server.errors import InvalidInput, NotFound
+from server.errors import InvalidInput
 
 router = APIRouter(tags=["submissions"])
 
@@ -81,15 +82,12 @@ def get_submissions(assignment_id: ObjectId, user: CurrentUser, db: Db,
                     page: Page) -> PageOut[SubmissionOut]:
     """Your submissions of the assignment, newest first."""
     row, role = visible_assignment(db, user, assignment_id)
-    where = [Submission.assignment_id == row.id, Submission.user_id == user.id]
-    total = db.scalar(select(func.count()).select_from(Submission).where(*where)) or 0
-    subs = db.scalars(select(Submission).where(*where)
-                      .options(selectinload(Submission.runs), selectinload(Submission.adjustments))
-                      .order_by(Submission.version.desc())
-                      .offset(page.offset).limit(page.limit)).all()
+    query = (select(Submission)
+             .where(Submission.assignment_id == row.id, Submission.user_id == user.id)
+             .options(selectinload(Submission.runs), selectinload(Submission.adjustments))
+             .order_by(Submission.version.desc()))
     staff = is_staff(user, role)
-    return PageOut[SubmissionOut](items=[submission_out(row, s, staff) for s in subs],
-                                  total=total, offset=page.offset, limit=page.limit)
+    return paginate(db, query, page, lambda sub: submission_out(row, sub, staff))
 
 
 @router.get("/submissions/{submission_id}", response_model=SubmissionOut,
@@ -98,25 +96,6 @@ def get_submission(submission_id: ObjectId, user: CurrentUser, db: Db) -> Submis
     """A submission with its runs and, once every run finished, its score."""
     sub, row, staff = visible_submission(db, user, submission_id)
     return submission_out(row, sub, staff)
-
-
-def visible_submission(db: DbSession, user: User, submission_id: int
-                       ) -> tuple[Submission, Assignment, bool]:
-    """The submission, its assignment and whether the user is staff there; NotFound unless
-    it is the user's own or the user is staff of its course."""
-    sub = db.get(Submission, submission_id)
-    row = db.get(Assignment, sub.assignment_id) if sub else None
-    if sub is None or row is None:
-        raise NotFound(f"no submission {submission_id}")
-    if sub.user_id == user.id:
-        return sub, row, is_staff(user, course_role(db, user, row.course_id))
-    try:
-        _, role = visible_course(db, user, row.course_id)
-    except NotFound:
-        raise NotFound(f"no submission {submission_id}") from None
-    if not is_staff(user, role):
-        raise NotFound(f"no submission {submission_id}")
-    return sub, row, True
 
 
 def submission_out(row: Assignment, sub: Submission, staff: bool) -> SubmissionOut:

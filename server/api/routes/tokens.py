@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
 
-from server.accounts.tokens import create_token, list_tokens, revoke_token
+from server.accounts.tokens import create_token, revoke_token, tokens_of
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.paging import paginate
 from server.api.schemas import Page as PageOut
 from server.api.schemas import TokenCreatedOut, TokenIn, TokenOut
 
@@ -15,9 +16,7 @@ router = APIRouter(prefix="/tokens", tags=["tokens"])
 @router.get("", response_model=PageOut[TokenOut], responses={401: {}})
 def get_tokens(user: CurrentUser, db: Db, page: Page) -> PageOut[TokenOut]:
     """Your tokens, newest first, with when each was last used (revoked ones too)."""
-    rows, total = list_tokens(db, user, page.offset, page.limit)
-    return PageOut[TokenOut](items=[TokenOut.model_validate(r) for r in rows], total=total,
-                             offset=page.offset, limit=page.limit)
+    return paginate(db, tokens_of(user), page, TokenOut.model_validate)
 
 
 @router.post("", response_model=TokenCreatedOut, status_code=status.HTTP_201_CREATED,
