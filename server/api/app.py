@@ -27,6 +27,7 @@ from server.api.routes import (
     tokens,
 )
 from server.api.state import ServerState, open_state
+from server.pages import mount_pages
 from server.settings import Settings
 
 API_PREFIX = "/api/v1"
@@ -55,4 +56,5 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     api.include_router(extensions.router)
     api.include_router(regrade.router)
     app.include_router(api)
+    mount_pages(app)  # the web pages at / (server/pages, docs/pages.md)
     return app

@@ -39,6 +39,7 @@ from planner.findings import Outcome
 from server.db.base import utcnow
 from server.db.engine import transaction
 from server.db.models import Assignment, Run, RunStatus, Submission
+from server.grading.downloads import write_downloads
 from server.grading.grade import ScenarioRun, grade_scenario
 from server.grading.loader import Catalogue
 from server.runner.sandbox import Mode, SandboxStartError
@@ -107,8 +108,10 @@ def write_artefacts(data_dir: Path, run_id: int, graded: ScenarioRun) -> dict[st
     output = f"--- stdout\n{graded.stdout}\n--- stderr\n{graded.stderr}\n"
     write_atomic(folder / "output.txt", lambda p: p.write_text(output, encoding="utf-8"))
     rel = folder.relative_to(data_dir)
+    extra = {name: str(rel / file) for name, file in
+             write_downloads(folder, graded.recording).items()}
     return {"recording": str(rel / "recording.npz"), "report": str(rel / "report.json"),
-            "output": str(rel / "output.txt")}
+            "output": str(rel / "output.txt"), **extra}
 
 
 def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Path,

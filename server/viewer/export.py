@@ -28,10 +28,12 @@ from pathlib import Path
 import numpy as np
 import viser
 
+from planner.atomic import write_atomic
 from planner.limits import ScoringParams
 from planner.recording import Recording
+from planner.report import Report
 from server.viewer import cameras
-from server.viewer.figures import ShowFigures, score
+from server.viewer.figures import ShowFigures, figures_from_report, score
 from server.viewer.playback import show_bounds
 from server.viewer.scene import ShowScene
 from server.viewer.scene_state import proximity_lines
@@ -117,11 +119,7 @@ def export_show(recording: Recording, out_dir: str | Path, *, fps: float = DEFAU
     params = params or ScoringParams()
     figures = figures if figures is not None else score(recording, params)
     frames = export_frames(recording.t, fps)
-    server = start_server("127.0.0.1", 0)
-    try:
-        scene_bytes = _serialize(server, recording, figures, params, frames)
-    finally:
-        stop_server(server)
+    scene_bytes = serialize_scene(recording, figures, params, frames)
     out = Path(out_dir)
     (out / CLIENT_DIR).mkdir(parents=True, exist_ok=True)
     shutil.copyfile(CLIENT_BUILD, out / CLIENT_DIR / "index.html")
@@ -133,6 +131,28 @@ def export_show(recording: Recording, out_dir: str | Path, *, fps: float = DEFAU
         client=CLIENT_DIR, scene=SCENE_FILE, megabytes=len(scene_bytes) / 1e6,
         folder=shlex.quote(str(out.resolve()))), encoding="utf-8")
     return ExportResult(index, scene_path, embedded, int(frames.size), len(scene_bytes))
+
+
+def write_scene(recording: Recording, report: Report, path: str | Path, *,
+                fps: float = DEFAULT_EXPORT_FPS) -> Path:
+    """Write only the scene file (what :func:`export_show` puts in ``show.viser``) of a
+    recording already scored in ``report``, atomically: the course server keeps one per run and
+    serves the viser client once for all of them. Its scoring parameters are the report's."""
+    params = ScoringParams(**{k: getattr(report.params, k) for k in ScoringParams.model_fields})
+    figures = figures_from_report(recording, report, params)
+    data = serialize_scene(recording, figures, params, export_frames(recording.t, fps))
+    return write_atomic(Path(path), lambda tmp: tmp.write_bytes(data))
+
+
+def serialize_scene(recording: Recording, figures: ShowFigures, params: ScoringParams,
+                    frames: np.ndarray) -> bytes:
+    """The ``.viser`` bytes of ``recording`` sampled at ``frames``, from a private viser
+    server on a free loopback port that lives only while serializing."""
+    server = start_server("127.0.0.1", 0)
+    try:
+        return _serialize(server, recording, figures, params, frames)
+    finally:
+        stop_server(server)
 
 
 def _serialize(server: viser.ViserServer, recording: Recording, figures: ShowFigures,

@@ -10,59 +10,29 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Request, Response, status
 
-from server.accounts.csrf import csrf_token, csrf_valid
-from server.accounts.passwords import needs_rehash, verify_password
-from server.accounts.ratelimit import check_login_allowed, clear_account, record_failure
-from server.accounts.sessions import create_session, end_session, session_user
-from server.accounts.users import find_user
+from server.accounts.csrf import csrf_valid
+from server.accounts.login import log_in
+from server.accounts.sessions import end_session, session_user
+from server.api.cookies import clear_session_cookies, set_session_cookies
 from server.api.deps import Db, State, client_address
 from server.api.routes.me import me_out
 from server.api.schemas import LoginIn, LoginOut
-from server.api.state import ServerState
-from server.errors import CsrfFailed, LoginFailed
+from server.errors import CsrfFailed
 
 router = APIRouter(prefix="/auth", tags=["auth"])
-
-
-def _secure(state: ServerState, request: Request) -> bool:
-    mode = state.settings.cookie_secure
-    return mode == "always" or (mode == "auto" and request.url.scheme == "https")
-
-
-def _set_cookies(response: Response, state: ServerState, request: Request, session: str,
-                 csrf: str) -> None:
-    s = state.settings
-    common = {"max_age": s.session_lifetime_s, "path": "/", "samesite": "lax",
-              "secure": _secure(state, request)}
-    response.set_cookie(s.session_cookie, session, httponly=True, **common)
-    response.set_cookie(s.csrf_cookie, csrf, httponly=False, **common)
 
 
 @router.post("/login", response_model=LoginOut, responses={401: {}, 429: {}})
 def login(body: LoginIn, request: Request, response: Response, state: State, db: Db) -> LoginOut:
     """Log in with a password. Wrong name or password both answer 401 ``login_failed``; too
     many failures for the account or the address answer 429 ``rate_limited``."""
-    username = body.username.strip().lower()
-    address = client_address(request)
-    check_login_allowed(db, state.settings, username, address)
-    user = find_user(db, username)
-    ok = verify_password(state.hasher, user.password_hash if user else None, body.password)
-    if user is None or not ok or not user.is_active:
-        record_failure(db, state.settings, username, address)
-        db.commit()  # the failure counts even though the request fails
-        raise LoginFailed("wrong username or password")
-    clear_account(db, username)
-    assert user.password_hash is not None
-    if needs_rehash(state.hasher, user.password_hash):
-        user.password_hash = state.hasher.hash(body.password)
-    old = request.cookies.get(state.settings.session_cookie)
-    if old:
-        end_session(db, old)
-    secret, session = create_session(db, user, state.settings.session_lifetime_s, address=address,
-                            user_agent=request.headers.get("user-agent"))
-    csrf = csrf_token(state.settings.secret, secret)
-    _set_cookies(response, state, request, secret, csrf)
-    return LoginOut(user=me_out(db, user), csrf_token=csrf, expires_at=session.expires_at)
+    s = state.settings
+    done = log_in(db, s, state.hasher, body.username, body.password,
+                  address=client_address(request), user_agent=request.headers.get("user-agent"),
+                  old_secret=request.cookies.get(s.session_cookie))
+    set_session_cookies(response, s, request, done.secret, done.csrf)
+    return LoginOut(user=me_out(db, done.user), csrf_token=done.csrf,
+                    expires_at=done.session.expires_at)
 
 
 @router.post("/logout", status_code=status.HTTP_204_NO_CONTENT, responses={403: {}})
@@ -76,6 +46,5 @@ def logout(request: Request, state: State, db: Db) -> Response:
             raise CsrfFailed(f"send the {s.csrf_header} header to log out")
         end_session(db, secret)
     response = Response(status_code=status.HTTP_204_NO_CONTENT)
-    response.delete_cookie(s.session_cookie, path="/")
-    response.delete_cookie(s.csrf_cookie, path="/")
+    clear_session_cookies(response, s)
     return response

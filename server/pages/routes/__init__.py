@@ -1,0 +1,1 @@
+"""The page routers, one per page group (see docs/pages.md)."""
