@@ -3,9 +3,10 @@
 Autoescaping is on for every template (text from users, scripts and README files is escaped
 unless a helper built it as ``Markup``, like :func:`server.pages.markdown.render_markdown`).
 Every page gets ``user`` (or None), ``csrf`` (the session's form token, or None), ``flashes``
-(messages left by the previous request's redirect, shown once), ``nav`` (the current section)
-the ``static()`` URL helper and ``install_command`` (:data:`INSTALL_COMMAND`). Filters: ``when`` (a UTC datetime to minutes, or "—"),
-``num`` (fixed decimals), ``prob`` (a probability in scientific notation), ``points``.
+(messages left by the previous request's redirect, shown once), ``nav`` (the current section,
+given by the route), the ``static()`` URL helper and ``install_command``
+(:data:`INSTALL_COMMAND`). Filters: ``when`` (a UTC datetime to minutes, or "—"), ``num``
+(fixed decimals), ``prob`` (a probability in scientific notation), ``points``.
 """
 
 from __future__ import annotations
