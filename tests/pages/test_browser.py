@@ -53,8 +53,8 @@ def no_serious_violations(page) -> None:  # noqa: ANN001
     page.add_script_tag(path=str(AXE))
     found = page.evaluate("""async () => {
         const r = await axe.run({ exclude: [["#playback"]] }, { resultTypes: ["violations"] });
-        return r.violations.filter(v => ["serious", "critical"].includes(v.impact))
-                           .map(v => `${v.id}: ${v.help} (${v.nodes.map(n => n.target).join(", ")})`);
+        const bad = r.violations.filter(v => ["serious", "critical"].includes(v.impact));
+        return bad.map(v => `${v.id}: ${v.help} (${v.nodes.map(n => n.target).join(", ")})`);
     }""")
     assert not found, f"{page.url}:\n" + "\n".join(found)
 
