@@ -27,6 +27,14 @@ TEMPLATES_DIR = WEB_DIR / "templates"
 STATIC_DIR = WEB_DIR / "static"
 STATIC_URL = "/static"
 NONE = "—"
+#: Sent with every page: scripts, styles, frames and form targets from this site only (the
+#: pages have no inline script), so injected markup could not load or send anything.
+SECURITY_HEADERS = {
+    "Content-Security-Policy": "default-src 'self'; img-src 'self' data:; object-src 'none'; "
+                               "base-uri 'self'; form-action 'self'; frame-ancestors 'self'",
+    "X-Content-Type-Options": "nosniff",
+    "Referrer-Policy": "same-origin",
+}
 #: The one command that installs the student library, as the pages show it. A placeholder
 #: until the library's package is published: change it here only.
 INSTALL_COMMAND = "pip install showlab"
@@ -72,14 +80,14 @@ ENV = make_environment()
 
 
 def render(request: Request, template: str, status: int = 200, **context: Any) -> HTMLResponse:
-    """The page ``template`` with ``context`` plus what every page gets (module docstring).
-    Flash messages shown here are cleared on the response."""
+    """The page ``template`` with ``context`` plus what every page gets (module docstring),
+    with :data:`SECURITY_HEADERS`. Flash messages shown here are cleared on the response."""
     flashes, clear = pop_flashes(request)
     page = getattr(request.state, "page", None)
     body = ENV.get_template(template).render(
         request=request, user=page.user if page else None, csrf=page.csrf if page else None,
         flashes=flashes, **context)
-    response = HTMLResponse(body, status_code=status)
+    response = HTMLResponse(body, status_code=status, headers=SECURITY_HEADERS)
     if clear:
         clear(response)
     return response

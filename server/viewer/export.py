@@ -6,10 +6,12 @@
     OUT/show.viser               viser's serialized scene: every frame, zstd-compressed
     OUT/viser-client/index.html  the viser client build copied from the installed wheel
 
-For a scene up to :data:`MAX_EMBED_BYTES` (most shows), ``index.html`` is the client with the
-scene embedded: one file that plays wherever it is opened. Above that, ``index.html`` opens the
-client on ``show.viser`` when served over HTTP; opened from disk (where browsers refuse to let a
-page read another file) it says so and gives the command that serves the folder.
+:func:`write_scene` writes only ``show.viser`` (the course server keeps one per graded run and
+serves the client once). For a scene up to :data:`MAX_EMBED_BYTES` (most shows),
+``index.html`` is the client with the scene embedded: one file that plays wherever it is
+opened. Above that, ``index.html`` opens the client on ``show.viser`` when served over HTTP;
+opened from disk (where browsers refuse to let a page read another file) it says so and gives
+the command that serves the folder.
 
 The scene is the same as the live viewer's (glowing drones, proximity lines, hotspot markers,
 ghost targets, grid, geofence) without the Python panel; the client's own playback bar gives

@@ -19,7 +19,9 @@ def test_a_guest_is_sent_to_the_login_page_and_back(site: Site) -> None:
     answer = log_in(c, "stu_a", next_path="/dashboard")
     assert answer.status_code == 303 and answer.headers["location"] == "/dashboard"
     assert c.get("/").headers["location"] == "/dashboard"
-    assert "stu_a" in c.get("/dashboard").text
+    dashboard = c.get("/dashboard")
+    assert "stu_a" in dashboard.text
+    assert "default-src 'self'" in dashboard.headers["content-security-policy"]
 
 
 def test_login_returns_only_to_this_site(site: Site) -> None:

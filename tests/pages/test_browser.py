@@ -50,7 +50,8 @@ def log_in(page, server: LiveServer, username: str, password: str) -> None:  # n
 
 def no_serious_violations(page) -> None:  # noqa: ANN001
     """axe-core on the page (the viser client's own frame left out: not ours to fix)."""
-    page.add_script_tag(path=str(AXE))
+    if not page.evaluate("typeof axe !== 'undefined'"):
+        page.evaluate(AXE.read_text(encoding="utf-8") + ";0")  # through CDP: not under the CSP
     found = page.evaluate("""async () => {
         const r = await axe.run({ exclude: [["#playback"]] }, { resultTypes: ["violations"] });
         const bad = r.violations.filter(v => ["serious", "critical"].includes(v.impact));
@@ -94,6 +95,7 @@ def test_a_student_submits_watches_the_run_and_jumps_to_a_hotspot(demo, browser_
     page.click("text=Crossing swap")
     page.wait_for_url(re.compile(r".*/assignments/\d+$"))
     assignment_url = page.url
+    page.wait_for_selector(".CodeMirror")  # the paste box became a Python editor
     no_serious_violations(page)
     shot(page, "assignment")
 
@@ -128,6 +130,8 @@ def test_a_student_submits_watches_the_run_and_jumps_to_a_hotspot(demo, browser_
     assert answer.status == 404
     assert "Page not found" in page.inner_text("main")
     no_serious_violations(page)
+    refused = [m for m in page.console_messages if "Content Security Policy" in m]
+    assert not refused, refused  # every script and style of the pages is allowed by their CSP
 
 
 def test_the_accessibility_check_finds_what_it_looks_for(browser_page) -> None:  # noqa: F811

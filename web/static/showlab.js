@@ -1,7 +1,7 @@
 /* Showlab pages: small progressive enhancements. Every page works without this file.
  * - [data-copy="#id"] buttons copy the text of that element.
- * - [data-poll] sections are fetched again every data-poll-ms and replaced in place, until
- *   the answer no longer asks to be polled (a run that finished).
+ * - [data-poll] sections are fetched again every data-poll-ms and updated in place (the same
+ *   live region), until the answer no longer asks to be polled (a run that finished).
  * - textarea[data-editor=python] becomes a CodeMirror 5 editor when CodeMirror is loaded.
  * - forms with data-max-bytes refuse a chosen file that is too large before uploading it
  *   (the server checks again).
@@ -32,9 +32,10 @@ function poll(section) {
         const fresh = box.querySelector("section[data-status]");
         if (!fresh) return;
         if (fresh.dataset.status !== section.dataset.status || !fresh.dataset.poll) {
-          section.replaceWith(fresh);
-          section = fresh;
-          document.dispatchEvent(new CustomEvent("showlab:updated", { detail: fresh }));
+          // Update in place: the section stays the same live region, so the change is read out.
+          section.innerHTML = fresh.innerHTML;
+          section.dataset.status = fresh.dataset.status;
+          if (!fresh.dataset.poll) delete section.dataset.poll;
         }
         if (fresh.dataset.poll) setTimeout(tick, every);
       })
