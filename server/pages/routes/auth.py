@@ -49,7 +49,7 @@ def home(page: Page) -> RedirectResponse:
 def login_form(request: Request, state, *, status: int = 200, username: str = "",  # noqa: ANN001
                next_path: str = HOME, errors: FormErrors | None = None) -> Response:
     nonce, token = issue_login_token(state, request)
-    response = render(request, "login.html", status=status, login_token=token,
+    response = render(request, "login.html", status=status, nav="login", login_token=token,
                       username=username, next_path=next_path, errors=errors or FormErrors())
     set_login_nonce(response, nonce)
     return response
