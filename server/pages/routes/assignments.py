@@ -24,7 +24,7 @@ from server.api.state import ServerState
 from server.db.models import Assignment, ScenarioVisibility, User
 from server.errors import InvalidInput, LimitReached, TooLarge
 from server.pages.flash import flash
-from server.pages.forms import FormErrors, text_field
+from server.pages.forms import FormErrors
 from server.pages.markdown import render_markdown
 from server.pages.session import CheckedForm, PageUser
 from server.pages.student import history, submissions_left
@@ -59,8 +59,10 @@ def constraint_rows(spec: dict) -> list[tuple[str, str]]:
     return rows
 
 
-def page_context(request: Request, state: ServerState, db: DbSession, user: User,
-                 row: Assignment, role) -> dict:  # noqa: ANN001
+def assignment_context(request: Request, state: ServerState, db: DbSession, user: User,
+                       row: Assignment, role) -> dict:  # noqa: ANN001
+    """What ``assignment.html`` shows ``user`` (a form's errors and a new token are added by
+    the routes that have them)."""
     staff = is_staff(user, role)
     loaded = state.catalogue.assignments.get(row.slug)
     scenarios = [s for s in row.spec["scenarios"]
@@ -72,7 +74,7 @@ def page_context(request: Request, state: ServerState, db: DbSession, user: User
                 due_at=due_for(db, row, user.id), left=submissions_left(db, row, user),
                 history=history(db, row, user, staff),
                 server_url=str(request.base_url).rstrip("/"),
-                max_script_kib=state.settings.max_script_bytes // 1024,
+                max_script_bytes=state.settings.max_script_bytes,
                 errors=FormErrors(), source="", new_token=None)
 
 
@@ -80,12 +82,15 @@ def page_context(request: Request, state: ServerState, db: DbSession, user: User
 def assignment_page(assignment_id: ObjectId, request: Request, state: State, db: Db,
                     user: PageUser) -> HTMLResponse:
     row, role = visible_assignment(db, user, assignment_id)
-    return render(request, "assignment.html", **page_context(request, state, db, user, row, role))
+    ctx = assignment_context(request, state, db, user, row, role)
+    return render(request, "assignment.html", **ctx)
 
 
 async def _script_bytes(form, errors: FormErrors) -> tuple[bytes | None, str]:  # noqa: ANN001
-    """The submitted bytes (file wins over the pasted text) and the pasted text."""
-    pasted = text_field(form, "source", errors, max_length=10**9, strip=False)
+    """The submitted bytes (a chosen file wins over the pasted text) and the pasted text;
+    None with a message in ``errors`` when there is no usable script."""
+    raw = form.get("source")
+    pasted = raw if isinstance(raw, str) else ""
     upload = form.get("script")
     if isinstance(upload, UploadFile) and upload.filename:
         if not upload.filename.lower().endswith(".py"):
@@ -122,7 +127,7 @@ async def submit(assignment_id: ObjectId, request: Request, state: State, db: Db
             flash(request, response, "success",
                   f"Submitted version {sub.version}: {len(sub.runs)} run(s) queued.")
             return response
-    ctx = page_context(request, state, db, user, row, role)
+    ctx = assignment_context(request, state, db, user, row, role)
     ctx.update(errors=errors, source=pasted)
     return render(request, "assignment.html", status=status, **ctx)
 
@@ -133,6 +138,6 @@ def new_token(assignment_id: ObjectId, request: Request, state: State, db: Db,
     """Make a personal API token and show its secret on this answer only."""
     row, role = visible_assignment(db, user, assignment_id)
     _, secret = create_token(db, user, f"laptop ({row.slug})", TOKEN_DAYS)
-    ctx = page_context(request, state, db, user, row, role)
+    ctx = assignment_context(request, state, db, user, row, role)
     ctx.update(new_token=secret, token_days=TOKEN_DAYS)
     return render(request, "assignment.html", **ctx)
