@@ -7,9 +7,11 @@ from __future__ import annotations
 import io
 import re
 import zipfile
+from datetime import timedelta
 
 from sqlalchemy import func, select
 
+from server.db.base import utcnow
 from server.db.models import Assignment, Submission
 from server.grading.downloads import SKYBRUSH_FILE
 from server.viewer.export import SCENE_FILE
@@ -164,3 +166,21 @@ def test_a_hidden_test_run_shows_its_status_only(site: Site) -> None:
     assert c.get(f"/runs/{hidden}/skybrush.zip").status_code == 403
     staff = site.logged_in("instr_a").get(f"/runs/{hidden}").text
     assert "Rubric" in staff and "Hotspots" in staff
+
+
+def test_a_hidden_run_shows_its_score_once_published_after_the_due_date(site: Site) -> None:
+    c = site.logged_in("stu_a")
+    hidden = site.world.runs["stu_a"][1]
+    quick = site.world.assignments["course-a", "crossing_swap"]
+    assert "points</span>" not in c.get(f"/runs/{hidden}").text
+    with site.app.state.showlab.sessions() as db, db.begin():
+        row = db.get(Assignment, quick)
+        row.scores_published, row.due_at = True, utcnow() - timedelta(days=1)
+    try:
+        page = c.get(f"/runs/{hidden}").text
+        assert re.search(r'<span class="score"><strong>[\d.]+</strong> / 100 points</span>', page)
+        assert "Rubric" not in page and "/show.viser" not in page
+    finally:
+        with site.app.state.showlab.sessions() as db, db.begin():
+            row = db.get(Assignment, quick)
+            row.scores_published, row.due_at = False, None
