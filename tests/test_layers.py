@@ -26,6 +26,8 @@ FORBIDDEN = {
                   "server.cli", "server.viewer", "server.sim"),
     "server/accounts": ("server.api", "server.cli", "server.viewer"),
     "server/api": ("server.cli",),
+    # pages share the API's HTTP layer (deps, state, cookies), never its route modules
+    "server/pages": ("server.api.routes", "server.cli"),
 }
 
 

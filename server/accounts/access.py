@@ -8,7 +8,7 @@ from __future__ import annotations
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.courses import course_role, is_staff, visible_course
-from server.db.models import Assignment, CourseRole, Submission, User
+from server.db.models import Assignment, CourseRole, Run, Submission, User
 from server.errors import Forbidden, NotFound
 
 
@@ -29,6 +29,19 @@ def visible_submission(db: DbSession, user: User, submission_id: int
     if not is_staff(user, role):
         raise NotFound(f"no submission {submission_id}")
     return sub, row, True
+
+
+def visible_run(db: DbSession, user: User, run_id: int) -> tuple[Run, Assignment, bool]:
+    """The run, its assignment and whether the user is staff there; NotFound (naming the run)
+    under the rule of :func:`visible_submission`."""
+    run = db.get(Run, run_id)
+    if run is None:
+        raise NotFound(f"no run {run_id}")
+    try:
+        _, row, staff = visible_submission(db, user, run.submission_id)
+    except NotFound:
+        raise NotFound(f"no run {run_id}") from None
+    return run, row, staff
 
 
 def require_editor(user: User, role: CourseRole | None) -> None:

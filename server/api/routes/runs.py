@@ -11,11 +11,11 @@ from fastapi import APIRouter
 from fastapi.responses import FileResponse
 from sqlalchemy.orm import Session as DbSession
 
-from server.accounts.access import visible_submission
+from server.accounts.access import visible_run
 from server.accounts.scores import hidden_from, run_score_visible
 from server.api.deps import CurrentUser, Db, ObjectId, State
 from server.api.schemas import RunOut
-from server.db.models import Assignment, Run, User
+from server.db.models import User
 from server.errors import Forbidden, NotFound
 
 router = APIRouter(prefix="/runs", tags=["runs"])
@@ -23,17 +23,6 @@ router = APIRouter(prefix="/runs", tags=["runs"])
 ARTEFACTS = {"recording": ("application/octet-stream", "recording.npz"),
              "report": ("application/json", "report.json"),
              "output": ("text/plain; charset=utf-8", "output.txt")}
-
-
-def visible_run(db: DbSession, user: User, run_id: int) -> tuple[Run, Assignment, bool]:
-    run = db.get(Run, run_id)
-    if run is None:
-        raise NotFound(f"no run {run_id}")
-    try:
-        _, row, staff = visible_submission(db, user, run.submission_id)
-    except NotFound:
-        raise NotFound(f"no run {run_id}") from None
-    return run, row, staff
 
 
 @router.get("/{run_id}", response_model=RunOut, responses={401: {}, 404: {}})

@@ -14,9 +14,9 @@ from fastapi.responses import FileResponse, HTMLResponse
 from sqlalchemy.orm import Session as DbSession
 
 from planner.recording import Recording
+from server.accounts.access import visible_run
 from server.accounts.scores import FINISHED, current_runs, hidden_from, run_score_visible
 from server.api.deps import Db, ObjectId, State
-from server.api.routes.runs import visible_run
 from server.api.state import ServerState
 from server.db.models import Run, User
 from server.errors import Forbidden, NotFound
