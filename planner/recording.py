@@ -65,6 +65,7 @@ class EventKind:
     COMMAND_LOST = "command_lost"
     COMMAND_FAILED = "command_failed"
     COLLISION = "collision"
+    OBSTACLE_COLLISION = "obstacle_collision"  # a drone touched an obstacle (data: which)
     CRASH = "crash"
     GROUND_IMPACT = "ground_impact"
     LINK_LOSS = "link_loss"

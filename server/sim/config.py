@@ -1,4 +1,5 @@
-"""Settings of one simulated show: drones, clock, flight envelope, radio link, disturbances.
+"""Settings of one simulated show: drones, clock, flight envelope, radio link, disturbances,
+obstacles.
 
 Every field has a working default, so ``EngineConfig()`` is a valid one-drone show.
 :meth:`EngineConfig.from_env` reads the ``SHOWLAB_*`` variables a student's ``showlab run`` or
@@ -12,10 +13,12 @@ from collections.abc import Mapping
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
 
 from planner.ground import HOME_SPACING_M, grid_half_extent_m, ground_grid
 from planner.limits import DroneLimits, Geofence
+from planner.obstacles import Cylinder, Obstacle, ObstacleSet, Sphere, label
+from server.sim.obstacle_field import ObstacleField
 
 Fidelity = Literal["dynamic", "kinematic"]
 
@@ -106,6 +109,11 @@ class EngineConfig(_Settings):
         None, gt=0, description="None: as fast as possible; 1.0: paced to the wall clock")
     battery_flight_time_s: float = Field(
         1200.0, gt=0, description="flight time on a full battery (drain is linear in it)")
+    obstacles: tuple[Obstacle, ...] = Field(
+        (), description="fixed obstacles (cylinders, spheres; static or moving on a path)")
+    obstacle_field: ObstacleField | None = Field(
+        None, description="a seeded random field of static obstacles, clear of the home grid")
+    _world: tuple[Cylinder | Sphere, ...] = PrivateAttr(())
 
     @model_validator(mode="after")
     def _record_no_faster_than_physics(self) -> EngineConfig:
@@ -125,6 +133,37 @@ class EngineConfig(_Settings):
                 f"x +-{half_x:g} m, y +-{half_y:g} m, outside the geofence x {x0:g}..{x1:g} m, "
                 f"y {y0:g}..{y1:g} m; widen the geofence or fly fewer drones")
         return self
+
+    @model_validator(mode="after")
+    def _obstacles_clear_of_the_home_grid(self) -> EngineConfig:
+        """Places the obstacle field (once) and checks that no obstacle stands where a drone
+        stands at 0 s (it would start inside it)."""
+        world = self.obstacles
+        if self.obstacle_field is not None:
+            half_x, half_y = grid_half_extent_m(self.n_drones, self.grid_spacing_m)
+            r = self.collision_radius_m
+            world += self.obstacle_field.generate(((-half_x - r, -half_y - r),
+                                                   (half_x + r, half_y + r)), self.obstacles)
+        self._world = world
+        if self.obstacles:
+            near = ObstacleSet(self.obstacles).nearest(self.home_positions(), 0.0)
+            d = int(np.argmin(near.distance_m))
+            if near.distance_m[d] <= self.collision_radius_m:
+                k = int(near.obstacle[d])
+                gap = float(near.distance_m[d])
+                where = "inside it" if gap <= 0 else f"{gap:.2f} m from its surface"
+                raise ValueError(
+                    f"{label(self.obstacles[k], k)} stands on the home grid at 0 s: drone {d} "
+                    f"starts at {tuple(round(float(c), 2) for c in self.home_positions()[d])}, "
+                    f"{where} (a drone needs more than its collision radius, "
+                    f"{self.collision_radius_m:g} m); move the obstacle "
+                    "off the grid")
+        return self
+
+    @property
+    def world_obstacles(self) -> tuple[Cylinder | Sphere, ...]:
+        """Every obstacle of the show: ``obstacles`` then the field's (``field-0`` ...)."""
+        return self._world
 
     @property
     def physics_dt_s(self) -> float:

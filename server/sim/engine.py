@@ -12,7 +12,8 @@ every drone at once (arrays of shape (N, ...); Python touches only the sparse co
 3. the fleet integrates towards the setpoint (sampled at the step start; the kinematic fleet
    also takes the one at the step end, where its drones on their track arrive);
 4. the collider checks every pair's motion within the step; touching drones crash, and so
-   does a drone hitting the ground faster than ``ground_impact_mps``;
+   do a drone touching an obstacle during the step (a swept test, however thin the obstacle)
+   and one hitting the ground faster than ``ground_impact_mps``;
 5. command packets that have arrived are taken in by their drones; finished segments complete
    (land disarms on the ground); silent drones fail safe;
 6. at the record rate: geofence check, a recording sample, the frame listeners; with a
@@ -38,12 +39,14 @@ from importlib import metadata
 import numpy as np
 
 from client_api.protocol import Command, CommandStatus, ErrorCode, Phase, SetLed, Telemetry
+from planner.obstacles import Nearest, label, obstacles_to_json
 from planner.recording import DroneState, Event, EventKind, Recording
 from server.sim.collisions import ContinuousCollider, ground_contacts
 from server.sim.commands import CommandRecord, GroundStation, OnboardQueues
 from server.sim.config import EngineConfig
 from server.sim.disturbances import PositionNoise, Wind
 from server.sim.link import CommandPacket, TdmaLink
+from server.sim.obstacle_collider import ObstacleCollider
 from server.sim.quadrotor import GRAVITY_MPS2
 from server.sim.recorder import Frame, LedState, Recorder
 from server.sim.setpoints import SetpointTracks
@@ -125,6 +128,7 @@ class Engine:
         self.tracks = SetpointTracks(n, config.limits)
         self.tracks.hold(np.arange(n), self.home_positions, 0.0)
         self.collider = ContinuousCollider(config.collision_radius_m, n)
+        self.obstacles = ObstacleCollider(config.world_obstacles, config.collision_radius_m, n)
         self.state = np.full(n, DroneState.LANDED, dtype=np.uint8)
         self.armed = np.zeros(n, dtype=bool)
         self.failsafe = np.zeros(n, dtype=bool)
@@ -215,6 +219,20 @@ class Engine:
             telemetry = self.telemetry(drone)
         self._last_read_s[drone] = telemetry.sampled_at_s
         return telemetry
+
+    def obstacle_anchors(self, t_s: float | None = None) -> np.ndarray:
+        """Where the obstacles (``config.world_obstacles``, in that order) are at ``t_s``
+        (default: now): their anchors (K, 3) m, a sphere's centre or a cylinder's base centre
+        (:mod:`planner.obstacles`)."""
+        return self.obstacles.anchors(self.time_s if t_s is None else t_s).copy()
+
+    def closest_obstacle(self, points: np.ndarray, t_s: float | None = None) -> Nearest:
+        """For each of ``points`` (M, 3) m, the nearest obstacle at ``t_s`` (default: now):
+        its index into ``config.world_obstacles`` (M,) (-1 without obstacles), the closest
+        point of its surface (M, 3) m and the signed distance to it (M,) m, negative inside
+        (inf without obstacles). Vectorized over points and obstacles; what on-board sensing
+        reads."""
+        return self.obstacles.nearest(points, self.time_s if t_s is None else t_s)
 
     def add_frame_listener(self, listener: FrameListener) -> None:
         """Call ``listener(frame)`` at the record rate from now on (for a live viewer)."""
@@ -476,6 +494,7 @@ class Engine:
             self.events.append(Event(EventKind.COLLISION, t0 + f * self.dt_s, (i, j),
                                      {"position_m": [float(c) for c in where]}))
             victims += [i, j]
+        victims += self._hit_obstacles(p0, p1, alive, t0)
         ids, frac = ground_contacts(p0, p1, self._everyone)
         if ids.size:
             speed = np.maximum(-vz0[ids], (p0[ids, 2] - p1[ids, 2]) / self.dt_s)
@@ -489,6 +508,18 @@ class Engine:
                     victims.append(d)
         if victims:
             self._crash(np.unique(victims), t0 + self.dt_s)
+
+    def _hit_obstacles(self, p0: np.ndarray, p1: np.ndarray, alive: np.ndarray,
+                       t0: float) -> list[int]:
+        """Drones that touched an obstacle during the step (an event each); their ids."""
+        drones, hit, frac = self.obstacles.check(p0, p1, alive, t0, t0 + self.dt_s)
+        world = self.config.world_obstacles
+        for d, k, f in zip(drones.tolist(), hit.tolist(), frac.tolist(), strict=True):
+            where = p0[d] + f * (p1[d] - p0[d])
+            self.events.append(Event(EventKind.OBSTACLE_COLLISION, t0 + f * self.dt_s, (d,),
+                                     {"obstacle": k, "obstacle_name": label(world[k], k),
+                                      "position_m": [float(c) for c in where]}))
+        return drones.tolist()
 
     def _crash(self, ids: np.ndarray, t_s: float) -> None:
         self.fleet.crash(ids)
@@ -596,4 +627,5 @@ class Engine:
             "link": {**cfg.link.model_dump(mode="json"), "frame_s": self.link.frame_s,
                      "failsafe_timeout_s": self._failsafe_timeout_s},
             "disturbances": cfg.disturbances.model_dump(mode="json"),
+            "obstacles": obstacles_to_json(cfg.world_obstacles),
         }
