@@ -28,3 +28,11 @@ def test_a_refused_command_stops_the_benchmark(bench_sim):
     too_fast_before_takeoff = Goto(drone=0, x_m=1.0, y_m=0.0, z_m=5.0, speed_mps=2.0)
     with pytest.raises(SystemExit, match="drone 0's Goto failed"):
         bench_sim._submit_accepted(engine, too_fast_before_takeoff)
+
+
+def test_the_obstacle_workload_flies_past_its_towers_and_reports_the_ratio(bench_sim):
+    line = bench_sim._engine_run_once("kinematic", 100, show_s=15.0, obstacles=20)
+    assert line["drones_at_target_at_end"] == 100 and line["obstacles"] == 20
+    assert line["wall_share"]["obstacles"] > 0
+    ratio = bench_sim.obstacle_ratio({**line, "realtime_factor": 50.0, "obstacles": 0}, line)
+    assert ratio["slowdown_with_over_without"] == round(50.0 / line["realtime_factor"], 3)
