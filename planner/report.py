@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from planner.atomic import write_atomic
+from planner.clearance import Clearance, obstacle_clearance
 from planner.collision import closest_approach
 from planner.envelope import ACCEL_WINDOW_S, EXACT, FLOWN
 from planner.findings import WARNING_CODES, Outcome, findings, script_outcome
@@ -74,6 +75,25 @@ class HotspotModel(BaseModel):
         i, j = self.pair
         return (f"{SEVERITY_LABELS[self.severity]}: drones {i} and {j}, "
                 f"{self.distance_m:.2f} m apart at t = {self.t_s:.2f} s")
+
+
+class ObstacleHotspotModel(BaseModel):
+    """A drone that came within the warning distance of an obstacle, at its closest."""
+
+    model_config = ConfigDict(frozen=True)
+
+    drone: int = Field(description="drone id")
+    obstacle: int = Field(description="index into the recording's meta obstacles")
+    name: str = Field(description='how people read it: "obstacle 2 (tower)"')
+    t_s: float = Field(description="time of the smallest clearance, s")
+    place_m: tuple[float, float, float] = Field(description="the drone's position then, m")
+    clearance_m: float = Field(
+        description="surface distance minus drone_radius, m (<= 0: they touched)")
+
+    def describe(self) -> str:
+        """One line for people: which drone, which obstacle, how close, when."""
+        return (f"drone {self.drone} and {self.name}: clearance {self.clearance_m:.2f} m at "
+                f"t = {self.t_s:.2f} s")
 
 
 class TimelineModel(BaseModel):
@@ -172,6 +192,23 @@ class Report(BaseModel):
                     f"(at most {MAX_HOTSPOTS})")
     hotspots_total: int = Field(description="number of pairs closer than the warning distance")
     pairs_examined: int = Field(description="narrow-phase pair-intervals solved exactly")
+    obstacles: int = Field(0, description="obstacles in the recording's meta")
+    obstacle_collisions: int = Field(0, description="obstacle_collision events (a drone "
+                                     "touched an obstacle and crashed)")
+    min_obstacle_clearance_m: float | None = Field(
+        None, description="smallest drone-obstacle clearance over the show, continuous: "
+                          "surface distance minus drone_radius, m (null without obstacles "
+                          "or flying drones; <= 0: contact)")
+    min_obstacle_clearance_drone: int | None = Field(None, description="the drone")
+    min_obstacle_clearance_obstacle: int | None = Field(None, description="the obstacle")
+    min_obstacle_clearance_t_s: float | None = Field(None, description="when, s")
+    obstacle_hotspots: list[ObstacleHotspotModel] = Field(
+        default_factory=list,
+        description=f"(drone, obstacle) pairs whose clearance fell below the warning "
+                    f"distance, closest first (at most {MAX_HOTSPOTS}; landed and crashed "
+                    f"drones left out)")
+    obstacle_hotspots_total: int = Field(
+        0, description="number of pairs whose clearance fell below the warning distance")
     timeline: TimelineModel = Field(description="series for plots")
     params: ParamsUsed = Field(description="the scoring parameters used")
     limits: DroneLimits = Field(description="the flight envelope speeds were checked against")
@@ -195,6 +232,25 @@ class Report(BaseModel):
 
 def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
+
+
+def _obstacle_fields(recording: Recording, clear: Clearance | None) -> dict:
+    """The report's obstacle fields from the clearance scan (none: the defaults)."""
+    if clear is None:
+        return {}
+    near = clear.closest
+    return {
+        "obstacles": len(recording.meta.get("obstacles") or ()),
+        "obstacle_collisions": len(recording.events_of(EventKind.OBSTACLE_COLLISION)),
+        "min_obstacle_clearance_m": None if near is None else near.clearance_m,
+        "min_obstacle_clearance_drone": None if near is None else near.drone,
+        "min_obstacle_clearance_obstacle": None if near is None else near.obstacle,
+        "min_obstacle_clearance_t_s": None if near is None else near.t_s,
+        "obstacle_hotspots": [ObstacleHotspotModel(
+            drone=h.drone, obstacle=h.obstacle, name=h.name, t_s=h.t_s, place_m=h.place_m,
+            clearance_m=h.clearance_m) for h in clear.hotspots],
+        "obstacle_hotspots_total": clear.hotspots_total,
+    }
 
 
 def link_totals(recording: Recording) -> dict[str, float] | None:
@@ -221,6 +277,8 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
     log_g = float(log10_p_coll_gaussian(risk.d_min_m, params)) if math.isfinite(
         risk.d_min_m) else None
     tl = timeline(recording, approaches, m)
+    clear = obstacle_clearance(recording, params.drone_radius_m, params.warning_distance_m,
+                               MAX_HOTSPOTS)
     script = script_outcome(recording.meta)
     has_pair = math.isfinite(approaches.min_separation_m)
     return Report(
@@ -249,6 +307,7 @@ def build_report(recording: Recording, params: ScoringParams = DEFAULT_PARAMS,
                                severity=h.severity) for h in spots],
         hotspots_total=int(np.count_nonzero(approaches.d_min_m < params.warning_distance_m)),
         pairs_examined=approaches.pairs_examined,
+        **_obstacle_fields(recording, clear),
         timeline=TimelineModel(t_s=tl.t_s.tolist(),
                                min_separation_m=[_finite(d) for d in tl.min_separation_m],
                                speed_p50_mps=tl.speed_p50_mps.tolist(),

@@ -61,9 +61,29 @@ def _hotspot_line(report: Report) -> str:
     return f"hotspots: {report.hotspots_total} ({parts})"
 
 
+def _obstacle_line(report: Report) -> str | None:
+    """Obstacles: how many, the closest clearance (whose, when), contacts and hotspots."""
+    r = report
+    if not r.obstacles:
+        return None
+    head = f"obstacles: {r.obstacles}"
+    if r.min_obstacle_clearance_m is None:
+        return head + ", no drone flew"
+    spot = next((h for h in r.obstacle_hotspots
+                 if (h.drone, h.obstacle) == (r.min_obstacle_clearance_drone,
+                                              r.min_obstacle_clearance_obstacle)), None)
+    whose = spot.name if spot else f"obstacle {r.min_obstacle_clearance_obstacle}"
+    return (head + f", min clearance {metres(r.min_obstacle_clearance_m)} (drone "
+            f"{r.min_obstacle_clearance_drone}, {whose}, at t = "
+            f"{r.min_obstacle_clearance_t_s:.2f} s), "
+            f"{plural(r.obstacle_collisions, 'contact')}, "
+            f"{plural(r.obstacle_hotspots_total, 'hotspot')}")
+
+
 def summary_lines(report: Report) -> list[str]:
     """Drones, duration, the script's outcome, collisions, closest approach, P_coll pass/fail,
-    hotspots, the longest flight, completion, the link, then every warning."""
+    hotspots, obstacles (if any), the longest flight, completion, the link, then every
+    warning."""
     r = report
     lines = [f"drones: {r.drones}, duration {r.duration_s:.1f} s, "
              f"mission time {r.mission_time_s:.1f} s"]
@@ -84,6 +104,9 @@ def summary_lines(report: Report) -> list[str]:
                  f"{verdict}; Gaussian model: "
                  f"{probability_from_log10(r.log10_max_p_coll_gaussian)}")
     lines.append(_hotspot_line(r))
+    obstacles = _obstacle_line(r)
+    if obstacles:
+        lines.append(obstacles)
     lines.append(f"longest flight {metres(r.makespan_m)}, total distance "
                  f"{metres(r.total_distance_m)}")
     if r.completed is not None:
