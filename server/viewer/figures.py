@@ -16,7 +16,7 @@ import numpy as np
 from planner.collision import closest_approach
 from planner.limits import ScoringParams
 from planner.recording import Recording
-from planner.report import HotspotModel, Report, build_report
+from planner.report import HotspotModel, ObstacleHotspotModel, Report, build_report
 
 
 @dataclass(frozen=True)
@@ -29,6 +29,7 @@ class ShowFigures:
     max_p_coll: float | None
     makespan_m: float | None
     candidate_pairs: np.ndarray  # (M, 2) int64 pairs that come within the warning distance
+    obstacle_hotspots: tuple[ObstacleHotspotModel, ...] = ()  # the report's, closest first
 
     def min_separation_at(self, t_s: float) -> float:
         """The timeline's minimum separation at the last timeline sample at or before ``t_s``."""
@@ -65,6 +66,7 @@ def figures_from_report(recording: Recording, report: Report,
         max_p_coll=float(report.max_p_coll),
         makespan_m=float(report.makespan_m),
         candidate_pairs=pairs,
+        obstacle_hotspots=tuple(report.obstacle_hotspots),
     )
 
 

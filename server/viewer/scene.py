@@ -10,7 +10,9 @@ Nodes (never one per drone):
 * ``/drones/crashed``: one line-segments node, a ✕ over each crashed drone;
 * ``/trails`` (optional) and ``/proximity``: one line-segments node each;
 * ``/hotspots`` markers of the report's hotspots plus one ``/hotspots/label`` for the selected
-  one; ``/selection`` pin and label of the picked drone.
+  one; ``/selection`` pin and label of the picked drone;
+* ``/obstacles/<k>`` one mesh per obstacle (moving ones follow the frame's time) and
+  ``/obstacles/clearance`` the report's clearance hotspots (:mod:`server.viewer.obstacles`).
 
 :meth:`ShowScene.show_frame` assigns only arrays that changed and returns the bytes it queued,
 so callers (the live view, the benchmark) can account for bandwidth.
@@ -24,9 +26,12 @@ import numpy as np
 import viser
 
 from planner.limits import Geofence
+from planner.obstacles import Cylinder, Sphere
 from planner.recording import DroneState
 from planner.report import HotspotModel as Hotspot
+from planner.report import ObstacleHotspotModel
 from server.viewer.cameras import ShowBounds
+from server.viewer.obstacles import ObstacleLayer
 from server.viewer.scene_state import (
     CRASH_MARK_RGB,
     SKY_RGB,
@@ -146,6 +151,7 @@ class ShowScene:
             thickness_units="screen", visible=False)
         self.selection_label = scene.add_label("/selection_label", "", visible=False,
                                                anchor="bottom-left")
+        self.obstacles = ObstacleLayer(server)
         self.trails_enabled = False
         self.proximity_enabled = True
 
@@ -166,10 +172,11 @@ class ShowScene:
 
     # ------------------------------------------------------------------ frames
     def show_frame(self, pos: np.ndarray, led: np.ndarray, state: np.ndarray,
-                   lines: ProximityLines, trail: np.ndarray | None = None) -> int:
+                   lines: ProximityLines, trail: np.ndarray | None = None,
+                   t_s: float | None = None) -> int:
         """Show one instant: positions (N,3) m, LED colours (N,3) u8, states (N,) u8, proximity
-        lines, and optionally the trail history (K,N,3) m oldest first. Returns the bytes
-        queued."""
+        lines, optionally the trail history (K,N,3) m oldest first, and with its time ``t_s``
+        the moving obstacles where they are then. Returns the bytes queued (drones)."""
         pos32 = np.asarray(pos, dtype=np.float32)
         colors = display_colors(led, state)
         sent = 0
@@ -199,6 +206,8 @@ class ShowScene:
                                            lines.colors())
             if self.trails_enabled and trail is not None and trail.shape[0] >= 2:
                 sent += self._set_segments(self.trails, *trail_segments(trail, colors))
+            if t_s is not None:
+                self.obstacles.show_at(t_s)
         return sent
 
     @staticmethod
@@ -235,6 +244,12 @@ class ShowScene:
             "/hotspots", places, np.array(_HOTSPOT_RGB, np.uint8),
             point_size=self.style.drone_size_m * 1.6, point_shape="diamond",
             point_shading="flat", precision="float32")
+
+    def set_obstacles(self, obstacles: tuple[Cylinder | Sphere, ...],
+                      hotspots: tuple[ObstacleHotspotModel, ...] = ()) -> None:
+        """Draw the show's obstacles and the report's clearance hotspots (replacing any)."""
+        self.obstacles.set(obstacles)
+        self.obstacles.mark(hotspots, 1.6 * self.style.drone_size_m)
 
     def label_hotspot(self, number: int, hotspot: Hotspot | None) -> None:
         """Label the selected hotspot (``number`` counts from 1) or hide the label."""

@@ -21,6 +21,7 @@ import numpy as np
 import viser
 
 from planner.limits import Geofence, ScoringParams
+from planner.obstacles import obstacles_from_json
 from planner.recording import LINK_STATS, DroneState, Recording
 from server.viewer import cameras
 from server.viewer.cameras import CameraPose, ShowBounds
@@ -147,6 +148,8 @@ class ViewerSession:
         r = source.recording
         frame_s = 1.0 / r.sample_rate_hz if r.n_samples > 1 else 0.04
         self.panel.enable_timeline(r.t[0], r.t[-1], frame_s)
+        self.scene.set_obstacles(obstacles_from_json(r.meta.get("obstacles")),
+                                 self.figures.obstacle_hotspots if self.figures else ())
         if self.figures is not None:
             self.panel.set_timeline(self.figures.timeline_t_s,
                                     self.figures.timeline_min_separation_m)
@@ -202,7 +205,7 @@ class ViewerSession:
         self._lines = lines
         trail = (self.source.history(TRAIL_FRAMES, TRAIL_STRIDE)
                  if self.scene.trails_enabled else None)
-        return self.scene.show_frame(frame.pos, frame.led, frame.state, lines, trail)
+        return self.scene.show_frame(frame.pos, frame.led, frame.state, lines, trail, frame.t_s)
 
     # ------------------------------------------------------------------ panel
     def _refresh_panel(self, frame: SceneFrame) -> None:
