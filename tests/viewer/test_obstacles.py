@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from planner.limits import ScoringParams
 from planner.obstacles import Cylinder, ObstacleSet, Sphere, Waypoint, obstacles_to_json
@@ -82,5 +83,77 @@ def test_the_session_draws_the_obstacles_and_moves_the_balloon_with_playback():
         session.render_now()
         assert layer.nodes[1].position == pytest.approx((-6.0 + 12.0 * 2.0 / 3.96, 0.0, 16.0))
         assert layer.nodes[0].position == pytest.approx((0.0, 0.0, 0.0))  # the tower stays
+    finally:
+        session.close()
+
+
+def _brown(img: np.ndarray) -> np.ndarray:
+    """Pixels of the static obstacles' colour, lit or shaded (red over blue, not bright)."""
+    r, g, b = (img[..., c].astype(int) for c in range(3))
+    return (r > 45) & (r - b > 18) & (r >= g) & (g - b > 5) & (r < 235)
+
+
+def _magenta(img: np.ndarray) -> np.ndarray:
+    """Pixels of a moving obstacle's colour: red and blue well over green."""
+    r, g, b = (img[..., c].astype(int) for c in range(3))
+    return (r > 60) & (b > 60) & (np.minimum(r, b) - g > 30)
+
+
+def _amber(img: np.ndarray) -> np.ndarray:
+    """Pixels of a clearance hotspot's segment (NEAR_RGB)."""
+    r, g, b = (img[..., c].astype(int) for c in range(3))
+    return (r > 200) & (g > 140) & (g < 220) & (b < 110)
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+def test_obstacles_and_their_clearance_appear_in_the_browser(browser_page, tmp_path):
+    from server.viewer import cameras
+    from tests.viewer.browser_helpers import (
+        in_region,
+        lit,
+        near,
+        pause,
+        project,
+        screenshot,
+        wait_for,
+    )
+    from tests.viewer.test_browser import (
+        DOCS_IMAGES,
+        UPDATE_DOCS_IMAGES,
+        open_in_browser,
+        wait_for_camera,
+    )
+
+    rec = obstacle_show()
+    session = open_playback(rec, ScoringParams(), port=0)
+    page = browser_page
+    try:
+        session.seek(rec.t[50])
+        client = open_in_browser(page, session, "?logCamera")
+        wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 100, timeout_s=60.0,
+                 page=page, what="the show to be drawn")
+        pose = cameras.CameraPose((4.0, -30.0, 16.0), (0.0, 0.0, 9.0))
+        session.set_camera(pose)
+        wait_for_camera(page, pose.position, "side")
+        pause(page, 1.0)
+        close = page.locator(".mantine-Notification-closeButton")
+        if close.count():
+            close.first.click()  # the "software WebGL" notice would cover the picture
+            pause(page, 0.5)
+        img = screenshot(page)
+        out = DOCS_IMAGES / "obstacles.png" if UPDATE_DOCS_IMAGES else tmp_path / "obstacles.png"
+        Image.fromarray(img).save(out)
+        tower_axis = project(client.camera, np.array([[0.0, -1.5, z] for z in (2.0, 7.0, 12.0)]))
+        assert near(in_region(_brown(img)), tower_axis, radius_px=6).all(), f"no tower: {out}"
+        balloon_now = session.scene.obstacles.nodes[1].position
+        uv_now, uv_start = project(client.camera, np.array([balloon_now, (-6.0, 0.0, 16.0)]))
+        assert near(in_region(_magenta(img)), uv_now[None], radius_px=6).all(), \
+            f"no balloon where it is at 2 s: {out}"
+        assert not near(in_region(_magenta(img)), uv_start[None], radius_px=6).any(), \
+            f"a balloon where it was at 0 s: {out}"
+        segment = session.scene.obstacles.clearance.points[0].mean(axis=0)
+        assert near(in_region(_amber(img)), project(client.camera, segment[None]),
+                    radius_px=8).all(), f"no clearance mark: {out}"
     finally:
         session.close()
