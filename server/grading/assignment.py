@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 from planner import formations
 from planner.formation_files import load_formation
 from planner.limits import DroneLimits, Geofence, ScoringParams
+from planner.obstacles import Obstacle
 from server.grading.criteria import (
     Check,
     Operand,
@@ -156,6 +157,9 @@ class Assignment(_Model):
         "(reference.makespan_m): from grading solution.py, written here")
     scenarios: list[Scenario] = Field(min_length=1)
     rubric: list[Criterion] = Field(min_length=1)
+    obstacles: tuple[Obstacle, ...] = Field(
+        (), description="obstacles every scenario's show has (planner.obstacles: cylinders and "
+        "spheres, static or on a path); a rubric may check min_obstacle_clearance_m")
 
     @field_validator("scenarios")
     @classmethod
@@ -188,7 +192,7 @@ class Assignment(_Model):
             n_drones=self.drones, seed=scenario.seed, fidelity=c.fidelity,
             time_limit_s=c.time_limit_s, limits=self.drone_limits(), geofence=c.geofence,
             link=scenario.link, disturbances=scenario.disturbances,
-            collision_radius_m=c.drone_radius_m)
+            collision_radius_m=c.drone_radius_m, obstacles=self.obstacles)
 
     def start_points(self, base_dir: Path) -> np.ndarray:
         """(N, 3) metres: ``start``, or the landed home grid of the engine."""
