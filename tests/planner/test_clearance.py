@@ -77,7 +77,8 @@ def test_clearance_matches_dense_sampling_with_moving_obstacles():
     clear = obstacle_clearance(rec, R, 2.0)
     dense = _dense_minima(rec, R)
     below = dense < 2.0
-    assert {(h.drone, h.obstacle) for h in clear.hotspots} == set(zip(*np.nonzero(below)))
+    close = set(zip(*np.nonzero(below), strict=True))
+    assert {(h.drone, h.obstacle) for h in clear.hotspots} == close
     for h in clear.hotspots:
         assert h.clearance_m <= dense[h.drone, h.obstacle] + 1e-9
         assert h.clearance_m == pytest.approx(dense[h.drone, h.obstacle], abs=2e-3)
