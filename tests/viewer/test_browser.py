@@ -67,6 +67,20 @@ def wait_for_camera(page, position, what: str) -> None:  # noqa: ANN001
              what=f"the browser to report the {what} camera")
 
 
+def picture_from(page, session: ViewerSession, pose: cameras.CameraPose,  # noqa: ANN001
+                 what: str) -> np.ndarray:
+    """A screenshot once the browser reports the camera at ``pose`` and has drawn a second
+    more, the "software WebGL" notice (which would cover the picture) closed."""
+    session.set_camera(pose)
+    wait_for_camera(page, pose.position, what)
+    pause(page, 1.0)
+    close = page.locator(".mantine-Notification-closeButton")
+    if close.count():
+        close.first.click()
+        pause(page, 0.5)
+    return screenshot(page)
+
+
 @contextlib.contextmanager
 def _ring_seen_from_overhead(page, rec: Recording | None = None):  # noqa: ANN001
     """A ring show (default: 12 green drones) held at frame 0, in the browser, from the
@@ -159,14 +173,7 @@ def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None
             wait_for_camera(page, cameras.frame_pair(pos[0], pos[1]).position, "hotspot")
         mid = (pos[0] + pos[1]) / 2
         wide = cameras.CameraPose(tuple(mid + [6.0, -20.0, 7.0]), tuple(mid))
-        session.set_camera(wide)
-        wait_for_camera(page, wide.position, "wide")
-        pause(page, 1.0)
-        close = page.locator(".mantine-Notification-closeButton")
-        if close.count():
-            close.first.click()  # the "software WebGL" notice would cover the picture
-            pause(page, 0.5)
-        img = screenshot(page)
+        img = picture_from(page, session, wide, "wide")
         if save_to is not None:
             save_to.parent.mkdir(parents=True, exist_ok=True)
             Image.fromarray(img).save(save_to)

@@ -109,20 +109,12 @@ def _amber(img: np.ndarray) -> np.ndarray:
 @pytest.mark.slow
 def test_obstacles_and_their_clearance_appear_in_the_browser(browser_page, tmp_path):
     from server.viewer import cameras
-    from tests.viewer.browser_helpers import (
-        in_region,
-        lit,
-        near,
-        pause,
-        project,
-        screenshot,
-        wait_for,
-    )
+    from tests.viewer.browser_helpers import in_region, lit, near, project, screenshot, wait_for
     from tests.viewer.test_browser import (
         DOCS_IMAGES,
         UPDATE_DOCS_IMAGES,
         open_in_browser,
-        wait_for_camera,
+        picture_from,
     )
 
     rec = obstacle_show()
@@ -133,15 +125,8 @@ def test_obstacles_and_their_clearance_appear_in_the_browser(browser_page, tmp_p
         client = open_in_browser(page, session, "?logCamera")
         wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 100, timeout_s=60.0,
                  page=page, what="the show to be drawn")
-        pose = cameras.CameraPose((4.0, -30.0, 16.0), (0.0, 0.0, 9.0))
-        session.set_camera(pose)
-        wait_for_camera(page, pose.position, "side")
-        pause(page, 1.0)
-        close = page.locator(".mantine-Notification-closeButton")
-        if close.count():
-            close.first.click()  # the "software WebGL" notice would cover the picture
-            pause(page, 0.5)
-        img = screenshot(page)
+        img = picture_from(page, session, cameras.CameraPose((4.0, -30.0, 16.0), (0.0, 0.0, 9.0)),
+                           "side")
         out = DOCS_IMAGES / "obstacles.png" if UPDATE_DOCS_IMAGES else tmp_path / "obstacles.png"
         Image.fromarray(img).save(out)
         tower_axis = project(client.camera, np.array([[0.0, -1.5, z] for z in (2.0, 7.0, 12.0)]))
