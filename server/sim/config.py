@@ -8,12 +8,13 @@ a plain ``python script.py`` sets. Units are SI and named (``_s``, ``_m``, ``_hz
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Mapping
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from planner.ground import HOME_SPACING_M, grid_half_extent_m, ground_grid
 from planner.limits import DroneLimits, Geofence
@@ -113,7 +114,6 @@ class EngineConfig(_Settings):
         (), description="fixed obstacles (cylinders, spheres; static or moving on a path)")
     obstacle_field: ObstacleField | None = Field(
         None, description="a seeded random field of static obstacles, clear of the home grid")
-    _world: tuple[Cylinder | Sphere, ...] = PrivateAttr(())
 
     @model_validator(mode="after")
     def _record_no_faster_than_physics(self) -> EngineConfig:
@@ -136,15 +136,9 @@ class EngineConfig(_Settings):
 
     @model_validator(mode="after")
     def _obstacles_clear_of_the_home_grid(self) -> EngineConfig:
-        """Places the obstacle field (once) and checks that no obstacle stands where a drone
-        stands at 0 s (it would start inside it)."""
-        world = self.obstacles
-        if self.obstacle_field is not None:
-            half_x, half_y = grid_half_extent_m(self.n_drones, self.grid_spacing_m)
-            r = self.collision_radius_m
-            world += self.obstacle_field.generate(((-half_x - r, -half_y - r),
-                                                   (half_x + r, half_y + r)), self.obstacles)
-        self._world = world
+        """Places the obstacle field (so a field that does not fit is refused here) and checks
+        that no fixed obstacle stands where a drone stands at 0 s (it would start inside)."""
+        _ = self.world_obstacles
         if self.obstacles:
             near = ObstacleSet(self.obstacles).nearest(self.home_positions(), 0.0)
             d = int(np.argmin(near.distance_m))
@@ -156,14 +150,17 @@ class EngineConfig(_Settings):
                     f"{label(self.obstacles[k], k)} stands on the home grid at 0 s: drone {d} "
                     f"starts at {tuple(round(float(c), 2) for c in self.home_positions()[d])}, "
                     f"{where} (a drone needs more than its collision radius, "
-                    f"{self.collision_radius_m:g} m); move the obstacle "
-                    "off the grid")
+                    f"{self.collision_radius_m:g} m); move the obstacle off the grid")
         return self
 
     @property
     def world_obstacles(self) -> tuple[Cylinder | Sphere, ...]:
-        """Every obstacle of the show: ``obstacles`` then the field's (``field-0`` ...)."""
-        return self._world
+        """Every obstacle of the show: ``obstacles``, then the field's (``field-0`` ...),
+        placed clear of the home grid (the same settings give the same field)."""
+        if self.obstacle_field is None:
+            return self.obstacles
+        half = grid_half_extent_m(self.n_drones, self.grid_spacing_m)
+        return _with_field(self.obstacles, self.obstacle_field, half, self.collision_radius_m)
 
     @property
     def physics_dt_s(self) -> float:
@@ -214,6 +211,15 @@ class EngineConfig(_Settings):
             problems = "; ".join(
                 f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors())
             raise ValueError(f"bad simulator settings from the environment: {problems}") from None
+
+
+@functools.lru_cache(maxsize=32)
+def _with_field(fixed: tuple[Cylinder | Sphere, ...], field: ObstacleField,
+                half_m: tuple[float, float], radius_m: float) -> tuple[Cylinder | Sphere, ...]:
+    """``fixed`` and ``field``'s obstacles placed clear of a home grid of half-widths
+    ``half_m`` (x, y) and drones of ``radius_m`` (cached: a field is placed once)."""
+    (hx, hy), r = half_m, radius_m
+    return fixed + field.generate(((-hx - r, -hy - r), (hx + r, hy + r)), fixed)
 
 
 def _fidelity(raw: str) -> str:

@@ -146,6 +146,8 @@ def test_an_obstacle_field_is_seeded_clear_of_the_grid_and_of_each_other():
         == world
     other = EngineConfig(n_drones=100, obstacle_field=field.model_copy(update={"seed": 8}))
     assert other.world_obstacles != world[1:]
+    copied = config.model_copy(update={"obstacle_field": other.obstacle_field, "obstacles": ()})
+    assert copied.world_obstacles == other.world_obstacles  # derived, never stale
     xy = np.array([o.centre_m[:2] for o in world])
     r = np.array([o.radius_m for o in world])
     gap = np.linalg.norm(xy[:, None] - xy[None], axis=2) - (r[:, None] + r[None])
