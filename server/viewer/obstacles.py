@@ -102,7 +102,8 @@ class ObstacleLayer:
                                else sphere_mesh(o.radius_m))
             self.nodes.append(self.server.scene.add_mesh_simple(
                 f"/obstacles/{k}", vertices, faces,
-                color=MOVING_RGB if o.moving else OBSTACLE_RGB, flat_shading=False,
+                color=MOVING_RGB if o.moving else OBSTACLE_RGB, cast_shadow=False,
+                receive_shadow=False,
                 position=tuple(float(c) for c in anchors[k])))
         self._shown_s = 0.0
 

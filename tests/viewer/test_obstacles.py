@@ -125,7 +125,7 @@ def test_obstacles_and_their_clearance_appear_in_the_browser(browser_page, tmp_p
         client = open_in_browser(page, session, "?logCamera")
         wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 100, timeout_s=60.0,
                  page=page, what="the show to be drawn")
-        img = picture_from(page, session, cameras.CameraPose((4.0, -30.0, 16.0), (0.0, 0.0, 9.0)),
+        img = picture_from(page, session, cameras.CameraPose((5.0, -21.0, 15.0), (0.0, 0.0, 9.0)),
                            "side")
         out = DOCS_IMAGES / "obstacles.png" if UPDATE_DOCS_IMAGES else tmp_path / "obstacles.png"
         Image.fromarray(img).save(out)
