@@ -11,6 +11,7 @@ from planner.obstacles import Cylinder, ObstacleSet, Sphere, Waypoint, obstacles
 from planner.recording import EventKind
 from server.sim.config import EngineConfig
 from server.sim.engine import Engine
+from server.sim.kernels.obstacles import obstacle_contacts
 from server.sim.obstacle_collider import ObstacleCollider
 from server.sim.obstacle_field import ObstacleField
 
@@ -49,6 +50,31 @@ def test_the_kernel_matches_dense_sampling_for_random_motions():
         assert np.all(frac <= expected[drones] + 1e-12)
         assert np.all(frac > expected[drones] - 5.1e-5)
         assert 20 < len(drones) < 380, "the sample must hold both hits and misses"
+
+
+def test_the_kernel_matches_dense_sampling_with_moving_obstacles_and_picks_the_first():
+    rng = np.random.default_rng(9)
+    obstacles = ObstacleSet([Cylinder(centre_m=(0.0, 0.0), radius_m=0.3, height_m=3.0),
+                             Sphere(centre_m=(0.5, 0.5, 2.0), radius_m=0.5),
+                             Cylinder(centre_m=(-0.5, 0.0), base_m=1.5, radius_m=0.2,
+                                      height_m=0.5)])
+    n = 300
+    p0 = rng.uniform(-2.5, 2.5, (n, 3)) + [0, 0, 2]
+    p1 = p0 + rng.uniform(-4.0, 4.0, (n, 3))
+    a0 = obstacles.anchor_m + rng.uniform(-0.5, 0.5, (3, 3))
+    a1 = a0 + rng.uniform(-2.0, 2.0, (3, 3))
+    hit_d, hit_k, hit_f = np.empty(n, np.intp), np.empty(n, np.intp), np.empty(n)
+    m = obstacle_contacts(np.ascontiguousarray(p0.T), np.ascontiguousarray(p1.T),
+                          np.ones(n, bool), a0, a1, obstacles.is_cylinder, obstacles.radius_m,
+                          obstacles.height_m, 0.15, hit_d, hit_k, hit_f)
+    dense = np.array([[_dense_first_touch(p0[i], p1[i], a0, a1, obstacles, 0.15, k)
+                       for k in range(3)] for i in range(n)])
+    touched = np.flatnonzero(~np.isnan(dense).all(axis=1))
+    assert hit_d[:m].tolist() == touched.tolist()
+    first = np.nanmin(dense[touched], axis=1)
+    assert np.all(hit_f[:m] <= first + 1e-12) and np.all(hit_f[:m] > first - 5.1e-5)
+    assert np.all(hit_f[:m] == pytest.approx(dense[touched, hit_k[:m]], abs=5.1e-5))
+    assert 15 < m < n - 15 and len(set(hit_k[:m].tolist())) == 3
 
 
 def test_a_moving_obstacle_sweeps_into_a_hovering_drone():
