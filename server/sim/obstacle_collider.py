@@ -28,6 +28,7 @@ class ObstacleCollider:
         self._hit_drone = np.empty(n, dtype=np.intp)
         self._hit_obstacle = np.empty(n, dtype=np.intp)
         self._hit_frac = np.empty(n)
+        self._scratch = (np.empty((3, n)), np.empty(n), np.empty(n), np.empty(n, dtype=np.intp))
         self._anchors_s = 0.0
         self._anchors = self.set.anchors(0.0)  # at ``_anchors_s``
 
@@ -53,8 +54,8 @@ class ObstacleCollider:
         m = obstacle_contacts(np.ascontiguousarray(p0.T), np.ascontiguousarray(p1.T),
                               np.ascontiguousarray(alive, dtype=np.bool_), a0, a1,
                               self._cylinder, self.set.radius_m, self.set.height_m,
-                              self.radius_m, self._hit_drone, self._hit_obstacle,
-                              self._hit_frac)
+                              self.radius_m, *self._scratch, self._hit_drone,
+                              self._hit_obstacle, self._hit_frac)
         return (self._hit_drone[:m].copy(), self._hit_obstacle[:m].copy(),
                 self._hit_frac[:m].copy())
 

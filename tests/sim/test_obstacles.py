@@ -66,7 +66,8 @@ def test_the_kernel_matches_dense_sampling_with_moving_obstacles_and_picks_the_f
     hit_d, hit_k, hit_f = np.empty(n, np.intp), np.empty(n, np.intp), np.empty(n)
     m = obstacle_contacts(np.ascontiguousarray(p0.T), np.ascontiguousarray(p1.T),
                           np.ones(n, bool), a0, a1, obstacles.is_cylinder, obstacles.radius_m,
-                          obstacles.height_m, 0.15, hit_d, hit_k, hit_f)
+                          obstacles.height_m, 0.15, np.empty((3, n)), np.empty(n), np.empty(n),
+                          np.empty(n, np.intp), hit_d, hit_k, hit_f)
     dense = np.array([[_dense_first_touch(p0[i], p1[i], a0, a1, obstacles, 0.15, k)
                        for k in range(3)] for i in range(n)])
     touched = np.flatnonzero(~np.isnan(dense).all(axis=1))
