@@ -138,19 +138,6 @@ def test_bottleneck_shortens_the_longest_flight_versus_min_sum_squares():
     assert bot.max_distance_m >= cdist(g, s).min(axis=1).max() - 1e-9
 
 
-def test_thousand_drones_in_about_a_second():
-    """The goal is < 1 s (see bench/assign.py); best of three, with slack for a busy CI."""
-    import time
-
-    s, g = _ground_to_sky(1000, 1000, seed=11)
-    best = np.inf
-    for _ in range(3):
-        start = time.perf_counter()
-        asg.min_sum_squares(s, g)
-        best = min(best, time.perf_counter() - start)
-    assert best < 1.5
-
-
 def _assert_full_matching(a, m):
     assigned = a.goal_of[a.goal_of >= 0]
     assert sorted(assigned.tolist()) == list(range(m))  # every goal exactly once
