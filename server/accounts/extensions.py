@@ -65,14 +65,21 @@ def withdraw(db: DbSession, row: Assignment, extension_id: int) -> Extension:
     return ext
 
 
-def recompute_late_days(db: DbSession, row: Assignment, user_id: int) -> None:
-    """Recompute ``late`` and ``late_days`` of the student's submissions of ``row`` from
-    their due date now in force."""
-    due = due_for(db, row, user_id)
-    for sub in db.scalars(select(Submission).where(Submission.assignment_id == row.id,
-                                                   Submission.user_id == user_id)):
-        sub.late_days = late_days(due, sub.submitted_at)
-        sub.late = sub.late_days > 0
+def recompute_late_days(db: DbSession, row: Assignment, user_id: int | None = None) -> int:
+    """Recompute ``late`` and ``late_days`` of the submissions of ``row`` — one student's, or
+    (``user_id`` None, after the assignment's due date moved) everyone's — from each
+    student's due date now in force; returns how many submissions' late days changed."""
+    extended = dict(db.execute(select(Extension.user_id, Extension.due_at).where(
+        Extension.assignment_id == row.id)).all())
+    where = [Submission.assignment_id == row.id]
+    if user_id is not None:
+        where.append(Submission.user_id == user_id)
+    changed = 0
+    for sub in db.scalars(select(Submission).where(*where)):
+        days = late_days(extended.get(sub.user_id, row.due_at), sub.submitted_at)
+        changed += days != sub.late_days
+        sub.late_days, sub.late = days, days > 0
+    return changed
 
 
 def extensions_of(db: DbSession, row: Assignment) -> list[tuple[Extension, User]]:

@@ -11,7 +11,10 @@ from datetime import UTC, datetime, timedelta
 
 import httpx
 import pytest
+from sqlalchemy import select
 
+from server.db.engine import make_engine, make_session_factory, transaction
+from server.db.models import AuditEntry
 from server.settings import REPO_ASSIGNMENTS
 from tests.server.live import seeded_server, wait_for
 from tests.server.seed import PASSWORD, QUICK
@@ -63,6 +66,44 @@ def test_adjustment_counts_and_shows_with_the_score(server) -> None:
         shown = stu.get(f"/submissions/{sid}").json()
         assert shown["score"] == pytest.approx(after["score"])
         assert shown["adjustments"] == after["adjustments"]
+
+
+def test_moving_the_due_date_recomputes_late_days_and_the_gradebook(server) -> None:
+    live, world, _ = server
+    sid, aid = world.submissions["stu_b"], world.assignments["course-b", QUICK]
+    course = world.courses["course-b"]
+
+    def book_score() -> float:
+        book = instr.get(f"/courses/{course}/gradebook").json()
+        return next(r for r in book["students"] if r["username"] == "stu_b")["scores"][
+            str(aid)]["score"]
+
+    with live.token_client("instr_b", PASSWORD) as instr:
+        on_time = wait_done(instr, sid)
+        assert (on_time["late"], on_time["late_days"]) == (False, 0)
+        submitted = datetime.fromisoformat(on_time["submitted_at"])
+        assert instr.patch(f"/assignments/{aid}", json={
+            "due_at": (submitted - timedelta(days=1, hours=1)).isoformat(),
+            "late_penalty_per_day": 0.25}).status_code == 200
+        late = instr.get(f"/submissions/{sid}").json()
+        assert (late["late"], late["late_days"]) == (True, 2)
+        extra = sum(a["points"] for a in late["adjustments"])
+        assert late["score"] == pytest.approx(0.5 * late["raw_score"] + extra)
+        assert book_score() == pytest.approx(late["score"])
+        assert instr.patch(f"/assignments/{aid}", json={"late_penalty_per_day": 0.1}
+                           ).status_code == 200
+        assert book_score() == pytest.approx(0.8 * late["raw_score"] + extra)
+        assert instr.patch(f"/assignments/{aid}", json={"due_at": None}).status_code == 200
+        again = instr.get(f"/submissions/{sid}").json()
+        assert (again["late"], again["late_days"]) == (False, 0)
+        assert book_score() == pytest.approx(on_time["score"])
+    engine = make_engine(live.env["SHOWLAB_DATABASE_URL"])
+    with transaction(make_session_factory(engine)) as db:
+        moves = [e.detail for e in db.scalars(select(AuditEntry).where(
+            AuditEntry.action == "assignment.update", AuditEntry.target_id == aid)
+            .order_by(AuditEntry.id))]
+    engine.dispose()
+    assert [m.get("late_days_changed") for m in moves] == [1, None, 1]
 
 
 def test_extension_moves_one_students_late_days_and_penalty(server) -> None:

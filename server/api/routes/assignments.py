@@ -20,7 +20,7 @@ from server.accounts.assignments import (
     visible_assignment,
 )
 from server.accounts.courses import is_staff, visible_course
-from server.accounts.extensions import due_for
+from server.accounts.extensions import due_for, recompute_late_days
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
 from server.api.schemas import (
     AssignmentCreateIn,
@@ -92,7 +92,9 @@ def get_assignment(assignment_id: ObjectId, user: CurrentUser, db: Db,
 def patch_assignment(assignment_id: ObjectId, body: AssignmentPolicyIn, user: CurrentUser,
                      db: Db, state: State) -> AssignmentOut:
     """Change policies (instructors): only the fields sent change; ``null`` clears a date
-    or the limit."""
+    or the limit. A new due date recomputes the late flag and late days of every
+    submission (each student's extension still holds for them); the penalty applies to
+    scores as they are read, so the gradebook follows both."""
     row, role = visible_assignment(db, user, assignment_id)
     require_editor(user, role)
     changes = body.model_dump(exclude_unset=True)
@@ -102,8 +104,10 @@ def patch_assignment(assignment_id: ObjectId, body: AssignmentPolicyIn, user: Cu
             raise InvalidInput(f"{name} cannot be null")
     changed = update_assignment(row, changes)
     if changed:
+        relate = {"late_days_changed": recompute_late_days(db, row)} if "due_at" in changed \
+            else {}
         audit.record(db, user, "assignment.update", target_type="assignment",
-                     target_id=row.id, course_id=row.course_id, changed=changed)
+                     target_id=row.id, course_id=row.course_id, changed=changed, **relate)
     return assignment_out(state, row, staff=True)
 
 
