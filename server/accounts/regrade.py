@@ -1,6 +1,7 @@
 """Regrading: queue a new batch of runs for submissions, as a job with progress.
 
-- One submission, or every student's *latest* submission of an assignment. Before an
+- One submission, or every student's *latest* submission of an assignment (students
+  enrolled as such: staff submissions are left out). Before an
   assignment regrade its stored spec is re-read from its folder (a rubric or scenario
   change takes effect: the in-memory catalogue the workers grade from gets the new folder,
   and the spec, its SHA-256 and the max score of every course's assignment made from that
@@ -28,7 +29,17 @@ from server.accounts.assignments import spec_document
 from server.accounts.scores import FINISHED
 from server.accounts.submissions import queue_runs
 from server.db.base import utcnow
-from server.db.models import Assignment, Job, JobStatus, Run, RunStatus, Submission, User
+from server.db.models import (
+    Assignment,
+    CourseRole,
+    Enrolment,
+    Job,
+    JobStatus,
+    Run,
+    RunStatus,
+    Submission,
+    User,
+)
 from server.errors import InvalidInput
 from server.grading.loader import AssignmentFileError, Catalogue, load_assignment
 
@@ -67,13 +78,18 @@ def reload_spec(db: DbSession, catalogue: Catalogue, assignments_dir: Path,
 
 
 def latest_submissions(db: DbSession, row: Assignment) -> list[Submission]:
-    """Each student's newest submission of ``row``, by user id."""
+    """Each student's newest submission of ``row``, by user id: only users enrolled as
+    students of its course (what staff submit to try an assignment is neither regraded with
+    the class nor compared with it)."""
     newest = (select(Submission.user_id, func.max(Submission.version).label("v"))
               .where(Submission.assignment_id == row.id).group_by(Submission.user_id)
               .subquery())
     return list(db.scalars(select(Submission).join(
         newest, (Submission.user_id == newest.c.user_id) & (Submission.version == newest.c.v))
-        .where(Submission.assignment_id == row.id).order_by(Submission.user_id)))
+        .join(Enrolment, (Enrolment.user_id == Submission.user_id)
+              & (Enrolment.course_id == row.course_id))
+        .where(Submission.assignment_id == row.id, Enrolment.role == CourseRole.STUDENT)
+        .order_by(Submission.user_id)))
 
 
 def regrade(db: DbSession, row: Assignment, subs: list[Submission], actor: User,

@@ -45,11 +45,13 @@ for slots, seconds, colour in legs:
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
 def world(request, tmp_path_factory) -> Iterator[tuple[LiveServer, World]]:
     """The seeded server; stu_a (whose seeded v1 is the starter) then submits the solution
-    and stu_a2 a disguised copy of it."""
+    and stu_a2 a disguised copy of it; the instructor and the TA submit the solution too
+    (staff trying the assignment: never compared with the class)."""
     root = tmp_path_factory.mktemp(f"simil-{request.param}")
     with seeded_server(request.param, root) as (server, seeded):
         assignment = seeded.assignments["course-a", QUICK]
-        for name, script in (("stu_a", SOLUTION), ("stu_a2", COPY)):
+        for name, script in (("stu_a", SOLUTION), ("stu_a2", COPY), ("instr_a", SOLUTION),
+                             ("ta_a", SOLUTION)):
             with server.token_client(name, PASSWORD) as c:
                 made = c.post(f"/assignments/{assignment}/submissions", json={"script": script})
                 assert made.status_code == 201, made.text
