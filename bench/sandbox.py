@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 from client_api.show import Show
-from server.runner.embedded import fly_embedded
+from server.runner.inprocess import fly_script
 from server.runner.run import run_sandboxed
 from server.runner.sandbox import Limits
 from server.sim.config import EngineConfig
@@ -60,7 +60,7 @@ def _sandboxed(script: str, config: EngineConfig, mode: str) -> dict:
 
 def _embedded(path: Path, config: EngineConfig) -> dict:
     t0 = time.perf_counter()
-    outcome, _ = fly_embedded(path, config)
+    outcome = fly_script(path, Show.from_config(config), spin_warning_s=None).outcome
     if not outcome.ok:
         raise SystemExit(f"bench/sandbox.py: the embedded run failed: {outcome.message}")
     return {"total_s": time.perf_counter() - t0}

@@ -4,5 +4,6 @@
 pieces are :mod:`.sandbox` (starting bubblewrap under rlimits), :mod:`.pump` (the host's I/O
 loop), :mod:`.host` (the requests a script may make), :mod:`.outcome` (how a run ended) and
 :mod:`.guest` (the bootstrap inside the sandbox). Unsandboxed, in this process (``showlab run``):
-:mod:`.inprocess` (``fly_script``) with its :mod:`.watch` thread.
+:mod:`.inprocess` (``fly_script``, also the reference flight) with its :mod:`.watch` thread;
+both run the script through :func:`.guest.run_as_main`.
 """

@@ -56,26 +56,50 @@ def _install_seccomp(fd: int) -> None:
         raise OSError(ctypes.get_errno(), "the sandbox could not install its seccomp filter")
 
 
+def run_as_main(script: Path, argv: list[str]) -> BaseException | None:
+    """Run ``script`` as ``python script *argv`` would: as ``__main__``, ``sys.argv`` set and
+    its folder first on ``sys.path`` (both restored after). None when it ran to its end or
+    exited with status 0; else what ended it (a ``SystemExit`` with another status included).
+
+    The one way a student's script is run: here in the sandbox, and by
+    :func:`server.runner.inprocess.run_student_script` (``showlab run``)."""
+    saved_argv, saved_path = sys.argv[:], sys.path[:]
+    sys.argv = [str(script), *argv]
+    sys.path.insert(0, str(script.parent))
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+    except SystemExit as exc:
+        return None if exc.code in (None, 0) else exc
+    except BaseException as exc:  # noqa: BLE001 - whatever the script raised is the student's
+        return exc
+    finally:
+        sys.argv, sys.path[:] = saved_argv, saved_path
+    return None
+
+
+def exit_message(exc: SystemExit) -> str:
+    """What the student reads for a non-zero ``sys.exit``."""
+    return f"the script exited with status {exc.code}"
+
+
 def main(argv: list[str]) -> int:
     if "SHOWLAB_SECCOMP_FD" in os.environ:
         _install_seccomp(int(os.environ.pop("SHOWLAB_SECCOMP_FD")))
     script = Path(argv[1]).resolve()
-    sys.path[:0] = [str(script.parent), *os.environ["SHOWLAB_GUEST_PATH"].split(":")]
+    sys.path[:0] = os.environ["SHOWLAB_GUEST_PATH"].split(":")
     from client_api.protocol import ScriptEnded
     from client_api.show import Show, use_show
 
     show = Show.from_env()
     transport = show.transport  # kept: the script may replace the show's
     use_show(show)
-    sys.argv = [str(script), *argv[2:]]
     sys.stdout.reconfigure(line_buffering=True)  # what it printed survives a kill at the timeout
-    try:
-        runpy.run_path(str(script), run_name="__main__")
+    exc = run_as_main(script, argv[2:])
+    if exc is None:
         ended = ScriptEnded(ok=True)
-    except SystemExit as exc:
-        ended = (ScriptEnded(ok=True) if exc.code in (None, 0) else ScriptEnded(
-            ok=False, error_type="SystemExit", message=f"the script exited with status {exc.code}"))
-    except BaseException as exc:  # noqa: BLE001 - whatever the script raised is the student's
+    elif isinstance(exc, SystemExit):
+        ended = ScriptEnded(ok=False, error_type="SystemExit", message=exit_message(exc))
+    else:
         ended = ScriptEnded(ok=False, error_type=type(exc).__name__,
                             message=str(exc)[:_MESSAGE_CHARS],
                             traceback_text=_traceback_in(script.parent, exc))

@@ -1,7 +1,8 @@
 """Run a student's script on a show, and report its failure as the student's, not ours.
 
-:func:`fly_script` is what ``showlab run`` calls (the grader's sandbox has its own bootstrap,
-:mod:`server.runner.guest`): it runs the script as
+:func:`fly_script` is what ``showlab run`` calls, and the reference flight a sandboxed run of
+the same script and seed equals bit for bit (the benchmark's baseline). It runs the script
+(as the sandbox's bootstrap does, :func:`server.runner.guest.run_as_main`) as
 ``__main__`` on a :class:`~client_api.show.Show` under a :class:`ScriptWatch` (wall-clock limit,
 spin warning), lands the drones still flying when the script stopped early, and returns the
 finished :class:`~planner.recording.Recording` with ``meta["script"]`` set.
@@ -14,7 +15,6 @@ the standard library's or an installed package's, and keeps every hint plain Pyt
 from __future__ import annotations
 
 import io
-import runpy
 import site
 import sys
 import sysconfig
@@ -29,6 +29,7 @@ import server
 from client_api.errors import ShowTimeLimitError
 from client_api.show import Show, use_show
 from planner.findings import Outcome, ScriptOutcome
+from server.runner.guest import exit_message, run_as_main
 from server.runner.watch import (
     DEFAULT_SPIN_WARNING_S,
     ScriptWatch,
@@ -107,25 +108,17 @@ def fly_script(path: Path, show: Show, *, argv: list[str] | None = None,
 
 
 def run_student_script(path: Path, argv: list[str] | None = None) -> ScriptEnd:
-    """Execute ``path`` as ``python path`` would (its folder first on sys.path)."""
-    path = path.resolve()
-    saved_argv, saved_path = sys.argv[:], sys.path[:]
-    sys.argv = [str(path), *(argv or [])]
-    sys.path.insert(0, str(path.parent))
-    try:
-        runpy.run_path(str(path), run_name="__main__")
-    except SystemExit as exc:
-        if exc.code in (None, 0):
-            return ScriptEnd(Outcome.OK)
-        return ScriptEnd(Outcome.ERROR, f"SystemExit: the script exited with status {exc.code}",
-                             f"SystemExit: {exc.code}\n")
-    except BaseException as exc:  # noqa: BLE001 - whatever the student's code raised is reported
-        hint = interpreter_hint(exc)
-        return ScriptEnd(_outcome_of(exc), f"{type(exc).__name__}: {exc}{hint}",
-                             student_traceback(exc, hint))
-    finally:
-        sys.argv, sys.path[:] = saved_argv, saved_path
-    return ScriptEnd(Outcome.OK)
+    """Execute ``path`` as ``python path`` would (:func:`server.runner.guest.run_as_main`,
+    the sandbox's own way) and say how it ended, for the student."""
+    exc = run_as_main(path.resolve(), argv or [])
+    if exc is None:
+        return ScriptEnd(Outcome.OK)
+    if isinstance(exc, SystemExit):
+        return ScriptEnd(Outcome.ERROR, f"SystemExit: {exit_message(exc)}",
+                         f"SystemExit: {exc.code}\n")
+    hint = interpreter_hint(exc)
+    return ScriptEnd(_outcome_of(exc), f"{type(exc).__name__}: {exc}{hint}",
+                     student_traceback(exc, hint))
 
 
 def _outcome_of(exc: BaseException) -> Outcome:

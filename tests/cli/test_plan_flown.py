@@ -21,17 +21,12 @@ DURATION_S = 0.2
 
 
 def _fly(script, n: int, fidelity: str) -> Recording:
-    from client_api import Show, use_show
-    from server.runner.inprocess import run_student_script
+    from client_api import Show
+    from server.runner.inprocess import fly_script
 
-    show = Show.local(n_drones=n, fidelity=fidelity)
-    use_show(show)
-    try:
-        outcome = run_student_script(script)
-    finally:
-        use_show(None)
-    assert outcome.ok, outcome.traceback_text
-    return show.finish()
+    flown = fly_script(script, Show.local(n_drones=n, fidelity=fidelity), spin_warning_s=None)
+    assert flown.outcome.ok, flown.outcome.traceback_text
+    return flown.recording
 
 
 def _off_path_m(plan: Plan, t: np.ndarray, pos: np.ndarray) -> np.ndarray:

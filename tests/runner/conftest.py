@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from server.runner.embedded import fly_embedded
+from client_api.show import Show
+from server.runner.inprocess import fly_script
 
 needs_bwrap = pytest.mark.skipif(
     shutil.which("bwrap") is None,
@@ -43,9 +44,9 @@ def embedded_recording(script_text: str, config, tmp_path: Path):
     """The recording ``showlab run`` makes of the script: in this process, no pipe."""
     path = tmp_path / "embedded.py"
     path.write_text(script_text)
-    outcome, recording = fly_embedded(path, config)
-    assert outcome.ok, outcome.traceback_text
-    return recording
+    flown = fly_script(path, Show.from_config(config), spin_warning_s=None)
+    assert flown.outcome.ok, flown.outcome.traceback_text
+    return flown.recording
 
 
 def assert_same_flight(a, b) -> None:
