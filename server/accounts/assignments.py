@@ -4,9 +4,10 @@ limit, whether scores are published — and who may see it.
 
 Rules (all times UTC):
 
-- A student sees an assignment of their course once it is *released*: ``published`` and
-  ``release_at`` empty or past. Before that, and for anyone outside the course, it does not
-  exist (NotFound). Staff (instructors, TAs, admins) see every assignment of their courses.
+- A student sees an assignment of their course once it is *released* (:func:`released`, the
+  one definition, in SQL): ``published`` and ``release_at`` empty or past. Before that,
+  and for anyone outside the course, it does not exist (NotFound). Staff (instructors,
+  TAs, admins) see every assignment of their courses.
 - A submission ``late_days`` = whole days, rounded up, past the student's due date (the
   assignment's, or their extension's; 1 s late is 1 day).
   The penalty is ``min(late_penalty_cap, late_penalty_per_day * late_days)`` of the score.
@@ -22,7 +23,7 @@ import math
 from datetime import datetime, timedelta
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import ColumnElement, select
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.courses import is_staff, visible_course
@@ -98,9 +99,20 @@ def _jsonable(value: Any) -> Any:
     return value.isoformat() if isinstance(value, datetime) else value
 
 
-def is_released(row: Assignment, now: datetime | None = None) -> bool:
+def released(now: datetime | None = None) -> ColumnElement[bool]:
+    """The one definition of *released* (students see the assignment), as a SQL condition on
+    ``Assignment``: ``published``, and ``release_at`` empty or not after ``now``."""
     now = now or utcnow()
-    return row.published and (row.release_at is None or row.release_at <= now)
+    return Assignment.published.is_(True) & (
+        Assignment.release_at.is_(None) | (Assignment.release_at <= now))
+
+
+def is_released(db: DbSession, row: Assignment, now: datetime | None = None) -> bool:
+    """Whether the stored ``row`` is :func:`released` at ``now`` (asked of the database, so
+    one rule holds for a single assignment and for lists)."""
+    db.flush()
+    return db.scalar(select(Assignment.id).where(Assignment.id == row.id, released(now))) \
+        is not None
 
 
 def visible_assignment(db: DbSession, user: User, assignment_id: int
@@ -112,7 +124,7 @@ def visible_assignment(db: DbSession, user: User, assignment_id: int
         if row is None:
             raise NotFound("")
         _, role = visible_course(db, user, row.course_id)
-        if not is_staff(user, role) and not is_released(row):
+        if not is_staff(user, role) and not is_released(db, row):
             raise NotFound("")
     except NotFound:
         raise NotFound(f"no assignment {assignment_id}") from None

@@ -13,11 +13,20 @@ import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import select
 
-from server.accounts.assignments import is_released, late_days, late_factor, scores_visible
+from server.accounts.assignments import (
+    create_assignment,
+    is_released,
+    late_days,
+    late_factor,
+    released,
+    scores_visible,
+)
+from server.accounts.courses import create_course
 from server.api import create_app
 from server.api.state import open_state
 from server.db.engine import transaction
 from server.db.models import Assignment, AuditEntry
+from server.grading.loader import load_assignment
 from server.settings import REPO_ASSIGNMENTS
 from tests.server.conftest import fast_settings
 from tests.server.seed import PASSWORD, QUICK, seed_world
@@ -98,6 +107,18 @@ def test_policy_arithmetic() -> None:
     assert late_days(row.due_at, now + timedelta(days=2, seconds=1)) == 3
     assert [late_factor(row, d) for d in (0, 1, 2, 5)] == pytest.approx([1, 0.9, 0.8, 0.75])
     assert scores_visible(row, now) and not scores_visible(row, now - timedelta(seconds=1))
-    assert is_released(row, now)
-    row.release_at = now + timedelta(hours=1)
-    assert not is_released(row, now) and is_released(row, now + timedelta(hours=1))
+
+
+def test_released_is_one_rule_for_one_assignment_and_for_lists(db_factory) -> None:
+    now = datetime.now(UTC)
+    with transaction(db_factory) as db:
+        course = create_course(db, "rel", "Rel")
+        row = create_assignment(db, course, load_assignment(REPO_ASSIGNMENTS / QUICK))
+        for published, release_at, expected in (
+                (False, None, False), (True, None, True),
+                (True, now + timedelta(hours=1), False), (True, now, True),
+                (False, now - timedelta(hours=1), False)):
+            row.published, row.release_at = published, release_at
+            listed = db.scalars(select(Assignment.id).where(released(now))).all()
+            assert is_released(db, row, now) is expected
+            assert listed == ([row.id] if expected else [])

@@ -16,6 +16,7 @@ from server.accounts import audit
 from server.accounts.assignments import (
     catalogue_entry,
     create_assignment,
+    released,
     update_assignment,
     visible_assignment,
 )
@@ -31,7 +32,6 @@ from server.api.schemas import (
     ScenarioOut,
 )
 from server.api.state import ServerState
-from server.db.base import utcnow
 from server.db.models import Assignment, CourseRole, User
 from server.errors import Forbidden, InvalidInput
 
@@ -48,9 +48,7 @@ def get_assignments(course_id: ObjectId, user: CurrentUser, db: Db, page: Page,
     staff = is_staff(user, role)
     where = [Assignment.course_id == course.id]
     if not staff:
-        now = utcnow()
-        where += [Assignment.published.is_(True),
-                  (Assignment.release_at.is_(None)) | (Assignment.release_at <= now)]
+        where.append(released())
     total = db.scalar(select(func.count()).select_from(Assignment).where(*where)) or 0
     rows = db.scalars(select(Assignment).where(*where)
                       .order_by(Assignment.due_at.is_(None), Assignment.due_at, Assignment.id)
