@@ -49,9 +49,9 @@ def rubric_results(loaded: LoadedAssignment, report: Report, recording: Recordin
     """The rubric evaluated on one scored show."""
     spec = loaded.spec
     tol = spec.constraints.completion_tolerance_m
-    start = check_formation(recording, spec.start_points(loaded.folder), tol) \
-        if spec.start is not None else _landed_start(recording)
-    target = check_formation(recording, spec.target_points(loaded.folder), tol)
+    start = check_formation(recording, loaded.start_points, tol) \
+        if loaded.start_points is not None else _landed_start(recording)
+    target = check_formation(recording, loaded.target_points, tol)
     after = target.reached and start.reached and target.first_s >= start.first_s
     ns = namespace(report, start, TargetResult(**target.model_dump(), after_start=after))
     names = spec.names()

@@ -1,6 +1,7 @@
 """Read ``assignment.yaml`` files: every problem named with its file, line and location.
 
-PyYAML's composed node tree keeps a mark (line) per node; pydantic's error locations
+The YAML is parsed once: PyYAML's composed node tree keeps a mark (line) per node, and the
+data is constructed from that tree; pydantic's error locations
 (``("rubric", 2, "check")``) are walked down that tree to the deepest node that exists, so a
 missing key points at its parent mapping and an unknown key at itself. Loading a folder keeps
 the good assignments and reports the bad ones.
@@ -9,8 +10,10 @@ the good assignments and reports the bad ones.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydantic import ValidationError
 
@@ -55,6 +58,25 @@ class LoadedAssignment:
     def read(self, name: str) -> str:
         return (self.folder / name).read_text(encoding="utf-8")
 
+    @cached_property
+    def start_points(self) -> np.ndarray | None:
+        """(N, 3) m of the ``start`` formation (None without one), built once per loaded
+        assignment and shared read-only by every run graded against it (a changed folder is
+        a new :class:`LoadedAssignment`)."""
+        return None if self.spec.start is None else _frozen(
+            self.spec.start_points(self.folder))
+
+    @cached_property
+    def target_points(self) -> np.ndarray:
+        """(M, 3) m of the ``target`` formation, built once as :attr:`start_points`."""
+        return _frozen(self.spec.target_points(self.folder))
+
+
+def _frozen(points: np.ndarray) -> np.ndarray:
+    points = np.array(points, dtype=np.float64)
+    points.flags.writeable = False
+    return points
+
 
 @dataclass
 class Catalogue:
@@ -73,14 +95,17 @@ def load_assignment(folder: str | Path) -> LoadedAssignment:
     except OSError as exc:
         problem = Problem(path, None, "", f"cannot be read: {exc.strerror}")
         raise AssignmentFileError([problem]) from None
+    loader = yaml.SafeLoader(text)  # parsed once: the node tree (lines) and the data from it
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        node = loader.get_single_node()
+        data = None if node is None else loader.construct_document(node)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = Problem(path, mark.line + 1 if mark else None, "",
                           f"not valid YAML: {exc.problem or exc.context}")
         raise AssignmentFileError([problem]) from None
+    finally:
+        loader.dispose()
     if not isinstance(data, dict):
         raise AssignmentFileError([Problem(path, 1, "", "must be a mapping of fields "
                                                         "(title: ..., drones: ..., ...)")])

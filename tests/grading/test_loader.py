@@ -147,3 +147,24 @@ def test_a_formation_by_file_beside_the_yaml(tmp_path):
     (folder / "target.csv").unlink()
     with pytest.raises(AssignmentFileError, match=r":4: target: .*target.csv"):
         load_assignment(folder)
+
+
+def test_the_yaml_is_parsed_once_and_formations_built_once_per_load(tmp_path, monkeypatch):
+    import yaml
+
+    from server.grading.assignment import FormationSpec
+
+    parses, builds = [], []
+    parse, build = yaml.SafeLoader.get_single_node, FormationSpec.points
+    monkeypatch.setattr(yaml.SafeLoader, "get_single_node",
+                        lambda self: parses.append(1) or parse(self))
+    monkeypatch.setattr(FormationSpec, "points",
+                        lambda self, *a: builds.append(1) or build(self, *a))
+    loaded = load_assignment(write(tmp_path / "a", GOOD))
+    assert len(parses) == 1
+    at_load = len(builds)
+    points = loaded.target_points
+    assert loaded.target_points is points and loaded.start_points is None  # GOOD has no start
+    assert len(builds) == at_load + 1 and points.shape == (4, 3)
+    with pytest.raises(ValueError, match="read-only"):
+        points[0, 0] = 1.0  # shared by every run graded against it
