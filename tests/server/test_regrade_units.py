@@ -16,6 +16,7 @@ from server.accounts.adjustments import add_adjustment
 from server.accounts.extensions import due_for, grant, withdraw
 from server.accounts.regrade import SUPERSEDED, job_progress, regrade, reload_spec
 from server.accounts.scores import current_runs, submission_score
+from server.accounts.submissions import create_submission
 from server.db.engine import make_engine, make_session_factory, transaction
 from server.db.models import Assignment, AuditEntry, RunStatus, Submission, User
 from server.errors import InvalidInput
@@ -98,6 +99,23 @@ def test_regrade_queues_a_new_batch_and_counts_it(seeded) -> None:
         assert job.status.value == "done" and job.finished_at is not None
         scored = submission_score(row, sub, staff=True)
         assert scored.raw == pytest.approx(4.0)  # the test scenario of the new batch
+
+
+def test_a_jobs_progress_counts_its_own_runs_while_submissions_arrive(seeded) -> None:
+    sessions, world = seeded
+    with transaction(sessions) as db:
+        sub = db.get(Submission, world.submissions["stu_a"])
+        row = db.get(Assignment, sub.assignment_id)
+        job = regrade(db, row, [sub], _user(db, "instr_a"))
+        arrived = create_submission(db, row, _user(db, "stu_a2"), sub.script)  # same batch time
+        for run in arrived.runs:
+            run.queued_at = current_runs(sub)[0].queued_at
+        for run in current_runs(sub):
+            run.status = RunStatus.DONE
+        db.flush()
+        progress = job_progress(db, job)
+        assert (progress.total, progress.done) == (2, 2) and job.status.value == "done"
+        assert all(r.status == RunStatus.QUEUED for r in arrived.runs)  # not the job's
 
 
 def test_reloaded_rubric_reaches_every_course_using_the_folder(seeded, tmp_path) -> None:
