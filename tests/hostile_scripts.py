@@ -10,7 +10,13 @@ constants. Each prints what it managed (``READ``, ``CONNECTED``, ...) or what st
 
 from __future__ import annotations
 
+import os
+import socket
 import textwrap
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
 
 #: A 1 m takeoff of drone 0: put before a script whose recording the test inspects.
 TAKEOFF = "from client_api import connect\nconnect(0).takeoff(1.0)\n"
@@ -68,6 +74,44 @@ def open_sockets(tcp_port: int, unix_path: str, abstract_name: str) -> str:
             except OSError as exc:
                 print("REFUSED", type(exc).__name__)
     """)
+
+
+@contextmanager
+def socket_targets(folder: Path, abstract_name: str) -> Iterator[tuple[str, list]]:
+    """What :func:`open_sockets` tries to reach, listening on this machine: a loopback TCP
+    server, a world-writable unix socket file in ``folder`` and an abstract unix socket.
+    Yields the script and the list of TCP connections accepted (it must stay empty); closes
+    everything after."""
+    tcp = socket.create_server(("127.0.0.1", 0))
+    tcp.settimeout(0.2)
+    unix_path = folder / "api.sock"
+    unix = socket.socket(socket.AF_UNIX)
+    unix.bind(str(unix_path))
+    unix.listen()
+    os.chmod(folder, 0o777)
+    os.chmod(unix_path, 0o777)
+    abstract = socket.socket(socket.AF_UNIX)
+    abstract.bind("\0" + abstract_name)
+    abstract.listen()
+    accepted: list = []
+    stop = threading.Event()
+
+    def accept() -> None:
+        while not stop.is_set():
+            try:
+                accepted.append(tcp.accept())
+            except TimeoutError:
+                continue
+
+    thread = threading.Thread(target=accept, daemon=True)
+    thread.start()
+    try:
+        yield open_sockets(tcp.getsockname()[1], str(unix_path), abstract_name), accepted
+    finally:
+        stop.set()
+        thread.join()
+        for s in (tcp, unix, abstract):
+            s.close()
 
 
 #: The marker on the command line of the fork bomb's children (``live_pids_with``).

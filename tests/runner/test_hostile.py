@@ -7,8 +7,6 @@ listen on loopback only.
 from __future__ import annotations
 
 import os
-import socket
-import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -64,38 +62,8 @@ def test_files_outside_the_sandbox_cannot_be_read(tmp_path):
 def test_no_network_and_no_unix_socket_reaches_the_host(tmp_path, monkeypatch, layers):
     if layers == "namespaces alone":  # each layer holds on its own
         monkeypatch.setattr(seccomp, "program", lambda: None)
-    tcp = socket.create_server(("127.0.0.1", 0))
-    tcp.settimeout(0.2)
-    unix_path = tmp_path / "api.sock"
-    unix = socket.socket(socket.AF_UNIX)
-    unix.bind(str(unix_path))
-    unix.listen()
-    os.chmod(tmp_path, 0o777)
-    os.chmod(unix_path, 0o777)
-    abstract = socket.socket(socket.AF_UNIX)
-    abstract.bind("\0showlab-test-abstract")
-    abstract.listen()
-    accepted = []
-
-    def accept() -> None:
-        deadline = time.monotonic() + 15
-        while time.monotonic() < deadline and not stop.is_set():
-            try:
-                accepted.append(tcp.accept())
-            except TimeoutError:
-                continue
-
-    stop = threading.Event()
-    thread = threading.Thread(target=accept, daemon=True)
-    thread.start()
-    try:
-        result = run(hostile.open_sockets(tcp.getsockname()[1], str(unix_path),
-                                             "showlab-test-abstract"))
-    finally:
-        stop.set()
-        thread.join()
-        for s in (tcp, unix, abstract):
-            s.close()
+    with hostile.socket_targets(tmp_path, "showlab-test-abstract") as (script, accepted):
+        result = run(script)
     assert result.outcome is Outcome.OK, result.stderr
     assert "CONNECTED" not in result.stdout and result.stdout.count("REFUSED") == 4
     assert accepted == []

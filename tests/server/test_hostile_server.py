@@ -10,8 +10,6 @@ soon); its rubric gives full marks to a script that takes off and lands without 
 
 from __future__ import annotations
 
-import os
-import socket
 import textwrap
 import threading
 from pathlib import Path
@@ -108,36 +106,11 @@ class HealthWatch:
 
 @pytest.fixture
 def listeners(tmp_path: Path):
-    """A loopback TCP server, a unix socket file and an abstract unix socket for the socket
-    script to reach, with the connections they accepted."""
-    tcp = socket.create_server(("127.0.0.1", 0))
-    tcp.settimeout(0.2)
-    unix_path = tmp_path / "api.sock"
-    unix = socket.socket(socket.AF_UNIX)
-    unix.bind(str(unix_path))
-    unix.listen()
-    os.chmod(unix_path, 0o777)
-    abstract = socket.socket(socket.AF_UNIX)
-    abstract.bind("\0showlab-hostile-server")
-    abstract.listen()
-    accepted: list[object] = []
-    stop = threading.Event()
-
-    def accept() -> None:
-        while not stop.is_set():
-            try:
-                accepted.append(tcp.accept())
-            except TimeoutError:
-                continue
-
-    thread = threading.Thread(target=accept, daemon=True)
-    thread.start()
-    yield hostile.open_sockets(tcp.getsockname()[1], str(unix_path),
-                               "showlab-hostile-server"), accepted
-    stop.set()
-    thread.join()
-    for s in (tcp, unix, abstract):
-        s.close()
+    """The socket script and the connections its targets accepted."""
+    sockets = tmp_path / "sockets"
+    sockets.mkdir()
+    with hostile.socket_targets(sockets, "showlab-hostile-server") as found:
+        yield found
 
 
 def test_hostile_submissions_are_contained_and_the_server_carries_on(tmp_path, listeners):
