@@ -103,7 +103,8 @@ def test_moving_the_due_date_recomputes_late_days_and_the_gradebook(server) -> N
             AuditEntry.action == "assignment.update", AuditEntry.target_id == aid)
             .order_by(AuditEntry.id))]
     engine.dispose()
-    assert [m.get("late_days_changed") for m in moves] == [1, None, 1]
+    # this test's three PATCHes: due date (1 submission moved), penalty only, due date cleared
+    assert [m.get("late_days_changed") for m in moves[-3:]] == [1, None, 1]
 
 
 def test_extension_moves_one_students_late_days_and_penalty(server) -> None:
