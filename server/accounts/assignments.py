@@ -25,6 +25,7 @@ from typing import Any
 
 from sqlalchemy import ColumnElement, select
 from sqlalchemy.orm import Session as DbSession
+from sqlalchemy.orm import object_session
 
 from server.accounts.courses import is_staff, visible_course
 from server.db.base import utcnow
@@ -107,9 +108,13 @@ def released(now: datetime | None = None) -> ColumnElement[bool]:
         Assignment.release_at.is_(None) | (Assignment.release_at <= now))
 
 
-def is_released(db: DbSession, row: Assignment, now: datetime | None = None) -> bool:
-    """Whether the stored ``row`` is :func:`released` at ``now`` (asked of the database, so
-    one rule holds for a single assignment and for lists)."""
+def is_released(row: Assignment, now: datetime | None = None) -> bool:
+    """Whether the stored ``row`` is :func:`released` at ``now``, asked of the database
+    through the session holding it (so one rule holds for a single assignment and for
+    lists). ValueError for a row in no session."""
+    db = object_session(row)
+    if db is None:
+        raise ValueError("is_released needs an assignment loaded from or added to a session")
     db.flush()
     return db.scalar(select(Assignment.id).where(Assignment.id == row.id, released(now))) \
         is not None
@@ -124,7 +129,7 @@ def visible_assignment(db: DbSession, user: User, assignment_id: int
         if row is None:
             raise NotFound("")
         _, role = visible_course(db, user, row.course_id)
-        if not is_staff(user, role) and not is_released(db, row):
+        if not is_staff(user, role) and not is_released(row):
             raise NotFound("")
     except NotFound:
         raise NotFound(f"no assignment {assignment_id}") from None

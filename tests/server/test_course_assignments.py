@@ -120,5 +120,5 @@ def test_released_is_one_rule_for_one_assignment_and_for_lists(db_factory) -> No
                 (False, now - timedelta(hours=1), False)):
             row.published, row.release_at = published, release_at
             listed = db.scalars(select(Assignment.id).where(released(now))).all()
-            assert is_released(db, row, now) is expected
+            assert is_released(row, now) is expected
             assert listed == ([row.id] if expected else [])
