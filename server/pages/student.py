@@ -12,7 +12,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
 from sqlalchemy.orm import selectinload
 
-from server.accounts.assignments import is_released
+from server.accounts.assignments import released
 from server.accounts.courses import is_staff
 from server.accounts.extensions import due_for
 from server.accounts.scores import SubmissionScore, run_score_visible, submission_score
@@ -91,10 +91,11 @@ def courses(db: DbSession, user: User) -> list[CourseBlock]:
                         .where(Enrolment.user_id == user.id).order_by(Course.code)).all()
     for course, role in member:
         staff = is_staff(user, role)
-        rows = db.scalars(select(Assignment).where(Assignment.course_id == course.id)
+        where = [Assignment.course_id == course.id] + ([] if staff else [released()])
+        rows = db.scalars(select(Assignment).where(*where)
                           .order_by(Assignment.due_at.is_(None), Assignment.due_at,
                                     Assignment.id)).all()
-        shown = [assignment_row(db, r, user, staff) for r in rows if staff or is_released(r)]
+        shown = [assignment_row(db, r, user, staff) for r in rows]
         out.append(CourseBlock(course, role, shown))
     return out
 

@@ -17,11 +17,12 @@ from server.accounts.access import require_editor
 from server.accounts.assignments import (
     catalogue_entry,
     create_assignment,
+    released,
     update_assignment,
     visible_assignment,
 )
 from server.accounts.courses import is_staff, visible_course
-from server.accounts.extensions import due_for
+from server.accounts.extensions import due_for, recompute_late_days
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
 from server.api.paging import paginate
 from server.api.schemas import (
@@ -33,7 +34,6 @@ from server.api.schemas import (
     ScenarioOut,
 )
 from server.api.state import ServerState
-from server.db.base import utcnow
 from server.db.models import Assignment
 from server.errors import InvalidInput
 
@@ -50,9 +50,7 @@ def get_assignments(course_id: ObjectId, user: CurrentUser, db: Db, page: Page,
     staff = is_staff(user, role)
     where = [Assignment.course_id == course.id]
     if not staff:
-        now = utcnow()
-        where += [Assignment.published.is_(True),
-                  (Assignment.release_at.is_(None)) | (Assignment.release_at <= now)]
+        where.append(released())
     query = select(Assignment).where(*where).order_by(Assignment.due_at.is_(None),
                                                       Assignment.due_at, Assignment.id)
     return paginate(db, query, page, AssignmentSummary.model_validate, AssignmentList,
@@ -91,7 +89,9 @@ def get_assignment(assignment_id: ObjectId, user: CurrentUser, db: Db,
 def patch_assignment(assignment_id: ObjectId, body: AssignmentPolicyIn, user: CurrentUser,
                      db: Db, state: State) -> AssignmentOut:
     """Change policies (instructors): only the fields sent change; ``null`` clears a date
-    or the limit."""
+    or the limit. A new due date recomputes the late flag and late days of every
+    submission (each student's extension still holds for them); the penalty applies to
+    scores as they are read, so the gradebook follows both."""
     row, role = visible_assignment(db, user, assignment_id)
     require_editor(user, role)
     changes = body.model_dump(exclude_unset=True)
@@ -101,8 +101,10 @@ def patch_assignment(assignment_id: ObjectId, body: AssignmentPolicyIn, user: Cu
             raise InvalidInput(f"{name} cannot be null")
     changed = update_assignment(row, changes)
     if changed:
+        relate = {"late_days_changed": recompute_late_days(db, row)} if "due_at" in changed \
+            else {}
         audit.record(db, user, "assignment.update", target_type="assignment",
-                     target_id=row.id, course_id=row.course_id, changed=changed)
+                     target_id=row.id, course_id=row.course_id, changed=changed, **relate)
     return assignment_out(state, row, staff=True)
 
 
