@@ -14,7 +14,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from server.errors import ConfigError
@@ -82,10 +82,28 @@ class Settings(BaseSettings):
     max_script_bytes: int = Field(default=256 * 1024, gt=0)
     #: How often an idle worker looks for a queued run, s.
     worker_poll_s: float = Field(default=0.5, gt=0)
+    #: Who carries "grade run N" to the workers: ``embedded`` (the server's own threads
+    #: take runs from the ``runs`` table; SQLite or PostgreSQL) or ``procrastinate`` (a
+    #: PostgreSQL job queue that ``showlab worker`` processes on any machine take from;
+    #: PostgreSQL only). See docs/workers.md.
+    queue: Literal["embedded", "procrastinate"] = "embedded"
+    #: procrastinate queue: how often a worker proves it is alive, s.
+    worker_heartbeat_s: float = Field(default=10.0, gt=0)
+    #: procrastinate queue: a worker silent this long is dead, and its run is retried once
+    #: (then failed), s. Must exceed ``worker_heartbeat_s``.
+    worker_stalled_s: float = Field(default=30.0, gt=0)
 
     # --- `showlab serve`
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)
+
+    @model_validator(mode="after")
+    def _heartbeat_before_stalled(self) -> Settings:
+        if self.worker_stalled_s <= self.worker_heartbeat_s:
+            raise ValueError(f"SHOWLAB_WORKER_STALLED_S ({self.worker_stalled_s}) must be more "
+                             f"than SHOWLAB_WORKER_HEARTBEAT_S ({self.worker_heartbeat_s}), or "
+                             "every busy worker would look dead")
+        return self
 
     @property
     def database(self) -> str:

@@ -2,9 +2,10 @@
 
 A script is at most ``max_script_bytes`` of UTF-8 Python that compiles; it is stored with
 its SHA-256 and the next version number of that student and assignment, flagged late with
-its late days, and queues one run per scenario of the assignment, all in the caller's
-transaction (a refused upload leaves no record). The submission limit counts the student's
-submissions of the assignment, within the last ``submission_period_s`` when that is set.
+its late days, and queues one run per scenario of the assignment (telling the job queue, if
+there is one: ``server.grading.dispatch``), all in the caller's transaction (a refused upload
+leaves no record). The submission limit counts the student's submissions of the assignment,
+within the last ``submission_period_s`` when that is set.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from server.accounts.extensions import due_for
 from server.db.base import utcnow
 from server.db.models import Assignment, Run, ScenarioVisibility, Submission, User
 from server.errors import InvalidInput, LimitReached, TooLarge
+from server.grading.dispatch import runs_queued
 
 
 def decode_script(data: bytes, max_bytes: int) -> str:
@@ -95,5 +97,6 @@ def queue_runs(db: DbSession, row: Assignment, sub: Submission) -> list[Run]:
                 spec_sha256=row.spec_sha256) for scenario in row.spec["scenarios"]]
     db.add_all(runs)
     db.flush()
+    runs_queued(db, [r.id for r in runs])
     db.expire(sub, ["runs"])
     return runs

@@ -1,7 +1,8 @@
 """What every request shares: settings, the database engine and session factory, the
 password hasher, the loaded assignment folders. ``open_state`` prepares it once per process:
 data folder, database migrated to the newest revision, assignments loaded (a bad folder is
-logged with its lines and skipped), demo data on a first embedded start."""
+logged with its lines and skipped), the job queue attached (``SHOWLAB_QUEUE=procrastinate``),
+demo data on a first embedded start."""
 
 from __future__ import annotations
 
@@ -51,6 +52,10 @@ def open_state(settings: Settings) -> tuple[ServerState, list[DemoLogin]]:
     upgrade(engine)
     state = ServerState(settings, engine, make_session_factory(engine), make_hasher(settings),
                         load_catalogue(settings))
+    if settings.queue == "procrastinate":  # queued runs also become jobs (docs/workers.md)
+        from server.grading.tasks import attach
+
+        attach(settings, engine, state.sessions)
     logins: list[DemoLogin] = []
     if settings.demo_enabled:
         with transaction(state.sessions) as db:

@@ -3,6 +3,9 @@ API under /api/v1, OpenAPI at /docs) with uvicorn, and N grading workers (thread
 queued runs from the database and grade them in the sandbox; default 2, SHOWLAB_WORKERS).
 Runs a previous server left unfinished are queued again (once) at start.
 
+With SHOWLAB_QUEUE=procrastinate (PostgreSQL) runs become jobs for `showlab worker`
+processes on any machine, and the server grades nothing itself unless --workers N asks.
+
 Settings come from SHOWLAB_* variables; with none, everything is kept in ./showlab-data (an
 SQLite database). The database is upgraded to the newest schema at start. On the first start
 of that embedded default, demo logins (an instructor, two students, a demo course) are made and
@@ -14,8 +17,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 
 EXIT_BAD_INPUT = 2
+#: How long a stopping server waits for its job worker's current runs, s.
+STOP_TIMEOUT_S = 5.0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,7 +31,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "0.0.0.0 for every interface)")
     p.add_argument("--port", type=int, default=None, help="port (default 8000; 0: any free)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="grading worker threads (default 2; 0: grade nothing, runs stay queued)")
+                   help="grading worker threads (default 2; 0: grade nothing, runs stay queued; "
+                   "with SHOWLAB_QUEUE=procrastinate default 0: `showlab worker` grades)")
     p.set_defaults(func=serve)
 
 
@@ -36,7 +43,6 @@ def serve(args: argparse.Namespace) -> int:
     from server.api.app import create_app
     from server.api.state import open_state
     from server.errors import ShowlabError
-    from server.grading.queue import WorkerPool, recover
     from server.settings import Settings
 
     overrides = {k: v for k, v in (("host", args.host), ("port", args.port),
@@ -50,12 +56,37 @@ def serve(args: argparse.Namespace) -> int:
     if logins:
         print(format_logins(logins, f"http://{settings.host}:{settings.port}"), flush=True)
     app = create_app(settings, state)
-    recover(state.sessions)
-    pool = WorkerPool(state.sessions, state.catalogue, settings.data_dir, settings.workers,
-                      settings.worker_poll_s).start()
+    stop = _start_workers(state, args.workers)
     try:
         uvicorn.run(app, host=settings.host, port=settings.port, log_level="info",
                     proxy_headers=True)
     finally:
-        pool.stop()
+        stop()
     return 0
+
+
+def _start_workers(state, asked: int | None) -> Callable[[], None]:
+    """The server's own graders; returns what stops them. Embedded queue: recover the runs
+    a killed server left, then ``settings.workers`` threads. procrastinate queue: nothing
+    unless ``--workers N`` asks (then one job worker grading N at a time); no recover, since
+    remote workers may hold runs (their sweep retries a dead worker's)."""
+    from server.grading.queue import WorkerPool, recover
+
+    settings = state.settings
+    if settings.queue == "procrastinate":
+        if not asked:
+            return lambda: None
+        from server.grading.tasks import Grader, JobWorker
+
+        worker = JobWorker(Grader(settings, state.sessions, state.catalogue, settings.data_dir),
+                           asked, handle_signals=False)
+        thread = worker.start_thread()
+
+        def stop() -> None:
+            worker.stop()
+            thread.join(STOP_TIMEOUT_S)
+        return stop
+    recover(state.sessions)
+    pool = WorkerPool(state.sessions, state.catalogue, settings.data_dir, settings.workers,
+                      settings.worker_poll_s).start()
+    return pool.stop

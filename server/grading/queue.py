@@ -36,32 +36,47 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from planner.atomic import write_atomic
 from planner.findings import Outcome
+from server.accounts.assignments import spec_document
 from server.db.base import utcnow
 from server.db.engine import transaction
 from server.db.models import Assignment, Run, RunStatus, Submission
 from server.grading.grade import ScenarioRun, grade_scenario
-from server.grading.loader import Catalogue
+from server.grading.loader import (
+    AssignmentFileError,
+    Catalogue,
+    LoadedAssignment,
+    load_assignment,
+)
 from server.runner.sandbox import Mode, SandboxStartError
 
 log = logging.getLogger("showlab.queue")
 #: Starts a run gets: the first, and one retry after an interrupted start.
 MAX_ATTEMPTS = 2
 RUNS_DIR = "runs"
+INTERRUPTED_TWICE = ("the grader stopped twice while grading this run (the server or its "
+                     "grading worker was shut down or crashed), so it was not tried again; "
+                     "ask your instructor to regrade it")
 
 _CLAIM_SQLITE = text(
     "UPDATE runs SET status = 'running', worker = :worker, attempts = attempts + 1, "
     "started_at = :now WHERE id = (SELECT id FROM runs WHERE status = 'queued' "
     "ORDER BY queued_at, id LIMIT 1) AND status = 'queued' RETURNING id")
+_CLAIM_ONE = text(
+    "UPDATE runs SET status = 'running', worker = :worker, attempts = attempts + 1, "
+    "started_at = :now WHERE id = :id AND status = 'queued' RETURNING id")
 _PICK_POSTGRES = text(
     "SELECT id FROM runs WHERE status = 'queued' ORDER BY queued_at, id LIMIT 1 "
     "FOR UPDATE SKIP LOCKED")
 
 
-def claim(sessions: sessionmaker[Session], worker: str) -> int | None:
-    """Take the oldest queued run for ``worker`` (status ``running``, attempts + 1) and
-    return its id; None when nothing is queued."""
+def claim(sessions: sessionmaker[Session], worker: str, run_id: int | None = None) -> int | None:
+    """Take the oldest queued run (or the run ``run_id``, if it is still queued) for
+    ``worker`` (status ``running``, attempts + 1) and return its id; None when there is none
+    to take."""
     now = utcnow().replace(tzinfo=None)  # the column holds naive UTC
     with transaction(sessions) as db:
+        if run_id is not None:
+            return db.scalar(_CLAIM_ONE, {"worker": worker, "now": now, "id": run_id})
         if db.get_bind().dialect.name == "postgresql":
             run_id = db.scalar(_PICK_POSTGRES)
             if run_id is None:
@@ -73,21 +88,24 @@ def claim(sessions: sessionmaker[Session], worker: str) -> int | None:
         return db.scalar(_CLAIM_SQLITE, {"worker": worker, "now": now})
 
 
+def interrupted(run: Run) -> bool:
+    """The retry rule for a run whose grading stopped half way: back to ``queued`` after a
+    first start (True), ``failed`` with a reason after the second (False)."""
+    if run.attempts < MAX_ATTEMPTS:
+        run.status, run.worker, run.started_at = RunStatus.QUEUED, None, None
+        return True
+    run.status, run.finished_at = RunStatus.FAILED, utcnow()
+    run.failure_reason = INTERRUPTED_TWICE
+    return False
+
+
 def recover(sessions: sessionmaker[Session]) -> tuple[int, int]:
     """Runs a killed server left ``running``: re-queued (started once) or failed (started
     twice). Returns (re-queued, failed)."""
     with transaction(sessions) as db:
         stuck = db.scalars(select(Run).where(Run.status == RunStatus.RUNNING)).all()
-        requeued = failed = 0
-        for run in stuck:
-            if run.attempts < MAX_ATTEMPTS:
-                run.status, run.worker, run.started_at = RunStatus.QUEUED, None, None
-                requeued += 1
-            else:
-                run.status, run.finished_at = RunStatus.FAILED, utcnow()
-                run.failure_reason = ("the server stopped twice while grading this run, so it "
-                                      "was not tried again; ask your instructor to regrade it")
-                failed += 1
+        requeued = sum(interrupted(run) for run in stuck)
+        failed = len(stuck) - requeued
     if stuck:
         log.warning("recovered interrupted runs: %d re-queued, %d failed", requeued, failed)
     return requeued, failed
@@ -121,9 +139,14 @@ def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Pat
         assert sub is not None
         slug = db.scalar(select(Assignment.slug).where(Assignment.id == sub.assignment_id))
         script, name, scenario = sub.script, f"v{sub.version}.py", run.scenario
-    loaded = catalogue.assignments.get(slug or "")
+        spec_sha = run.spec_sha256
+    loaded = current_assignment(catalogue, slug or "", spec_sha)
     fields: dict[str, object]
-    if loaded is None or scenario not in {s.name for s in loaded.spec.scenarios}:
+    if loaded is None and slug in catalogue.assignments:
+        fields = _failed(f"this grader's copy of the assignment {slug!r} is not the one the "
+                         "run was queued with (an older or newer rubric); your instructor "
+                         "has to give every grader the same assignment folders and regrade")
+    elif loaded is None or scenario not in {s.name for s in loaded.spec.scenarios}:
         fields = _failed(f"the assignment {slug!r} (scenario {scenario!r}) is not loaded on "
                          "the server; your instructor has to fix it and regrade")
     else:
@@ -133,8 +156,30 @@ def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Pat
         assert run is not None
         for key, value in fields.items():
             setattr(run, key, value)
-        run.finished_at, run.worker = utcnow(), None
+        run.finished_at = utcnow()  # run.worker stays: who graded it
         return run.status
+
+
+def current_assignment(catalogue: Catalogue, slug: str,
+                       spec_sha: str | None) -> LoadedAssignment | None:
+    """The catalogue's folder ``slug`` if its spec is the one a run was queued with
+    (``spec_sha``, the SHA-256 of ``spec_document``; None: any). A grader whose copy differs
+    (a worker started before the instructor changed the rubric) re-reads the folder once;
+    None when it is missing or still differs."""
+    loaded = catalogue.assignments.get(slug)
+    if loaded is None or spec_sha is None or spec_document(loaded)[1] == spec_sha:
+        return loaded
+    try:
+        fresh = load_assignment(loaded.folder)
+    except AssignmentFileError as exc:
+        log.error("assignment %s no longer loads:\n%s", slug, exc)
+        return None
+    if spec_document(fresh)[1] != spec_sha:
+        log.error("assignment %s: this grader's folder %s is not the spec runs are queued "
+                  "with (%s)", slug, loaded.folder, spec_sha)
+        return None
+    catalogue.assignments[slug] = fresh
+    return fresh
 
 
 def _failed(reason: str) -> dict[str, object]:

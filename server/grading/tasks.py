@@ -1,0 +1,240 @@
+"""The PostgreSQL job queue (procrastinate, ``SHOWLAB_QUEUE=procrastinate``): "grade run N"
+jobs that ``showlab worker`` processes on any machine take, graded by the same
+:func:`server.grading.queue.execute` as the embedded queue.
+
+The ``runs`` table stays the truth of a run's status (the API reads only it); a job only
+carries the run's id. Invariants:
+
+- **One job per run, written with it.** :func:`attach` installs the dispatch hook, so
+  ``queue_runs`` defers a job for each new run through the session's own psycopg connection,
+  in the transaction that inserts the runs: a crash leaves both or neither.
+- **A job grades only a queued run.** The task claims its run by id (``queued`` ->
+  ``running``, attempts + 1); a run cancelled by a regrade, or already finished, is skipped.
+- **A dead worker's run is retried once, then failed** (the rule of
+  :func:`server.grading.queue.interrupted`). Every worker's heartbeat is procrastinate's
+  (``worker_heartbeat_s``); each worker also sweeps (:func:`sweep`, every heartbeat): the jobs
+  procrastinate reports stalled (their worker silent for ``worker_stalled_s``) get their run
+  re-queued and the job retried, or the run failed and the job finished as failed. The sweep
+  is idempotent (a crash half way is finished by the next one) and one at a time (an advisory
+  lock). It also defers a job for a queued run that has none (runs queued while the server
+  used the embedded queue).
+- **Schema.** procrastinate's tables are created at start (:func:`ensure_schema`, under the
+  advisory lock) when missing, on PostgreSQL with this queue only.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import os
+import socket
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import procrastinate
+from procrastinate import jobs as pjobs
+from procrastinate import schema as pschema
+from procrastinate import sql as psql
+from procrastinate import worker as pworker
+from sqlalchemy import Engine, select, text
+from sqlalchemy.engine import make_url
+from sqlalchemy.orm import Session, sessionmaker
+
+from server.db.base import utcnow
+from server.db.engine import transaction
+from server.db.models import Run, RunStatus
+from server.errors import ConfigError
+from server.grading import dispatch
+from server.grading.loader import Catalogue
+from server.grading.queue import claim, execute, interrupted
+from server.runner.sandbox import Mode
+from server.settings import Settings
+
+log = logging.getLogger("showlab.tasks")
+GRADE_TASK = "showlab.grade_run"
+#: Advisory lock keys: one schema creation, and one sweep, at a time over all processes.
+_SCHEMA_LOCK, _SWEEP_LOCK = 0x5E0B1A7, 0x5E0B1A8
+_QUEUED_WITHOUT_JOB = text(
+    "SELECT r.id FROM runs r WHERE r.status = 'queued' AND NOT EXISTS ("
+    "SELECT 1 FROM procrastinate_jobs j WHERE j.task_name = :task "
+    "AND j.status IN ('todo', 'doing') AND (j.args->>'run_id')::bigint = r.id) ORDER BY r.id")
+
+
+def require_procrastinate(settings: Settings, who: str) -> None:
+    """ConfigError unless the settings select the procrastinate queue on PostgreSQL."""
+    if make_url(settings.database).get_backend_name() != "postgresql":
+        raise ConfigError(
+            f"{who} needs PostgreSQL: the job queue lives in the database all graders share. "
+            "Set SHOWLAB_DATABASE_URL=postgresql+psycopg://user:password@host/dbname (the "
+            "server's) and SHOWLAB_QUEUE=procrastinate; with the embedded SQLite database, "
+            "'showlab serve --workers N' grades in the server itself")
+    if settings.queue != "procrastinate":
+        raise ConfigError(f"{who} needs SHOWLAB_QUEUE=procrastinate (here it is "
+                          f"{settings.queue!r}); set it for the server and every worker")
+
+
+def conninfo(database_url: str) -> str:
+    """The libpq URI of an SQLAlchemy PostgreSQL URL (procrastinate talks psycopg)."""
+    return make_url(database_url).set(drivername="postgresql").render_as_string(
+        hide_password=False)
+
+
+def make_app(settings: Settings) -> procrastinate.App:
+    """A procrastinate App on the settings' database (opened by the worker only; the server
+    defers through its own connections)."""
+    return procrastinate.App(connector=procrastinate.PsycopgConnector(
+        conninfo=conninfo(settings.database)))
+
+
+def ensure_schema(engine: Engine) -> bool:
+    """Create procrastinate's tables and functions if the database has none (one
+    transaction, under an advisory lock: processes starting together take turns); returns
+    whether it did."""
+    with engine.begin() as conn:
+        conn.execute(text("SELECT pg_advisory_xact_lock(:k)"), {"k": _SCHEMA_LOCK})
+        if conn.scalar(text("SELECT to_regclass('procrastinate_jobs')")) is not None:
+            return False
+        conn.exec_driver_sql(pschema.SchemaManager.get_schema().replace("%", "%%"))
+    log.info("created procrastinate's schema")
+    return True
+
+
+def defer_runs(app: procrastinate.App, db: Session, run_ids: Sequence[int]) -> None:
+    """Defer one grading job per run through ``db``'s connection (its transaction)."""
+    raw = db.connection().connection.driver_connection
+    app.configure_task(GRADE_TASK, connection=raw).batch_defer(
+        *[{"run_id": int(i)} for i in run_ids])
+
+
+def attach(settings: Settings, engine: Engine, sessions: sessionmaker[Session]) -> None:
+    """Prepare the server's side of the queue: check the settings, create procrastinate's
+    schema when missing, and make ``queue_runs`` defer a job per run."""
+    require_procrastinate(settings, "SHOWLAB_QUEUE=procrastinate")
+    ensure_schema(engine)
+    app = make_app(settings)
+    dispatch.install(sessions, lambda db, run_ids: defer_runs(app, db, run_ids))
+
+
+@dataclass(frozen=True)
+class Grader:
+    """What a worker process grades with: the database, the assignment folders, the data
+    folder the artefacts go to (shared with the server: docs/workers.md), the sandbox mode."""
+
+    settings: Settings
+    sessions: sessionmaker[Session]
+    catalogue: Catalogue
+    data_dir: Path
+    mode: Mode = "auto"
+
+    @property
+    def name(self) -> str:
+        return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def register(app: procrastinate.App, grader: Grader) -> None:
+    """Add the grading task to ``app`` (a worker's)."""
+
+    @app.task(name=GRADE_TASK, pass_context=True)
+    def grade_run(context: procrastinate.JobContext, run_id: int) -> str:
+        if claim(grader.sessions, grader.name, run_id) is None:
+            log.info("run %d is no longer queued; job %s skipped", run_id, context.job.id)
+            return "skipped"
+        status = execute(grader.sessions, grader.catalogue, grader.data_dir, run_id,
+                         grader.mode)
+        log.info("run %d: %s (%s)", run_id, status.value, grader.name)
+        return status.value
+
+
+async def sweep(app: procrastinate.App, grader: Grader) -> tuple[int, int, int]:
+    """One pass over the stalled jobs and the queued runs without a job; returns (runs
+    re-queued, runs failed, jobs deferred). Does nothing while another worker sweeps."""
+    stalled = await app.job_manager.get_stalled_jobs(
+        task_name=GRADE_TASK, seconds_since_heartbeat=grader.settings.worker_stalled_s)
+    return await asyncio.to_thread(_settle, app, grader.sessions, list(stalled))
+
+
+def _settle(app: procrastinate.App, sessions: sessionmaker[Session],
+            stalled: list[pjobs.Job]) -> tuple[int, int, int]:
+    requeued = failed = 0
+    with transaction(sessions) as db:
+        if not db.scalar(text("SELECT pg_try_advisory_xact_lock(:k)"), {"k": _SWEEP_LOCK}):
+            return 0, 0, 0
+        retry, give_up = [], []
+        for job in stalled:
+            assert job.id is not None
+            run = db.scalar(select(Run).where(Run.id == job.task_kwargs["run_id"])
+                            .with_for_update())
+            if run is not None and run.status == RunStatus.RUNNING:
+                if interrupted(run):
+                    requeued += 1
+                else:
+                    failed += 1
+            (retry if run is not None and run.status == RunStatus.QUEUED
+             else give_up).append(job.id)
+        # a re-queued run's job is still 'doing' here, so it is no orphan
+        orphans = list(db.scalars(_QUEUED_WITHOUT_JOB, {"task": GRADE_TASK}))
+        raw = db.connection().connection.driver_connection
+        for job_id in retry:  # the job runs again; its task claims the re-queued run
+            raw.execute(psql.queries["retry_job"],
+                        {"job_id": job_id, "retry_at": utcnow(), "new_priority": None,
+                         "new_queue_name": None, "new_lock": None})
+        for job_id in give_up:  # its run finished (or was failed just now): the job too
+            raw.execute(psql.queries["finish_job"],
+                        {"job_id": job_id, "status": pjobs.Status.FAILED.value,
+                         "delete_job": False})
+        if orphans:
+            defer_runs(app, db, orphans)
+    if stalled or orphans:
+        log.warning("sweep: %d stalled jobs (%d runs re-queued, %d failed), %d queued runs "
+                    "given a job", len(stalled), requeued, failed, len(orphans))
+    return requeued, failed, len(orphans)
+
+
+class JobWorker:
+    """A procrastinate worker grading ``concurrency`` runs at a time, sweeping every
+    heartbeat. :meth:`run` until :meth:`stop` (thread-safe) or, with ``handle_signals``,
+    SIGTERM / SIGINT: then it takes no new job, lets the runs it holds finish, and returns
+    (a second signal ends the process at once; the sweep of another worker retries its runs).
+    """
+
+    def __init__(self, grader: Grader, concurrency: int, handle_signals: bool = True) -> None:
+        s = grader.settings
+        self.grader, self.app = grader, make_app(s)
+        register(self.app, grader)
+        self._worker = pworker.Worker(
+            self.app, name=grader.name, concurrency=concurrency,
+            update_heartbeat_interval=s.worker_heartbeat_s,
+            stalled_worker_timeout=s.worker_stalled_s,
+            fetch_job_polling_interval=s.worker_heartbeat_s,
+            install_signal_handlers=handle_signals, delete_jobs="successful")
+
+    async def run(self) -> None:
+        async with self.app.open_async():
+            sweeper = asyncio.create_task(self._sweep_forever(), name="showlab sweep")
+            try:
+                await self._worker.run()
+            finally:
+                sweeper.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await sweeper
+
+    def stop(self) -> None:
+        self._worker.stop()
+
+    def start_thread(self) -> threading.Thread:
+        """Run in a daemon thread (``showlab serve --workers N`` with this queue)."""
+        thread = threading.Thread(target=asyncio.run, args=(self.run(),),
+                                  name="showlab-job-worker", daemon=True)
+        thread.start()
+        return thread
+
+    async def _sweep_forever(self) -> None:
+        while True:
+            try:
+                await sweep(self.app, self.grader)
+            except Exception:  # noqa: BLE001 - e.g. the database away: try again later
+                log.exception("sweep failed")
+            await asyncio.sleep(self.grader.settings.worker_heartbeat_s)
