@@ -83,9 +83,16 @@ def conninfo(database_url: str) -> str:
 
 
 def make_app(settings: Settings) -> procrastinate.App:
-    """A procrastinate App on the settings' database (opened by the worker only; the server
-    defers through its own connections)."""
+    """The worker's procrastinate App on the settings' database (asynchronous, opened by the
+    worker)."""
     return procrastinate.App(connector=procrastinate.PsycopgConnector(
+        conninfo=conninfo(settings.database)))
+
+
+def make_deferrer(settings: Settings) -> procrastinate.App:
+    """An App that only defers, through a caller's synchronous psycopg connection (never
+    opened: it has no pool of its own)."""
+    return procrastinate.App(connector=procrastinate.SyncPsycopgConnector(
         conninfo=conninfo(settings.database)))
 
 
@@ -102,10 +109,11 @@ def ensure_schema(engine: Engine) -> bool:
     return True
 
 
-def defer_runs(app: procrastinate.App, db: Session, run_ids: Sequence[int]) -> None:
-    """Defer one grading job per run through ``db``'s connection (its transaction)."""
+def defer_runs(deferrer: procrastinate.App, db: Session, run_ids: Sequence[int]) -> None:
+    """Defer one grading job per run through ``db``'s connection (its transaction), with
+    :func:`make_deferrer`'s App."""
     raw = db.connection().connection.driver_connection
-    app.configure_task(GRADE_TASK, connection=raw).batch_defer(
+    deferrer.configure_task(GRADE_TASK, connection=raw).batch_defer(
         *[{"run_id": int(i)} for i in run_ids])
 
 
@@ -114,8 +122,8 @@ def attach(settings: Settings, engine: Engine, sessions: sessionmaker[Session]) 
     schema when missing, and make ``queue_runs`` defer a job per run."""
     require_procrastinate(settings, "SHOWLAB_QUEUE=procrastinate")
     ensure_schema(engine)
-    app = make_app(settings)
-    dispatch.install(sessions, lambda db, run_ids: defer_runs(app, db, run_ids))
+    deferrer = make_deferrer(settings)
+    dispatch.install(sessions, lambda db, run_ids: defer_runs(deferrer, db, run_ids))
 
 
 @dataclass(frozen=True)
@@ -153,10 +161,11 @@ async def sweep(app: procrastinate.App, grader: Grader) -> tuple[int, int, int]:
     re-queued, runs failed, jobs deferred). Does nothing while another worker sweeps."""
     stalled = await app.job_manager.get_stalled_jobs(
         task_name=GRADE_TASK, seconds_since_heartbeat=grader.settings.worker_stalled_s)
-    return await asyncio.to_thread(_settle, app, grader.sessions, list(stalled))
+    return await asyncio.to_thread(_settle, make_deferrer(grader.settings), grader.sessions,
+                                   list(stalled))
 
 
-def _settle(app: procrastinate.App, sessions: sessionmaker[Session],
+def _settle(deferrer: procrastinate.App, sessions: sessionmaker[Session],
             stalled: list[pjobs.Job]) -> tuple[int, int, int]:
     requeued = failed = 0
     with transaction(sessions) as db:
@@ -168,10 +177,10 @@ def _settle(app: procrastinate.App, sessions: sessionmaker[Session],
             run = db.scalar(select(Run).where(Run.id == job.task_kwargs["run_id"])
                             .with_for_update())
             if run is not None and run.status == RunStatus.RUNNING:
-                if interrupted(run):
-                    requeued += 1
-                else:
-                    failed += 1
+                again = interrupted(run)
+                requeued, failed = requeued + again, failed + (not again)
+                log.warning("run %d: its worker stopped (job %d); %s", run.id, job.id,
+                            "re-queued" if again else "failed: interrupted twice")
             (retry if run is not None and run.status == RunStatus.QUEUED
              else give_up).append(job.id)
         # a re-queued run's job is still 'doing' here, so it is no orphan
@@ -186,10 +195,9 @@ def _settle(app: procrastinate.App, sessions: sessionmaker[Session],
                         {"job_id": job_id, "status": pjobs.Status.FAILED.value,
                          "delete_job": False})
         if orphans:
-            defer_runs(app, db, orphans)
-    if stalled or orphans:
-        log.warning("sweep: %d stalled jobs (%d runs re-queued, %d failed), %d queued runs "
-                    "given a job", len(stalled), requeued, failed, len(orphans))
+            defer_runs(deferrer, db, orphans)
+    if orphans:
+        log.warning("queued runs without a job got one: %s", orphans)
     return requeued, failed, len(orphans)
 
 
