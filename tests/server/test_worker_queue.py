@@ -23,7 +23,7 @@ from server.grading.queue import current_assignment
 from server.grading.tasks import GRADE_TASK, Grader, attach, make_app, sweep
 from server.settings import REPO_ASSIGNMENTS
 from tests.server.conftest import fast_settings
-from tests.server.seed import QUICK, seed_world
+from tests.server.seed import PASSWORD, QUICK, seed_world
 
 
 @pytest.fixture
@@ -125,3 +125,28 @@ def test_a_grader_with_an_older_folder_reads_it_again(tmp_path: Path) -> None:
     fresh = current_assignment(catalogue, QUICK, new_sha)  # the instructor's change
     assert fresh is not None and catalogue.assignments[QUICK] is fresh
     assert current_assignment(catalogue, QUICK, old_sha) is None  # no longer here
+
+
+def test_an_artefact_missing_from_the_data_folder_is_a_404_naming_the_worker(
+        tmp_path: Path) -> None:
+    """A run graded by a worker that wrote its files elsewhere: 404 with the reason, not 500."""
+    from fastapi.testclient import TestClient
+
+    from server.api import create_app
+    from server.api.state import open_state
+
+    url = f"sqlite:///{tmp_path / 'data' / 'showlab.db'}"
+    world = seed_world(url)
+    settings = fast_settings(tmp_path / "data", url)
+    state, _ = open_state(settings)
+    run_id = world.runs["stu_a"][0]
+    with transaction(state.sessions) as db:
+        db.execute(update(Run).where(Run.id == run_id).values(
+            status=RunStatus.DONE, worker="elsewhere:7",
+            artefacts={"recording": f"runs/{run_id}/recording.npz"}))
+    client = TestClient(create_app(settings, state), raise_server_exceptions=False)
+    client.post("/api/v1/auth/login", json={"username": "stu_a", "password": PASSWORD})
+    got = client.get(f"/api/v1/runs/{run_id}/recording")
+    assert got.status_code == 404
+    message = got.json()["error"]["message"]
+    assert "elsewhere:7" in message and "SHOWLAB_DATA_DIR" in message

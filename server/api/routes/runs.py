@@ -59,6 +59,10 @@ def _artefact(state, db: DbSession, user: User, run_id: int, name: str) -> FileR
     if path is None:
         raise NotFound(f"run {run_id} has no {name} (status {run.status.value})")
     media, filename = ARTEFACTS[name]
+    if not (state.settings.data_dir / path).is_file():  # graded where the folder is not ours
+        raise NotFound(f"run {run_id}'s {name} is not in the server's data folder (graded by "
+                       f"{run.worker or 'an unknown worker'}; the server and its workers "
+                       "must share SHOWLAB_DATA_DIR, see docs/workers.md)")
     return FileResponse(state.settings.data_dir / path, media_type=media,
                         filename=f"run{run.id}_{filename}")
 
