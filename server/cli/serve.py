@@ -4,7 +4,8 @@ queued runs from the database and grade them in the sandbox; default 2, SHOWLAB_
 Runs a previous server left unfinished are queued again (once) at start.
 
 With SHOWLAB_QUEUE=procrastinate (PostgreSQL) runs become jobs for `showlab worker`
-processes on any machine, and the server grades nothing itself unless --workers N asks.
+processes on any machine, and the server grades nothing itself unless --workers N (or
+SHOWLAB_WORKERS) asks.
 
 Settings come from SHOWLAB_* variables; with none, everything is kept in ./showlab-data (an
 SQLite database). The database is upgraded to the newest schema at start. On the first start
@@ -56,7 +57,7 @@ def serve(args: argparse.Namespace) -> int:
     if logins:
         print(format_logins(logins, f"http://{settings.host}:{settings.port}"), flush=True)
     app = create_app(settings, state)
-    stop = _start_workers(state, args.workers)
+    stop = _start_workers(state)
     try:
         uvicorn.run(app, host=settings.host, port=settings.port, log_level="info",
                     proxy_headers=True)
@@ -65,15 +66,16 @@ def serve(args: argparse.Namespace) -> int:
     return 0
 
 
-def _start_workers(state, asked: int | None) -> Callable[[], None]:
+def _start_workers(state) -> Callable[[], None]:
     """The server's own graders; returns what stops them. Embedded queue: recover the runs
-    a killed server left, then ``settings.workers`` threads. procrastinate queue: nothing
-    unless ``--workers N`` asks (then one job worker grading N at a time); no recover, since
-    remote workers may hold runs (their sweep retries a dead worker's)."""
+    a killed server left, then ``settings.workers`` threads. procrastinate queue: none unless
+    ``--workers N`` or ``SHOWLAB_WORKERS`` asks (then one job worker grading N at a time); no
+    recover, since remote workers may hold runs (their sweep retries a dead worker's)."""
     from server.grading.queue import WorkerPool, recover
 
     settings = state.settings
     if settings.queue == "procrastinate":
+        asked = settings.workers if "workers" in settings.model_fields_set else 0
         if not asked:
             return lambda: None
         from server.grading.tasks import Grader, JobWorker

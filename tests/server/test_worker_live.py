@@ -157,3 +157,24 @@ def test_worker_refuses_sqlite(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert "showlab worker needs PostgreSQL" in done.stderr
     assert "showlab serve --workers N" in done.stderr
+
+
+def test_serve_grades_jobs_itself_only_when_asked(tmp_path: Path) -> None:
+    """On the procrastinate queue ``showlab serve`` grades with ``--workers N`` /
+    ``SHOWLAB_WORKERS`` (one job worker in the server process), and stops cleanly."""
+    with fresh_postgres_database() as url:
+        seed_world(url)
+        engine = make_engine(url)
+        with engine.begin() as conn:  # only the runs submitted below, to keep it short
+            conn.execute(text("UPDATE runs SET status = 'cancelled'"))
+        engine.dispose()
+        server = LiveServer(tmp_path / "data", url, **QUEUE_ENV, SHOWLAB_WORKERS="1").start()
+        try:
+            submitted = set(_submit(server, STARTER))
+            runs = _wait(url, lambda rs: all(rs[i].status == RunStatus.DONE
+                                             for i in submitted), "not graded by the server")
+            assert {runs[i].worker for i in submitted} == {
+                f"{os.uname().nodename}:{server.proc.pid}"}
+        finally:
+            server.stop()
+        assert "Traceback" not in server.output
