@@ -15,9 +15,9 @@ carries the run's id. Invariants:
   (``worker_heartbeat_s``); each worker also sweeps (:func:`sweep`, every heartbeat): the jobs
   procrastinate reports stalled (their worker silent for ``worker_stalled_s``) get their run
   re-queued and the job retried, or the run failed and the job finished as failed. The sweep
-  is idempotent (a crash half way is finished by the next one) and one at a time (an advisory
-  lock). It also defers a job for a queued run that has none (runs queued while the server
-  used the embedded queue).
+  is one transaction (procrastinate's own queries on the session's connection), idempotent,
+  and one at a time (an advisory lock; the stalled jobs are read under it). It also defers a
+  job for a queued run that has none (runs queued while the server used the embedded queue).
 - **Schema.** procrastinate's tables are created at start (:func:`ensure_schema`, under the
   advisory lock) when missing, on PostgreSQL with this queue only.
 """
@@ -39,6 +39,7 @@ from procrastinate import jobs as pjobs
 from procrastinate import schema as pschema
 from procrastinate import sql as psql
 from procrastinate import worker as pworker
+from psycopg.rows import dict_row
 from sqlalchemy import Engine, select, text
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
@@ -156,46 +157,43 @@ def register(app: procrastinate.App, grader: Grader) -> None:
         return status.value
 
 
-async def sweep(app: procrastinate.App, grader: Grader) -> tuple[int, int, int]:
-    """One pass over the stalled jobs and the queued runs without a job; returns (runs
-    re-queued, runs failed, jobs deferred). Does nothing while another worker sweeps."""
-    stalled = await app.job_manager.get_stalled_jobs(
-        task_name=GRADE_TASK, seconds_since_heartbeat=grader.settings.worker_stalled_s)
-    return await asyncio.to_thread(_settle, make_deferrer(grader.settings), grader.sessions,
-                                   list(stalled))
-
-
-def _settle(deferrer: procrastinate.App, sessions: sessionmaker[Session],
-            stalled: list[pjobs.Job]) -> tuple[int, int, int]:
+def sweep(grader: Grader) -> tuple[int, int, int]:
+    """One pass over the stalled grading jobs and the queued runs without a job, in one
+    transaction; returns (runs re-queued, runs failed, jobs deferred). Does nothing while
+    another process sweeps (the jobs are read under the lock, so no two sweeps act on one)."""
     requeued = failed = 0
-    with transaction(sessions) as db:
+    with transaction(grader.sessions) as db:
         if not db.scalar(text("SELECT pg_try_advisory_xact_lock(:k)"), {"k": _SWEEP_LOCK}):
             return 0, 0, 0
-        retry, give_up = [], []
-        for job in stalled:
-            assert job.id is not None
-            run = db.scalar(select(Run).where(Run.id == job.task_kwargs["run_id"])
-                            .with_for_update())
+        raw = db.connection().connection.driver_connection
+        stalled = raw.cursor(row_factory=dict_row).execute(
+            psql.queries["select_stalled_jobs_by_heartbeat"],
+            {"queue": None, "task_name": GRADE_TASK,
+             "seconds_since_heartbeat": grader.settings.worker_stalled_s}).fetchall()
+        retry, finish = [], []
+        for job_id, run_id in ((row["id"], row["args"]["run_id"]) for row in stalled):
+            run = db.scalar(select(Run).where(Run.id == run_id).with_for_update())
             if run is not None and run.status == RunStatus.RUNNING:
                 again = interrupted(run)
                 requeued, failed = requeued + again, failed + (not again)
-                log.warning("run %d: its worker stopped (job %d); %s", run.id, job.id,
+                log.warning("run %d: its worker stopped (job %d); %s", run_id, job_id,
                             "re-queued" if again else "failed: interrupted twice")
-            (retry if run is not None and run.status == RunStatus.QUEUED
-             else give_up).append(job.id)
+            if run is not None and run.status == RunStatus.QUEUED:
+                retry.append(job_id)
+            else:  # its run is over (or gone): so is the job
+                ok = run is not None and run.status != RunStatus.FAILED
+                finish.append((job_id, pjobs.Status.SUCCEEDED if ok else pjobs.Status.FAILED))
         # a re-queued run's job is still 'doing' here, so it is no orphan
         orphans = list(db.scalars(_QUEUED_WITHOUT_JOB, {"task": GRADE_TASK}))
-        raw = db.connection().connection.driver_connection
         for job_id in retry:  # the job runs again; its task claims the re-queued run
             raw.execute(psql.queries["retry_job"],
                         {"job_id": job_id, "retry_at": utcnow(), "new_priority": None,
                          "new_queue_name": None, "new_lock": None})
-        for job_id in give_up:  # its run finished (or was failed just now): the job too
+        for job_id, status in finish:
             raw.execute(psql.queries["finish_job"],
-                        {"job_id": job_id, "status": pjobs.Status.FAILED.value,
-                         "delete_job": False})
+                        {"job_id": job_id, "status": status.value, "delete_job": False})
         if orphans:
-            defer_runs(deferrer, db, orphans)
+            defer_runs(make_deferrer(grader.settings), db, orphans)
     if orphans:
         log.warning("queued runs without a job got one: %s", orphans)
     return requeued, failed, len(orphans)
@@ -242,7 +240,7 @@ class JobWorker:
     async def _sweep_forever(self) -> None:
         while True:
             try:
-                await sweep(self.app, self.grader)
+                await asyncio.to_thread(sweep, self.grader)
             except Exception:  # noqa: BLE001 - e.g. the database away: try again later
                 log.exception("sweep failed")
             await asyncio.sleep(self.grader.settings.worker_heartbeat_s)

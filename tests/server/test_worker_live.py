@@ -14,13 +14,14 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from sqlalchemy import select, text
+from sqlalchemy import text
 
-from server.db.engine import make_engine, make_session_factory, transaction
+from server.db.engine import make_engine
 from server.db.models import Run, RunStatus
 from tests.server.conftest import fresh_postgres_database
 from tests.server.live import FAST_HASHING, ROOT, LiveServer
 from tests.server.seed import PASSWORD, QUICK, seed_world
+from tests.server.test_queue import _runs
 
 #: A worker is dead after 2 s of silence; heartbeats (and sweeps) every 0.5 s.
 QUEUE_ENV = {"SHOWLAB_QUEUE": "procrastinate", "SHOWLAB_WORKER_HEARTBEAT_S": "0.5",
@@ -49,15 +50,6 @@ class Worker:
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait(30)
-
-
-def _runs(url: str) -> dict[int, Run]:
-    engine = make_engine(url)
-    try:
-        with transaction(make_session_factory(engine)) as db:
-            return {r.id: r for r in db.scalars(select(Run)).all()}
-    finally:
-        engine.dispose()
 
 
 def _wait(url: str, ready, what: str, timeout_s: float = 90.0) -> dict[int, Run]:

@@ -5,7 +5,6 @@ with an outdated assignment folder re-reads it, and refuses a run it still diffe
 
 from __future__ import annotations
 
-import asyncio
 import shutil
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from server.db.models import Assignment, Run, RunStatus, User
 from server.errors import ConfigError
 from server.grading.loader import Catalogue, load_assignment
 from server.grading.queue import current_assignment
-from server.grading.tasks import GRADE_TASK, Grader, attach, make_app, sweep
+from server.grading.tasks import GRADE_TASK, Grader, attach, sweep
 from server.settings import REPO_ASSIGNMENTS
 from tests.server.conftest import fast_settings
 from tests.server.seed import PASSWORD, QUICK, seed_world
@@ -69,11 +68,7 @@ def _jobs_in(db) -> list[int]:
 
 
 def _sweep(settings, sessions, tmp_path: Path) -> tuple[int, int, int]:
-    async def once():
-        app = make_app(settings)
-        async with app.open_async():
-            return await sweep(app, Grader(settings, sessions, Catalogue(), tmp_path))
-    return asyncio.run(once())
+    return sweep(Grader(settings, sessions, Catalogue(), tmp_path))
 
 
 def test_sweep_retries_a_dead_workers_run_once_then_fails_it(queue_db, tmp_path) -> None:
