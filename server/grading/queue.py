@@ -131,7 +131,9 @@ def write_artefacts(data_dir: Path, run_id: int, graded: ScenarioRun) -> dict[st
 
 def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Path,
             run_id: int, mode: Mode = "auto") -> RunStatus:
-    """Grade the claimed run ``run_id`` and store its result; returns its final status."""
+    """Grade the claimed run ``run_id`` and store its result; returns its final status. The
+    result is stored only if the run is still this grader's (``running``, the same attempt):
+    a run re-queued meanwhile (its grader looked dead) belongs to its next attempt."""
     with transaction(sessions) as db:
         run = db.get(Run, run_id)
         assert run is not None and run.status == RunStatus.RUNNING
@@ -139,7 +141,7 @@ def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Pat
         assert sub is not None
         slug = db.scalar(select(Assignment.slug).where(Assignment.id == sub.assignment_id))
         script, name, scenario = sub.script, f"v{sub.version}.py", run.scenario
-        spec_sha = run.spec_sha256
+        spec_sha, attempt = run.spec_sha256, run.attempts
     loaded = current_assignment(catalogue, slug or "", spec_sha)
     fields: dict[str, object]
     if loaded is None and slug in catalogue.assignments:
@@ -152,8 +154,12 @@ def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Pat
     else:
         fields = _grade(loaded, scenario, script, name, data_dir, run_id, mode)
     with transaction(sessions) as db:
-        run = db.get(Run, run_id)
+        run = db.get(Run, run_id, with_for_update=True)
         assert run is not None
+        if run.status != RunStatus.RUNNING or run.attempts != attempt:
+            log.warning("run %d was taken from this grader while it graded (now %s, attempt "
+                        "%d); its result is not stored", run_id, run.status.value, run.attempts)
+            return run.status
         for key, value in fields.items():
             setattr(run, key, value)
         run.finished_at = utcnow()  # run.worker stays: who graded it

@@ -238,8 +238,13 @@ class JobWorker:
         return thread
 
     async def _sweep_forever(self) -> None:
+        """Sweep, and beat: procrastinate stops its heartbeat when the worker is asked to
+        stop, before the runs it holds finish, so a draining worker would look dead and its
+        runs be retried while they are graded. Beating here until the end prevents that."""
         while True:
             try:
+                if self._worker.worker_id is not None:
+                    await self.app.job_manager.update_heartbeat(self._worker.worker_id)
                 await asyncio.to_thread(sweep, self.grader)
             except Exception:  # noqa: BLE001 - e.g. the database away: try again later
                 log.exception("sweep failed")

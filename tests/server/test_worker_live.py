@@ -129,8 +129,9 @@ def test_two_workers_grade_each_run_once_and_survive_a_kill(cluster) -> None:
     survivor.proc.send_signal(signal.SIGTERM)
     assert survivor.proc.wait(60) == 0
     runs = _runs(url)
-    statuses = sorted(runs[i].status.value for i in last)
-    assert statuses == ["done", "queued"], statuses
+    statuses = sorted((runs[i].status.value, runs[i].attempts) for i in last)
+    assert statuses == [("done", 1), ("queued", 0)], statuses  # not taken from it meanwhile
+    assert "its worker stopped" not in survivor.output.split("Stop requested")[-1]
     engine = make_engine(url)
     try:
         with engine.connect() as conn:  # the queued one still has its job, for a worker

@@ -145,3 +145,31 @@ def test_an_artefact_missing_from_the_data_folder_is_a_404_naming_the_worker(
     assert got.status_code == 404
     message = got.json()["error"]["message"]
     assert "elsewhere:7" in message and "SHOWLAB_DATA_DIR" in message
+
+
+def test_a_grader_that_lost_its_run_stores_no_result(tmp_path: Path, monkeypatch) -> None:
+    """The run was re-queued (its grader looked dead) and taken by another grader while the
+    first still graded it: the first one's result is dropped, the second attempt keeps it."""
+    from server.grading import queue
+    from server.grading.loader import load_assignments
+
+    url = f"sqlite:///{tmp_path / 'data' / 'showlab.db'}"
+    run_id = seed_world(url).runs["stu_a"][0]
+    engine = make_engine(url)
+    sessions = make_session_factory(engine)
+    assert queue.claim(sessions, "slow:1", run_id) == run_id
+
+    def taken_meanwhile(*_args) -> dict[str, object]:
+        with transaction(sessions) as db:
+            queue.interrupted(db.get(Run, run_id))  # a sweep re-queues it...
+        assert queue.claim(sessions, "other:2", run_id) == run_id  # ...another takes it
+        return {"status": RunStatus.DONE, "score": 1.0}
+
+    monkeypatch.setattr(queue, "_grade", taken_meanwhile)
+    got = queue.execute(sessions, load_assignments(REPO_ASSIGNMENTS), tmp_path, run_id)
+    assert got == RunStatus.RUNNING
+    with transaction(sessions) as db:
+        run = db.get(Run, run_id)
+        assert (run.status, run.attempts, run.worker, run.score) == (
+            RunStatus.RUNNING, 2, "other:2", None)
+    engine.dispose()
