@@ -53,6 +53,7 @@ from server.grading.loader import Catalogue
 from server.grading.queue import claim, execute, interrupted
 from server.runner.sandbox import Mode
 from server.settings import Settings
+from server.sim.kernels.__main__ import warm_up
 
 log = logging.getLogger("showlab.tasks")
 GRADE_TASK = "showlab.grade_run"
@@ -218,6 +219,9 @@ class JobWorker:
             install_signal_handlers=handle_signals, delete_jobs="successful")
 
     async def run(self) -> None:
+        # load the simulator's kernels before registering: loading holds the GIL for seconds,
+        # which would starve the heartbeat of a registered worker
+        log.info("%s: simulator ready in %.1f s", self.grader.name, warm_up())
         async with self.app.open_async():
             sweeper = asyncio.create_task(self._sweep_forever(), name="showlab sweep")
             try:

@@ -23,12 +23,14 @@ from tests.server.live import FAST_HASHING, ROOT, LiveServer
 from tests.server.seed import PASSWORD, QUICK, seed_world
 from tests.server.test_queue import _runs
 
-#: A worker is dead after 2 s of silence; heartbeats (and sweeps) every 0.5 s.
-QUEUE_ENV = {"SHOWLAB_QUEUE": "procrastinate", "SHOWLAB_WORKER_HEARTBEAT_S": "0.5",
-             "SHOWLAB_WORKER_STALLED_S": "2"}
+#: A worker is dead after 5 s of silence (a loaded 2-core machine delays a beat by seconds);
+#: heartbeats (and sweeps) every second.
+QUEUE_ENV = {"SHOWLAB_QUEUE": "procrastinate", "SHOWLAB_WORKER_HEARTBEAT_S": "1",
+             "SHOWLAB_WORKER_STALLED_S": "5"}
 STARTER = (ROOT / "assignments" / QUICK / "starter.py").read_text()
-#: The starter after 3 s of wall clock: a run slow enough to be caught while it runs.
-SLOW = "import time\ntime.sleep(3)\n" + STARTER
+#: The starter after 6 s of wall clock: a run slow enough to be caught while it runs, and
+#: longer than a worker may stay silent (so a drain that stopped beating would be caught).
+SLOW = "import time\ntime.sleep(6)\n" + STARTER
 
 
 class Worker:
