@@ -8,18 +8,22 @@ crash retries only its own scenario, and each run has one visibility (validation
   ``running`` for this worker, so two workers (threads or processes) never take the same run.
   SQLite: ``UPDATE ... WHERE id = (SELECT ... LIMIT 1) AND status = 'queued' RETURNING id``
   (SQLite serialises writers); PostgreSQL: ``SELECT ... FOR UPDATE SKIP LOCKED`` then the
-  UPDATE, in one transaction.
+  UPDATE, in one transaction. With a run id (the job queue's task, ``server.grading.tasks``)
+  it takes that run if it is still queued.
 - **Execute** (:func:`execute`): :func:`server.grading.grade.grade_scenario` in the real
   sandbox, then the artefacts — ``runs/<id>/recording.npz``, ``report.json``,
   ``output.txt`` (the script's stdout and stderr) under the data folder, each written
   atomically — and finally the run's row (score, criteria, report, failure reason, timings)
-  in one transaction. A run is ``done`` when graded (whatever the score), ``timed_out`` when
-  the script hit its wall-clock limit (still graded as flown), ``failed`` with a reason when
-  it could not be graded.
+  in one transaction, if the run is still this grader's attempt. A run is ``done`` when
+  graded (whatever the score), ``timed_out`` when the script hit its wall-clock limit (still
+  graded as flown), ``failed`` with a reason when it could not be graded, or when this
+  grader's assignment folder is not the spec it was queued with (:func:`current_assignment`).
+  ``worker`` stays on the run: who graded it.
 - **Recover** (:func:`recover`, at start): runs left ``running`` by a killed server go back
   to ``queued`` if they were started once, and are ``failed`` with a reason after a second
-  interrupted start. Queued runs are untouched. This assumes one server process owns the
-  queue (the embedded default).
+  interrupted start (:func:`interrupted`, the rule the job queue's sweep applies to dead
+  workers too). Queued runs are untouched. This assumes one server process owns the queue
+  (the embedded default).
 """
 
 from __future__ import annotations

@@ -113,7 +113,7 @@ class Run(Base):
     ``criteria`` is the rubric result (a list of {name, points, max_points, message});
     ``artefacts`` maps names (recording, report, skybrush, playback, stdout) to paths relative
     to the data folder. ``attempts`` counts starts (a run interrupted by a crash is retried
-    once). ``worker`` names who holds a running run.
+    once). ``worker`` names who holds a running run, then who graded it.
     """
 
     __tablename__ = "runs"
