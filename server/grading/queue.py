@@ -8,18 +8,22 @@ crash retries only its own scenario, and each run has one visibility (validation
   ``running`` for this worker, so two workers (threads or processes) never take the same run.
   SQLite: ``UPDATE ... WHERE id = (SELECT ... LIMIT 1) AND status = 'queued' RETURNING id``
   (SQLite serialises writers); PostgreSQL: ``SELECT ... FOR UPDATE SKIP LOCKED`` then the
-  UPDATE, in one transaction.
+  UPDATE, in one transaction. With a run id (the job queue's task, ``server.grading.tasks``)
+  it takes that run if it is still queued.
 - **Execute** (:func:`execute`): :func:`server.grading.grade.grade_scenario` in the real
   sandbox, then the artefacts — ``runs/<id>/recording.npz``, ``report.json``,
   ``output.txt`` (the script's stdout and stderr) under the data folder, each written
   atomically — and finally the run's row (score, criteria, report, failure reason, timings)
-  in one transaction. A run is ``done`` when graded (whatever the score), ``timed_out`` when
-  the script hit its wall-clock limit (still graded as flown), ``failed`` with a reason when
-  it could not be graded.
+  in one transaction, if the run is still this grader's attempt. A run is ``done`` when
+  graded (whatever the score), ``timed_out`` when the script hit its wall-clock limit (still
+  graded as flown), ``failed`` with a reason when it could not be graded, or when this
+  grader's assignment folder is not the spec it was queued with (:func:`current_assignment`).
+  ``worker`` stays on the run: who graded it.
 - **Recover** (:func:`recover`, at start): runs left ``running`` by a killed server go back
   to ``queued`` if they were started once, and are ``failed`` with a reason after a second
-  interrupted start. Queued runs are untouched. This assumes one server process owns the
-  queue (the embedded default).
+  interrupted start (:func:`interrupted`, the rule the job queue's sweep applies to dead
+  workers too). Queued runs are untouched. This assumes one server process owns the queue
+  (the embedded default).
 """
 
 from __future__ import annotations
@@ -36,33 +40,48 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from planner.atomic import write_atomic
 from planner.findings import Outcome
+from server.accounts.assignments import spec_document
 from server.db.base import utcnow
 from server.db.engine import transaction
 from server.db.models import Assignment, Run, RunStatus, Submission
 from server.grading.downloads import write_downloads
 from server.grading.grade import ScenarioRun, grade_scenario
-from server.grading.loader import Catalogue
+from server.grading.loader import (
+    AssignmentFileError,
+    Catalogue,
+    LoadedAssignment,
+    load_assignment,
+)
 from server.runner.sandbox import Mode, SandboxStartError
 
 log = logging.getLogger("showlab.queue")
 #: Starts a run gets: the first, and one retry after an interrupted start.
 MAX_ATTEMPTS = 2
 RUNS_DIR = "runs"
+INTERRUPTED_TWICE = ("the grader stopped twice while grading this run (the server or its "
+                     "grading worker was shut down or crashed), so it was not tried again; "
+                     "ask your instructor to regrade it")
 
 _CLAIM_SQLITE = text(
     "UPDATE runs SET status = 'running', worker = :worker, attempts = attempts + 1, "
     "started_at = :now WHERE id = (SELECT id FROM runs WHERE status = 'queued' "
     "ORDER BY queued_at, id LIMIT 1) AND status = 'queued' RETURNING id")
+_CLAIM_ONE = text(
+    "UPDATE runs SET status = 'running', worker = :worker, attempts = attempts + 1, "
+    "started_at = :now WHERE id = :id AND status = 'queued' RETURNING id")
 _PICK_POSTGRES = text(
     "SELECT id FROM runs WHERE status = 'queued' ORDER BY queued_at, id LIMIT 1 "
     "FOR UPDATE SKIP LOCKED")
 
 
-def claim(sessions: sessionmaker[Session], worker: str) -> int | None:
-    """Take the oldest queued run for ``worker`` (status ``running``, attempts + 1) and
-    return its id; None when nothing is queued."""
+def claim(sessions: sessionmaker[Session], worker: str, run_id: int | None = None) -> int | None:
+    """Take the oldest queued run (or the run ``run_id``, if it is still queued) for
+    ``worker`` (status ``running``, attempts + 1) and return its id; None when there is none
+    to take."""
     now = utcnow().replace(tzinfo=None)  # the column holds naive UTC
     with transaction(sessions) as db:
+        if run_id is not None:
+            return db.scalar(_CLAIM_ONE, {"worker": worker, "now": now, "id": run_id})
         if db.get_bind().dialect.name == "postgresql":
             run_id = db.scalar(_PICK_POSTGRES)
             if run_id is None:
@@ -74,21 +93,24 @@ def claim(sessions: sessionmaker[Session], worker: str) -> int | None:
         return db.scalar(_CLAIM_SQLITE, {"worker": worker, "now": now})
 
 
+def interrupted(run: Run) -> bool:
+    """The retry rule for a run whose grading stopped half way: back to ``queued`` after a
+    first start (True), ``failed`` with a reason after the second (False)."""
+    if run.attempts < MAX_ATTEMPTS:
+        run.status, run.worker, run.started_at = RunStatus.QUEUED, None, None
+        return True
+    run.status, run.finished_at = RunStatus.FAILED, utcnow()
+    run.failure_reason = INTERRUPTED_TWICE
+    return False
+
+
 def recover(sessions: sessionmaker[Session]) -> tuple[int, int]:
     """Runs a killed server left ``running``: re-queued (started once) or failed (started
     twice). Returns (re-queued, failed)."""
     with transaction(sessions) as db:
         stuck = db.scalars(select(Run).where(Run.status == RunStatus.RUNNING)).all()
-        requeued = failed = 0
-        for run in stuck:
-            if run.attempts < MAX_ATTEMPTS:
-                run.status, run.worker, run.started_at = RunStatus.QUEUED, None, None
-                requeued += 1
-            else:
-                run.status, run.finished_at = RunStatus.FAILED, utcnow()
-                run.failure_reason = ("the server stopped twice while grading this run, so it "
-                                      "was not tried again; ask your instructor to regrade it")
-                failed += 1
+        requeued = sum(interrupted(run) for run in stuck)
+        failed = len(stuck) - requeued
     if stuck:
         log.warning("recovered interrupted runs: %d re-queued, %d failed", requeued, failed)
     return requeued, failed
@@ -116,7 +138,9 @@ def write_artefacts(data_dir: Path, run_id: int, graded: ScenarioRun) -> dict[st
 
 def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Path,
             run_id: int, mode: Mode = "auto") -> RunStatus:
-    """Grade the claimed run ``run_id`` and store its result; returns its final status."""
+    """Grade the claimed run ``run_id`` and store its result; returns its final status. The
+    result is stored only if the run is still this grader's (``running``, the same attempt):
+    a run re-queued meanwhile (its grader looked dead) belongs to its next attempt."""
     with transaction(sessions) as db:
         run = db.get(Run, run_id)
         assert run is not None and run.status == RunStatus.RUNNING
@@ -124,20 +148,51 @@ def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Pat
         assert sub is not None
         slug = db.scalar(select(Assignment.slug).where(Assignment.id == sub.assignment_id))
         script, name, scenario = sub.script, f"v{sub.version}.py", run.scenario
-    loaded = catalogue.assignments.get(slug or "")
+        spec_sha, attempt = run.spec_sha256, run.attempts
+    loaded = current_assignment(catalogue, slug or "", spec_sha)
     fields: dict[str, object]
-    if loaded is None or scenario not in {s.name for s in loaded.spec.scenarios}:
+    if loaded is None and slug in catalogue.assignments:
+        fields = _failed(f"this grader's copy of the assignment {slug!r} is not the one the "
+                         "run was queued with (an older or newer rubric); your instructor "
+                         "has to give every grader the same assignment folders and regrade")
+    elif loaded is None or scenario not in {s.name for s in loaded.spec.scenarios}:
         fields = _failed(f"the assignment {slug!r} (scenario {scenario!r}) is not loaded on "
                          "the server; your instructor has to fix it and regrade")
     else:
         fields = _grade(loaded, scenario, script, name, data_dir, run_id, mode)
     with transaction(sessions) as db:
-        run = db.get(Run, run_id)
+        run = db.get(Run, run_id, with_for_update=True)
         assert run is not None
+        if run.status != RunStatus.RUNNING or run.attempts != attempt:
+            log.warning("run %d was taken from this grader while it graded (now %s, attempt "
+                        "%d); its result is not stored", run_id, run.status.value, run.attempts)
+            return run.status
         for key, value in fields.items():
             setattr(run, key, value)
-        run.finished_at, run.worker = utcnow(), None
+        run.finished_at = utcnow()  # run.worker stays: who graded it
         return run.status
+
+
+def current_assignment(catalogue: Catalogue, slug: str,
+                       spec_sha: str | None) -> LoadedAssignment | None:
+    """The catalogue's folder ``slug`` if its spec is the one a run was queued with
+    (``spec_sha``, the SHA-256 of ``spec_document``; None: any). A grader whose copy differs
+    (a worker started before the instructor changed the rubric) re-reads the folder once;
+    None when it is missing or still differs."""
+    loaded = catalogue.assignments.get(slug)
+    if loaded is None or spec_sha is None or spec_document(loaded)[1] == spec_sha:
+        return loaded
+    try:
+        fresh = load_assignment(loaded.folder)
+    except AssignmentFileError as exc:
+        log.error("assignment %s no longer loads:\n%s", slug, exc)
+        return None
+    if spec_document(fresh)[1] != spec_sha:
+        log.error("assignment %s: this grader's folder %s is not the spec runs are queued "
+                  "with (%s)", slug, loaded.folder, spec_sha)
+        return None
+    catalogue.assignments[slug] = fresh
+    return fresh
 
 
 def _failed(reason: str) -> dict[str, object]:
