@@ -83,6 +83,11 @@ class TransportError(DroneError, ConnectionError):
     """The script could not reach a simulator (bad environment settings, server gone, ...)."""
 
 
+class SessionLimitError(TransportError):
+    """The course server refused: one of its limits (sessions, drones, show length, message
+    rate) is reached. The message names the limit and its value."""
+
+
 _BY_CODE: dict[ErrorCode, type[DroneError]] = {
     cls.code: cls
     for cls in (DroneIdError, NotFlyingError, AlreadyFlyingError, InvalidValueError,

@@ -1,8 +1,12 @@
 """The wire: versioned pydantic messages between a student script and a simulator.
 
-Shared by every transport (local, pipe, websocket) and implemented by ``server.sim``.
+Shared by every transport (local, pipe, remote) and implemented by ``server.sim``.
 A command carries the drone id and a per-show sequence number ``seq`` assigned by the
 ground station; outcomes come back as :class:`CommandStatus`.
+
+:data:`PROTOCOL_VERSION` changes whenever a message changes; both ends send theirs first
+(:class:`Hello` / :class:`OpenSession` up, :class:`ShowInfo` down) and a mismatch is refused
+with both numbers named.
 """
 
 from __future__ import annotations
@@ -12,7 +16,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-PROTOCOL_VERSION = 1
+#: 2: ``PollRequest`` (a handle's poll no longer reads telemetry) and ``OpenSession``.
+PROTOCOL_VERSION = 2
 
 
 class _Message(BaseModel):
@@ -155,6 +160,14 @@ class TelemetryRequest(_Message):
     drone: int
 
 
+class PollRequest(_Message):
+    """Is command ``seq`` finished? Costs the round trip a telemetry read of its drone costs
+    (show time runs to the drone's next report) without taking the script's unread report."""
+
+    type: Literal["poll"] = "poll"
+    seq: int
+
+
 class FinishRequest(_Message):
     type: Literal["finish"] = "finish"
 
@@ -175,8 +188,46 @@ class ScriptEnded(_Message):
 
 Request = Annotated[
     Hello | SubmitRequest | StatusRequest | WaitFinishedRequest | SleepRequest
-    | TelemetryRequest | FinishRequest | ScriptEnded,
+    | TelemetryRequest | PollRequest | FinishRequest | ScriptEnded,
     Field(discriminator="type")]
+
+
+# ------------------------------------------------------------ the course server's sessions
+# ``client_api.transports.remote`` opens ``WS /api/v1/sessions`` and sends one OpenSession;
+# the server answers with a Reply carrying ``show`` and ``session``, then serves Requests
+# exactly as the grader's host does (one Reply each, in order) until FinishRequest or the
+# connection ends.
+
+
+class OpenSession(_Message):
+    """The first message of a live session: what show to fly.
+
+    Either a free show — ``environment`` holds ``SHOWLAB_DRONES``, ``SHOWLAB_SEED``,
+    ``SHOWLAB_FIDELITY``, ``SHOWLAB_LOSS``, ``SHOWLAB_LATENCY_MS``, ``SHOWLAB_TIME_LIMIT`` as
+    the embedded simulator reads them (the server parses them the same way) — or an
+    assignment's validation scenario (``assignment`` id and ``scenario`` name: its drones,
+    seed, link and limits; ``environment`` is then refused). ``speed``: show seconds per
+    wall second (1 = show speed; 0 = as fast as the server can). ``keep``: store the finished
+    show's recording and report with the session, to download.
+    """
+
+    type: Literal["open_session"] = "open_session"
+    version: int = PROTOCOL_VERSION
+    environment: dict[str, str] = Field(default_factory=dict)
+    assignment: int | None = None
+    scenario: str | None = None
+    speed: float = Field(default=1.0, ge=0.0)
+    keep: bool = False
+
+
+class SessionInfo(_Message):
+    """The server's session: its id (``GET /api/v1/sessions/{id}``) and its settings."""
+
+    id: str
+    speed: float
+    keep: bool
+    assignment: int | None = None
+    scenario: str | None = None
 
 
 class ShowInfo(_Message):
@@ -188,7 +239,8 @@ class ShowInfo(_Message):
 class ReplyError(_Message):
     """A request the host refused or that failed. ``code`` set: the matching DroneError;
     else ``kind`` names the Python exception the embedded simulator would have raised
-    (``ValueError``, ``KeyError``) or ``protocol`` for a message the host could not accept."""
+    (``ValueError``, ``KeyError``), ``limit`` for a course-server limit reached, or
+    ``protocol`` for a message the host could not accept."""
 
     code: ErrorCode | None = None
     kind: str = "protocol"
@@ -203,4 +255,5 @@ class Reply(_Message):
     status: CommandStatus | None = None
     finished: bool | None = None
     telemetry: Telemetry | None = None
+    session: SessionInfo | None = None
     error: ReplyError | None = None

@@ -47,13 +47,15 @@ class CommandHandle:
     def done(self) -> bool:
         """True once the command has finished; raises its error if it failed.
 
-        Asking costs what a telemetry read of the drone costs (the ground station learns of
-        completion from the drone's reports), so ``while not h.done(): ...`` makes progress.
+        Asking costs the round trip a telemetry read of the drone costs (the ground station
+        learns of completion from the drone's reports), so ``while not h.done(): ...`` makes
+        progress; the drone's telemetry the script has not read stays unread.
         """
         status = self.status
         if status.phase not in (Phase.DONE, Phase.FAILED):
-            self.show.transport.telemetry(self.drone)
-            status = self.status
+            status = self.show.transport.poll(self.seq)
+            if status.phase in (Phase.DONE, Phase.FAILED):
+                self._final = status
         if status.phase is Phase.FAILED:
             self.show._observed(self)
             raise error_from_wire(status.error)

@@ -1,7 +1,7 @@
 """The one interface every transport implements (local engine, grader pipe, course server).
 
-A transport moves wire messages (:mod:`client_api.protocol`) and, in the local and pipe modes,
-drives the simulated clock: a blocking call steps the simulator until its condition holds, so
+A transport moves wire messages (:mod:`client_api.protocol`) and, in every mode, lets the
+script drive the simulated clock: a blocking call steps the simulator until its condition holds, so
 runs are deterministic and need no background thread.
 """
 
@@ -38,6 +38,12 @@ class Transport(ABC):
     @abstractmethod
     def status(self, seq: int) -> CommandStatus:
         """Where command ``seq`` is now."""
+
+    @abstractmethod
+    def poll(self, seq: int) -> CommandStatus:
+        """Where command ``seq`` is after one round trip to its drone: show time runs to the
+        drone's next report (at most one TDMA frame plus the latency) unless the command has
+        already finished. The script's unread telemetry stays unread."""
 
     @abstractmethod
     def wait_finished(self, seqs: Sequence[int], timeout_s: float | None) -> bool:

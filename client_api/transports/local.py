@@ -39,6 +39,14 @@ class LocalTransport(Transport):
     def status(self, seq: int) -> CommandStatus:
         return self.engine.status(seq)
 
+    def poll(self, seq: int) -> CommandStatus:
+        status = self.engine.status(seq)
+        if status.phase in (Phase.DONE, Phase.FAILED):
+            return status
+        self.engine.await_report(status.drone, self.engine.last_report_s(status.drone))
+        self._raise_if_time_limit()  # else a polling loop would spin at the limit for ever
+        return self.engine.status(seq)
+
     def wait_finished(self, seqs: Sequence[int], timeout_s: float | None) -> bool:
         pending = deque(seqs)
 

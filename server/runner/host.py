@@ -16,6 +16,7 @@ from client_api.errors import DroneError
 from client_api.protocol import (
     FinishRequest,
     Hello,
+    PollRequest,
     Reply,
     ReplyError,
     Request,
@@ -85,6 +86,8 @@ class ShowHost:
                 return {}
             case TelemetryRequest(drone=drone):
                 return {"telemetry": t.telemetry(drone)}
+            case PollRequest(seq=seq):
+                return {"status": t.poll(seq)}
             case Hello():
                 return {"show": ShowInfo(n_drones=t.n_drones,
                                          home_positions_m=t.home_positions.tolist())}

@@ -207,14 +207,27 @@ class Engine:
         and reading every drone of a big show in one go costs about one frame, not one each.
         """
         telemetry = self.telemetry(drone)  # first: it refuses an id outside the show
-        board_s = self.link.board.sampled_s
-        last_s = self._last_read_s[drone]
-        if board_s[drone] <= last_s:
-            self.run_until(lambda: board_s[drone] > last_s,
-                           timeout_s=self.link.frame_s + self.link.latency_s)
+        if self.await_report(drone, float(self._last_read_s[drone])):
             telemetry = self.telemetry(drone)
         self._last_read_s[drone] = telemetry.sampled_at_s
         return telemetry
+
+    def await_report(self, drone: int, after_s: float) -> bool:
+        """Step until the ground station holds a report of ``drone`` sampled after ``after_s``
+        (show time, s): at once if it has one, else up to one frame plus the latency (a lost
+        report ends the wait with none). True if it stepped. Reads nothing for the script: a
+        handle's poll waits here with ``after_s`` = the report it holds, so it costs a round
+        trip without taking the script's unread telemetry."""
+        board_s = self.link.board.sampled_s
+        if board_s[drone] > after_s:
+            return False
+        self.run_until(lambda: board_s[drone] > after_s,
+                       timeout_s=self.link.frame_s + self.link.latency_s)
+        return True
+
+    def last_report_s(self, drone: int) -> float:
+        """Show time (s) the newest report of ``drone`` the ground station holds was sampled."""
+        return float(self.link.board.sampled_s[drone])
 
     def add_frame_listener(self, listener: FrameListener) -> None:
         """Call ``listener(frame)`` at the record rate from now on (for a live viewer)."""

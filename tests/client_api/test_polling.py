@@ -85,3 +85,16 @@ def test_a_polling_script_flies_the_same_show_every_time():
         return show.time_s, rec.pos.tobytes()
 
     assert fly() == fly()
+
+
+def test_polling_a_handle_leaves_the_scripts_unread_telemetry_unread():
+    show = Show.local(n_drones=1, fidelity="kinematic")
+    d = show.connect(0)
+    handle = d.takeoff(2.0, wait=False)
+    before = d.get_telemetry()
+    assert not handle.done()  # one round trip: the drone's next report arrives
+    t_s = show.time_s
+    assert t_s > before.sampled_at_s
+    unread = d.get_telemetry()  # the poll did not take that report: it is read at once
+    assert show.time_s == t_s
+    assert unread.sampled_at_s > before.sampled_at_s
