@@ -12,7 +12,7 @@ with both numbers named.
 from __future__ import annotations
 
 from enum import StrEnum
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -204,16 +204,19 @@ class OpenSession(_Message):
 
     Either a free show — ``environment`` holds ``SHOWLAB_DRONES``, ``SHOWLAB_SEED``,
     ``SHOWLAB_FIDELITY``, ``SHOWLAB_LOSS``, ``SHOWLAB_LATENCY_MS``, ``SHOWLAB_TIME_LIMIT`` as
-    the embedded simulator reads them (the server parses them the same way) — or an
+    the embedded simulator reads them (the server parses them the same way), ``settings``
+    the ``EngineConfig`` fields ``n_drones``, ``seed``, ``fidelity``, ``link`` (a dict of
+    ``LinkConfig`` fields), ``time_limit_s``, which win over ``environment`` — or an
     assignment's validation scenario (``assignment`` id and ``scenario`` name: its drones,
-    seed, link and limits; ``environment`` is then refused). ``speed``: show seconds per
-    wall second (1 = show speed; 0 = as fast as the server can). ``keep``: store the finished
-    show's recording and report with the session, to download.
+    seed, link and limits; ``environment`` and ``settings`` are then refused). ``speed``:
+    show seconds per wall second (1 = show speed; 0 = as fast as the server can). ``keep``:
+    store the finished show's recording and report with the session, to download.
     """
 
     type: Literal["open_session"] = "open_session"
     version: int = PROTOCOL_VERSION
     environment: dict[str, str] = Field(default_factory=dict)
+    settings: dict[str, Any] = Field(default_factory=dict)
     assignment: int | None = None
     scenario: str | None = None
     speed: float = Field(default=1.0, ge=0.0)

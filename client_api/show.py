@@ -8,8 +8,10 @@ telemetry (a read takes a round trip, as on a real link).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
+import sys
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
@@ -112,24 +114,65 @@ class Show:
         return cls(LocalTransport(config))
 
     @classmethod
+    def remote(cls, url: str, token: str, drones: int | None = None,
+               assignment: int | None = None, scenario: str | None = None,
+               seed: int | None = None, fidelity: str | None = None, link: Any = None,
+               time_limit_s: float | None = None, speed: float = 1.0, keep: bool = False,
+               environment: dict[str, str] | None = None) -> Show:
+        """A show in a new live session on the course server at ``url`` (``https://...``),
+        authenticated by the API ``token``.
+
+        Either a free show (``drones``, ``seed``, ``fidelity``, ``link`` — a dict of link
+        settings such as ``loss_prob`` —, ``time_limit_s``; unset ones as the embedded
+        simulator's defaults) or an assignment's validation scenario (``assignment`` id and
+        ``scenario`` name; the scenario fixes the rest). ``speed`` is show seconds per wall
+        second (1: show speed, for watchers; 0: as fast as possible). ``keep`` stores the
+        recording on the server when the script finishes (``show.session.id`` names it).
+        """
+        from client_api.transports.remote import open_remote  # lazy: needs `websockets`
+
+        settings = {name: value for name, value in (
+            ("n_drones", drones), ("seed", seed), ("fidelity", fidelity), ("link", link),
+            ("time_limit_s", time_limit_s)) if value is not None}
+        return cls(open_remote(url, token, environment=environment or {}, settings=settings,
+                               assignment=assignment, scenario=scenario, speed=speed,
+                               keep=keep))
+
+    @classmethod
     def from_env(cls, environ: dict[str, str] | None = None) -> Show:
-        """The show the environment names: ``SHOWLAB_PIPE_FD`` inside the grader's sandbox,
-        ``SHOWLAB_SERVER`` for a course server, else the
-        embedded simulator configured by ``SHOWLAB_DRONES``, ``SHOWLAB_SEED``,
-        ``SHOWLAB_FIDELITY``, ``SHOWLAB_LOSS``, ``SHOWLAB_LATENCY_MS``, ``SHOWLAB_TIME_LIMIT``."""
+        """The show the environment names: ``SHOWLAB_PIPE_FD`` inside the grader's sandbox;
+        ``SHOWLAB_SERVER`` with ``SHOWLAB_TOKEN`` for a live session on a course server
+        (``SHOWLAB_ASSIGNMENT`` and ``SHOWLAB_SCENARIO``, ``SHOWLAB_SPEED``, ``SHOWLAB_KEEP``;
+        the show is finished when the script exits); else the embedded simulator. Both
+        simulators read ``SHOWLAB_DRONES``, ``SHOWLAB_SEED``, ``SHOWLAB_FIDELITY``,
+        ``SHOWLAB_LOSS``, ``SHOWLAB_LATENCY_MS``, ``SHOWLAB_TIME_LIMIT``."""
         environ = dict(os.environ if environ is None else environ)
         from client_api.transports.pipe import PIPE_FD_ENV, PipeTransport
 
         if environ.get(PIPE_FD_ENV):  # inside the grader's sandbox
             return cls(PipeTransport.from_env_value(environ[PIPE_FD_ENV]))
         if environ.get("SHOWLAB_SERVER"):
-            raise TransportError(
-                f"SHOWLAB_SERVER is set to {environ['SHOWLAB_SERVER']!r}, but this Showlab has "
-                "no course-server transport yet; unset SHOWLAB_SERVER to fly on the embedded "
-                "simulator")
+            from client_api.remote_env import remote_arguments
+
+            show = cls.remote(**remote_arguments(environ))
+            atexit.register(show._finish_at_exit)
+            return show
         from server.sim.config import EngineConfig
 
         return cls.from_config(EngineConfig.from_env(environ))
+
+    def _finish_at_exit(self) -> None:
+        """End a course-server show when the script's process exits (it then stays on the
+        server if kept); a connection already gone is only reported."""
+        try:
+            self.finish()
+        except TransportError as exc:
+            print(f"showlab: {exc}", file=sys.stderr)
+
+    @property
+    def session(self):
+        """The course server's :class:`~client_api.protocol.SessionInfo` (None elsewhere)."""
+        return getattr(self.transport, "session", None)
 
     # ------------------------------------------------------------------ drones
     @property

@@ -83,6 +83,22 @@ class Settings(BaseSettings):
     #: How often an idle worker looks for a queued run, s.
     worker_poll_s: float = Field(default=0.5, gt=0)
 
+    # --- live sessions (WS /api/v1/sessions): limits per user and per server
+    #: Live sessions at once on the server, and per user.
+    live_max_sessions: int = Field(default=32, ge=1)
+    live_max_sessions_per_user: int = Field(default=2, ge=1)
+    #: Drones in live sessions at once on the server, and per user (over their sessions).
+    live_max_drones: int = Field(default=2000, ge=1)
+    live_max_drones_per_user: int = Field(default=500, ge=1)
+    #: Longest show time limit a live session may have, s of show time.
+    live_max_show_s: float = Field(default=600.0, gt=0)
+    #: Messages per second a user may send over all their live sessions (bursts of 1 s).
+    live_max_messages_per_s: float = Field(default=2000.0, gt=0)
+    #: A live session whose script sends nothing for this long (wall s) is ended.
+    live_idle_timeout_s: float = Field(default=120.0, gt=0)
+    #: Ended sessions kept in the list (with their kept recordings), newest first.
+    live_recent_sessions: int = Field(default=200, ge=0)
+
     # --- `showlab serve`
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)

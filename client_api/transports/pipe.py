@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import struct
 
-
 from client_api.errors import TransportError
 from client_api.protocol import Hello, ScriptEnded
 from client_api.transports.wire import RequestTransport

@@ -41,6 +41,8 @@ class ShowHost:
         self.engine = self.transport.engine
         #: The script's own account of how it ended (advisory: the sandbox is untrusted).
         self.ended: ScriptEnded | None = None
+        #: The script asked to finish the show (a FinishRequest was served).
+        self.finished = False
         #: Requests served, and how many of them the host could not accept.
         self.requests = 0
         self.refused = 0
@@ -93,6 +95,7 @@ class ShowHost:
                                          home_positions_m=t.home_positions.tolist())}
             case FinishRequest():
                 t.finish()
+                self.finished = True
                 return {}
             case ScriptEnded():
                 self.ended = request

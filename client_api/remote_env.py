@@ -1,0 +1,50 @@
+"""Reading a course-server show from the environment (``Show.from_env`` with
+``SHOWLAB_SERVER`` set), without the simulator: the show's own ``SHOWLAB_*`` settings are
+passed through for the server to read exactly as the embedded simulator does."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from client_api.errors import TransportError
+
+#: The simulator's variables, forwarded as they are (``OpenSession.environment``).
+SIMULATOR_VARIABLES = ("SHOWLAB_DRONES", "SHOWLAB_SEED", "SHOWLAB_FIDELITY", "SHOWLAB_LOSS",
+                       "SHOWLAB_LATENCY_MS", "SHOWLAB_TIME_LIMIT")
+_TRUE, _FALSE = ("1", "true", "yes", "on"), ("", "0", "false", "no", "off")
+
+
+def remote_arguments(environ: dict[str, str]) -> dict[str, Any]:
+    """``Show.remote``'s arguments from ``SHOWLAB_SERVER``, ``SHOWLAB_TOKEN``,
+    ``SHOWLAB_ASSIGNMENT`` (an id), ``SHOWLAB_SCENARIO``, ``SHOWLAB_SPEED`` (show seconds per
+    wall second, 0 = as fast as possible), ``SHOWLAB_KEEP`` (1/0) and the simulator's
+    variables. A malformed value is a TransportError naming the variable."""
+    token = environ.get("SHOWLAB_TOKEN", "").strip()
+    if not token:
+        raise TransportError(
+            f"SHOWLAB_SERVER is set to {environ['SHOWLAB_SERVER']!r} but SHOWLAB_TOKEN is not: "
+            "make an API token on the course server (POST /api/v1/tokens) and set "
+            "SHOWLAB_TOKEN to its secret, or unset SHOWLAB_SERVER to fly on the embedded "
+            "simulator")
+    keep = environ.get("SHOWLAB_KEEP", "").strip().lower()
+    if keep not in _TRUE + _FALSE:
+        raise TransportError(f"SHOWLAB_KEEP={environ['SHOWLAB_KEEP']!r} is not valid: "
+                             "expected 1 or 0")
+    speed = _number(environ, "SHOWLAB_SPEED", float, "a speed factor >= 0 (0: as fast as "
+                    "possible)")
+    return {"url": environ["SHOWLAB_SERVER"], "token": token,
+            "assignment": _number(environ, "SHOWLAB_ASSIGNMENT", int, "an assignment id"),
+            "scenario": environ.get("SHOWLAB_SCENARIO") or None,
+            "speed": 1.0 if speed is None else speed,
+            "keep": keep in _TRUE,
+            "environment": {k: environ[k] for k in SIMULATOR_VARIABLES if k in environ}}
+
+
+def _number(environ: dict[str, str], name: str, parse: type, what: str):
+    raw = environ.get(name, "").strip()
+    if not raw:
+        return None
+    try:
+        return parse(raw)
+    except ValueError:
+        raise TransportError(f"{name}={raw!r} is not valid: expected {what}") from None

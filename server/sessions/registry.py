@@ -1,0 +1,106 @@
+"""Every live session of the server, and the recently ended ones.
+
+The in-process API the course server's routes use, and the one a live viewer builds on:
+
+    registry = registry_of(app)                  # one per app
+    session = registry.find(session_id, who)     # a session ``who`` may see, else NotFound
+    with session.hub.subscribe() as frames:      # frames of the show as it flies
+        frame = await frames.next()              # LiveFrame(index, t_s, pos, vel, led, state)
+
+Opening checks the limits (:mod:`server.sessions.limits`) under the registry's lock, so
+concurrent opens cannot overshoot them. Ended sessions stay listed (newest first, up to
+``live_recent_sessions``); a session dropping off that list has its kept files deleted.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import deque
+from pathlib import Path
+
+from server.errors import NotFound
+from server.sessions.limits import LiveLimits, MessageRate
+from server.sessions.people import Principal
+from server.sessions.session import LiveSession, SessionStatus
+from server.sessions.shows import LiveShow
+
+#: Where kept sessions' files go, below the data folder.
+SESSIONS_DIR = "sessions"
+
+
+class SessionRegistry:
+    def __init__(self, settings) -> None:
+        self.limits = LiveLimits.from_settings(settings)
+        self.folder = Path(settings.data_dir) / SESSIONS_DIR
+        self._lock = threading.Lock()
+        self._live: dict[str, LiveSession] = {}
+        self._recent: deque[LiveSession] = deque()
+        self._recent_max = settings.live_recent_sessions
+        self._rates: dict[int, MessageRate] = {}
+
+    def open(self, owner: Principal, show: LiveShow, speed: float, keep: bool,
+             assignment_id: int | None) -> LiveSession:
+        """A new session of ``owner`` (SessionLimitReached naming the limit if a limit is
+        reached). It is live until :meth:`close`."""
+        with self._lock:
+            self.limits.check_open(self._live.values(), owner.user_id, show.config.n_drones,
+                                   show.config.time_limit_s)
+            session = LiveSession(owner, show, speed, keep, assignment_id, self.folder)
+            self._live[session.id] = session
+            return session
+
+    async def close(self, session: LiveSession, status: SessionStatus, reason: str) -> None:
+        """End ``session`` (if live) and move it to the recent list."""
+        await session.end(status, reason)
+        dropped = []
+        with self._lock:
+            if self._live.pop(session.id, None) is not None:
+                self._recent.appendleft(session)
+                while len(self._recent) > self._recent_max:
+                    dropped.append(self._recent.pop())
+            if not any(s.owner_id == session.owner_id for s in self._live.values()):
+                self._rates.pop(session.owner_id, None)
+        for old in dropped:
+            old.delete_files()
+
+    def count_message(self, user_id: int) -> None:
+        """One message of ``user_id`` (SessionLimitReached over the message rate)."""
+        rate = self._rates.get(user_id)
+        if rate is None:
+            rate = self._rates[user_id] = MessageRate(self.limits.max_messages_per_s)
+        rate.take()
+
+    def find(self, session_id: str, who: Principal) -> LiveSession:
+        """The session (live or recent) if ``who`` may see it; NotFound otherwise, exactly as
+        for an id that does not exist."""
+        with self._lock:
+            session = self._live.get(session_id) or next(
+                (s for s in self._recent if s.id == session_id), None)
+        if session is None or not session.visible_to(who):
+            raise NotFound(f"no session {session_id}")
+        return session
+
+    def visible(self, who: Principal) -> list[LiveSession]:
+        """Live sessions then recent ones, newest first, that ``who`` may see."""
+        with self._lock:
+            live = sorted(self._live.values(), key=lambda s: s.created_at, reverse=True)
+            everyone = live + list(self._recent)
+        return [s for s in everyone if s.visible_to(who)]
+
+    def live_sessions(self) -> list[LiveSession]:
+        with self._lock:
+            return list(self._live.values())
+
+
+_create_lock = threading.Lock()
+
+
+def registry_of(app) -> SessionRegistry:
+    """The app's registry (made on first use from the app's settings)."""
+    registry = getattr(app.state, "live_sessions", None)
+    if registry is None:
+        with _create_lock:
+            registry = getattr(app.state, "live_sessions", None)
+            if registry is None:
+                registry = app.state.live_sessions = SessionRegistry(app.state.showlab.settings)
+    return registry
