@@ -38,21 +38,19 @@ class InProcessServer:
     def client(self, **kwargs) -> httpx.Client:
         return httpx.Client(base_url=f"{self.url}/api/v1", timeout=30.0, **kwargs)
 
-    def login(self, username: str) -> httpx.Client:
+    @contextmanager
+    def login(self, username: str) -> Iterator[httpx.Client]:
         """A client logged in as ``username`` (cookie), its CSRF header set."""
-        c = self.client()
-        got = c.post("/auth/login", json={"username": username, "password": PASSWORD})
-        assert got.status_code == 200, got.text
-        c.headers["X-CSRF-Token"] = got.json()["csrf_token"]
-        return c
+        with self.client() as c:
+            got = c.post("/auth/login", json={"username": username, "password": PASSWORD})
+            assert got.status_code == 200, got.text
+            c.headers["X-CSRF-Token"] = got.json()["csrf_token"]
+            yield c
 
     def token(self, username: str, **body) -> tuple[str, int]:
         """A new API token of ``username``: its secret and id."""
-        c = self.login(username)
-        try:
+        with self.login(username) as c:
             made = c.post("/tokens", json={"name": "live tests", **body})
-        finally:
-            c.close()
         assert made.status_code == 201, made.text
         return made.json()["secret"], made.json()["token"]["id"]
 
