@@ -210,7 +210,8 @@ class OpenSession(_Message):
     assignment's validation scenario (``assignment`` id and ``scenario`` name: its drones,
     seed, link and limits; ``environment`` and ``settings`` are then refused). ``speed``:
     show seconds per wall second (1 = show speed; 0 = as fast as the server can). ``keep``:
-    store the finished show's recording and report with the session, to download.
+    store the finished show's recording and report with the session, to download. Before
+    its FinishRequest the script may send a ScriptEnded (how it ended), as in the sandbox.
     """
 
     type: Literal["open_session"] = "open_session"
@@ -221,6 +222,8 @@ class OpenSession(_Message):
     scenario: str | None = None
     speed: float = Field(default=1.0, ge=0.0)
     keep: bool = False
+    #: The script's file name, for the kept recording's ``meta["script"]``.
+    script: str = Field(default="script.py", max_length=200)
 
 
 class SessionInfo(_Message):

@@ -1,12 +1,22 @@
-"""Reading a course-server show from the environment (``Show.from_env`` with
+"""A script flown on a course server from the environment (``Show.from_env`` with
 ``SHOWLAB_SERVER`` set), without the simulator: the show's own ``SHOWLAB_*`` settings are
-passed through for the server to read exactly as the embedded simulator does."""
+passed through for the server to read exactly as the embedded simulator does, and when the
+script's process exits the server is told how the script ended and the show is finished,
+as the grader's sandbox does."""
 
 from __future__ import annotations
 
-from typing import Any
+import atexit
+import os
+import sys
+import traceback
+from typing import TYPE_CHECKING, Any
 
 from client_api.errors import TransportError
+from client_api.protocol import ScriptEnded
+
+if TYPE_CHECKING:
+    from client_api.show import Show
 
 #: The simulator's variables, forwarded as they are (``OpenSession.environment``).
 SIMULATOR_VARIABLES = ("SHOWLAB_DRONES", "SHOWLAB_SEED", "SHOWLAB_FIDELITY", "SHOWLAB_LOSS",
@@ -37,6 +47,7 @@ def remote_arguments(environ: dict[str, str]) -> dict[str, Any]:
             "scenario": environ.get("SHOWLAB_SCENARIO") or None,
             "speed": 1.0 if speed is None else speed,
             "keep": keep in _TRUE,
+            "script": os.path.basename(sys.argv[0]) or "script.py",
             "environment": {k: environ[k] for k in SIMULATOR_VARIABLES if k in environ}}
 
 
@@ -48,3 +59,29 @@ def _number(environ: dict[str, str], name: str, parse: type, what: str):
         return parse(raw)
     except ValueError:
         raise TransportError(f"{name}={raw!r} is not valid: expected {what}") from None
+
+
+def finish_at_exit(show: Show) -> Show:
+    """At exit, report how the script ended (its uncaught exception, if any) and finish
+    ``show``; a connection already gone is only printed."""
+    raised: list[BaseException] = []
+    previous = sys.excepthook
+
+    def hook(kind, value, tb) -> None:
+        raised.append(value)
+        previous(kind, value, tb)
+
+    def at_exit() -> None:
+        exc = raised[0] if raised else None
+        ended = ScriptEnded(ok=True) if exc is None else ScriptEnded(
+            ok=False, error_type=type(exc).__name__, message=str(exc),
+            traceback_text="".join(traceback.format_exception(exc)))
+        try:
+            show.transport.report_end(ended)
+            show.finish()
+        except TransportError as error:
+            print(f"showlab: {error}", file=sys.stderr)
+
+    sys.excepthook = hook
+    atexit.register(at_exit)
+    return show

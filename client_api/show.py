@@ -8,14 +8,12 @@ telemetry (a read takes a round trip, as on a real link).
 
 from __future__ import annotations
 
-import atexit
 import contextlib
 import os
-import sys
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
-from client_api.errors import CommandTimeoutError, DroneIdError, TransportError, error_from_wire
+from client_api.errors import CommandTimeoutError, DroneIdError, error_from_wire
 from client_api.protocol import MOVEMENT_COMMANDS, Command, CommandStatus, Phase
 from client_api.transports.base import Transport
 
@@ -118,7 +116,7 @@ class Show:
                assignment: int | None = None, scenario: str | None = None,
                seed: int | None = None, fidelity: str | None = None, link: Any = None,
                time_limit_s: float | None = None, speed: float = 1.0, keep: bool = False,
-               environment: dict[str, str] | None = None) -> Show:
+               environment: dict[str, str] | None = None, script: str = "script.py") -> Show:
         """A show in a new live session on the course server at ``url`` (``https://...``),
         authenticated by the API ``token``.
 
@@ -136,7 +134,7 @@ class Show:
             ("time_limit_s", time_limit_s)) if value is not None}
         return cls(open_remote(url, token, environment=environment or {}, settings=settings,
                                assignment=assignment, scenario=scenario, speed=speed,
-                               keep=keep))
+                               keep=keep, script=script))
 
     @classmethod
     def from_env(cls, environ: dict[str, str] | None = None) -> Show:
@@ -152,22 +150,12 @@ class Show:
         if environ.get(PIPE_FD_ENV):  # inside the grader's sandbox
             return cls(PipeTransport.from_env_value(environ[PIPE_FD_ENV]))
         if environ.get("SHOWLAB_SERVER"):
-            from client_api.remote_env import remote_arguments
+            from client_api.remote_env import finish_at_exit, remote_arguments
 
-            show = cls.remote(**remote_arguments(environ))
-            atexit.register(show._finish_at_exit)
-            return show
+            return finish_at_exit(cls.remote(**remote_arguments(environ)))
         from server.sim.config import EngineConfig
 
         return cls.from_config(EngineConfig.from_env(environ))
-
-    def _finish_at_exit(self) -> None:
-        """End a course-server show when the script's process exits (it then stays on the
-        server if kept); a connection already gone is only reported."""
-        try:
-            self.finish()
-        except TransportError as exc:
-            print(f"showlab: {exc}", file=sys.stderr)
 
     @property
     def session(self):

@@ -13,7 +13,7 @@ import os
 import struct
 
 from client_api.errors import TransportError
-from client_api.protocol import Hello, ScriptEnded
+from client_api.protocol import Hello
 from client_api.transports.wire import RequestTransport
 
 #: The environment variable naming the pipe's fds, ``"READ_FD,WRITE_FD"`` (the script's view).
@@ -61,10 +61,6 @@ class PipeTransport(RequestTransport):
     def from_env_value(cls, value: str) -> PipeTransport:
         """The transport for a ``SHOWLAB_PIPE_FD`` value."""
         return cls(*parse_fds(value))
-
-    def report_end(self, ended: ScriptEnded) -> None:
-        """Tell the host how the script ended (its last message; the host may then stop)."""
-        self._call(ended)
 
     def _exchange(self, body: bytes) -> bytes:
         """One frame out, one frame back."""

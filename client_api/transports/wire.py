@@ -22,6 +22,7 @@ from client_api.protocol import (
     PollRequest,
     Reply,
     ReplyError,
+    ScriptEnded,
     ShowInfo,
     SleepRequest,
     StatusRequest,
@@ -86,6 +87,11 @@ class RequestTransport(Transport):
         ``land_reason`` is not sent: the host lands the drones by the outcome it sees."""
         self._call(FinishRequest())
         return None
+
+    def report_end(self, ended: ScriptEnded) -> None:
+        """Tell the host how the script ended, in the script's own words (advisory: the host
+        decides from what it sees; the grader's host may stop here)."""
+        self._call(ended)
 
     # --------------------------------------------------------------- the wire
     def _call(self, request) -> Reply:

@@ -18,6 +18,7 @@ import threading
 from collections import deque
 from pathlib import Path
 
+from client_api.protocol import OpenSession
 from server.errors import NotFound
 from server.sessions.limits import LiveLimits, MessageRate
 from server.sessions.people import Principal
@@ -38,14 +39,14 @@ class SessionRegistry:
         self._recent_max = settings.live_recent_sessions
         self._rates: dict[int, MessageRate] = {}
 
-    def open(self, owner: Principal, show: LiveShow, speed: float, keep: bool,
-             assignment_id: int | None) -> LiveSession:
+    def open(self, owner: Principal, show: LiveShow, opening: OpenSession) -> LiveSession:
         """A new session of ``owner`` (SessionLimitReached naming the limit if a limit is
         reached). It is live until :meth:`close`."""
         with self._lock:
             self.limits.check_open(self._live.values(), owner.user_id, show.config.n_drones,
                                    show.config.time_limit_s)
-            session = LiveSession(owner, show, speed, keep, assignment_id, self.folder)
+            session = LiveSession(owner, show, opening.speed, opening.keep, opening.assignment,
+                                  opening.script, self.folder)
             self._live[session.id] = session
             return session
 

@@ -25,9 +25,12 @@ from enum import StrEnum
 from pathlib import Path
 
 from client_api.protocol import Hello, Reply, SessionInfo, ShowInfo
+from planner.findings import Outcome, ScriptOutcome
 from planner.report import build_report
 from server.db.base import utcnow
 from server.runner.host import ShowHost
+from server.runner.outcome import Verdict, decide
+from server.runner.sandbox import Limits
 from server.sessions.frames import FrameHub
 from server.sessions.people import Principal
 from server.sessions.shows import LiveShow
@@ -54,7 +57,7 @@ class LiveSession:
     """A show, its owner, its worker and its frames."""
 
     def __init__(self, owner: Principal, show: LiveShow, speed: float, keep: bool,
-                 assignment_id: int | None, folder: Path) -> None:
+                 assignment_id: int | None, script_name: str, folder: Path) -> None:
         self.id = secrets.token_urlsafe(9)
         self.owner_id = owner.user_id
         self.owner_name = owner.username
@@ -75,6 +78,9 @@ class LiveSession:
         self.report_path: Path | None = None
         self.score: float | None = None
         self.max_score: float | None = None
+        self.script_name = script_name
+        #: How the script ended, judged as the grader judges (once it said so), else None.
+        self.verdict: Verdict | None = None
         self.hub = FrameHub()
         self._folder = folder / self.id
         self._cancel = threading.Event()
@@ -161,14 +167,31 @@ class LiveSession:
         if host is None or self._cancel.is_set():
             raise SessionCancelled(self.reason)
         reply = host.handle(body)
+        if host.ended is not None and self.verdict is None:
+            self._judge(host)
         if host.finished and self.keep:
             self._keep(host)
         return reply, host.finished
+
+    def _judge(self, host: ShowHost) -> None:
+        """The script said how it ended: judge it as the grader does and, if it did not end
+        ok, land every drone still flying (the ``auto_land`` event) before the show ends."""
+        engine = host.engine
+        self.verdict = decide(limits=Limits(), timed_out=False, returncode=None,
+                              ended=host.ended, violation=None,
+                              time_limit_s=engine.config.time_limit_s,
+                              time_limit_reached=engine.time_limit_reached)
+        if self.verdict.outcome is not Outcome.OK:
+            host.finish(land_reason=self.verdict.outcome.value)
 
     def _keep(self, host: ShowHost) -> None:
         """Write the finished show's recording and report (scored by the assignment's
         rubric for a scenario session, as the grader scores it)."""
         recording = host.finish()
+        verdict = self.verdict or Verdict(Outcome.OK, "the script finished its show")
+        ok = verdict.outcome is Outcome.OK
+        recording.meta["script"] = ScriptOutcome(self.script_name, verdict.outcome,
+                                                 None if ok else verdict.message).to_meta()
         show = self.show
         self._folder.mkdir(parents=True, exist_ok=True)
         if show.assignment is not None:

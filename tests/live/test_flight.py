@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 
 from client_api import Show
-
 from planner.recording import Recording
 from server.runner.embedded import fly_embedded
 from server.sim.config import EngineConfig
@@ -62,6 +61,8 @@ def test_a_seeded_live_session_as_fast_as_possible_is_the_embedded_flight_bit_fo
         a, b = getattr(live, name), getattr(embedded, name)
         assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), name
     assert live.events == embedded.events
+    script = live.meta.pop("script")
+    assert script == {"name": "flight_script.py", "outcome": "ok", "message": None}
     assert live.meta == embedded.meta
     for key, values in embedded.link.items():
         np.testing.assert_array_equal(live.link[key], values)

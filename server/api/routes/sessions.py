@@ -198,7 +198,7 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
                              "use 0 (as fast as possible) or at least 0.1")
     try:
         show = await run_in_threadpool(_live_show, state, who, opening)
-        session = registry.open(who, show, opening.speed, opening.keep, opening.assignment)
+        session = registry.open(who, show, opening)
     except ShowRefused as exc:
         return await _refuse(websocket, exc.kind, str(exc))
     except SessionLimitReached as exc:
