@@ -9,8 +9,10 @@
     drone.land()
 
 Where the drones fly — the embedded simulator, the grader or a course server — comes from the
-environment (``SHOWLAB_SERVER``, ``SHOWLAB_DRONES``, ...) or from an explicit :class:`Show`;
-the script never changes. Importing this package never loads the simulator.
+environment (``SHOWLAB_SERVER`` and ``SHOWLAB_TOKEN``, ``SHOWLAB_DRONES``, ...) or from an
+explicit :class:`Show` (``Show.local``, ``Show.remote``); the script never changes. Importing
+this package never loads the simulator, and flying on a course server needs neither it nor
+the server's packages.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from client_api.errors import (
     InvalidValueError,
     LinkLostError,
     NotFlyingError,
+    SessionLimitError,
     ShowTimeLimitError,
     SpeedLimitError,
     TransportError,
@@ -61,7 +64,7 @@ def parallel() -> AbstractContextManager[None]:
 __all__ = [
     "AlreadyFlyingError", "CommandHandle", "CommandTimeoutError", "Drone", "DroneCrashedError",
     "DroneError", "DroneIdError", "FailsafeError", "GeofenceError", "InvalidValueError",
-    "LinkLostError", "NotFlyingError", "Show", "ShowTimeLimitError", "SpeedLimitError",
-    "Telemetry", "TransportError", "connect", "current_show", "parallel", "sleep", "use_show",
-    "wait",
+    "LinkLostError", "NotFlyingError", "SessionLimitError", "Show", "ShowTimeLimitError",
+    "SpeedLimitError", "Telemetry", "TransportError", "connect", "current_show", "parallel",
+    "sleep", "use_show", "wait",
 ]

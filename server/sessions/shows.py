@@ -19,6 +19,8 @@ from server.db.models import User
 from server.grading.loader import Catalogue
 from server.sim.config import EngineConfig
 
+#: The simulator's variable for the show's time limit.
+TIME_LIMIT_VARIABLE = "SHOWLAB_TIME_LIMIT"
 #: The EngineConfig fields a script may set for a free show.
 FREE_SETTINGS = frozenset({"n_drones", "seed", "fidelity", "link", "time_limit_s"})
 
@@ -43,17 +45,18 @@ class LiveShow:
     scenario: str | None = None
 
 
-def live_show(db: DbSession, catalogue: Catalogue, user: User, opening: OpenSession
-              ) -> LiveShow:
-    """The show ``opening`` asks for, paced at its speed (ShowRefused if it cannot be)."""
+def live_show(db: DbSession, catalogue: Catalogue, user: User, opening: OpenSession,
+              max_show_s: float) -> LiveShow:
+    """The show ``opening`` asks for, paced at its speed (ShowRefused if it cannot be). A free
+    show that sets no time limit gets the simulator's default cut to ``max_show_s``."""
     show = (_scenario_show(db, catalogue, user, opening) if opening.assignment is not None
-            else _free_show(opening))
+            else _free_show(opening, max_show_s))
     factor = opening.speed if opening.speed > 0 else None
     return LiveShow(show.config.model_copy(update={"realtime_factor": factor}),
                     show.course_id, show.assignment, show.scenario)
 
 
-def _free_show(opening: OpenSession) -> LiveShow:
+def _free_show(opening: OpenSession, max_show_s: float) -> LiveShow:
     if opening.scenario is not None:
         raise ShowRefused("a scenario needs its assignment: set SHOWLAB_ASSIGNMENT (the id) "
                           "with SHOWLAB_SCENARIO")
@@ -62,9 +65,12 @@ def _free_show(opening: OpenSession) -> LiveShow:
         raise ShowRefused(f"a live show cannot set {', '.join(unknown)}; it may set "
                           f"{', '.join(sorted(FREE_SETTINGS))}", "ValueError")
     try:
-        return LiveShow(EngineConfig.from_env(opening.environment, **opening.settings))
+        config = EngineConfig.from_env(opening.environment, **opening.settings)
     except ValueError as exc:
         raise ShowRefused(str(exc), "ValueError") from None
+    if "time_limit_s" not in opening.settings and TIME_LIMIT_VARIABLE not in opening.environment:
+        config = config.model_copy(update={"time_limit_s": min(config.time_limit_s, max_show_s)})
+    return LiveShow(config)
 
 
 def _scenario_show(db: DbSession, catalogue: Catalogue, user: User, opening: OpenSession

@@ -197,7 +197,7 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
         return await _refuse(websocket, "ValueError", f"speed {opening.speed:g} is too slow: "
                              "use 0 (as fast as possible) or at least 0.1")
     try:
-        show = await run_in_threadpool(_live_show, state, who, opening)
+        show = await run_in_threadpool(_live_show, state, who, opening, limits.max_show_s)
         session = registry.open(who, show, opening)
     except ShowRefused as exc:
         return await _refuse(websocket, exc.kind, str(exc))
@@ -215,13 +215,13 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
     return session
 
 
-def _live_show(state, who: Principal, opening: OpenSession) -> LiveShow:
+def _live_show(state, who: Principal, opening: OpenSession, max_show_s: float) -> LiveShow:
     from server.db.models import User
 
     with transaction(state.sessions) as db:
         user = db.get(User, who.user_id)
         assert user is not None
-        return live_show(db, state.catalogue, user, opening)
+        return live_show(db, state.catalogue, user, opening, max_show_s)
 
 
 async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveSession

@@ -1,0 +1,107 @@
+"""The server's limits on live sessions, per user and per server, each refusal naming the
+limit, its value and its setting; the idle timeout ends a silent session."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from client_api import SessionLimitError, Show, ShowTimeLimitError, TransportError
+from tests.live.server import in_process_server
+
+LIMITS = {"live_max_sessions_per_user": 1, "live_max_sessions": 2,
+          "live_max_drones_per_user": 10, "live_max_drones": 12, "live_max_show_s": 60.0,
+          "live_max_messages_per_s": 50.0, "live_idle_timeout_s": 1.0}
+
+
+@pytest.fixture(scope="module")
+def tight(tmp_path_factory):
+    with in_process_server(tmp_path_factory.mktemp("tight"), **LIMITS) as s:
+        yield s
+
+
+@pytest.fixture(scope="module")
+def tokens(tight):
+    return {name: tight.token(name)[0] for name in ("stu_a", "stu_a2", "stu_b")}
+
+
+def fly(tight, tokens, who: str, **settings) -> Show:
+    return Show.remote(tight.url, tokens[who], speed=0, **settings)
+
+
+def test_sessions_per_user(tight, tokens):
+    first = fly(tight, tokens, "stu_a", drones=1)
+    try:
+        with pytest.raises(SessionLimitError, match=r"you already have 1 live session\(s\), the "
+                           r"limit per user is 1; end one first \(setting "
+                           r"SHOWLAB_LIVE_MAX_SESSIONS_PER_USER\)"):
+            fly(tight, tokens, "stu_a", drones=1)
+    finally:
+        first.finish()
+    fly(tight, tokens, "stu_a", drones=1).finish()  # free again once the first has ended
+
+
+def test_sessions_per_server(tight, tokens):
+    a, b = fly(tight, tokens, "stu_a", drones=1), fly(tight, tokens, "stu_a2", drones=1)
+    try:
+        with pytest.raises(SessionLimitError, match="the server already runs 2 live sessions, "
+                           "its limit is 2"):
+            fly(tight, tokens, "stu_b", drones=1)
+    finally:
+        a.finish()
+        b.finish()
+
+
+def test_drones_per_user_and_per_server(tight, tokens):
+    with pytest.raises(SessionLimitError, match="11 drones with the 0 in your live sessions "
+                       "make more than the limit of 10 drones per user"):
+        fly(tight, tokens, "stu_a", drones=11)
+    a = fly(tight, tokens, "stu_a", drones=10)
+    try:
+        with pytest.raises(SessionLimitError, match=r"3 drones with the 10 in the server's live "
+                           r"sessions make more than its limit of 12 drones.*"
+                           "SHOWLAB_LIVE_MAX_DRONES"):
+            fly(tight, tokens, "stu_b", drones=3)
+    finally:
+        a.finish()
+
+
+def test_show_duration(tight, tokens):
+    with pytest.raises(SessionLimitError, match="the show's time limit of 61 s is longer than "
+                       "the server's limit of 60 s per live show"):
+        fly(tight, tokens, "stu_a", drones=1, time_limit_s=61)
+    with pytest.raises(SessionLimitError, match="time limit of 61 s"):
+        Show.from_env({"SHOWLAB_SERVER": tight.url, "SHOWLAB_TOKEN": tokens["stu_a"],
+                       "SHOWLAB_TIME_LIMIT": "61"})
+    show = fly(tight, tokens, "stu_a", drones=1)  # none asked: the default, cut to the limit
+    try:
+        with pytest.raises(ShowTimeLimitError, match="time limit of 60 s"):
+            show.sleep(61.0)
+    finally:
+        show.transport.close()
+
+
+def test_message_rate(tight, tokens):
+    show = fly(tight, tokens, "stu_a", drones=1, time_limit_s=30)
+    d = show.connect(0)
+    handle = d.set_led(1, 2, 3)
+    try:
+        with pytest.raises(SessionLimitError, match="more than 50 messages per second over "
+                           "your live sessions"):
+            for _ in range(200):
+                handle.status  # noqa: B018 - each read is one message
+        time.sleep(0.2)  # the bucket refills: the session goes on
+        d.takeoff(1.0)
+    finally:
+        show.finish()
+
+
+def test_a_silent_script_is_ended_after_the_idle_timeout(tight, tokens):
+    show = fly(tight, tokens, "stu_b", drones=1, time_limit_s=30)
+    time.sleep(1.6)
+    with pytest.raises(TransportError, match=r"the script sent nothing for 1 s \(the server's "
+                                             "idle timeout"):
+        show.connect(0).takeoff(1.0)
+    with tight.bearer("stu_b") as c:
+        assert c.get(f"/sessions/{show.session.id}").json()["status"] == "idle"
