@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Create (or reuse) .venv with Python 3.11+ and install Showlab with its pinned dependencies.
-# Usage: source scripts/setup.sh [extra]   (extra: "dev" for the test tools)
+# Usage: source scripts/setup.sh [extra]   (extra: "dev" for the test tools; the server's
+# packages, extra "server", are always installed here)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 python="${PYTHON:-python3}"
@@ -10,8 +11,7 @@ fi
 stamp="$root/.venv/.installed-${1:-base}"
 if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
     "$root/.venv/bin/python" -m pip install --quiet --upgrade pip
-    spec="$root"
-    [ -n "${1:-}" ] && spec="$root[$1]"
+    spec="$root[server${1:+,$1}]"
     "$root/.venv/bin/python" -m pip install --quiet -e "$spec"
     # compile the simulator's kernels now (about 10 s, once) rather than in the first show
     (cd "$root" && "$root/.venv/bin/python" -m server.sim.kernels)
