@@ -195,5 +195,9 @@ class WatchedTransport(Transport):
         with self._watch.call():
             return self.inner.telemetry(drone)
 
+    def poll(self, seq):
+        with self._watch.call():
+            return self.inner.poll(seq)
+
     def finish(self, land_reason=None):
         return self.inner.finish(land_reason)
