@@ -1,0 +1,191 @@
+"""Benchmark: many live sessions flown at once from client processes over loopback, against
+the same flights on the embedded simulator, in the same run.
+
+``python -m server.cli serve`` starts on a free loopback port (a temporary data folder, demo
+data, the live limits raised to fit the load); ``--sessions`` client processes (default 30)
+each fly ``FLIGHT`` with ``--drones`` drones (default 20) as fast as possible
+(``SHOWLAB_SPEED=0``) on a session of their own, all started together. Then the same
+processes fly the same flight embedded (``SHOWLAB_SERVER`` unset), all together again. Each
+process times its own flight (from its first call to the show's end) and, on the network,
+every request's round trip.
+
+Figures:
+
+* ``round_trip``: per-command round trip (a ``submit``: the command to the ground station and
+  its acknowledgement, which advances no show time, so all of it is beyond the simulated TDMA
+  delay), p50 and p99 in ms over every session; and the same over every request (those that
+  step the show include the simulation's compute). Goal: command p99 under 50 ms.
+* ``throughput``: aggregate simulated drone-seconds per wall second (the sum over sessions of
+  drones x show duration, over the span from the first flight's start to the last one's end),
+  network and embedded, and their ratio. Goal: the network within 2x of embedded.
+
+Prints JSON lines (one per mode, then the comparison); the last line has the machine's 1-minute
+load average before and after: on a shared machine other work slows both modes. The server is
+stopped by its PID in every case.
+
+    .venv/bin/python bench/live.py [--sessions 30] [--drones 20] [--fidelity dynamic]
+    .venv/bin/python bench/live.py --quick      # 4 sessions of 5 drones
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # this checkout's server and tests, not an installed copy
+
+from grading import demo_logins, login, percentile  # noqa: E402
+
+from tests.server.live import LiveServer  # noqa: E402
+
+GOAL_P99_MS = 50.0
+GOAL_RATIO = 2.0
+
+#: The flight each process makes: parallel moves, polled handles, telemetry reads, LEDs.
+FLIGHT = """
+from client_api import current_show, parallel
+
+show = current_show()
+drones = [show.connect(i) for i in range(show.n_drones)]
+with parallel():
+    for d in drones:
+        d.takeoff(2.0 + (d.id % 3))
+for leg in range(3):
+    for d in drones:
+        d.set_led(80 * leg, 255 - 80 * leg, d.id % 256)
+    handles = [d.goto(2.5 * (d.id % 5) + 3.0 * (leg % 2), 2.5 * (d.id // 5), 2.0 + (d.id % 3),
+                      speed=3.0, wait=False) for d in drones]
+    while not all(h.done() for h in handles):
+        drones[0].get_position()
+with parallel():
+    for d in drones:
+        d.land()
+"""
+
+#: Wraps FLIGHT: times the flight (and, on a course server, each request), prints one JSON line.
+RUNNER = """
+import json, sys, time
+from collections import defaultdict
+from client_api import current_show
+
+show = current_show()
+transport = show.transport
+rtt = defaultdict(list)
+if hasattr(transport, "_exchange"):
+    exchange = transport._exchange
+
+    def timed(body):
+        t0 = time.perf_counter()
+        answer = exchange(body)
+        kind = json.loads(body)["type"]
+        rtt[kind].append(time.perf_counter() - t0)
+        return answer
+
+    transport._exchange = timed
+start = time.time()
+exec(compile(open(sys.argv[1]).read(), sys.argv[1], "exec"), {"__name__": "__main__"})
+show.finish()
+end = time.time()
+print(json.dumps({"start": start, "end": end, "show_s": show.time_s, "n": show.n_drones,
+                  "rtt": rtt}))
+"""
+
+
+def fly_all(folder: Path, env: dict[str, str], sessions: int) -> list[dict]:
+    """Start ``sessions`` runner processes at once; their JSON lines."""
+    flight, runner = folder / "flight.py", folder / "runner.py"
+    flight.write_text(FLIGHT)
+    runner.write_text(RUNNER)
+    procs = [subprocess.Popen([sys.executable, str(runner), str(flight)], env=env, cwd=folder,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(sessions)]
+    lines = []
+    for proc in procs:
+        out, err = proc.communicate(timeout=1800)
+        if proc.returncode != 0:
+            for other in procs:
+                other.kill()
+            raise SystemExit(f"bench/live.py: a flight failed:\n{err}")
+        lines.append(json.loads(out.strip().splitlines()[-1]))
+    return lines
+
+
+def mode_line(mode: str, flights: list[dict]) -> dict:
+    span = max(f["end"] for f in flights) - min(f["start"] for f in flights)
+    drone_s = sum(f["n"] * f["show_s"] for f in flights)
+    line = {"bench": "live", "mode": mode, "sessions": len(flights),
+            "drones": flights[0]["n"], "show_s": round(flights[0]["show_s"], 3),
+            "wall_s": round(span, 3), "drone_s_per_wall_s": round(drone_s / span, 1)}
+    if mode == "network":
+        submits = [x for f in flights for x in f["rtt"].get("submit", [])]
+        every = [x for f in flights for values in f["rtt"].values() for x in values]
+        line.update({
+            "command_rtt_ms_p50": round(1e3 * percentile(submits, 50), 2),
+            "command_rtt_ms_p99": round(1e3 * percentile(submits, 99), 2),
+            "request_rtt_ms_p50": round(1e3 * percentile(every, 50), 2),
+            "request_rtt_ms_p99": round(1e3 * percentile(every, 99), 2),
+            "commands": len(submits), "requests": len(every)})
+    return line
+
+
+def run(sessions: int, drones: int, fidelity: str) -> list[dict]:
+    load_before = os.getloadavg()[0]
+    base = {k: v for k, v in os.environ.items() if not k.startswith("SHOWLAB_")}
+    show = {"SHOWLAB_DRONES": str(drones), "SHOWLAB_FIDELITY": fidelity, "SHOWLAB_SEED": "1",
+            "PYTHONPATH": str(ROOT)}
+    limits = {"SHOWLAB_LIVE_MAX_SESSIONS": str(sessions + 1),
+              "SHOWLAB_LIVE_MAX_SESSIONS_PER_USER": str(sessions + 1),
+              "SHOWLAB_LIVE_MAX_DRONES": str(sessions * drones + 1),
+              "SHOWLAB_LIVE_MAX_DRONES_PER_USER": str(sessions * drones + 1),
+              "SHOWLAB_LIVE_MAX_MESSAGES_PER_S": "1000000", "SHOWLAB_DEMO": "1"}
+    with tempfile.TemporaryDirectory(prefix="showlab-bench-live-") as tmp:
+        folder = Path(tmp)
+        server = LiveServer(folder / "data", **limits)
+        server.start()
+        try:
+            demo = demo_logins(server.output)
+            student = next(u for u, (role, _) in demo.items() if role == "student")
+            client = login(server, student, demo[student][1])
+            token = client.post("/tokens", json={"name": "bench"}).json()["secret"]
+            client.close()
+            network = fly_all(folder, {**base, **show, "SHOWLAB_SERVER": server.url,
+                                       "SHOWLAB_TOKEN": token, "SHOWLAB_SPEED": "0"}, sessions)
+        finally:
+            server.stop()
+        embedded = fly_all(folder, {**base, **show}, sessions)
+    lines = [mode_line("network", network), mode_line("embedded", embedded)]
+    net, emb = lines
+    ratio = emb["drone_s_per_wall_s"] / net["drone_s_per_wall_s"]
+    lines.append({"bench": "live", "mode": "ratio", "embedded_over_network": round(ratio, 2),
+                  "goal_ratio": GOAL_RATIO, "ratio_ok": ratio <= GOAL_RATIO,
+                  "command_rtt_ms_p99": net["command_rtt_ms_p99"], "goal_p99_ms": GOAL_P99_MS,
+                  "p99_ok": net["command_rtt_ms_p99"] < GOAL_P99_MS,
+                  "load_1min_before": round(load_before, 2),
+                  "load_1min_after": round(os.getloadavg()[0], 2), "cpus": os.cpu_count()})
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sessions", type=int, default=30, help="client processes (30)")
+    parser.add_argument("--drones", type=int, default=20, help="drones per session (20)")
+    parser.add_argument("--fidelity", default="dynamic", choices=("dynamic", "kinematic"))
+    parser.add_argument("--quick", action="store_true", help="4 sessions of 5 drones")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.sessions, args.drones = 4, 5
+    if args.sessions < 1 or args.drones < 1:
+        parser.error("--sessions and --drones must be at least 1")
+    for line in run(args.sessions, args.drones, args.fidelity):
+        print(json.dumps(line), flush=True)
+
+
+if __name__ == "__main__":
+    main()

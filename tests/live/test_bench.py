@@ -1,0 +1,19 @@
+"""bench/live.py flies real sessions and embedded flights and prints its figures."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.bench.loader import bench_module
+
+pytestmark = pytest.mark.slow
+
+
+def test_the_live_benchmark_measures_both_modes_on_a_small_load():
+    with bench_module("live") as live:
+        network, embedded, ratio = live.run(sessions=2, drones=3, fidelity="kinematic")
+    assert network["mode"] == "network" and embedded["mode"] == "embedded"
+    assert network["show_s"] == embedded["show_s"] > 5.0  # the same flights
+    assert network["commands"] == 2 * 3 * 8  # takeoff, 3 x (led + goto), land per drone
+    assert 0 < network["command_rtt_ms_p50"] <= network["command_rtt_ms_p99"]
+    assert ratio["embedded_over_network"] > 0 and "load_1min_before" in ratio
