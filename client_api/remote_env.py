@@ -72,6 +72,8 @@ def finish_at_exit(show: Show) -> Show:
         previous(kind, value, tb)
 
     def at_exit() -> None:
+        if show.finished:  # the script finished it itself
+            return
         exc = raised[0] if raised else None
         ended = ScriptEnded(ok=True) if exc is None else ScriptEnded(
             ok=False, error_type=type(exc).__name__, message=str(exc),

@@ -85,7 +85,9 @@ class Show:
         self._unobserved: dict[int, CommandHandle] = {}
         self._parallel_depth = 0
         self._parallel_handles: list[CommandHandle] = []
-        self._finished = None
+        #: True once :meth:`finish` ran (the show then takes no more commands).
+        self.finished = False
+        self._recording = None
 
     # --------------------------------------------------------------- creation
     @classmethod
@@ -223,9 +225,10 @@ class Show:
         ``land_reason`` (the script stopped early: why) makes the show first land every drone
         still flying, recorded as an ``auto_land`` event.
         """
-        if self._finished is None:
-            self._finished = self.transport.finish(land_reason)
-        return self._finished
+        if not self.finished:
+            self.finished = True
+            self._recording = self.transport.finish(land_reason)
+        return self._recording
 
     # ------------------------------------------------------- command plumbing
     def _send(self, command: Command, wait: bool) -> CommandHandle:

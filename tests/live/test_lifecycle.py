@@ -14,6 +14,7 @@ import time
 import pytest
 
 from client_api import Show, TransportError
+from planner.recording import DroneState, EventKind, Recording
 from server.grading.grade import grade_scenario
 from server.grading.loader import load_assignment
 from server.sessions.session import THREAD_PREFIX
@@ -64,6 +65,34 @@ def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(ser
     assert session.time_s < 20.0  # stopped at once, not flown to its end
     assert not (server.data_dir / "sessions" / session.id).exists()
     assert session._host is None  # the engine is released
+
+
+CRASHING = """
+from client_api import connect
+d = connect(1)
+d.takeoff(2.0)
+raise RuntimeError("the script gave up")
+"""
+
+
+def test_a_script_that_raises_is_judged_and_landed_as_the_grader_does(server, tmp_path):
+    token, _ = server.token("stu_a2")
+    script = tmp_path / "crash.py"
+    script.write_text(CRASHING)
+    flown = fly_client(script, client_env(server, token, SHOWLAB_DRONES="2", SHOWLAB_SPEED="0",
+                                          SHOWLAB_KEEP="1"))
+    assert flown.returncode == 1 and "RuntimeError: the script gave up" in flown.stderr
+    assert "showlab:" not in flown.stderr  # the show was finished, no connection error
+    with server.bearer("stu_a2") as c:
+        kept = next(s for s in c.get("/sessions").json()["items"] if s["recording"])
+        got = c.get(f"/sessions/{kept['id']}/recording")
+    (tmp_path / "r.npz").write_bytes(got.content)
+    recording = Recording.load(tmp_path / "r.npz")
+    assert recording.meta["script"] == {
+        "name": "crash.py", "outcome": "error",
+        "message": "your script stopped with RuntimeError: the script gave up"}
+    landed = [e for e in recording.events if e.kind == EventKind.AUTO_LAND]
+    assert landed and recording.state[-1, 1] == DroneState.LANDED
 
 
 def test_a_dropped_connection_is_a_transport_error_naming_why(server):

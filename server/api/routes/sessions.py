@@ -12,6 +12,7 @@ its course's staff; to anyone else it does not exist (404).
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 from datetime import datetime
 from typing import Annotated
@@ -179,12 +180,14 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
     closed with the reason) if it cannot be opened."""
     limits = registry.limits
     try:
-        first = await asyncio.wait_for(websocket.receive_text(), limits.idle_timeout_s)
+        first = await asyncio.wait_for(websocket.receive(), limits.idle_timeout_s)
     except TimeoutError:
         await _close(websocket, CLOSE_POLICY, "no OpenSession within the idle timeout")
         return None
+    if first["type"] == "websocket.disconnect":
+        return None
     try:
-        opening = OpenSession.model_validate_json(first)
+        opening = OpenSession.model_validate_json(_body(first))
     except ValidationError as exc:
         return await _refuse(websocket, "protocol", f"the first message must be an "
                              f"OpenSession ({exc.errors()[0]['msg']})")
@@ -244,13 +247,12 @@ async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveS
             if message["type"] == "websocket.disconnect":
                 return SessionStatus.DISCONNECTED, "the script's connection closed"
             receiving = asyncio.ensure_future(websocket.receive())
-            body = message.get("text") or (message.get("bytes") or b"").decode()
             try:
                 registry.count_message(session.owner_id)
             except SessionLimitReached as exc:
                 await _send_error(websocket, "limit", str(exc))
                 continue
-            handling = asyncio.ensure_future(session.handle(body.encode()))
+            handling = asyncio.ensure_future(session.handle(_body(message).encode()))
             done, _ = await asyncio.wait({handling, receiving},
                                          return_when=asyncio.FIRST_COMPLETED)
             if handling not in done:  # the connection went (or spoke out of turn) first
@@ -263,12 +265,22 @@ async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveS
                 reply, finished = handling.result()
             except SessionCancelled:
                 return session.status, session.reason or "the session was ended"
-            await websocket.send_text(reply.decode())
+            try:
+                await websocket.send_text(reply.decode())
+            except WebSocketDisconnect:
+                return SessionStatus.DISCONNECTED, "the script's connection closed"
             if finished:
                 return SessionStatus.FINISHED, "the script finished its show"
     finally:
         receiving.cancel()
         ended.cancel()
+
+
+def _body(message: dict) -> str:
+    """A received message's text (a binary frame is taken as UTF-8 JSON too)."""
+    if message.get("text") is not None:
+        return message["text"]
+    return (message.get("bytes") or b"").decode(errors="replace")
 
 
 async def _refuse(websocket: WebSocket, kind: str, message: str) -> None:
@@ -278,8 +290,10 @@ async def _refuse(websocket: WebSocket, kind: str, message: str) -> None:
 
 
 async def _send_error(websocket: WebSocket, kind: str, message: str) -> None:
-    await websocket.send_text(Reply(time_s=0.0, error=ReplyError(kind=kind, message=message))
-                              .model_dump_json())
+    """A Reply carrying the refusal (the peer may be gone: then nothing)."""
+    with contextlib.suppress(WebSocketDisconnect, RuntimeError):
+        await websocket.send_text(Reply(time_s=0.0, error=ReplyError(kind=kind, message=message))
+                                  .model_dump_json())
 
 
 async def _close(websocket: WebSocket, code: int, reason: str) -> None:
