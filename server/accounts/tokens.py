@@ -16,7 +16,7 @@ from server.accounts.credentials import (
 from server.accounts.sessions import LAST_SEEN_RESOLUTION
 from server.db.base import utcnow
 from server.db.models import ApiToken, User
-from server.errors import InvalidInput, NotFound
+from server.errors import InvalidInput, NotAuthenticated, NotFound
 
 #: The longest a token may live, days (a leaked token must die on its own eventually).
 MAX_LIFETIME_DAYS = 366
@@ -52,6 +52,19 @@ def token_user(db: DbSession, secret: str) -> User | None:
     if row.last_used_at is None or now - row.last_used_at >= LAST_SEEN_RESOLUTION:
         row.last_used_at = now
     return row.user if row.user.is_active else None
+
+
+def bearer_user(db: DbSession, header: str) -> User:
+    """The owner of the API token in an ``Authorization: Bearer <token>`` header value;
+    NotAuthenticated saying what is wrong otherwise."""
+    scheme, _, secret = header.partition(" ")
+    if scheme.lower() != "bearer" or not secret.strip():
+        raise NotAuthenticated("the Authorization header must be 'Bearer <token>'")
+    user = token_user(db, secret.strip())
+    if user is None:
+        raise NotAuthenticated("the API token is unknown, expired or revoked; "
+                               "make a new one (POST /api/v1/tokens)")
+    return user
 
 
 def list_tokens(db: DbSession, user: User, offset: int, limit: int) -> tuple[list[ApiToken], int]:

@@ -12,7 +12,7 @@ from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.csrf import csrf_valid
 from server.accounts.sessions import session_user
-from server.accounts.tokens import token_user
+from server.accounts.tokens import bearer_user
 from server.api.state import ServerState
 from server.db.models import User
 from server.errors import CsrfFailed, NotAuthenticated
@@ -52,14 +52,7 @@ def current_user(request: Request, state: State, db: Db) -> User:
     settings = state.settings
     auth = request.headers.get("authorization")
     if auth is not None:
-        scheme, _, secret = auth.partition(" ")
-        if scheme.lower() != "bearer" or not secret.strip():
-            raise NotAuthenticated("the Authorization header must be 'Bearer <token>'")
-        user = token_user(db, secret.strip())
-        if user is None:
-            raise NotAuthenticated("the API token is unknown, expired or revoked; "
-                                   "make a new one (POST /api/v1/tokens)")
-        return user
+        return bearer_user(db, auth)
     secret = request.cookies.get(settings.session_cookie)
     if not secret:
         raise NotAuthenticated("log in first (POST /api/v1/auth/login) or send "

@@ -12,7 +12,7 @@ from starlette.requests import HTTPConnection
 
 from server.accounts.courses import STAFF_ROLES
 from server.accounts.sessions import session_user
-from server.accounts.tokens import token_user
+from server.accounts.tokens import bearer_user
 from server.db.models import Enrolment, User, UserRole
 from server.errors import NotAuthenticated
 
@@ -44,14 +44,7 @@ def connection_user(db: DbSession, conn: HTTPConnection, cookie_name: str) -> Us
     what to send otherwise."""
     auth = conn.headers.get("authorization")
     if auth is not None:
-        scheme, _, secret = auth.partition(" ")
-        if scheme.lower() != "bearer" or not secret.strip():
-            raise NotAuthenticated("the Authorization header must be 'Bearer <token>'")
-        user = token_user(db, secret.strip())
-        if user is None:
-            raise NotAuthenticated("the API token is unknown, expired or revoked; make a new "
-                                   "one (POST /api/v1/tokens) and set SHOWLAB_TOKEN to it")
-        return user
+        return bearer_user(db, auth)
     secret = conn.cookies.get(cookie_name)
     if not secret:
         raise NotAuthenticated("send 'Authorization: Bearer <token>' (set SHOWLAB_TOKEN to an "

@@ -113,31 +113,34 @@ async def delete_session(session_id: str, who: Caller, registry: Registry) -> Re
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
-def _kept(registry: SessionRegistry, who: Principal, session_id: str, name: str):
+#: Kept file -> (media type, download name's end).
+KEPT = {"recording": ("application/octet-stream", "recording.npz"),
+        "report": ("application/json", "report.json")}
+
+
+def _kept(registry: SessionRegistry, who: Principal, session_id: str,
+          name: str) -> FileResponse:
     session = registry.find(session_id, who)
     path = session.recording_path if name == "recording" else session.report_path
     if path is None:
-        raise NotFound(f"session {session_id} kept no {name} (open it with "
-                                     "keep=True / SHOWLAB_KEEP=1 and finish the show)")
-    return path
+        raise NotFound(f"session {session_id} kept no {name} (open it with keep=True / "
+                       "SHOWLAB_KEEP=1 and finish the show)")
+    media, filename = KEPT[name]
+    return FileResponse(path, media_type=media, filename=f"session_{session_id}_{filename}")
 
 
 @router.get("/{session_id}/recording", response_class=FileResponse,
             responses={200: {"content": {"application/octet-stream": {}}}, 401: {}, 404: {}})
 def get_session_recording(session_id: str, who: Caller, registry: Registry) -> FileResponse:
     """The kept show (``recording.npz``: ``showlab view`` plays it)."""
-    return FileResponse(_kept(registry, who, session_id, "recording"),
-                        media_type="application/octet-stream",
-                        filename=f"session_{session_id}_recording.npz")
+    return _kept(registry, who, session_id, "recording")
 
 
 @router.get("/{session_id}/report", response_class=FileResponse,
             responses={200: {"content": {"application/json": {}}}, 401: {}, 404: {}})
 def get_session_report(session_id: str, who: Caller, registry: Registry) -> FileResponse:
     """The kept show's report (``planner.report`` JSON)."""
-    return FileResponse(_kept(registry, who, session_id, "report"),
-                        media_type="application/json",
-                        filename=f"session_{session_id}_report.json")
+    return _kept(registry, who, session_id, "report")
 
 
 # ------------------------------------------------------------------ the WebSocket
