@@ -7,6 +7,7 @@ as the grader's sandbox does."""
 from __future__ import annotations
 
 import atexit
+import math
 import os
 import sys
 import traceback
@@ -52,13 +53,18 @@ def remote_arguments(environ: dict[str, str]) -> dict[str, Any]:
 
 
 def _number(environ: dict[str, str], name: str, parse: type, what: str):
+    """The variable parsed, None when unset; a TransportError naming it when malformed or
+    negative or not finite."""
     raw = environ.get(name, "").strip()
     if not raw:
         return None
     try:
-        return parse(raw)
+        value = parse(raw)
     except ValueError:
-        raise TransportError(f"{name}={raw!r} is not valid: expected {what}") from None
+        value = None
+    if value is None or not 0 <= value < math.inf:
+        raise TransportError(f"{name}={raw!r} is not valid: expected {what}")
+    return value
 
 
 def finish_at_exit(show: Show) -> Show:
