@@ -98,6 +98,10 @@ class Settings(BaseSettings):
     live_idle_timeout_s: float = Field(default=120.0, gt=0)
     #: Ended sessions kept in the list (with their kept recordings), newest first.
     live_recent_sessions: int = Field(default=200, ge=0)
+    #: The interpreter's thread switch interval once live sessions run, s (Python's default
+    #: is 0.005): every session steps in a thread of this process, and a message waits for
+    #: the interpreter lock behind each stepping session for up to one interval.
+    live_switch_interval_s: float = Field(default=0.0005, gt=0, le=0.1)
 
     # --- `showlab serve`
     host: str = "127.0.0.1"

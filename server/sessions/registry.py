@@ -14,6 +14,7 @@ concurrent opens cannot overshoot them. Ended sessions stay listed (newest first
 
 from __future__ import annotations
 
+import sys
 import threading
 from collections import deque
 from pathlib import Path
@@ -31,6 +32,10 @@ SESSIONS_DIR = "sessions"
 
 class SessionRegistry:
     def __init__(self, settings) -> None:
+        """The registry of a server with ``settings``; sets the interpreter's thread switch
+        interval to ``settings.live_switch_interval_s`` (process-wide: the sessions' worker
+        threads and the event loop take turns at the interpreter lock that often)."""
+        sys.setswitchinterval(settings.live_switch_interval_s)
         self.limits = LiveLimits.from_settings(settings)
         self.folder = Path(settings.data_dir) / SESSIONS_DIR
         self._lock = threading.Lock()

@@ -3,6 +3,7 @@ limit, its value and its setting; the idle timeout ends a silent session."""
 
 from __future__ import annotations
 
+import sys
 import time
 
 import pytest
@@ -105,3 +106,15 @@ def test_a_silent_script_is_ended_after_the_idle_timeout(tight, tokens):
         show.connect(0).takeoff(1.0)
     with tight.bearer("stu_b") as c:
         assert c.get(f"/sessions/{show.session.id}").json()["status"] == "idle"
+
+
+def test_a_server_with_live_sessions_switches_threads_at_its_interval(tmp_path):
+    from server.sessions.registry import SessionRegistry
+    from tests.server.conftest import fast_settings
+
+    before = sys.getswitchinterval()
+    try:
+        SessionRegistry(fast_settings(tmp_path, live_switch_interval_s=0.002))
+        assert sys.getswitchinterval() == pytest.approx(0.002)
+    finally:
+        sys.setswitchinterval(before)
