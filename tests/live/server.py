@@ -5,6 +5,7 @@ registry and its files; the scripts fly from client processes of their own."""
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -67,6 +68,7 @@ def in_process_server(root: Path, **settings: object) -> Iterator[InProcessServe
     state, _ = open_state(config)
     app = create_app(config, state)
     port = free_port()
+    switch_interval = sys.getswitchinterval()  # the session registry sets the process's
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
     thread = threading.Thread(target=server.run, name="test-uvicorn", daemon=True)
     thread.start()
@@ -80,3 +82,4 @@ def in_process_server(root: Path, **settings: object) -> Iterator[InProcessServe
         server.should_exit = True
         thread.join(timeout=30)
         state.engine.dispose()
+        sys.setswitchinterval(switch_interval)
