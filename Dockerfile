@@ -19,7 +19,7 @@ COPY server server
 COPY assignments assignments
 # editable, so the assignment folders stay at /opt/showlab/assignments (the default of
 # SHOWLAB_ASSIGNMENTS_DIR) and the simulator's kernels are compiled once, here, beside it
-RUN pip install --no-cache-dir -e . && python -m server.sim.kernels
+RUN pip install --no-cache-dir -e ".[server]" && python -m server.sim.kernels
 
 ENV SHOWLAB_DATA_DIR=/var/lib/showlab \
     PYTHONUNBUFFERED=1

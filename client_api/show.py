@@ -13,7 +13,7 @@ import os
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
-from client_api.errors import CommandTimeoutError, DroneIdError, TransportError, error_from_wire
+from client_api.errors import CommandTimeoutError, DroneIdError, error_from_wire
 from client_api.protocol import MOVEMENT_COMMANDS, Command, CommandStatus, Phase
 from client_api.transports.base import Transport
 
@@ -47,13 +47,15 @@ class CommandHandle:
     def done(self) -> bool:
         """True once the command has finished; raises its error if it failed.
 
-        Asking costs what a telemetry read of the drone costs (the ground station learns of
-        completion from the drone's reports), so ``while not h.done(): ...`` makes progress.
+        Asking costs the round trip a telemetry read of the drone costs (the ground station
+        learns of completion from the drone's reports), so ``while not h.done(): ...`` makes
+        progress; the drone's telemetry the script has not read stays unread.
         """
         status = self.status
         if status.phase not in (Phase.DONE, Phase.FAILED):
-            self.show.transport.telemetry(self.drone)
-            status = self.status
+            status = self.show.transport.poll(self.seq)
+            if status.phase in (Phase.DONE, Phase.FAILED):
+                self._final = status
         if status.phase is Phase.FAILED:
             self.show._observed(self)
             raise error_from_wire(status.error)
@@ -83,7 +85,9 @@ class Show:
         self._unobserved: dict[int, CommandHandle] = {}
         self._parallel_depth = 0
         self._parallel_handles: list[CommandHandle] = []
-        self._finished = None
+        #: True once :meth:`finish` ran (the show then takes no more commands).
+        self.finished = False
+        self._recording = None
 
     # --------------------------------------------------------------- creation
     @classmethod
@@ -110,24 +114,55 @@ class Show:
         return cls(LocalTransport(config))
 
     @classmethod
+    def remote(cls, url: str, token: str, drones: int | None = None,
+               assignment: int | None = None, scenario: str | None = None,
+               seed: int | None = None, fidelity: str | None = None, link: Any = None,
+               time_limit_s: float | None = None, speed: float = 1.0, keep: bool = False,
+               environment: dict[str, str] | None = None, script: str = "script.py") -> Show:
+        """A show in a new live session on the course server at ``url`` (``https://...``),
+        authenticated by the API ``token``.
+
+        Either a free show (``drones``, ``seed``, ``fidelity``, ``link`` — a dict of link
+        settings such as ``loss_prob`` —, ``time_limit_s``; unset ones as the embedded
+        simulator's defaults) or an assignment's validation scenario (``assignment`` id and
+        ``scenario`` name; the scenario fixes the rest). ``speed`` is show seconds per wall
+        second (1: show speed, for watchers; 0: as fast as possible). ``keep`` stores the
+        recording on the server when the script finishes (``show.session.id`` names it).
+        """
+        from client_api.transports.remote import open_remote  # lazy: needs `websockets`
+
+        settings = {name: value for name, value in (
+            ("n_drones", drones), ("seed", seed), ("fidelity", fidelity), ("link", link),
+            ("time_limit_s", time_limit_s)) if value is not None}
+        return cls(open_remote(url, token, environment=environment or {}, settings=settings,
+                               assignment=assignment, scenario=scenario, speed=speed,
+                               keep=keep, script=script))
+
+    @classmethod
     def from_env(cls, environ: dict[str, str] | None = None) -> Show:
-        """The show the environment names: ``SHOWLAB_PIPE_FD`` inside the grader's sandbox,
-        ``SHOWLAB_SERVER`` for a course server, else the
-        embedded simulator configured by ``SHOWLAB_DRONES``, ``SHOWLAB_SEED``,
-        ``SHOWLAB_FIDELITY``, ``SHOWLAB_LOSS``, ``SHOWLAB_LATENCY_MS``, ``SHOWLAB_TIME_LIMIT``."""
+        """The show the environment names: ``SHOWLAB_PIPE_FD`` inside the grader's sandbox;
+        ``SHOWLAB_SERVER`` with ``SHOWLAB_TOKEN`` for a live session on a course server
+        (``SHOWLAB_ASSIGNMENT`` and ``SHOWLAB_SCENARIO``, ``SHOWLAB_SPEED``, ``SHOWLAB_KEEP``;
+        the show is finished when the script exits); else the embedded simulator. Both
+        simulators read ``SHOWLAB_DRONES``, ``SHOWLAB_SEED``, ``SHOWLAB_FIDELITY``,
+        ``SHOWLAB_LOSS``, ``SHOWLAB_LATENCY_MS``, ``SHOWLAB_TIME_LIMIT``."""
         environ = dict(os.environ if environ is None else environ)
         from client_api.transports.pipe import PIPE_FD_ENV, PipeTransport
 
         if environ.get(PIPE_FD_ENV):  # inside the grader's sandbox
             return cls(PipeTransport.from_env_value(environ[PIPE_FD_ENV]))
         if environ.get("SHOWLAB_SERVER"):
-            raise TransportError(
-                f"SHOWLAB_SERVER is set to {environ['SHOWLAB_SERVER']!r}, but this Showlab has "
-                "no course-server transport yet; unset SHOWLAB_SERVER to fly on the embedded "
-                "simulator")
+            from client_api.remote_env import finish_at_exit, remote_arguments
+
+            return finish_at_exit(cls.remote(**remote_arguments(environ)))
         from server.sim.config import EngineConfig
 
         return cls.from_config(EngineConfig.from_env(environ))
+
+    @property
+    def session(self):
+        """The course server's :class:`~client_api.protocol.SessionInfo` (None elsewhere)."""
+        return getattr(self.transport, "session", None)
 
     # ------------------------------------------------------------------ drones
     @property
@@ -190,9 +225,10 @@ class Show:
         ``land_reason`` (the script stopped early: why) makes the show first land every drone
         still flying, recorded as an ``auto_land`` event.
         """
-        if self._finished is None:
-            self._finished = self.transport.finish(land_reason)
-        return self._finished
+        if not self.finished:
+            self.finished = True
+            self._recording = self.transport.finish(land_reason)
+        return self._recording
 
     # ------------------------------------------------------- command plumbing
     def _send(self, command: Command, wait: bool) -> CommandHandle:

@@ -16,7 +16,7 @@ from server.accounts.credentials import (
 from server.accounts.sessions import LAST_SEEN_RESOLUTION
 from server.db.base import utcnow
 from server.db.models import ApiToken, User
-from server.errors import InvalidInput, NotFound
+from server.errors import InvalidInput, NotAuthenticated, NotFound
 
 #: The longest a token may live, days (a leaked token must die on its own eventually).
 MAX_LIFETIME_DAYS = 366
@@ -57,6 +57,19 @@ def token_user(db: DbSession, secret: str) -> User | None:
 def tokens_of(user: User) -> Select[tuple[ApiToken]]:
     """The query of the user's tokens, newest first (revoked ones too)."""
     return select(ApiToken).where(ApiToken.user_id == user.id).order_by(ApiToken.id.desc())
+
+
+def bearer_user(db: DbSession, header: str) -> User:
+    """The owner of the API token in an ``Authorization: Bearer <token>`` header value;
+    NotAuthenticated saying what is wrong otherwise."""
+    scheme, _, secret = header.partition(" ")
+    if scheme.lower() != "bearer" or not secret.strip():
+        raise NotAuthenticated("the Authorization header must be 'Bearer <token>'")
+    user = token_user(db, secret.strip())
+    if user is None:
+        raise NotAuthenticated("the API token is unknown, expired or revoked; "
+                               "make a new one (POST /api/v1/tokens)")
+    return user
 
 
 def revoke_token(db: DbSession, user: User, token_id: int) -> ApiToken:

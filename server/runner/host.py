@@ -16,6 +16,7 @@ from client_api.errors import DroneError
 from client_api.protocol import (
     FinishRequest,
     Hello,
+    PollRequest,
     Reply,
     ReplyError,
     Request,
@@ -40,6 +41,8 @@ class ShowHost:
         self.engine = self.transport.engine
         #: The script's own account of how it ended (advisory: the sandbox is untrusted).
         self.ended: ScriptEnded | None = None
+        #: The script asked to finish the show (a FinishRequest was served).
+        self.finished = False
         #: Requests served, and how many of them the host could not accept.
         self.requests = 0
         self.refused = 0
@@ -85,11 +88,14 @@ class ShowHost:
                 return {}
             case TelemetryRequest(drone=drone):
                 return {"telemetry": t.telemetry(drone)}
+            case PollRequest(seq=seq):
+                return {"status": t.poll(seq)}
             case Hello():
                 return {"show": ShowInfo(n_drones=t.n_drones,
                                          home_positions_m=t.home_positions.tolist())}
             case FinishRequest():
                 t.finish()
+                self.finished = True
                 return {}
             case ScriptEnded():
                 self.ended = request

@@ -95,7 +95,7 @@ def test_the_image_has_the_sandbox_and_the_project() -> None:
     runs = [shlex.split(a) for a in _args("RUN")]
     words = [w for run in runs for w in run]
     assert "apt-get" in words and "bubblewrap" in words
-    assert " ".join(words).count("pip install --no-cache-dir -e .") == 1
+    assert " ".join(words).count("pip install --no-cache-dir -e .[server]") == 1
     # the sandbox's interpreter (server.runner.sandbox.guest_python) is /usr/bin/python3.11
     assert "/usr/bin/python3.11" in words
     for copied in _args("COPY"):
