@@ -4,9 +4,9 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from planner.formations.base import Formation
 from planner.formations.colors import RGB, WHITE, check_rgb
@@ -14,12 +14,17 @@ from planner.formations.raster import AREA_PER_DRONE, OVERSAMPLE, grow_until_fit
 from planner.formations.spacing import check_count, check_spacing_value, sample_evenly
 from planner.formations.transforms import Vec3
 
+if TYPE_CHECKING:  # trimesh costs ~0.1-0.3 s to import: only mesh formations load it
+    import trimesh
+
 #: Bounds on the dense surface sample the drones are picked from.
 MIN_CANDIDATES_PER_DRONE, MAX_CANDIDATES = 20, 300_000
 
 
 def load_mesh(path: str | Path) -> trimesh.Trimesh:
     """Read a mesh file (scenes are merged into one mesh); ValueError if unreadable/empty."""
+    import trimesh
+
     try:
         mesh = trimesh.load(str(path), force="mesh")
     except (OSError, ValueError, KeyError, IndexError, NotImplementedError) as exc:
@@ -54,7 +59,9 @@ def mesh(path: str | Path, n: int, spacing_m: float, *, size_m: float | None = N
         area = model.area * factor**2
         count = int(np.clip(area * (OVERSAMPLE / spacing_m) ** 2,
                             MIN_CANDIDATES_PER_DRONE * n, MAX_CANDIDATES))
-        dense, _ = trimesh.sample.sample_surface(model, count, seed=seed)
+        from trimesh.sample import sample_surface
+
+        dense, _ = sample_surface(model, count, seed=seed)
         candidates = (np.asarray(dense) - (lo + hi) / 2) * factor
         return sample_evenly(candidates, n, spacing_m, label)
 

@@ -89,3 +89,15 @@ def test_no_planner_import_is_put_off_to_hide_a_cycle():
 def _imports_any(path: Path) -> set[str]:
     return {node.module for node in ast.walk(ast.parse(path.read_text()))
             if isinstance(node, ast.ImportFrom) and node.module}
+
+
+def test_formations_load_trimesh_only_for_a_mesh():
+    """Every graded script that imports planner.formations would pay trimesh's import
+    (0.1-0.3 s a run); only mesh formations need it."""
+    import subprocess
+    import sys
+
+    code = "import sys, planner.formations; print('trimesh' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=Path(__file__).resolve().parents[2]).stdout
+    assert out.strip() == "False"
