@@ -22,6 +22,7 @@ from server.api.routes import (
     me,
     regrade,
     runs,
+    shows,
     similarity,
     submissions,
     tokens,
@@ -54,5 +55,6 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     api.include_router(adjustments.router)
     api.include_router(extensions.router)
     api.include_router(regrade.router)
+    api.include_router(shows.router)
     app.include_router(api)
     return app

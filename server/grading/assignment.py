@@ -156,6 +156,9 @@ class Assignment(_Model):
         "(reference.makespan_m): from grading solution.py, written here")
     scenarios: list[Scenario] = Field(min_length=1)
     rubric: list[Criterion] = Field(min_length=1)
+    accepts: list[Literal["script", "show"]] = Field(
+        default=["script"], min_length=1, description="what a student may submit: a script, "
+        "and/or a show from the show builder (graded as its generated script)")
 
     @field_validator("scenarios")
     @classmethod
