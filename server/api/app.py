@@ -29,6 +29,8 @@ from server.api.routes import (
 )
 from server.api.state import ServerState, open_state
 from server.pages import mount_pages
+from server.pages import shows as shows_pages
+from server.pages import studio as studio_pages
 from server.settings import Settings
 
 API_PREFIX = "/api/v1"
@@ -58,5 +60,7 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     api.include_router(regrade.router)
     api.include_router(shows.router)
     app.include_router(api)
+    for page_group in (studio_pages, shows_pages):  # the studio's pages (docs/studio.md)
+        app.include_router(page_group.router, include_in_schema=False)
     mount_pages(app)  # the web pages at / (server/pages, docs/pages.md)
     return app

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from planner import formations as fm
 from planner.formations import Formation
@@ -89,12 +89,14 @@ class Generator(_In, abc.ABC):
     coloring: Coloring = Solid()
     name: str | None = Field(None, min_length=1, max_length=200)
 
-    @model_validator(mode="after")
-    def _source_colours(self) -> Generator:
-        if isinstance(self.coloring, FromSource) and self.kind not in ("image", "csv"):
-            raise ValueError("coloring.mode 'source' is for image and csv formations (their "
-                             "file's colours); use 'solid' or 'gradient'")
-        return self
+    @field_validator("coloring")
+    @classmethod
+    def _source_colours(cls, coloring: Solid | Gradient | FromSource,
+                        info: ValidationInfo) -> Solid | Gradient | FromSource:
+        if isinstance(coloring, FromSource) and info.data.get("kind") not in ("image", "csv"):
+            raise ValueError("'source' colours are for image and csv formations (their file's "
+                             "colours); use 'solid' or 'gradient'")
+        return coloring
 
     @abc.abstractmethod
     def made(self, source: Path | None) -> Formation:
@@ -208,11 +210,12 @@ class Helix(Generator):
     turns: float = Field(3.0, gt=0, le=50)
     height_m: float | None = Field(None, gt=0, le=2000, description="with size_m (the radius)")
 
-    @model_validator(mode="after")
-    def _height_needs_radius(self) -> Helix:
-        if self.height_m is not None and self.size_m is None:
-            raise ValueError("height_m needs size_m (the helix radius) too")
-        return self
+    @field_validator("height_m")
+    @classmethod
+    def _height_needs_radius(cls, height_m: float | None, info: ValidationInfo) -> float | None:
+        if height_m is not None and info.data.get("size_m") is None:
+            raise ValueError("a height needs the radius (size_m) too")
+        return height_m
 
     def made(self, source: Path | None) -> Formation:
         return fm.helix(self.drones, self.spacing_m, turns=self.turns, height_m=self.height_m,

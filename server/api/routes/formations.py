@@ -31,29 +31,22 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import func, select
-from sqlalchemy.orm import Session as DbSession
 
 from planner.io import formation_from_json_dict, formation_to_json_dict
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
 from server.api.schemas import FormationIn, FormationOut, FormationSummary
 from server.api.schemas import Page as PageOut
-from server.db.models import Formation, User
-from server.errors import InvalidInput, NotFound, TooLarge
+from server.db.models import Formation
+from server.errors import InvalidInput, TooLarge
 from server.shows import uploads
 from server.shows.generators import UPLOADED, GeneratorParams, ParamError
+from server.shows.library import own_formation, rename_formation
 from server.shows.preview import preview
 
 router = APIRouter(prefix="/formations", tags=["formations"])
 FormationBody = Annotated[FormationIn, Body(examples=[{
     "format": "showlab-formation", "version": 1, "name": "pair",
     "points": [[0, 0, 10], [2, 0, 10]], "colors": [[255, 0, 0], [0, 0, 255]]}])]
-
-
-def _own(db: DbSession, user: User, formation_id: int) -> Formation:
-    row = db.get(Formation, formation_id)
-    if row is None or row.owner_id != user.id:
-        raise NotFound(f"no formation {formation_id}")
-    return row
 
 
 @router.get("", response_model=PageOut[FormationSummary], responses={401: {}})
@@ -91,13 +84,13 @@ def post_formation(body: FormationBody, user: CurrentUser, db: Db, state: State)
 
 @router.get("/{formation_id}", response_model=FormationOut, responses={401: {}, 404: {}})
 def get_formation(formation_id: ObjectId, user: CurrentUser, db: Db) -> FormationOut:
-    return FormationOut.model_validate(_own(db, user, formation_id))
+    return FormationOut.model_validate(own_formation(db, user, formation_id))
 
 
 @router.delete("/{formation_id}", status_code=status.HTTP_204_NO_CONTENT,
                responses={401: {}, 404: {}})
 def delete_formation(formation_id: ObjectId, user: CurrentUser, db: Db) -> Response:
-    db.delete(_own(db, user, formation_id))
+    db.delete(own_formation(db, user, formation_id))
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
@@ -112,12 +105,8 @@ class RenameIn(BaseModel):
 def patch_formation(formation_id: ObjectId, body: RenameIn, user: CurrentUser,
                     db: Db) -> FormationSummary:
     """Rename a formation (its points stay)."""
-    row = _own(db, user, formation_id)
-    name = body.name.strip()
-    if not name:
-        raise InvalidInput("the formation's name must not be blank")
-    row.name = name
-    row.data = {**row.data, "name": name}
+    row = own_formation(db, user, formation_id)
+    rename_formation(row, body.name)
     db.flush()
     return FormationSummary.model_validate(row)
 
@@ -132,7 +121,7 @@ def _download(row: Formation, text: str, media: str, ext: str) -> Response:
             responses={200: {"content": {"application/json": {}}}, 401: {}, 404: {}})
 def export_json(formation_id: ObjectId, user: CurrentUser, db: Db) -> Response:
     """The formation JSON file (``showlab plan`` and ``planner.io.load_formation`` read it)."""
-    row = _own(db, user, formation_id)
+    row = own_formation(db, user, formation_id)
     return _download(row, json.dumps(row.data), "application/json", "json")
 
 
@@ -141,7 +130,7 @@ def export_json(formation_id: ObjectId, user: CurrentUser, db: Db) -> Response:
 def export_csv(formation_id: ObjectId, user: CurrentUser, db: Db) -> Response:
     """One row per drone, ``x,y,z,r,g,b`` (metres, 0..255), under a header row (the studio's
     CSV upload and ``showlab formation csv`` read it back)."""
-    row = _own(db, user, formation_id)
+    row = own_formation(db, user, formation_id)
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(["x", "y", "z", "r", "g", "b"])

@@ -34,11 +34,11 @@ from server.api.schemas import SubmissionOut
 from server.db.models import Formation, Job, JobStatus, Show, User
 from server.errors import InvalidInput, NotFound
 from server.shows import jobs
+from server.shows.library import BUILDER, own_show
 from server.shows.planning import OUTPUTS
 from server.shows.spec import FORMAT, VERSION, ShowIn
 
 router = APIRouter(prefix="/shows", tags=["shows"])
-KIND = "builder"
 
 
 class ShowSummary(BaseModel):
@@ -74,13 +74,6 @@ class SubmitIn(BaseModel):
     assignment_id: int = Field(ge=1, le=2**31 - 1)
 
 
-def _own(db: DbSession, user: User, show_id: int) -> Show:
-    row = db.get(Show, show_id)
-    if row is None or row.owner_id != user.id or row.kind != KIND:
-        raise NotFound(f"no show {show_id}")
-    return row
-
-
 def _checked(db: DbSession, user: User, spec: ShowIn) -> int:
     """The show's drone count; 422 naming the step whose formation is not yours or too big."""
     counts = []
@@ -106,7 +99,7 @@ def _out(row: Show) -> ShowOut:
 @router.get("", response_model=PageOut[ShowSummary], responses={401: {}})
 def get_shows(user: CurrentUser, db: Db, page: Page) -> PageOut[ShowSummary]:
     """Your shows, newest first."""
-    where = (Show.owner_id == user.id) & (Show.kind == KIND)
+    where = (Show.owner_id == user.id) & (Show.kind == BUILDER)
     total = db.scalar(select(func.count()).select_from(Show).where(where)) or 0
     rows = db.scalars(select(Show).where(where).order_by(Show.id.desc())
                       .offset(page.offset).limit(page.limit)).all()
@@ -118,7 +111,7 @@ def get_shows(user: CurrentUser, db: Db, page: Page) -> PageOut[ShowSummary]:
              responses={401: {}, 422: {}})
 def post_show(body: ShowIn, user: CurrentUser, db: Db) -> ShowOut:
     """Store a show (plan it with ``POST /shows/{id}/plan``)."""
-    row = Show(owner_id=user.id, name=body.name.strip() or body.name, kind=KIND,
+    row = Show(owner_id=user.id, name=body.name.strip() or body.name, kind=BUILDER,
                n_drones=_checked(db, user, body),
                data={"format": FORMAT, "version": VERSION, "spec": body.model_dump(mode="json"),
                      "job_id": None})
@@ -129,13 +122,13 @@ def post_show(body: ShowIn, user: CurrentUser, db: Db) -> ShowOut:
 
 @router.get("/{show_id}", response_model=ShowOut, responses={401: {}, 404: {}})
 def get_show(show_id: ObjectId, user: CurrentUser, db: Db) -> ShowOut:
-    return _out(_own(db, user, show_id))
+    return _out(own_show(db, user, show_id))
 
 
 @router.put("/{show_id}", response_model=ShowOut, responses={401: {}, 404: {}, 422: {}})
 def put_show(show_id: ObjectId, body: ShowIn, user: CurrentUser, db: Db) -> ShowOut:
     """Replace the show's document (its last plan stays readable until you plan again)."""
-    row = _own(db, user, show_id)
+    row = own_show(db, user, show_id)
     row.n_drones = _checked(db, user, body)
     row.name = body.name.strip() or body.name
     row.data = {**row.data, "spec": body.model_dump(mode="json")}
@@ -146,7 +139,7 @@ def put_show(show_id: ObjectId, body: ShowIn, user: CurrentUser, db: Db) -> Show
 @router.delete("/{show_id}", status_code=status.HTTP_204_NO_CONTENT,
                responses={401: {}, 404: {}})
 def delete_show(show_id: ObjectId, user: CurrentUser, db: Db) -> Response:
-    db.delete(_own(db, user, show_id))
+    db.delete(own_show(db, user, show_id))
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
@@ -172,7 +165,7 @@ def _latest_job(db: DbSession, row: Show) -> Job | None:
 def post_plan(show_id: ObjectId, user: CurrentUser, db: Db, state: State,
               background: BackgroundTasks) -> PlanOut:
     """Plan the show on the server (poll ``GET /shows/{id}/plan``)."""
-    job = jobs.request(db, user, _own(db, user, show_id))
+    job = jobs.request(db, user, own_show(db, user, show_id))
     background.add_task(jobs.start, state, job.id)
     return _plan_out(job)
 
@@ -180,14 +173,14 @@ def post_plan(show_id: ObjectId, user: CurrentUser, db: Db, state: State,
 @router.get("/{show_id}/plan", response_model=PlanOut, responses={401: {}, 404: {}})
 def get_plan(show_id: ObjectId, user: CurrentUser, db: Db) -> PlanOut:
     """The show's latest plan: its status, and once done its report and files."""
-    job = _latest_job(db, _own(db, user, show_id))
+    job = _latest_job(db, own_show(db, user, show_id))
     if job is None:
         raise NotFound(f"show {show_id} has not been planned yet (POST /shows/{show_id}/plan)")
     return _plan_out(job)
 
 
 def _planned_folder(db: DbSession, user: User, show_id: int) -> tuple[Show, str]:
-    row = _own(db, user, show_id)
+    row = own_show(db, user, show_id)
     job = _latest_job(db, row)
     if job is None or job.status != JobStatus.DONE:
         state = "has not been planned" if job is None else f"plan is {job.status.value}"
