@@ -11,17 +11,16 @@ and LED effects, and the assignments I may submit a show to.
 from __future__ import annotations
 
 from fastapi import APIRouter, Request
-from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from fastapi.responses import HTMLResponse, Response
 from sqlalchemy import select
 
 from planner.leds import EFFECTS
 from planner.trajectories.methods import METHODS
 from server.api.deps import Db, ObjectId
 from server.db.models import Job, Show, User
-from server.pages.flash import flash
 from server.pages.session import CheckedForm, PageUser
 from server.pages.student import courses
-from server.pages.studio import my_formations
+from server.pages.studio import deleted, my_formations
 from server.pages.templating import render
 from server.shows import jobs
 from server.shows.library import BUILDER, own_show
@@ -71,9 +70,4 @@ def edit_show(request: Request, show_id: ObjectId, db: Db, user: PageUser) -> HT
 @router.post("/shows/{show_id}/delete")
 def delete_show(request: Request, show_id: ObjectId, db: Db, user: PageUser,
                 form: CheckedForm) -> Response:
-    row = own_show(db, user, show_id)
-    name = row.name
-    db.delete(row)
-    response = RedirectResponse("/shows", status_code=303)
-    flash(request, response, "info", f"Deleted the show {name!r}.")
-    return response
+    return deleted(request, db, own_show(db, user, show_id), "/shows")

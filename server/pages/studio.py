@@ -14,7 +14,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from sqlalchemy import select
 
 from server.api.deps import Db, ObjectId
-from server.db.models import Formation, User
+from server.db.models import Formation, Show, User
 from server.errors import InvalidInput
 from server.pages.flash import flash
 from server.pages.forms import FormErrors, text_field
@@ -76,12 +76,16 @@ def rename(request: Request, formation_id: ObjectId, db: Db, user: PageUser,
     return response
 
 
+def deleted(request: Request, db, row: Formation | Show, to: str) -> Response:  # noqa: ANN001
+    """Delete ``row`` (the user's own) and go back to ``to``, saying so."""
+    name = row.name
+    db.delete(row)
+    response = RedirectResponse(to, status_code=303)
+    flash(request, response, "info", f"Deleted {name!r}.")
+    return response
+
+
 @router.post("/studio/formations/{formation_id}/delete")
 def delete(request: Request, formation_id: ObjectId, db: Db, user: PageUser,
            form: CheckedForm) -> Response:
-    row = own_formation(db, user, formation_id)
-    name = row.name
-    db.delete(row)
-    response = RedirectResponse("/studio#my-formations", status_code=303)
-    flash(request, response, "info", f"Deleted {name!r}.")
-    return response
+    return deleted(request, db, own_formation(db, user, formation_id), "/studio#my-formations")

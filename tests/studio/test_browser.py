@@ -60,8 +60,9 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
     page.goto(f"{world[0].url}/studio")
     page.select_option("#kind", "text")
     page.fill("#text", "HI")
-    page.fill("#drones", "30")
-    preview_shows(page, 30)
+    page.fill("#drones", "60")
+    page.check("input[name=coloring][value=gradient]")
+    preview_shows(page, 60)
     assert "keeps 2 m" in page.inner_text("#preview-status")
     shoot(page, ".studio", "studio.png")
     assert lit_pixels(page, "#scene") > 200                      # the drones are drawn
@@ -71,16 +72,16 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
     assert page.locator("#my-formations input[value='HI']").count() == 1
 
     page.select_option("#kind", "ring")          # the page came back with its defaults
-    page.fill("#drones", "30")
+    page.fill("#drones", "60")
     page.fill("#size_m", "5")
-    preview_shows(page, 30, faults=30)
+    preview_shows(page, 60, faults=60)
     assert "closer than the minimum spacing" in page.inner_text("#problems")
-    assert "30 drones too close" in page.inner_text("#preview-status")
+    assert "60 drones too close" in page.inner_text("#preview-status")
     assert page.is_disabled("#save-button")
     shoot(page, ".studio", "studio-spacing.png")
     page.fill("#size_m", "")
-    page.check("input[name=coloring][value=gradient]")
-    preview_shows(page, 30)
+    page.fill("#color", "#3fa9ff")
+    preview_shows(page, 60)
     page.fill("#save-name", "ring")
     page.click("#save-button")
     page.wait_for_url("**/studio?saved=*")
@@ -92,11 +93,23 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
     page.goto(f"{world[0].url}/shows/new")
     assert page.locator("li.step").count() == 2               # the two saved, oldest first
     page.fill("#show-name", "HI and a ring")
+    first = page.locator("li.step").first
+    first.locator("text=Add an LED keyframe").click()
+    key = first.locator("tr.key")
+    key.locator("[data-k=t_s]").fill("1")
+    key.locator("[data-k=own]").uncheck()
+    key.locator("[data-k=color]").fill("#ff2050")
+    key.locator("[data-k=axis]").select_option("x")
     page.click("#plan-button")
     page.wait_for_selector("#plan-result:not([hidden])", timeout=180_000)
     assert "safe" in page.inner_text("#plan-status")
-    preview_shows(page, 30)
+    preview_shows(page, 60)
     page.screenshot(path=str(SHOTS / "show-builder.png"), full_page=True)
+    saved = page.evaluate("fetch(location.pathname.replace('/shows/', '/api/v1/shows/'))"
+                          ".then(r => r.json())")
+    assert saved["spec"]["steps"][0]["leds"] == [{"t_s": 1.0, "color": [255, 32, 80],
+                                                  "effect": "solid", "group": {
+                                                      "axis": "x", "parts": 2, "part": 0}}]
     assert lit_pixels(page, "#scene") > 200
     assert page.locator("#downloads a").count() == 5
     page.screenshot(path=str(SHOTS / "show-builder.png"), full_page=True)

@@ -24,16 +24,17 @@ from __future__ import annotations
 import csv
 import io
 import json
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, File, Form, Response, UploadFile, status
 from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import func, select
+from sqlalchemy.orm import Session as DbSession
 
 from planner.io import formation_from_json_dict, formation_to_json_dict
-from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.deps import CurrentUser, Db, ObjectId, Page, PageParams, State
 from server.api.schemas import FormationIn, FormationOut, FormationSummary
 from server.api.schemas import Page as PageOut
 from server.db.models import Formation
@@ -52,12 +53,17 @@ FormationBody = Annotated[FormationIn, Body(examples=[{
 @router.get("", response_model=PageOut[FormationSummary], responses={401: {}})
 def get_formations(user: CurrentUser, db: Db, page: Page) -> PageOut[FormationSummary]:
     """Your formations, newest first (without their points: GET one for those)."""
-    where = Formation.owner_id == user.id
-    total = db.scalar(select(func.count()).select_from(Formation).where(where)) or 0
-    rows = db.scalars(select(Formation).where(where).order_by(Formation.id.desc())
+    return newest_first(db, Formation, Formation.owner_id == user.id, page, FormationSummary)
+
+
+def newest_first(db: DbSession, model: type, where: Any, page: PageParams,
+                 summary: type[BaseModel]) -> PageOut:
+    """One page of ``model`` rows matching ``where``, newest first, as ``summary`` items."""
+    total = db.scalar(select(func.count()).select_from(model).where(where)) or 0
+    rows = db.scalars(select(model).where(where).order_by(model.id.desc())
                       .offset(page.offset).limit(page.limit)).all()
-    return PageOut[FormationSummary](items=[FormationSummary.model_validate(r) for r in rows],
-                                     total=total, offset=page.offset, limit=page.limit)
+    return PageOut[summary](items=[summary.model_validate(r) for r in rows], total=total,
+                            offset=page.offset, limit=page.limit)
 
 
 @router.post("", response_model=FormationOut, status_code=status.HTTP_201_CREATED,

@@ -21,13 +21,13 @@ from fastapi import APIRouter, BackgroundTasks, Response, status
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse
 from pydantic import BaseModel, ConfigDict, Field
-from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.assignments import visible_assignment
 from server.accounts.courses import is_staff
 from server.accounts.submissions import create_submission
 from server.api.deps import CurrentUser, Db, ObjectId, Page, State
+from server.api.routes.formations import newest_first
 from server.api.routes.submissions import submission_out
 from server.api.schemas import Page as PageOut
 from server.api.schemas import SubmissionOut
@@ -99,12 +99,8 @@ def _out(row: Show) -> ShowOut:
 @router.get("", response_model=PageOut[ShowSummary], responses={401: {}})
 def get_shows(user: CurrentUser, db: Db, page: Page) -> PageOut[ShowSummary]:
     """Your shows, newest first."""
-    where = (Show.owner_id == user.id) & (Show.kind == BUILDER)
-    total = db.scalar(select(func.count()).select_from(Show).where(where)) or 0
-    rows = db.scalars(select(Show).where(where).order_by(Show.id.desc())
-                      .offset(page.offset).limit(page.limit)).all()
-    return PageOut[ShowSummary](items=[ShowSummary.model_validate(r) for r in rows],
-                                total=total, offset=page.offset, limit=page.limit)
+    return newest_first(db, Show, (Show.owner_id == user.id) & (Show.kind == BUILDER), page,
+                        ShowSummary)
 
 
 @router.post("", response_model=ShowOut, status_code=status.HTTP_201_CREATED,

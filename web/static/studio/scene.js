@@ -167,7 +167,7 @@ export class DroneScene {
     const centre = box.getCenter(new THREE.Vector3());
     const size = Math.max(box.getSize(new THREE.Vector3()).length(), 8);
     this.controls.target.copy(centre);
-    this.camera.position.set(centre.x + size * 0.2, centre.y + size * 0.25, centre.z + size * 0.95);
+    this.camera.position.set(centre.x + size * 0.2, centre.y + size * 0.25, centre.z + size * 1.1);
     this.camera.near = size / 200;
     this.camera.far = size * 50;
     this.camera.updateProjectionMatrix();

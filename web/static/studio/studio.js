@@ -32,7 +32,7 @@ function visibility() {
   const source = form.querySelector("input[name=coloring][value=source]");
   if (source.closest("[data-kinds]").hidden && source.checked) form.querySelector("input[name=coloring][value=solid]").checked = true;
   document.querySelectorAll("[data-coloring]").forEach((el) => { el.hidden = el.dataset.coloring !== coloring(); });
-  document.getElementById("size-label").textContent = sizeLabels[kind()] || "Size";
+  document.querySelector("label[for=size_m]").textContent = `${sizeLabels[kind()] || "Size"} (m)`;
   form.file.accept = { image: ".png,.jpg,.jpeg,.gif,.bmp,.webp", mesh: ".obj,.stl,.glb,.ply,.off", csv: ".csv,.txt" }[kind()] || "";
 }
 
