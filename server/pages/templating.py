@@ -3,9 +3,10 @@
 Autoescaping is on for every template (text from users, scripts and README files is escaped
 unless a helper built it as ``Markup``, like :func:`server.pages.markdown.render_markdown`).
 Every page gets ``user`` (or None), ``csrf`` (the session's form token, or None), ``flashes``
-(messages left by the previous request's redirect, shown once), ``nav`` (the current section)
-the ``static()`` URL helper and ``install_command`` (:data:`INSTALL_COMMAND`). Filters: ``when`` (a UTC datetime to minutes, or "—"),
-``num`` (fixed decimals), ``prob`` (a probability in scientific notation), ``points``.
+(messages left by the previous request's redirect, shown once), ``nav`` (the current section,
+given by the route), the ``static()`` URL helper and ``install_command``
+(:data:`INSTALL_COMMAND`). Filters: ``when`` (a UTC datetime to minutes, or "—"), ``num``
+(fixed decimals), ``prob`` (a probability in scientific notation), ``points``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,14 @@ TEMPLATES_DIR = WEB_DIR / "templates"
 STATIC_DIR = WEB_DIR / "static"
 STATIC_URL = "/static"
 NONE = "—"
+#: Sent with every page: scripts, styles, frames and form targets from this site only (the
+#: pages have no inline script), so injected markup could not load or send anything.
+SECURITY_HEADERS = {
+    "Content-Security-Policy": "default-src 'self'; img-src 'self' data:; object-src 'none'; "
+                               "base-uri 'self'; form-action 'self'; frame-ancestors 'self'",
+    "X-Content-Type-Options": "nosniff",
+    "Referrer-Policy": "same-origin",
+}
 #: The one command that installs the student library, as the pages show it. A placeholder
 #: until the library's package is published: change it here only.
 INSTALL_COMMAND = "pip install showlab"
@@ -71,14 +80,14 @@ ENV = make_environment()
 
 
 def render(request: Request, template: str, status: int = 200, **context: Any) -> HTMLResponse:
-    """The page ``template`` with ``context`` plus what every page gets (module docstring).
-    Flash messages shown here are cleared on the response."""
+    """The page ``template`` with ``context`` plus what every page gets (module docstring),
+    with :data:`SECURITY_HEADERS`. Flash messages shown here are cleared on the response."""
     flashes, clear = pop_flashes(request)
     page = getattr(request.state, "page", None)
     body = ENV.get_template(template).render(
         request=request, user=page.user if page else None, csrf=page.csrf if page else None,
         flashes=flashes, **context)
-    response = HTMLResponse(body, status_code=status)
+    response = HTMLResponse(body, status_code=status, headers=SECURITY_HEADERS)
     if clear:
         clear(response)
     return response
