@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.pages.test_browser import no_serious_violations
 from tests.server.seed import PASSWORD
 from tests.studio import files
 from tests.viewer.browser_helpers import screenshot
@@ -18,7 +19,6 @@ from tests.viewer.browser_helpers import screenshot
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parents[2]
 SHOTS = ROOT / "docs" / "images" / "pages"
-AXE = ROOT / "tests" / "pages" / "vendor" / "axe-core-4.14.1" / "axe.min.js"
 BACKGROUND = np.array([11, 16, 36])          # the 3D view's night sky (#0b1024)
 
 
@@ -40,17 +40,6 @@ def lit_pixels(page, selector: str) -> int:
     img = screenshot(page)[int(box["y"]):int(box["y"] + box["height"]),
                            int(box["x"]):int(box["x"] + box["width"])]
     return int(np.count_nonzero(img.astype(int).max(axis=2) > 170))
-
-
-def serious_violations(page) -> list[str]:
-    """axe-core's serious and critical findings on the page as it is now."""
-    page.add_script_tag(path=str(AXE))
-    checked, found = page.evaluate(
-        "axe.run(document).then(r => [r.passes.length, r.violations"
-        ".filter(v => ['serious', 'critical'].includes(v.impact))"
-        ".map(v => v.id + ': ' + v.nodes.map(n => n.target).join(' '))])")
-    assert checked > 10                               # axe ran its rules on this page
-    return found
 
 
 def shoot(page, top: str, name: str) -> None:
@@ -80,7 +69,7 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
     assert "keeps 2 m" in page.inner_text("#preview-status")
     shoot(page, ".studio", "studio.png")
     assert lit_pixels(page, "#scene") > 200                      # the drones are drawn
-    assert serious_violations(page) == []
+    no_serious_violations(page)
     page.fill("#save-name", "HI")
     page.click("#save-button")
     page.wait_for_url("**/studio?saved=*")
@@ -135,7 +124,7 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
                                                       "axis": "x", "parts": 2, "part": 0}}]
     assert lit_pixels(page, "#scene") > 200
     assert page.locator("#downloads a").count() == 5
-    assert serious_violations(page) == []
+    no_serious_violations(page)
     page.screenshot(path=str(SHOTS / "show-builder.png"), full_page=True)
     page.goto(f"{world[0].url}/shows")
     assert "HI and a ring" in page.inner_text("main") and "done" in page.inner_text("main")

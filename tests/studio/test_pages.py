@@ -61,7 +61,7 @@ def test_the_studio_lists_my_formations_and_every_generator(carol) -> None:
     assert len(re.findall(r'<option value="(grid|grid3d|line|ring|polygon|star|heart|sphere|'
                           r'helix|text|image|mesh|csv)"', page.text)) == 13
     assert f'/api/v1/formations/{fid}/export.csv' in page.text
-    assert "vendor/three-0.187.0/three.module.js" in page.text
+    assert "studio/scene.js" in page.text or "studio/studio.js" in page.text
 
 
 def test_rename_by_form(carol) -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import ast
 import io
 import json
+import time
 import zipfile
 
 import numpy as np
@@ -190,3 +191,27 @@ def test_a_planned_show_is_submitted_where_shows_are_accepted(world, alice, two_
     sub = made.json()
     assert len(sub["runs"]) == 2 and all(r["status"] == "queued" for r in sub["runs"])
     assert alice.post(f"/shows/{sid}/submit", json={"assignment_id": 987654}).status_code == 404
+
+
+def test_the_server_answers_while_a_show_is_planned(alice) -> None:
+    """A slow plan (the genetic method, many generations) runs in the planner thread: the
+    server keeps answering meanwhile, each request within a second."""
+    ring = saved(alice, "ring", "g ring", drones=8, spacing_m=2.4)
+    line = saved(alice, "line", "g line", drones=8, spacing_m=2.4)
+    sid = alice.post("/shows", json={
+        "name": "slow", "method": "genetic",
+        "settings": {"generations": 200, "population": 150, "seed": 1},
+        "steps": [{"formation_id": ring}, {"formation_id": line}]}).json()["id"]
+    assert alice.post(f"/shows/{sid}/plan").status_code == 202
+    waits, status = [], "queued"
+    deadline = time.monotonic() + 180
+    while status in ("queued", "running") and time.monotonic() < deadline:
+        started = time.monotonic()
+        assert alice.get("/healthz").status_code == 200
+        status = alice.get(f"/shows/{sid}/plan").json()["status"]
+        if status == "running":
+            waits.append(time.monotonic() - started)
+        time.sleep(0.2)
+    assert status in ("done", "failed")
+    assert len(waits) >= 3, f"the plan finished too soon to measure ({len(waits)} samples)"
+    assert max(waits) < 1.0, waits

@@ -216,7 +216,11 @@ async function result(job) {
         el("td", { class: "num", text: `${h.t_s.toFixed(1)} s` }), el("td", { class: "num", text: `${h.distance_m.toFixed(2)} m` }),
         el("td", { class: "num", text: h.p_coll === 0 ? "0" : h.p_coll.toExponential(1) }),
         el("td", {}, el("span", { class: `badge sev-${h.severity}`, text: h.severity.replaceAll("_", " ") })));
-      const jump = () => seek(h.t_s);
+      const jump = () => {
+        tbody.querySelectorAll("tr.active").forEach((row) => row.classList.remove("active"));
+        tr.classList.add("active");
+        seek(h.t_s, h.pair);
+      };
       tr.addEventListener("click", jump);
       tr.addEventListener("keydown", (e) => { if (e.key === "Enter") jump(); });
       tbody.append(tr);
@@ -267,12 +271,13 @@ function play(preview) {
   if (!scene) scene = new DroneScene(document.getElementById("scene"));
   slider.max = t[t.length - 1];
   const frame = new Float32Array(n * 3);
+  let pair = null;           // the hotspot chosen, marked until the playback moves on
   const draw = (time) => {
     const k = Math.max(0, Math.min(t.length - 2, t.findIndex((x) => x > time) - 1));
     const u = Math.max(0, Math.min(1, (time - t[k]) / (t[k + 1] - t[k])));
     for (let i = 0; i < n * 3; i++) frame[i] = pos[k * n * 3 + i] * (1 - u) + pos[(k + 1) * n * 3 + i] * u;
     const near = u < 0.5 ? k : k + 1;
-    scene.frameAt(frame, led.subarray(near * n * 3, (near + 1) * n * 3));
+    scene.frameAt(frame, led.subarray(near * n * 3, (near + 1) * n * 3), pair);
     clock.value = `${time.toFixed(1)} / ${t[t.length - 1].toFixed(0)} s`;
     slider.value = time;
   };
@@ -280,10 +285,16 @@ function play(preview) {
   draw(formed);
   const k = t.findIndex((x) => x >= formed);
   scene.frameOn(pos.subarray(k * n * 3, (k + 1) * n * 3));
-  seek = (time) => { stop(); draw(time); document.getElementById("scene").scrollIntoView({ behavior: "smooth", block: "center" }); };
+  seek = (time, chosen) => {
+    stop();
+    pair = chosen;
+    draw(time);
+    document.getElementById("scene").scrollIntoView({ behavior: "smooth", block: "center" });
+  };
   const stop = () => { if (playing) cancelAnimationFrame(playing); playing = null; button.textContent = "▶"; button.setAttribute("aria-label", "Play"); };
   button.onclick = () => {
     if (playing) { stop(); return; }
+    pair = null;
     button.textContent = "❚❚";
     button.setAttribute("aria-label", "Pause");
     let last = performance.now();
@@ -297,7 +308,7 @@ function play(preview) {
     };
     playing = requestAnimationFrame(tick);
   };
-  slider.oninput = () => { stop(); draw(Number(slider.value)); };
+  slider.oninput = () => { stop(); pair = null; draw(Number(slider.value)); };
 }
 let seek = () => {};
 
