@@ -227,7 +227,10 @@ async function result(job) {
     });
     hot.replaceChildren(el("p", { class: "muted", text: `${r.hotspots_total} pairs came closer than the warning distance; choose one to see that moment.` }),
       el("div", { class: "table-wrap" }, el("table", { class: "hotspots" }, el("thead", {}, el("tr", {},
-        ...["Pair", "Time", "Distance", "P_coll", "Severity"].map((h) => el("th", { scope: "col", text: h })))), tbody)));
+        ...["Pair", "Time:num", "Distance:num", "P_coll:num", "Severity"].map((h) => {
+          const [text, kind] = h.split(":");
+          return el("th", { scope: "col", class: kind || null, text });
+        }))), tbody)));
   } else hot.replaceChildren(el("p", { class: "muted", text: "No pair came closer than the warning distance." }));
   const names = { "show.py": "show.py — the script that flies it (showlab run show.py)", "plan.json": "plan.json — the plan",
     "skybrush.zip": "skybrush.zip — Skybrush CSV per drone", "report.json": "report.json — the full report",
