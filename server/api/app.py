@@ -23,6 +23,7 @@ from server.api.routes import (
     regrade,
     runs,
     sessions,
+    shows,
     similarity,
     submissions,
     tokens,
@@ -57,6 +58,7 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     api.include_router(extensions.router)
     api.include_router(regrade.router)
     api.include_router(sessions.router)
+    api.include_router(shows.router)
     app.include_router(api)
     mount_pages(app)  # the web pages at / (server/pages, docs/pages.md)
     return app

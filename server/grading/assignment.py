@@ -160,6 +160,9 @@ class Assignment(_Model):
     obstacles: tuple[Obstacle, ...] = Field(
         (), description="obstacles every scenario's show has (planner.obstacles: cylinders and "
         "spheres, static or on a path); a rubric may check min_obstacle_clearance_m")
+    accepts: list[Literal["script", "show"]] = Field(
+        default=["script"], min_length=1, description="what a student may submit: a script, "
+        "and/or a show from the show builder (graded as its generated script)")
 
     @field_validator("scenarios")
     @classmethod

@@ -11,10 +11,10 @@ from fastapi import APIRouter, FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from server.pages.errors import install_page_errors
-from server.pages.routes import assignments, auth, dashboard, runs
+from server.pages.routes import assignments, auth, dashboard, runs, shows, studio
 from server.pages.templating import STATIC_DIR, STATIC_URL
 
-ROUTERS = (auth, dashboard, assignments, runs)
+ROUTERS = (auth, dashboard, assignments, runs, studio, shows)
 
 
 def mount_pages(app: FastAPI) -> None:
