@@ -27,6 +27,8 @@ FORBIDDEN = {
     "server/accounts": ("server.api", "server.cli", "server.viewer"),
     "server/api": ("server.cli",),
     # pages share the API's HTTP layer (deps, state, cookies), never its route modules
+    "server/shows": ("server.api", "server.cli", "server.pages"),
+    "server/sessions": ("server.cli", "server.pages"),
     "server/pages": ("server.api.routes", "server.cli"),
 }
 
