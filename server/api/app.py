@@ -28,6 +28,7 @@ from server.api.routes import (
 )
 from server.api.state import ServerState, open_state
 from server.settings import Settings
+from server.watch import routes as watch
 
 API_PREFIX = "/api/v1"
 log = logging.getLogger("showlab.server")
@@ -55,4 +56,5 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     api.include_router(extensions.router)
     api.include_router(regrade.router)
     app.include_router(api)
+    watch.install(app)  # /sessions/{id}/view and its watch links (docs/live-view.md)
     return app

@@ -156,7 +156,9 @@ class Engine:
         self._failsafe_timeout_s = config.failsafe_timeout_s
         self._next_failsafe_check_s = 0.0
         self.recorder = Recorder(n, config.record_rate_hz)
-        self._listeners: list[FrameListener] = []
+        # Replaced, never mutated, so another thread may add or remove a listener while the
+        # simulation thread iterates the tuple it read.
+        self._listeners: tuple[FrameListener, ...] = ()
         self._wall_start: float | None = None
         self._recording: Recording | None = None
         self._time_limit_noted = False
@@ -217,8 +219,15 @@ class Engine:
         return telemetry
 
     def add_frame_listener(self, listener: FrameListener) -> None:
-        """Call ``listener(frame)`` at the record rate from now on (for a live viewer)."""
-        self._listeners.append(listener)
+        """Call ``listener(frame)`` at the record rate from now on (for a live viewer); safe
+        to call from another thread."""
+        self._listeners = (*self._listeners, listener)
+
+    def remove_frame_listener(self, listener: FrameListener) -> None:
+        """Stop calling ``listener`` from the next frame (nothing happens if it was not added;
+        compared by equality, so ``obj.method`` read again matches); safe to call from another
+        thread."""
+        self._listeners = tuple(fn for fn in self._listeners if fn != listener)
 
     @property
     def time_limit_reached(self) -> bool:

@@ -1,0 +1,147 @@
+"""The registry and its hosts: nothing runs before a watcher, one view for all watchers,
+stopped when they are gone or the show is unregistered (no thread, no port left), playback
+after the end. The engine's frame listeners can be removed."""
+
+from __future__ import annotations
+
+import socket
+import threading
+
+import pytest
+
+from client_api.show import Show
+from server.viewer.sources import LiveSource, RecordingSource
+from server.watch.host import ShowClosed
+from server.watch.registry import WatchRegistry
+from server.watch.show import WatchedShow
+from tests.viewer.browser_helpers import wait_for
+from tests.viewer.shows import ring_show
+from tests.watch.feeds import FrameFeed
+
+
+def threads() -> set[threading.Thread]:
+    return set(threading.enumerate())
+
+
+def no_thread_left(before: set[threading.Thread]) -> bool:
+    return not (threads() - before)
+
+
+def port_free(port: int) -> bool:
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def test_a_registered_show_costs_nothing_until_someone_watches():
+    before = threads()
+    feed = FrameFeed(4)
+    registry = WatchRegistry()
+    host = registry.register(feed.show())
+    feed.push(0.0)
+    assert host.view is None and feed.listeners == [] and no_thread_left(before)
+    registry.close()
+
+
+def test_watchers_share_one_view_that_stops_after_the_last_leaves():
+    before = threads()
+    feed = FrameFeed(4)
+    registry = WatchRegistry(idle_stop_s=0.2)
+    host = registry.register(feed.show())
+    port = host.attach()
+    assert host.attach() == port and host.watchers == 2
+    assert len(feed.listeners) == 1  # one copy per frame, whoever watches
+    assert not port_free(port) and host.view is not None
+    feed.push(0.5)
+    assert host.view.session.source.current(0.0).t_s == 0.5
+    host.detach()
+    assert host.view is not None  # one watcher left
+    host.detach()
+    wait_for(lambda: host.view is None, timeout_s=10.0, what="the idle view to stop")
+    assert feed.listeners == []
+    wait_for(lambda: no_thread_left(before) and port_free(port), timeout_s=10.0,
+             what="the view's threads and port to go")
+    registry.unregister("s1")
+
+
+def test_a_watcher_returning_within_the_idle_time_keeps_the_view():
+    feed = FrameFeed(2)
+    registry = WatchRegistry(idle_stop_s=5.0)
+    host = registry.register(feed.show())
+    try:
+        port = host.attach()
+        host.detach()
+        view = host.view
+        assert host.attach() == port and host.view is view
+    finally:
+        registry.close()
+
+
+def test_unregister_stops_a_watched_view_and_leaves_no_thread():
+    before = threads()
+    feed = FrameFeed(3)
+    registry = WatchRegistry(idle_stop_s=0.1)
+    host = registry.register(feed.show())
+    port = host.attach()
+    host.attach()
+    host.detach()
+    registry.unregister("s1")
+    assert registry.get("s1") is None and feed.listeners == []
+    with pytest.raises(ShowClosed):
+        host.attach()
+    wait_for(lambda: no_thread_left(before) and port_free(port), timeout_s=10.0,
+             what="every thread and the port to go")
+
+
+def test_the_end_switches_the_view_to_playback_and_late_watchers_get_it():
+    feed = FrameFeed(12)
+    registry = WatchRegistry()
+    watched = registry.register(feed.show("live"))
+    late = registry.register(FrameFeed(12).show("late"))
+    recording = ring_show(n=12, samples=30)
+    try:
+        watched.attach()
+        assert isinstance(watched.view.session.source, LiveSource)
+        watched.end(recording)
+        assert isinstance(watched.view.session.source, RecordingSource)
+        assert feed.listeners == []  # the ended show sends no more frames
+        late.end(recording)
+        late.attach()
+        source = late.view.session.source
+        assert isinstance(source, RecordingSource) and source.recording is recording
+    finally:
+        registry.close()
+
+
+def test_ids_are_unique_and_fit_in_an_address():
+    registry = WatchRegistry()
+    feed = FrameFeed(1)
+    registry.register(feed.show("a-1_B"))
+    with pytest.raises(ValueError, match="registered already"):
+        registry.register(feed.show("a-1_B"))
+    with pytest.raises(ValueError, match="letters, digits"):
+        feed.show("../x")
+    registry.close()
+
+
+def test_an_engine_frame_listener_can_be_removed_by_the_same_bound_method():
+    show = Show.local(n_drones=2, seed=1, fidelity="kinematic")
+    engine = show.transport.engine
+    watched = WatchedShow.of_engine("e", engine, owner_id=1, course_id=None)
+    seen: list[float] = []
+
+    class Viewer:
+        def on_frame(self, frame) -> None:  # noqa: ANN001
+            seen.append(frame.t_s)
+
+    viewer = Viewer()
+    watched.subscribe(viewer.on_frame)
+    engine.advance(0.2)
+    count = len(seen)
+    assert count > 0
+    watched.unsubscribe(viewer.on_frame)  # a new bound-method object, equal to the first
+    engine.advance(0.2)
+    assert len(seen) == count and watched.geofence == engine.config.geofence
