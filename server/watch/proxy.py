@@ -40,14 +40,16 @@ async def proxy_get(port: int, path: str, accept_encoding: str | None) -> Respon
 
 async def pump(browser: WebSocket, port: int) -> None:
     """Proxy ``browser`` (not yet accepted) to the viser server on ``port`` until either side
-    closes. If the viser server cannot be reached, the browser is closed with 1011."""
+    closes. If the viser server cannot be reached, the browser is accepted and closed at once
+    with 1011 and the reason (the viser client then retries every second)."""
+    subprotocols = browser.scope.get("subprotocols") or []
     try:
-        upstream = await connect(f"ws://127.0.0.1:{port}",
-                                 subprotocols=browser.scope.get("subprotocols") or None,
+        upstream = await connect(f"ws://127.0.0.1:{port}", subprotocols=subprotocols or None,
                                  max_size=None, compression=None, open_timeout=10.0)
     except (OSError, TimeoutError, websockets.InvalidHandshake) as exc:
         log.warning("the viewer on port %d did not answer: %s", port, exc)
-        await browser.close(code=1011, reason="the show's viewer is not available")
+        await browser.accept(subprotocol=subprotocols[0] if subprotocols else None)
+        await browser.close(code=1011, reason="the show's viewer is not available; retrying")
         return
     try:
         await browser.accept(subprotocol=upstream.subprotocol)
