@@ -5,8 +5,10 @@ loopback port (never exposed; the course server proxies to it). It exists only w
 watches: the first watcher (:meth:`LiveHost.attach`) starts it and subscribes it to the show's
 frames, and ``idle_stop_s`` after the last one left (:meth:`LiveHost.detach`) it is stopped and
 unsubscribed, so a show nobody watches costs its simulator nothing (no listener, no thread, no
-port). Whoever watches shares the one view: the simulation thread copies each frame once
-(``LiveView.on_frame``) whatever the number of watchers, and viser fans the scene out to them.
+port). Whoever watches shares the one view: the simulation thread hands it at most
+``update_hz`` frames per wall second (the view shows no more; a show flown faster than that
+has the frames in between dropped before any copy) and copies each of them once
+(``LiveView.on_frame``), whatever the number of watchers; viser fans the scene out to them.
 
 When the show ends (:meth:`LiveHost.end`), the view switches to playing the recording back, as
 ``showlab run --view`` does; a watcher who arrives later gets that playback.
@@ -15,6 +17,7 @@ When the show ends (:meth:`LiveHost.end`), the view switches to playing the reco
 from __future__ import annotations
 
 import threading
+import time
 from typing import TYPE_CHECKING
 
 from server.watch.show import WatchedShow
@@ -48,6 +51,8 @@ class LiveHost:
         self._ended: tuple[Recording, Report | None] | None = None
         self._idle_timer: threading.Timer | None = None
         self._closed = False
+        self._frame_interval_s = 1.0 / update_hz
+        self._next_frame_at = 0.0  # time.monotonic() from which the next frame is taken
 
     # ------------------------------------------------------------------ state
     @property
@@ -96,7 +101,7 @@ class LiveHost:
         with self._lock:
             self._ended = (recording, report)
             if self._view is not None:
-                self.show.unsubscribe(self._view.on_frame)
+                self.show.unsubscribe(self._on_frame)
                 self._view.switch_to_playback(recording, report)
 
     def close(self) -> None:
@@ -109,6 +114,16 @@ class LiveHost:
             timer.join()  # outside the lock: a timer that fired waits for it, then returns
 
     # -------------------------------------------------------------- internal
+    def _on_frame(self, frame: object) -> None:
+        """The show's frame listener (on the simulation thread): at most ``update_hz``
+        frames per wall second reach the view; the others cost one clock read."""
+        now = time.monotonic()
+        view = self._view
+        if now < self._next_frame_at or view is None:
+            return
+        self._next_frame_at = now + self._frame_interval_s
+        view.on_frame(frame)
+
     def _start_view(self) -> LiveView:
         # Imported here: the course server loads viser (and the viewer) on the first watcher.
         from server.viewer.live import LiveView
@@ -119,7 +134,8 @@ class LiveHost:
         if self._ended is not None:
             view.switch_to_playback(*self._ended)
         else:
-            show.subscribe(view.on_frame)
+            self._next_frame_at = 0.0
+            show.subscribe(self._on_frame)
         return view
 
     def _stop_view(self) -> None:
@@ -127,7 +143,7 @@ class LiveHost:
         if view is None:
             return
         if self._ended is None:
-            self.show.unsubscribe(view.on_frame)
+            self.show.unsubscribe(self._on_frame)
         view.close()
 
     def _stop_if_idle(self) -> None:

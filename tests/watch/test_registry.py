@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import socket
 import threading
+import time
 
 import pytest
 
@@ -65,6 +66,23 @@ def test_watchers_share_one_view_that_stops_after_the_last_leaves():
     wait_for(lambda: no_thread_left(before) and port_free(port), timeout_s=10.0,
              what="the view's threads and port to go")
     registry.unregister("s1")
+
+
+def test_the_view_takes_at_most_update_hz_frames_per_wall_second():
+    feed = FrameFeed(2)
+    registry = WatchRegistry(update_hz=4.0)
+    host = registry.register(feed.show())
+    try:
+        host.attach()
+        source = host.view.session.source
+        feed.push(0.1)
+        feed.push(0.2)  # a fast simulation's next frame, within the same quarter second
+        assert source.current(0.0).t_s == 0.1
+        time.sleep(0.3)
+        feed.push(0.3)
+        assert source.current(0.0).t_s == 0.3
+    finally:
+        registry.close()
 
 
 def test_a_watcher_returning_within_the_idle_time_keeps_the_view():
