@@ -7,7 +7,15 @@ the latency the proxy adds. Prints JSON lines.
   WebSocket clients in another process that read the proxied stream of
   ``/sessions/{id}/view`` through the course server (uvicorn on loopback, in this process, as
   in ``showlab serve``). Sim steps per wall second, and the ratio to 0 watchers measured in the
-  same run (runs interleaved 0, 1, 5, 0, 1, 5, ...; the median of the repeats is reported).
+  same run (runs interleaved 0, 1, 5, 0, 1, 5, ...; the median of the repeats is reported);
+  the simulating thread's own CPU time per step (``time.thread_time``), which leaves out
+  waiting for the GIL or a core, so its ratio says whether watchers add work to the
+  simulation itself. Three settings: the engine on a thread of the server process, as fast as
+  possible; the engine in a process of its own forwarding at most 25 frames per wall second
+  through a pipe (a frame is four plain arrays); the engine on a thread at wall-clock speed
+  (1x, what watchers see), with the real-time factor it kept. ``serving_cpu_cores``: the
+  server process's CPU time besides the simulation's (the view, viser, the proxy, uvicorn)
+  per wall second, i.e. what the watchers cost the machine.
 * ``watch_proxy_latency``: one show flown at wall-clock speed with one client connected to
   the view's viser server directly and one through the proxy, in the same reader process;
   each message's delay is the reader's ``perf_counter()`` at arrival minus viser's
@@ -23,12 +31,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import statistics
 import subprocess
 import sys
 import tempfile
 import threading
 import time
+from multiprocessing.connection import Connection
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +50,7 @@ from client_api.protocol import Goto, Phase, Takeoff  # noqa: E402
 from planner.limits import Geofence  # noqa: E402
 from server.sim.config import EngineConfig  # noqa: E402
 from server.sim.engine import Engine  # noqa: E402
+from server.sim.recorder import Frame  # noqa: E402
 from server.watch.host import LiveHost  # noqa: E402
 from server.watch.registry import WatchRegistry  # noqa: E402
 from server.watch.show import WatchedShow  # noqa: E402
@@ -51,6 +62,8 @@ WATCHERS = (0, 1, 5)
 WIDE_FENCE = Geofence(min_xyz=(-1000.0, -1000.0, 0.0), max_xyz=(1000.0, 1000.0, 120.0))
 #: Shuttle between two grids this far apart in x, m, at this speed, m/s.
 SHUTTLE_M, SHUTTLE_MPS = 4.0, 2.0
+#: Frames per wall second a simulator in its own process forwards (the view shows no more).
+FORWARD_HZ = 25.0
 #: (show seconds per run as fast as possible, per run at 1x, repeats of the 0/1/5 cycle,
 #: latency seconds): quick, full
 SETTINGS = {"quick": (30.0, 5.0, 1, 5.0), "full": (90.0, 15.0, 3, 20.0)}
@@ -145,37 +158,119 @@ def wait_watched(host: LiveHost, k: int, timeout_s: float = 60.0) -> None:
         time.sleep(0.05)
 
 
-def sim_run(course: CourseServer, k: int, show_s: float, tag: str,
-            realtime: float | None = None) -> dict:
-    """One fresh engine flying ``show_s`` with ``k`` watchers: sim steps per wall second, and
-    the simulation thread's own CPU time per step (``time.thread_time``: it excludes waiting
-    for the GIL or a core, so it is what the simulation itself does, frame copies included)."""
+class ThreadShow:
+    """The engine stepped on this thread (a session's worker thread in the server process)."""
+
+    def __init__(self, show_s: float, realtime: float | None) -> None:
+        self.show_s = show_s
+        self.engine = shuttling_engine(show_s, realtime)
+        self.subscribe = self.engine.add_frame_listener
+        self.unsubscribe = self.engine.remove_frame_listener
+
+    def run(self) -> dict:
+        """Fly; steps per wall second and the stepping thread's own CPU time per step
+        (``time.thread_time``: waiting for the GIL or a core is not in it, so it is what the
+        simulation itself does, frame copies included)."""
+        start, cpu = time.perf_counter(), time.thread_time()
+        self.engine.advance(self.show_s)
+        wall, cpu = time.perf_counter() - start, time.thread_time() - cpu
+        return timing(self.engine, self.show_s, wall, cpu)
+
+
+def timing(engine: Engine, show_s: float, wall: float, cpu: float) -> dict:
+    steps = show_s / engine.dt_s
+    return {"steps_per_s": steps / wall, "cpu_s": cpu, "cpu_ms_per_step": 1000.0 * cpu / steps,
+            "realtime_factor": show_s / wall,
+            "drones_moving_at_end": int(np.count_nonzero(
+                np.linalg.norm(engine.fleet.vel, axis=1) > 0.1))}
+
+
+def sim_process_main(conn: Connection, show_s: float, realtime: float | None) -> None:
+    """A child process's simulator: it forwards at most ``FORWARD_HZ`` frames per wall second
+    to the parent (a frame is four plain arrays), flies on the parent's word, sends its
+    timing."""
     engine = shuttling_engine(show_s, realtime)
-    host = register(course, tag, engine)
-    url = f"{course.ws_url}/sessions/{tag}/view"
-    readers = Readers([url] * k, course.cookie("owner")) if k else None
-    wait_watched(host, k)
+    due = [0.0]
+
+    def forward(frame: Frame) -> None:
+        now = time.monotonic()
+        if now >= due[0]:
+            due[0] = now + 1.0 / FORWARD_HZ
+            conn.send(("frame", frame.t_s, frame.pos, frame.led, frame.state))
+
+    engine.add_frame_listener(forward)
+    conn.send(("ready",))
+    conn.recv()
     start, cpu = time.perf_counter(), time.thread_time()
     engine.advance(show_s)
     wall, cpu = time.perf_counter() - start, time.thread_time() - cpu
+    conn.send(("done", timing(engine, show_s, wall, cpu)))
+
+
+class ProcessShow:
+    """The engine in a process of its own; a thread here hands its frames to the listeners
+    the registry subscribed."""
+
+    def __init__(self, show_s: float, realtime: float | None) -> None:
+        ctx = multiprocessing.get_context("spawn")
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=sim_process_main, args=(child, show_s, realtime),
+                                daemon=True)
+        self.proc.start()
+        assert self.conn.recv() == ("ready",)
+        self.listeners: tuple = ()
+        self.result: dict = {}
+
+    def subscribe(self, fn) -> None:  # noqa: ANN001
+        self.listeners = (*self.listeners, fn)
+
+    def unsubscribe(self, fn) -> None:  # noqa: ANN001
+        self.listeners = tuple(f for f in self.listeners if f != fn)
+
+    def run(self) -> dict:
+        self.conn.send("go")
+        while True:
+            message = self.conn.recv()
+            if message[0] == "done":
+                self.proc.join(timeout=60)
+                return message[1]
+            frame = Frame(*message[1:])
+            for fn in self.listeners:
+                fn(frame)
+
+
+def sim_run(course: CourseServer, k: int, show_s: float, tag: str, realtime: float | None,
+            where: str) -> dict:
+    """One fresh engine (on this thread, or in its own process) flying ``show_s`` with ``k``
+    watchers."""
+    show = ThreadShow(show_s, realtime) if where == "thread" else ProcessShow(show_s, realtime)
+    host = course.registry.register(WatchedShow(
+        tag, course.user_ids["owner"], course.course_id, N_DRONES, show.subscribe,
+        show.unsubscribe, geofence=WIDE_FENCE))
+    url = f"{course.ws_url}/sessions/{tag}/view"
+    readers = Readers([url] * k, course.cookie("owner")) if k else None
+    wait_watched(host, k)
+    cpu, wall = time.process_time(), time.perf_counter()
+    result = show.run()
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    # The server process's CPU besides the simulation: the view, viser, the proxy, uvicorn.
+    result["serving_cores"] = (cpu - (result["cpu_s"] if where == "thread" else 0.0)) / wall
     received = readers.stop() if readers else []
     course.registry.unregister(tag)
-    steps = show_s / engine.dt_s
-    moving = int(np.count_nonzero(np.linalg.norm(engine.fleet.vel, axis=1) > 0.1))
-    return {"steps_per_s": steps / wall, "cpu_ms_per_step": 1000.0 * cpu / steps,
-            "realtime_factor": show_s / wall, "drones_moving_at_end": moving,
-            "mb_per_watcher": [round(r["bytes"] / 1e6, 2) for r in received]}
+    result["mb_per_watcher"] = [round(r["bytes"] / 1e6, 2) for r in received]
+    return result
 
 
 def sim_lines(course: CourseServer, show_s: float, repeats: int,
-              realtime: float | None = None) -> list[dict]:
+              realtime: float | None = None, where: str = "thread") -> list[dict]:
     """One line per watcher count: medians over ``repeats`` interleaved runs, ratios to the
     runs with no watcher."""
     runs: dict[int, list[dict]] = {k: [] for k in WATCHERS}
     pace = "fast" if realtime is None else "paced"
     for rep in range(repeats):
         for k in WATCHERS:
-            runs[k].append(sim_run(course, k, show_s, f"sim-{pace}-{k}-{rep}", realtime))
+            runs[k].append(sim_run(course, k, show_s, f"sim-{where}-{pace}-{k}-{rep}",
+                                   realtime, where))
 
     def median(k: int, key: str) -> float:
         return statistics.median(r[key] for r in runs[k])
@@ -183,6 +278,8 @@ def sim_lines(course: CourseServer, show_s: float, repeats: int,
     lines = []
     for k in WATCHERS:
         line = {"bench": "watch_sim", "drones": N_DRONES, "fidelity": "kinematic",
+                "sim_in": "a thread of the server process" if where == "thread"
+                else "a process of its own",
                 "pace": "as fast as possible" if realtime is None else f"{realtime:g}x",
                 "watchers": k, "sim_s": show_s, "steps_per_s": round(median(k, "steps_per_s"), 1),
                 "ratio_to_0_watchers": round(median(k, "steps_per_s") / median(0, "steps_per_s"),
@@ -190,6 +287,7 @@ def sim_lines(course: CourseServer, show_s: float, repeats: int,
                 "sim_cpu_ms_per_step": round(median(k, "cpu_ms_per_step"), 4),
                 "sim_cpu_ratio_to_0_watchers": round(
                     median(k, "cpu_ms_per_step") / median(0, "cpu_ms_per_step"), 3),
+                "serving_cpu_cores": round(median(k, "serving_cores"), 3),
                 "runs_steps_per_s": [round(r["steps_per_s"], 1) for r in runs[k]],
                 "drones_moving_at_end": runs[k][-1]["drones_moving_at_end"],
                 "mb_per_watcher": runs[k][-1]["mb_per_watcher"]}
@@ -236,8 +334,9 @@ def main(argv: list[str] | None = None) -> None:
     fast_s, paced_s, repeats, latency_s = SETTINGS["quick" if args.quick else "full"]
     with tempfile.TemporaryDirectory() as tmp, \
             course_server(Path(tmp) / "data", WatchRegistry(idle_stop_s=0.5)) as course:
-        for line in sim_lines(course, fast_s, repeats):
-            print(json.dumps(line), flush=True)
+        for where in ("thread", "process"):
+            for line in sim_lines(course, fast_s, repeats, where=where):
+                print(json.dumps(line), flush=True)
         for line in sim_lines(course, paced_s, repeats, realtime=1.0):
             print(json.dumps(line), flush=True)
         print(json.dumps(latency_line(course, latency_s)), flush=True)
