@@ -42,6 +42,7 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 
 import numpy as np
+import rich
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's server and tests, not an installed copy
@@ -332,6 +333,9 @@ def main(argv: list[str] | None = None) -> None:
         read_main(json.loads(args.read[0]), json.loads(args.read[1]), args.timed)
         return
     fast_s, paced_s, repeats, latency_s = SETTINGS["quick" if args.quick else "full"]
+    # viser's thread may print "Server stopped" after stop() has returned (its join times out
+    # on a loaded machine) and so past server.viewer.servers' mute; stdout is JSON lines only.
+    rich.get_console().quiet = True
     with tempfile.TemporaryDirectory() as tmp, \
             course_server(Path(tmp) / "data", WatchRegistry(idle_stop_s=0.5)) as course:
         for where in ("thread", "process"):

@@ -18,10 +18,10 @@ for the browser. A separate paced thread (:class:`~server.viewer.session.ViewerS
 the latest frame to viser at ``update_hz`` and drops frames in between when the sim runs faster.
 
 The seam for a course server: everything a live show needs is ``on_frame(frame)`` plus a viser
-server. A course server that puts a live show behind its own login creates the
-``viser.ViserServer`` itself on a loopback port, passes it as ``server=`` and reverse-proxies
-``/live/<show>/`` (HTTP + WebSocket) to it after checking the session; frames can reach
-``on_frame`` from another process through any queue, since a frame is four plain arrays.
+server. :mod:`server.watch` opens one on a free loopback port (``port=0``) per watched show and
+reverse-proxies ``/sessions/{id}/view`` (HTTP + WebSocket) to it after checking the caller
+(docs/live-view.md); frames can reach ``on_frame`` from another process through any queue,
+since a frame is four plain arrays.
 """
 
 from __future__ import annotations

@@ -117,8 +117,7 @@ async def view_asset(session_id: str, path: str, request: Request) -> Response:
 @router.websocket("/sessions/{session_id}/view")
 async def view_socket(websocket: WebSocket, session_id: str) -> None:
     state: ServerState = websocket.app.state.showlab
-    origin = websocket.headers.get("origin")
-    if origin is not None and origin.partition("://")[2] != websocket.headers.get("host"):
+    if not _same_site(websocket):
         await _deny(websocket, 403, "forbidden", "a page of another site may not open this view")
         return
     try:
@@ -131,6 +130,17 @@ async def view_socket(websocket: WebSocket, session_id: str) -> None:
         await pump(websocket, port)
     finally:
         await run_in_threadpool(host.detach)
+
+
+def _same_site(websocket: WebSocket) -> bool:
+    """A browser's handshake names the page's origin: it must be this server (as the browser
+    addressed it: ``Host``, or ``X-Forwarded-Host`` behind a reverse proxy). Clients that are
+    no browser send no Origin."""
+    origin = websocket.headers.get("origin")
+    if origin is None:
+        return True
+    served_as = {websocket.headers.get("host"), websocket.headers.get("x-forwarded-host")}
+    return origin.partition("://")[2] in served_as - {None}
 
 
 async def _deny(websocket: WebSocket, status_code: int, code: str, message: str) -> None:

@@ -127,3 +127,6 @@ def test_a_page_of_another_site_may_not_open_the_socket(course, live):
     assert socket_status(view_ws(course), headers) == 403
     same = {**course.cookie("owner"), "Origin": course.url}
     assert socket_status(view_ws(course), same) == 101
+    proxied = {**course.cookie("owner"), "Origin": "https://shows.example.edu",
+               "X-Forwarded-Host": "shows.example.edu"}  # behind a TLS reverse proxy
+    assert socket_status(view_ws(course), proxied) == 101
