@@ -4,15 +4,17 @@ after the end. The engine's frame listeners can be removed."""
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import threading
 import time
+from collections.abc import Iterator
 
 import pytest
 
 from client_api.show import Show
 from server.viewer.sources import LiveSource, RecordingSource
-from server.watch.host import ShowClosed
+from server.watch.host import LiveHost, ShowClosed
 from server.watch.registry import WatchRegistry
 from server.watch.show import WatchedShow
 from tests.viewer.browser_helpers import wait_for
@@ -37,42 +39,46 @@ def port_free(port: int) -> bool:
     return True
 
 
+@contextlib.contextmanager
+def hosted(n_drones: int, **registry_args: float
+           ) -> Iterator[tuple[FrameFeed, WatchRegistry, LiveHost]]:
+    """A feed of ``n_drones``, a registry, and the feed's show ``s1`` registered there;
+    the registry is closed on exit."""
+    feed = FrameFeed(n_drones)
+    registry = WatchRegistry(**registry_args)
+    try:
+        yield feed, registry, registry.register(feed.show())
+    finally:
+        registry.close()
+
+
 def test_a_registered_show_costs_nothing_until_someone_watches():
     before = threads()
-    feed = FrameFeed(4)
-    registry = WatchRegistry()
-    host = registry.register(feed.show())
-    feed.push(0.0)
-    assert host.view is None and feed.listeners == [] and no_thread_left(before)
-    registry.close()
+    with hosted(4) as (feed, _, host):
+        feed.push(0.0)
+        assert host.view is None and feed.listeners == [] and no_thread_left(before)
 
 
 def test_watchers_share_one_view_that_stops_after_the_last_leaves():
     before = threads()
-    feed = FrameFeed(4)
-    registry = WatchRegistry(idle_stop_s=0.2)
-    host = registry.register(feed.show())
-    port = host.attach()
-    assert host.attach() == port and host.watchers == 2
-    assert len(feed.listeners) == 1  # one copy per frame, whoever watches
-    assert not port_free(port) and host.view is not None
-    feed.push(0.5)
-    assert host.view.session.source.current(0.0).t_s == 0.5
-    host.detach()
-    assert host.view is not None  # one watcher left
-    host.detach()
-    wait_for(lambda: host.view is None, timeout_s=10.0, what="the idle view to stop")
-    assert feed.listeners == []
-    wait_for(lambda: no_thread_left(before) and port_free(port), timeout_s=10.0,
-             what="the view's threads and port to go")
-    registry.unregister("s1")
+    with hosted(4, idle_stop_s=0.2) as (feed, _, host):
+        port = host.attach()
+        assert host.attach() == port and host.watchers == 2
+        assert len(feed.listeners) == 1  # one copy per frame, whoever watches
+        assert not port_free(port) and host.view is not None
+        feed.push(0.5)
+        assert host.view.session.source.current(0.0).t_s == 0.5
+        host.detach()
+        assert host.view is not None  # one watcher left
+        host.detach()
+        wait_for(lambda: host.view is None, timeout_s=10.0, what="the idle view to stop")
+        assert feed.listeners == []
+        wait_for(lambda: no_thread_left(before) and port_free(port), timeout_s=10.0,
+                 what="the view's threads and port to go")
 
 
 def test_the_view_takes_at_most_update_hz_frames_per_wall_second():
-    feed = FrameFeed(2)
-    registry = WatchRegistry(update_hz=4.0)
-    host = registry.register(feed.show())
-    try:
+    with hosted(2, update_hz=4.0) as (feed, _, host):
         host.attach()
         source = host.view.session.source
         feed.push(0.1)
@@ -81,35 +87,26 @@ def test_the_view_takes_at_most_update_hz_frames_per_wall_second():
         time.sleep(0.3)
         feed.push(0.3)
         assert source.current(0.0).t_s == 0.3
-    finally:
-        registry.close()
 
 
 def test_a_watcher_returning_within_the_idle_time_keeps_the_view():
-    feed = FrameFeed(2)
-    registry = WatchRegistry(idle_stop_s=5.0)
-    host = registry.register(feed.show())
-    try:
+    with hosted(2, idle_stop_s=5.0) as (_, _, host):
         port = host.attach()
         host.detach()
         view = host.view
         assert host.attach() == port and host.view is view
-    finally:
-        registry.close()
 
 
 def test_unregister_stops_a_watched_view_and_leaves_no_thread():
     before = threads()
-    feed = FrameFeed(3)
-    registry = WatchRegistry(idle_stop_s=0.1)
-    host = registry.register(feed.show())
-    port = host.attach()
-    host.attach()
-    host.detach()
-    registry.unregister("s1")
-    assert registry.get("s1") is None and feed.listeners == []
-    with pytest.raises(ShowClosed):
+    with hosted(3, idle_stop_s=0.1) as (feed, registry, host):
+        port = host.attach()
         host.attach()
+        host.detach()
+        registry.unregister("s1")
+        assert registry.get("s1") is None and feed.listeners == []
+        with pytest.raises(ShowClosed):
+            host.attach()
     wait_for(lambda: no_thread_left(before) and port_free(port), timeout_s=10.0,
              what="every thread and the port to go")
 
