@@ -10,9 +10,10 @@ import socket
 import httpx
 import pytest
 from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect
 
 from tests.viewer.browser_helpers import wait_for
-from tests.watch.wire import decode, message_types, watcher
+from tests.watch.wire import SUBPROTOCOL, decode, message_types, watcher
 
 
 def view_url(course, session: str = "s1") -> str:  # noqa: ANN001
@@ -32,6 +33,7 @@ def test_the_page_is_the_viser_client_served_through_the_course_server(course, l
 
 
 def test_a_websocket_through_the_proxy_receives_the_viewers_messages(course, live, feed):
+    live.idle_stop_s = 60.0  # keep the view after the watcher leaves, to see viser let go too
     with watcher(view_url(course), course.cookie("owner")) as ws:
         wait_for(lambda: live.view is not None and len(live.view.server.get_clients()) == 1,
                  what="viser to count the proxied watcher")
@@ -47,7 +49,8 @@ def test_a_websocket_through_the_proxy_receives_the_viewers_messages(course, liv
                              for m in decode(ws.recv(timeout=10.0))["messages"]),
                  what="the pushed frame's positions through the proxy")
     wait_for(lambda: live.watchers == 0, what="the proxy to let the watcher go")
-    wait_for(lambda: live.view is None, what="the idle view to stop")
+    # The browser's close reached viser: the proxy closed its side too.
+    wait_for(lambda: not live.view.server.get_clients(), what="viser to drop the client")
 
 
 def test_unregistering_the_show_closes_its_watchers(course, live):
@@ -76,10 +79,13 @@ def test_five_watchers_share_one_frame_copy(course, live, feed):
 
 def test_an_unreachable_viewer_closes_the_browser_socket_with_1011(course, live, monkeypatch):
     monkeypatch.setattr(live, "attach", lambda: _closed_port())
-    with watcher(view_url(course), course.cookie("owner")) as ws:
+    with connect(view_url(course), subprotocols=[SUBPROTOCOL],
+                 additional_headers=course.cookie("owner")) as ws:
+        assert ws.subprotocol == SUBPROTOCOL  # accepted, so the close can say why
         with pytest.raises(ConnectionClosed) as closed:
             ws.recv(timeout=10.0)
     assert closed.value.rcvd is not None and closed.value.rcvd.code == 1011
+    assert "not available" in closed.value.rcvd.reason
 
 
 def _closed_port() -> int:
