@@ -6,13 +6,17 @@ from __future__ import annotations
 
 import contextlib
 import socket
+import threading
 
 import httpx
 import pytest
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
+from server.watch.registry import WatchRegistry
 from tests.viewer.browser_helpers import wait_for
+from tests.watch.course import course_server
+from tests.watch.feeds import FrameFeed
 from tests.watch.wire import SUBPROTOCOL, decode, message_types, watcher
 
 
@@ -97,3 +101,13 @@ def _closed_port() -> int:
 def test_http_clients_follow_the_page_the_same_way(course, live):
     with httpx.Client(base_url=course.url, headers=course.bearer("owner")) as c:
         assert c.get("/sessions/s1/view").status_code == 200
+
+
+def test_the_servers_shutdown_stops_every_view(tmp_path):
+    registry = WatchRegistry()
+    with course_server(tmp_path / "data", registry) as course:
+        host = registry.register(FrameFeed(2).show("s9", course.user_ids["owner"], None))
+        host.attach()
+        assert host.view is not None
+    assert registry.ids() == [] and host.view is None
+    assert not [t for t in threading.enumerate() if t.name == "showlab-viewer"]
