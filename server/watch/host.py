@@ -16,6 +16,7 @@ When the show ends (:meth:`LiveHost.end`), the view switches to playing the reco
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from typing import TYPE_CHECKING
@@ -26,6 +27,8 @@ if TYPE_CHECKING:
     from planner.recording import Recording
     from planner.report import Report
     from server.viewer.live import LiveView
+
+log = logging.getLogger("showlab.watch")
 
 #: Loopback address of every show's viser server.
 LOOPBACK = "127.0.0.1"
@@ -116,13 +119,17 @@ class LiveHost:
     # -------------------------------------------------------------- internal
     def _on_frame(self, frame: object) -> None:
         """The show's frame listener (on the simulation thread): at most ``update_hz``
-        frames per wall second reach the view; the others cost one clock read."""
+        frames per wall second reach the view; the others cost one clock read. A view that
+        fails on a frame is logged, never raised into the simulation (the show goes on)."""
         now = time.monotonic()
         view = self._view
         if now < self._next_frame_at or view is None:
             return
         self._next_frame_at = now + self._frame_interval_s
-        view.on_frame(frame)
+        try:
+            view.on_frame(frame)
+        except Exception:
+            log.exception("the view of session %s failed on a frame", self.show.id)
 
     def _start_view(self) -> LiveView:
         # Imported here: the course server loads viser (and the viewer) on the first watcher.

@@ -89,6 +89,15 @@ def test_the_view_takes_at_most_update_hz_frames_per_wall_second():
         assert source.current(0.0).t_s == 0.3
 
 
+def test_a_view_failing_on_a_frame_does_not_stop_the_show(caplog):
+    with hosted(2) as (feed, _, host):
+        host.attach()
+        bad_frame = FrameFeed(3).push(0.1)  # a frame of three drones for a view of two
+        for listener in feed.listeners:
+            listener(bad_frame)  # must not raise into the simulation
+        assert "failed on a frame" in caplog.text
+
+
 def test_a_watcher_returning_within_the_idle_time_keeps_the_view():
     with hosted(2, idle_stop_s=5.0) as (_, _, host):
         port = host.attach()
