@@ -54,7 +54,7 @@ def test_anyone_else_finds_no_such_session(course, live, name):
                      "/sessions/nope/view"):
             answer = c.get(path)
             assert answer.status_code == 404, path
-            assert "open a watch link" in answer.json()["error"]["message"]
+            assert "open a watch link" in answer.text  # the JSON error, or the error page
     headers = course.cookie(name) if name else {}
     assert socket_status(view_ws(course), headers) == 404
     assert live.view is None  # a refused request starts nothing
