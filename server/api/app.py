@@ -31,6 +31,7 @@ from server.api.routes import (
 from server.api.state import ServerState, open_state
 from server.pages import mount_pages
 from server.settings import Settings
+from server.watch import routes as watch
 
 API_PREFIX = "/api/v1"
 log = logging.getLogger("showlab.server")
@@ -60,5 +61,6 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     api.include_router(sessions.router)
     api.include_router(shows.router)
     app.include_router(api)
+    watch.install(app)  # /sessions/{id}/view and its watch links (docs/live-view.md)
     mount_pages(app)  # the web pages at / (server/pages, docs/pages.md)
     return app
