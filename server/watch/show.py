@@ -56,3 +56,16 @@ class WatchedShow:
                    subscribe=engine.add_frame_listener,
                    unsubscribe=engine.remove_frame_listener,
                    params=params or ScoringParams(), geofence=engine.config.geofence)
+
+    @classmethod
+    def of_hub(cls, id: str, hub, *, n_drones: int, owner_id: int, course_id: int | None,
+               params: ScoringParams | None = None,
+               geofence: Geofence | None = None) -> WatchedShow:
+        """A show whose frames are published to ``hub`` (a live session's frame hub, whose
+        simulator may run in another thread or process); see :mod:`server.watch.feed`."""
+        from server.watch.feed import HubFeed
+
+        feed = HubFeed(hub)
+        return cls(id=id, owner_id=owner_id, course_id=course_id, n_drones=n_drones,
+                   subscribe=feed.subscribe, unsubscribe=feed.unsubscribe,
+                   params=params or ScoringParams(), geofence=geofence or Geofence())
