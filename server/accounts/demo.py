@@ -7,12 +7,15 @@ Seeded only into an empty database (no users yet), so it happens once.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 from argon2 import PasswordHasher
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
 
+from planner.atomic import write_atomic
 from server.accounts import audit
 from server.accounts.assignments import create_assignment
 from server.accounts.courses import create_course, enrol
@@ -56,10 +59,27 @@ def seed_demo(db: DbSession, hasher: PasswordHasher,
     return logins
 
 
+#: The demo logins, kept in the data folder (owner-only) so a demo restarted later can say
+#: where they are; deleting it changes nothing else.
+LOGINS_FILE = "demo-logins.txt"
+
+
 def format_logins(logins: list[DemoLogin], url: str) -> str:
-    """The text printed once at first start."""
-    lines = [f"Showlab demo data created. Log in at {url} with (shown only now; "
-             "'showlab admin reset-password NAME' sets a new one):"]
+    """The text printed at first start (and kept in :data:`LOGINS_FILE`)."""
+    lines = [f"Showlab demo data created. Log in at {url} with "
+             "('showlab admin reset-password NAME' sets a new password):"]
     lines += [f"  {x.role:<10} {x.username:<12} {x.password}" for x in logins]
     lines.append("Set SHOWLAB_DEMO=0 before the first start to begin without demo data.")
     return "\n".join(lines)
+
+
+def save_logins(data_dir: Path, text: str) -> Path:
+    """Keep the demo logins' ``text`` in ``data_dir/LOGINS_FILE``, readable by its owner only
+    (written atomically); returns its path."""
+    path = data_dir / LOGINS_FILE
+
+    def write(tmp: Path) -> None:
+        tmp.write_text(text + "\n", encoding="utf-8")
+        os.chmod(tmp, 0o600)
+    write_atomic(path, write)
+    return path

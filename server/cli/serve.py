@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def serve(args: argparse.Namespace) -> int:
     import uvicorn
 
-    from server.accounts.demo import format_logins
+    from server.accounts.demo import LOGINS_FILE, format_logins, save_logins
     from server.api.app import create_app
     from server.api.state import open_state
     from server.errors import ShowlabError
@@ -54,8 +54,14 @@ def serve(args: argparse.Namespace) -> int:
     except (ShowlabError, OSError, ValueError) as exc:
         print(f"showlab serve: {getattr(exc, 'message', exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    url = f"http://{settings.host}:{settings.port}/"
     if logins:
-        print(format_logins(logins, f"http://{settings.host}:{settings.port}"), flush=True)
+        text = format_logins(logins, url)
+        print(text, f"(kept in {save_logins(settings.data_dir, text)})", sep="\n")
+    elif (settings.data_dir / LOGINS_FILE).exists():
+        print(f"Demo logins: {settings.data_dir / LOGINS_FILE}")
+    print(f"Showlab is starting at {url} (pages; the API's documentation at {url}docs)",
+          flush=True)
     app = create_app(settings, state)
     stop = _start_workers(state)
     try:

@@ -42,6 +42,10 @@ def test_embedded_demo_start_and_kill(tmp_path) -> None:
     server.start()
     try:
         assert server.output.count("demo data created") == 1        # not again
+        kept = tmp_path / "data" / "demo-logins.txt"               # but said where they are
+        assert f"Demo logins: {kept}" in server.output
+        assert kept.stat().st_mode & 0o777 == 0o600 and "alice" in kept.read_text()
+        assert "Showlab is starting at http://127.0.0.1:" in server.output
         assert_kept(server, fid, token)
     finally:
         server.stop()
