@@ -29,11 +29,10 @@ WATCH_PARAM = "watch"
 
 
 def may_watch(db: DbSession, user: User, show: WatchedShow) -> bool:
-    """The owner, admins, and the course staff of a show that belongs to a course."""
-    if user.id == show.owner_id:
+    """The owner, admins, and the staff of the show's courses."""
+    if user.id == show.owner_id or is_staff(user, None):
         return True
-    role = course_role(db, user, show.course_id) if show.course_id is not None else None
-    return is_staff(user, role)
+    return any(is_staff(user, course_role(db, user, c)) for c in show.course_ids)
 
 
 def connection_user(db: DbSession, conn: HTTPConnection, state: ServerState) -> User | None:

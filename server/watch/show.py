@@ -11,7 +11,7 @@ and passes functions that add and remove listeners of its own.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -26,14 +26,14 @@ class WatchedShow:
     """A live show as the watchers see it.
 
     ``id`` is the session id of ``/sessions/{id}/view`` (letters, digits, ``-`` and ``_``);
-    ``owner_id`` the user id of the session's owner; ``course_id`` the course whose staff may
-    watch too (None: only the owner and admins). ``params`` and ``geofence`` are what the
+    ``owner_id`` the user id of the session's owner; ``course_ids`` the courses whose staff
+    may watch too (empty: only the owner and admins). ``params`` and ``geofence`` are what the
     viewer scores and draws against (proximity colours, the fence box).
     """
 
     id: str
     owner_id: int
-    course_id: int | None
+    course_ids: frozenset[int]
     n_drones: int
     subscribe: Callable[[FrameListener], None] = field(repr=False)
     unsubscribe: Callable[[FrameListener], None] = field(repr=False)
@@ -48,24 +48,26 @@ class WatchedShow:
             raise ValueError(f"a watched show needs at least one drone, not {self.n_drones}")
 
     @classmethod
-    def of_engine(cls, id: str, engine: Engine, *, owner_id: int, course_id: int | None,
-                  params: ScoringParams | None = None) -> WatchedShow:
+    def of_engine(cls, id: str, engine: Engine, *, owner_id: int,
+                  course_ids: Iterable[int] = (), params: ScoringParams | None = None
+                  ) -> WatchedShow:
         """The show flown by ``engine`` in this process (frames from its frame listeners,
         the geofence from its configuration)."""
-        return cls(id=id, owner_id=owner_id, course_id=course_id, n_drones=engine.n_drones,
+        return cls(id=id, owner_id=owner_id, course_ids=frozenset(course_ids),
+                   n_drones=engine.n_drones,
                    subscribe=engine.add_frame_listener,
                    unsubscribe=engine.remove_frame_listener,
                    params=params or ScoringParams(), geofence=engine.config.geofence)
 
     @classmethod
-    def of_hub(cls, id: str, hub, *, n_drones: int, owner_id: int, course_id: int | None,
-               params: ScoringParams | None = None,
+    def of_hub(cls, id: str, hub, *, n_drones: int, owner_id: int,
+               course_ids: Iterable[int] = (), params: ScoringParams | None = None,
                geofence: Geofence | None = None) -> WatchedShow:
         """A show whose frames are published to ``hub`` (a live session's frame hub, whose
         simulator may run in another thread or process); see :mod:`server.watch.feed`."""
         from server.watch.feed import HubFeed
 
         feed = HubFeed(hub)
-        return cls(id=id, owner_id=owner_id, course_id=course_id, n_drones=n_drones,
+        return cls(id=id, owner_id=owner_id, course_ids=frozenset(course_ids), n_drones=n_drones,
                    subscribe=feed.subscribe, unsubscribe=feed.unsubscribe,
                    params=params or ScoringParams(), geofence=geofence or Geofence())

@@ -44,5 +44,6 @@ class FrameFeed:
 
     def show(self, show_id: str = "s1", owner_id: int = 1, course_id: int | None = None
              ) -> WatchedShow:
-        return WatchedShow(show_id, owner_id, course_id, self.n_drones, self.subscribe,
+        courses = frozenset() if course_id is None else frozenset({course_id})
+        return WatchedShow(show_id, owner_id, courses, self.n_drones, self.subscribe,
                            self.unsubscribe)

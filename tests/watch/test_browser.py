@@ -55,7 +55,7 @@ def test_a_live_show_is_watched_through_the_course_server_then_played_back(
     show = Show.local(n_drones=N_DRONES, seed=1, fidelity="kinematic", realtime_factor=1.0)
     engine = show.transport.engine
     host = course.registry.register(WatchedShow.of_engine(
-        "flight", engine, owner_id=course.user_ids["owner"], course_id=course.course_id))
+        "flight", engine, owner_id=course.user_ids["owner"], course_ids={course.course_id}))
     link = httpx.post(f"{course.url}/api/v1/sessions/flight/watch-links",
                       headers=course.bearer("owner")).json()["url"]
     go, seen, done = threading.Event(), threading.Event(), []

@@ -50,7 +50,7 @@ def test_listeners_get_the_hubs_frames_and_no_thread_runs_without_them():
 
 def test_a_watched_show_of_a_hub_subscribes_through_the_feed():
     hub, got = FrameHub(), []
-    show = WatchedShow.of_hub("abc_1", hub, n_drones=3, owner_id=1, course_id=None)
+    show = WatchedShow.of_hub("abc_1", hub, n_drones=3, owner_id=1)
     show.subscribe(got.append)
     _publish(hub, 1.0)
     _wait(lambda: got and got[-1].t_s == 1.0)

@@ -154,7 +154,7 @@ def test_ids_are_unique_and_fit_in_an_address():
 def test_an_engine_frame_listener_can_be_removed_by_the_same_bound_method():
     show = Show.local(n_drones=2, seed=1, fidelity="kinematic")
     engine = show.transport.engine
-    watched = WatchedShow.of_engine("e", engine, owner_id=1, course_id=None)
+    watched = WatchedShow.of_engine("e", engine, owner_id=1)
     seen: list[float] = []
 
     class Viewer:
