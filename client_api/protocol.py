@@ -17,7 +17,9 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 #: 2: ``PollRequest`` (a handle's poll no longer reads telemetry) and ``OpenSession``.
-PROTOCOL_VERSION = 2
+#: 3: on-board sensing and velocity control (``SenseRequest``, ``SetVelocityRequest``,
+#: ``OnboardRequest``, ``OnboardSetpoints``; ``Reply.reading`` and ``Reply.onboard``).
+PROTOCOL_VERSION = 3
 
 
 class _Message(BaseModel):
@@ -122,6 +124,58 @@ class Telemetry(_Message):
             f"{', '.join(type(self).model_fields)}", name=name, obj=self)
 
 
+Vec3 = tuple[float, float, float]
+
+
+class Neighbour(_Message):
+    """A drone the sensors see: its id, position and velocity relative to the observer (the
+    neighbour's minus the observer's, m and m/s) and the measured range, m."""
+
+    id: int
+    position_m: Vec3
+    velocity_mps: Vec3
+    distance_m: float
+
+
+class ObstacleSeen(_Message):
+    """The nearest obstacle surface within the sensor radius: its index in the show's
+    obstacles, the closest surface point relative to the observer (m), the distance to it (m;
+    negative inside)."""
+
+    obstacle: int
+    point_m: Vec3
+    distance_m: float
+
+
+class SensorReading(_Message):
+    """What one drone's own sensors saw in their last snapshot (``sampled_at_s``, at most one
+    sensor period before the read, ``age_s`` ago), within ``radius_m``."""
+
+    drone: int
+    sampled_at_s: float
+    age_s: float
+    radius_m: float
+    neighbours: list[Neighbour]
+    obstacles: list[ObstacleSeen]
+
+
+class OnboardState(_Message):
+    """What an on-board controller gets: its drone's own state estimate and sensor reading."""
+
+    drone: int
+    t_s: float
+    position_m: Vec3
+    velocity_mps: Vec3
+    reading: SensorReading
+
+
+class OnboardTick(_Message):
+    """On-board controllers are due at show time ``t_s``: one state per drone, in id order."""
+
+    t_s: float
+    states: list[OnboardState]
+
+
 # ------------------------------------------------------------------ the grader's pipe
 # A sandboxed script (``client_api.transports.pipe``) asks, the trusted host
 # (``server.runner.host``) answers: strictly one reply per request, in order.
@@ -168,6 +222,42 @@ class PollRequest(_Message):
     seq: int
 
 
+class SenseRequest(_Message):
+    """``drone.sense(radius)``: the drone's on-board reading (no show time passes)."""
+
+    type: Literal["sense"] = "sense"
+    drone: int
+    radius_m: float | None = None
+
+
+class SetVelocityRequest(_Message):
+    """``drone.set_velocity``: stream a velocity setpoint through the link (no reply data)."""
+
+    type: Literal["set_velocity"] = "set_velocity"
+    drone: int
+    velocity_mps: Vec3
+    yaw_rate_radps: float | None = None
+
+
+class OnboardRequest(_Message):
+    """Run (``period_s``) or stop (None) drone ``drone``'s on-board controller. While one runs,
+    a blocking request may be answered by a Reply with ``onboard`` (an :class:`OnboardTick`)
+    instead of its result; the script answers with :class:`OnboardSetpoints` and the host
+    resumes the request, until the request's own Reply comes."""
+
+    type: Literal["onboard"] = "onboard"
+    drone: int
+    period_s: float | None
+
+
+class OnboardSetpoints(_Message):
+    """The script's answer to an OnboardTick: one velocity (m/s) or None per state, in order;
+    applied on board at once, without the link."""
+
+    type: Literal["onboard_setpoints"] = "onboard_setpoints"
+    velocities_mps: list[Vec3 | None]
+
+
 class FinishRequest(_Message):
     type: Literal["finish"] = "finish"
 
@@ -188,7 +278,8 @@ class ScriptEnded(_Message):
 
 Request = Annotated[
     Hello | SubmitRequest | StatusRequest | WaitFinishedRequest | SleepRequest
-    | TelemetryRequest | PollRequest | FinishRequest | ScriptEnded,
+    | TelemetryRequest | PollRequest | FinishRequest | ScriptEnded | SenseRequest
+    | SetVelocityRequest | OnboardRequest | OnboardSetpoints,
     Field(discriminator="type")]
 
 
@@ -262,4 +353,6 @@ class Reply(_Message):
     finished: bool | None = None
     telemetry: Telemetry | None = None
     session: SessionInfo | None = None
+    reading: SensorReading | None = None
+    onboard: OnboardTick | None = None
     error: ReplyError | None = None

@@ -85,6 +85,26 @@ class DisturbanceConfig(_Settings):
         return any(w != 0 for w in self.wind_mps) or self.gust_std_mps > 0
 
 
+class SensorConfig(_Settings):
+    """Each drone's on-board sensing (:meth:`server.sim.engine.Engine.sense`).
+
+    Every ``1 / rate_hz`` seconds of show time the sensors take a snapshot; a reading is that
+    snapshot, so it is at most one sensor period old. Within ``radius_m`` a drone sees its
+    neighbours (relative position and velocity) and the nearest obstacle surface (closest
+    point and distance). The noise is Gaussian, independent per axis, per observed object and
+    per snapshot, and seeded by the show's seed (the same snapshot read twice is the same).
+    """
+
+    radius_m: float = Field(10.0, gt=0, description="sensor range, metres")
+    rate_hz: float = Field(20.0, gt=0, description="snapshots per second of show time")
+    position_noise_m: float = Field(
+        0.05, ge=0, description="std per axis of a relative position and a surface point, m")
+    velocity_noise_mps: float = Field(
+        0.05, ge=0, description="std per axis of a relative velocity, m/s")
+    distance_noise_m: float = Field(
+        0.05, ge=0, description="std of an obstacle's measured distance, m")
+
+
 class EngineConfig(_Settings):
     """One show's settings. ``EngineConfig()`` is a working one-drone dynamic show."""
 
@@ -114,6 +134,10 @@ class EngineConfig(_Settings):
         (), description="fixed obstacles (cylinders, spheres; static or moving on a path)")
     obstacle_field: ObstacleField | None = Field(
         None, description="a seeded random field of static obstacles, clear of the home grid")
+    sensor: SensorConfig = SensorConfig()
+    velocity_timeout_s: float = Field(
+        0.5, gt=0, description="a drone in velocity mode that has had no setpoint for this "
+        "long brakes to a hover at the acceleration limit")
 
     @model_validator(mode="after")
     def _record_no_faster_than_physics(self) -> EngineConfig:

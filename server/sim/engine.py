@@ -38,7 +38,18 @@ from importlib import metadata
 
 import numpy as np
 
-from client_api.protocol import Command, CommandStatus, ErrorCode, Phase, SetLed, Telemetry
+from client_api.errors import DroneCrashedError, InvalidValueError, NotFlyingError
+from client_api.protocol import (
+    Command,
+    CommandStatus,
+    ErrorCode,
+    OnboardState,
+    OnboardTick,
+    Phase,
+    SensorReading,
+    SetLed,
+    Telemetry,
+)
 from planner.obstacles import Nearest, label, obstacles_to_json
 from planner.recording import DroneState, Event, EventKind, Recording
 from server.sim.collisions import ContinuousCollider, ground_contacts
@@ -47,14 +58,19 @@ from server.sim.config import EngineConfig
 from server.sim.disturbances import PositionNoise, Wind
 from server.sim.link import CommandPacket, TdmaLink
 from server.sim.obstacle_collider import ObstacleCollider
+from server.sim.onboard import OnboardSchedule
 from server.sim.quadrotor import GRAVITY_MPS2
 from server.sim.recorder import Frame, LedState, Recorder
+from server.sim.sensing import Sensors, to_wire
 from server.sim.setpoints import SetpointTracks
 from server.sim.vehicles import DynamicFleet, Fleet, KinematicFleet
+from server.sim.velocity import VelocityMode
 
 # What each drone is running (``Engine._kind``); 0 = nothing (landed or hovering). A failsafe
 # and the show's own landing (``land_everyone``) each hover first, then land.
-_IDLE, _TAKEOFF, _GOTO, _LAND, _FS_HOVER, _FS_LAND, _AUTO_HOLD, _AUTO_LAND = range(8)
+# Velocity mode flies streamed setpoints (``_VELOCITY``) and brakes to a hover when it ends.
+_IDLE, _TAKEOFF, _GOTO, _LAND, _FS_HOVER, _FS_LAND, _AUTO_HOLD, _AUTO_LAND, _VELOCITY, \
+    _VEL_BRAKE = range(10)
 #: What each hover is followed by.
 _DESCENT_AFTER = ((_FS_HOVER, _FS_LAND), (_AUTO_HOLD, _AUTO_LAND))
 # The state while a command runs, by what runs (only commands: takeoff, goto, land)
@@ -69,6 +85,8 @@ _MAX_BEHIND_S = 0.25  # realtime pacing: how far behind the wall clock before re
 AUTO_LAND_HOLD_S = 1.0
 
 FrameListener = Callable[[Frame], None]
+#: Runs the on-board controllers of one tick: one velocity (m/s) or None per state, in order.
+OnboardHook = Callable[[OnboardTick], list]
 
 
 @contextlib.contextmanager
@@ -168,6 +186,14 @@ class Engine:
         self._time_limit_noted = False
         self._stop_s = config.time_limit_s  # the limit, extended only for the show's landing
         self._last_read_s = np.full(n, -np.inf)  # sampled_at_s of the report each last read gave
+        sensor_seed = int(np.random.SeedSequence((config.seed, 0x5E45E)).generate_state(1)[0])
+        self.sensors = Sensors(config.sensor, n, sensor_seed)
+        self.sensors.snapshot(0.0, self.fleet.pos, self.fleet.vel)
+        self.velocity = VelocityMode(n, config.limits, config.geofence,
+                                     config.velocity_timeout_s)
+        self.controllers = OnboardSchedule(n)
+        #: Called with each OnboardTick (set by the transport that runs the script's code).
+        self.onboard_hook: OnboardHook | None = None
         self._sample()
 
     def _make_fleet(self, wind_seed: int, noise_seed: int) -> Fleet:
@@ -232,6 +258,48 @@ class Engine:
         reads."""
         return self.obstacles.nearest(points, self.time_s if t_s is None else t_s)
 
+    def sense(self, ids: np.ndarray, radius_m: float | None = None) -> list[SensorReading]:
+        """The on-board readings of drones ``ids`` (k,): neighbours and the nearest obstacle
+        surface within ``radius_m`` (default ``config.sensor.radius_m``) as the sensors saw
+        them in their last snapshot (at most ``1 / config.sensor.rate_hz`` old). Costs no
+        show time and no link traffic. Vectorized over ``ids``."""
+        ids = np.asarray(ids, dtype=np.intp).reshape(-1)
+        radius = self.config.sensor.radius_m if radius_m is None else radius_m
+        if not (math.isfinite(radius) and radius > 0):
+            raise InvalidValueError(f"sense: radius must be a finite number of metres > 0, got "
+                                    f"{radius_m!r} (None: the sensor's range, "
+                                    f"{self.config.sensor.radius_m:g} m)")
+        sensors = self.sensors
+        readings = sensors.read(ids, np.full(ids.size, float(radius)),
+                                lambda points: self.closest_obstacle(points, sensors.sampled_s))
+        return to_wire(ids, readings, self.time_s)
+
+    def stream_velocity(self, drone: int, velocity_mps: tuple[float, float, float]) -> None:
+        """A ground-sent velocity setpoint for ``drone``: it goes out in the drone's next TDMA
+        slot (lost with that slot's packet) and takes effect on arrival
+        (:mod:`server.sim.streaming`). Refused at once if the drone is not (going to be)
+        flying or has crashed."""
+        self._check_velocity(drone, velocity_mps)
+        if self.fleet.crashed[drone]:
+            raise DroneCrashedError(f"drone {drone} has crashed; it takes no setpoints")
+        if not self.station.planned.airborne[drone]:
+            raise NotFlyingError(f"set_velocity: drone {drone} is not flying; take off first")
+        self.link.stream.post(drone, velocity_mps)
+
+    def register_onboard(self, drone: int, period_s: float | None) -> None:
+        """Run ``drone``'s on-board controller (:attr:`onboard_hook`) every ``period_s`` from
+        now (None: stop it)."""
+        if period_s is not None and not (math.isfinite(period_s) and period_s >= self.dt_s):
+            raise InvalidValueError(
+                f"run_onboard: period must be a finite number of seconds >= the physics step "
+                f"({self.dt_s:g} s), got {period_s!r}")
+        self.controllers.register(drone, period_s, self.time_s)
+
+    def _check_velocity(self, drone: int, velocity_mps) -> None:
+        if not all(math.isfinite(c) for c in velocity_mps):
+            raise InvalidValueError(f"drone {drone}: a velocity setpoint must be three finite "
+                                    f"numbers in m/s, got {tuple(velocity_mps)!r}")
+
     def await_report(self, drone: int, after_s: float) -> bool:
         """Step until the ground station holds a report of ``drone`` sampled after ``after_s``
         (show time, s): at once if it has one, else up to one frame plus the latency (a lost
@@ -268,7 +336,8 @@ class Engine:
     def is_idle(self) -> bool:
         """Every drone landed, hovering with nothing queued, or crashed and down; no packet in
         the air."""
-        if self.station.busy() or self.onboard or not self.link.idle or self._kind.any():
+        if (self.station.busy() or self.onboard or not self.link.idle or self._kind.any()
+                or not self.link.stream.idle):
             return False
         falling = ~self.armed & ~self.fleet.on_ground
         return not falling.any()
@@ -282,6 +351,8 @@ class Engine:
                     self._note_time_limit()
                     return bool(predicate())
                 self._step()
+                if self.time_s >= self.controllers.next_s - _TIME_EPS_S:
+                    self._run_onboard()
         return True
 
     def advance(self, seconds: float) -> None:
@@ -309,10 +380,11 @@ class Engine:
             f"the show is landing every drone ({reason}); commands can no longer be sent", t_s)
         for d in self.onboard.drones():
             self.onboard.clear(d)
+        self.controllers.clear()
         ids = np.flatnonzero(self.armed & ~self.fleet.crashed & ~self.failsafe)
         if not ids.size:
             return ids
-        at_rest_s = self.tracks.brake(ids, t_s)
+        at_rest_s = self._brake(ids, t_s)
         self._kind[ids] = _AUTO_HOLD
         self.state[ids] = DroneState.LANDING
         self._set_end(ids, at_rest_s + AUTO_LAND_HOLD_S)
@@ -339,6 +411,7 @@ class Engine:
         the drones still flying.
         """
         if self._recording is None:
+            self.controllers.clear()  # the script's on-board code ends with the script
             if land_reason is not None:
                 self.land_everyone(land_reason)
             idle = self.run_until(self.is_idle)
@@ -359,6 +432,11 @@ class Engine:
         if self._start_due:  # a command arrived or a segment ended since the last step
             self._start_due = False
             self._start_commands(t0)
+        velocity = self.velocity
+        if velocity.active.any():
+            timed_out = velocity.timed_out(t0)
+            if timed_out.size:
+                self._end_velocity(timed_out, t0)
         self.link.exchange(t0, t1, self._reports, self.station)
         fleet = self.fleet
         p0, vz0 = self._p0_rows.T, self._vz0
@@ -370,7 +448,18 @@ class Engine:
         if fleet.follows_end:
             end = tracks.sample(t1, self._setpoint_end)[:2]
             self._setpoint, self._setpoint_end = self._setpoint_end, start
-        fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed, tracks.settled(start), end)
+        holding = tracks.settled(start)
+        if velocity.active.any():  # the reference of drones in velocity mode replaces theirs
+            sp_pos, sp_vel, sp_acc = (np.array(a) for a in (sp_pos, sp_vel, sp_acc))
+            ids = np.flatnonzero(velocity.active)
+            sp_pos[ids], sp_vel[ids] = velocity.pos[ids], velocity.vel[ids]
+            velocity.step(self.dt_s)
+            sp_acc[ids] = velocity.acc[ids]
+            if end is not None:
+                end = tuple(np.array(a) for a in end)
+                end[0][ids], end[1][ids] = velocity.pos[ids], velocity.vel[ids]
+            holding = holding & ~velocity.active
+        fleet.step(self.dt_s, sp_pos, sp_vel, sp_acc, self.armed, holding, end)
         p1 = fleet.pos
         self._collide(p0, p1, vz0, t0)
         self._step_index += 1
@@ -378,6 +467,12 @@ class Engine:
         packets = self.link.arrivals(t1)
         if packets:
             self._arrive(packets)
+        drones, velocities, arrive_s = self.link.stream.arrivals(t1)
+        if drones.size:
+            self.link.note_heard(drones, arrive_s)
+            self._apply_velocity(drones, velocities, t1)
+        if t1 >= self.sensors.next_s - _TIME_EPS_S:
+            self.sensors.snapshot(t1, fleet.pos, fleet.vel)
         if self._next_end_s <= t1 + _TIME_EPS_S:
             self._finish_segments(t1)
         if t1 >= self._next_failsafe_check_s:
@@ -392,6 +487,10 @@ class Engine:
     def _start_commands(self, t_s: float) -> None:
         """Drones with nothing running start their next received command as a segment."""
         kind = self._kind
+        waiting = np.array(self.onboard.drones(), dtype=np.intp)
+        flying_velocity = waiting[kind[waiting] == _VELOCITY]
+        if flying_velocity.size:  # a command ends velocity mode: brake, then start it
+            self._end_velocity(flying_velocity, t_s)
         ready = sorted(d for d in self.onboard.drones() if not kind[d])
         if not ready:
             return
@@ -431,6 +530,77 @@ class Engine:
         self._set_end(ids, t_s + duration)
         commanded = kinds <= _LAND
         self.state[ids[commanded]] = _STATE_WHILE[kinds[commanded]]
+
+    # ------------------------------------------------------------ velocity mode
+    def _apply_velocity(self, ids: np.ndarray, velocities: np.ndarray, t_s: float) -> None:
+        """Drones ``ids`` (k,) take the velocity setpoints (k, 3) that reached them at ``t_s``.
+
+        Taken by a drone that is flying (hovering, on a goto, in velocity mode or braking out
+        of it) with no command waiting on board; others drop it (taking off, landing, failsafe,
+        crashed). A goto it interrupts completes now; the drone enters velocity mode from its
+        setpoint's state (position and velocity stay continuous)."""
+        waiting = np.array(self.onboard.drones(), dtype=np.intp)
+        ok = (self.state[ids] == DroneState.FLYING) & ~self.fleet.crashed[ids] \
+            & ~np.isin(ids, waiting)
+        ids, velocities = ids[ok], velocities[ok]
+        if not ids.size:
+            return
+        kinds = self._kind[ids]
+        goto = ids[kinds == _GOTO]
+        self.completed_seq[goto] = self._running_seq[goto]
+        self._end_s[ids] = np.inf
+        entering = np.unique(ids[~self.velocity.active[ids]])
+        if entering.size:
+            pos, vel, _ = self.tracks.sample(t_s)
+            self.velocity.enter(entering, pos[entering], vel[entering])
+        self.velocity.set_target(ids, velocities, t_s)
+        self._kind[ids] = _VELOCITY
+
+    def _end_velocity(self, ids: np.ndarray, t_s: float) -> None:
+        """Drones ``ids`` leave velocity mode: they brake to a hover at the acceleration limit
+        (``_VEL_BRAKE`` until at rest, then idle)."""
+        at_rest_s = self._brake(ids, t_s)
+        self._kind[ids] = _VEL_BRAKE
+        self._set_end(ids, at_rest_s)
+
+    def _brake(self, ids: np.ndarray, t_s: float) -> np.ndarray:
+        """Brake drones ``ids`` to rest from their setpoint's state at ``t_s`` (a velocity-mode
+        reference or a segment, :meth:`SetpointTracks.brake`); those in velocity mode leave it.
+        Returns (k,) when each is at rest, s."""
+        in_velocity = self.velocity.active[ids]
+        at_rest_s = np.empty(ids.size)
+        if in_velocity.any():
+            v_ids = ids[in_velocity]
+            self.velocity.active[v_ids] = False
+            at_rest_s[in_velocity] = self.tracks.brake_from(
+                v_ids, self.velocity.pos[v_ids], self.velocity.vel[v_ids], t_s)
+        if not in_velocity.all():
+            at_rest_s[~in_velocity] = self.tracks.brake(ids[~in_velocity], t_s)
+        return at_rest_s
+
+    def _run_onboard(self) -> None:
+        """Run the on-board controllers due now: their states and readings go to
+        :attr:`onboard_hook`, and the setpoints it returns are applied at once (no link)."""
+        t_s = self.time_s
+        due = self.controllers.take_due(t_s)
+        due = due[~self.fleet.crashed[due]]
+        if self.onboard_hook is None or not due.size:
+            return
+        pos, vel = self.fleet.pos[due].tolist(), self.fleet.vel[due].tolist()
+        tick = OnboardTick(t_s=t_s, states=[
+            OnboardState(drone=d, t_s=t_s, position_m=tuple(p), velocity_mps=tuple(v),
+                         reading=r)
+            for d, p, v, r in zip(due.tolist(), pos, vel, self.sense(due), strict=True)])
+        answers = self.onboard_hook(tick)
+        if len(answers) != due.size:
+            raise InvalidValueError(f"on-board controllers of drones {due.tolist()} gave "
+                                    f"{len(answers)} setpoints for {due.size} states")
+        given = [k for k, a in enumerate(answers) if a is not None]
+        if given:
+            for k in given:
+                self._check_velocity(int(due[k]), answers[k])
+            self._apply_velocity(due[given], np.array([answers[k] for k in given],
+                                                      dtype=np.float64).reshape(-1, 3), t_s)
 
     def _set_end(self, ids: np.ndarray, end_s: np.ndarray) -> None:
         """What drones ``ids`` run now ends at ``end_s`` (k,)."""
@@ -549,6 +719,7 @@ class Engine:
         self.armed[ids] = False
         self._kind[ids] = _IDLE
         self._end_s[ids] = np.inf
+        self.velocity.active[ids] = False
         self.leds.off[ids] = True
         pos = self.fleet.pos
         for d in ids.tolist():
@@ -570,7 +741,7 @@ class Engine:
         self.failsafe[silent] = True
         self.state[silent] = DroneState.FAILSAFE
         here = self.fleet.pos[silent].copy()
-        at_rest_s = self.tracks.brake(silent, t_s)
+        at_rest_s = self._brake(silent, t_s)
         self._kind[silent] = _FS_HOVER
         self._set_end(silent, at_rest_s + self.config.link.failsafe_hover_s)
         for d, p in zip(silent.tolist(), here.tolist(), strict=True):
@@ -650,4 +821,6 @@ class Engine:
                      "failsafe_timeout_s": self._failsafe_timeout_s},
             "disturbances": cfg.disturbances.model_dump(mode="json"),
             "obstacles": obstacles_to_json(cfg.world_obstacles),
+            "sensor": cfg.sensor.model_dump(mode="json"),
+            "velocity_timeout_s": cfg.velocity_timeout_s,
         }

@@ -4,7 +4,9 @@ Time is cut into slots of ``slot_s``. A frame is one beacon slot (the ground sta
 broadcasts) followed by one slot per drone, so frame ``f`` puts drone ``i``'s slot at
 ``((N + 1) f + i + 1) * slot_s`` and lasts ``(N + 1) * slot_s``. In drone ``i``'s slot:
 
-1. the ground station sends the command at the head of drone ``i``'s queue, if any (one packet);
+1. the ground station sends the command at the head of drone ``i``'s queue, if any (one packet),
+   and the latest velocity setpoint streamed to it, if any (:mod:`server.sim.streaming`; it
+   rides the same downlink packet and is lost with it);
 2. the drone answers with a telemetry packet: its state at the slot and the highest command
    ``seq`` it has received (including one just received in this slot) and completed.
 
@@ -31,6 +33,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from server.sim.config import LinkConfig
+from server.sim.streaming import SetpointStream
 
 #: Per-drone counters the link keeps, beyond ``planner.recording.LINK_STATS``.
 TELEMETRY_STATS = ("telemetry_sent", "telemetry_lost")
@@ -262,6 +265,8 @@ class TdmaLink:
         self.schedule = TdmaSchedule(n, config.slot_s)
         self.channel = LossChannel(config, n, rng)
         self.board = TelemetryBoard(home, initial_state)
+        #: velocity setpoints streamed from the ground (:mod:`server.sim.streaming`)
+        self.stream = SetpointStream(n, config.latency_s)
         #: show time at which each drone last heard the ground station (beacon or command)
         self.last_heard_s = np.zeros(n)
         self.counts = {name: np.zeros(n, dtype=np.int64)
@@ -318,6 +323,8 @@ class TdmaLink:
             ready = np.flatnonzero(station.ready[sl])
             if ready.size:
                 self._send(run.first, ready, slot_s, down_lost, rows, station)
+        if self.stream.any_pending:  # a velocity setpoint rides the slot's downlink packet
+            self.stream.send(run.first, run.stop, slot_s, down_lost)
         self.counts["telemetry_sent"][sl] += 1
         all_ok = not (lossy and up_lost.any())
         if not all_ok:

@@ -144,7 +144,13 @@ class SetpointTracks:
         """
         ids = np.asarray(ids, dtype=np.intp).reshape(-1)
         pos, vel, _ = self.sample(t_s)
-        pos, vel = pos[ids], vel[ids]
+        return self.brake_from(ids, pos[ids], vel[ids], t_s)
+
+    def brake_from(self, ids: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+                   t_s: float) -> np.ndarray:
+        """Bring drones ``ids`` to rest as :meth:`brake` does, from the setpoint state ``pos``
+        (k,3) m and ``vel`` (k,3) m/s at ``t_s`` (a state the tracks do not hold, e.g. a
+        velocity-mode reference). Returns (k,) the time each comes to rest, s."""
         speed = np.linalg.norm(vel, axis=1)
         moving = speed > 0.0
         accel = self.limits.max_accel_mps2
