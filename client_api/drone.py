@@ -4,16 +4,32 @@ Movement calls (``takeoff``, ``goto``, ``land``) block in show time until the dr
 is done, as on Tello/CoDrone SDKs; ``wait=False`` returns a :class:`CommandHandle` at once.
 ``set_led`` returns at once (it takes effect when the link delivers it). A drone's commands run
 in the order they were given. Every misuse raises a :class:`~client_api.errors.DroneError`.
+
+Reactive control (``docs/reactive-control.md``): ``sense`` reads the drone's own sensors (no
+link, no show time), ``set_velocity`` streams a velocity setpoint through the link, and
+``run_onboard`` registers a controller that runs on the drone itself, without the link.
 """
 
 from __future__ import annotations
 
+import math
+import numbers
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
 from client_api.errors import InvalidValueError
-from client_api.protocol import Command, Goto, Land, SetLed, Takeoff, Telemetry
+from client_api.protocol import (
+    Command,
+    Goto,
+    Land,
+    OnboardState,
+    SensorReading,
+    SetLed,
+    Takeoff,
+    Telemetry,
+)
 
 if TYPE_CHECKING:
     from client_api.show import CommandHandle, Show
@@ -78,6 +94,82 @@ class Drone:
         one go costs about one frame, not one each).
         """
         return self.show.transport.telemetry(self.id)
+
+    def sense(self, radius: float | None = None) -> SensorReading:
+        """What the drone's own sensors see now: neighbours (id, relative position and
+        velocity, range) and the nearest obstacle surface (closest point relative to the drone,
+        distance) within ``radius`` metres (None: the sensor's range, 10 m by default).
+
+        The reading is on-board data: it does not use the radio link and takes no show time.
+        It is the sensors' last snapshot (``reading.age_s`` old, at most one sensor period:
+        1/20 s by default) with the sensor's noise (seeded: the same show gives the same
+        numbers). The ``EngineConfig.sensor`` settings change range, rate and noise.
+        """
+        if radius is not None:
+            _positive_number("sense", "radius", radius, self.id)
+        return self.show.transport.sense(self.id, None if radius is None else float(radius))
+
+    def set_velocity(self, vx: float, vy: float, vz: float,
+                     yaw_rate: float | None = None) -> None:
+        """Stream a velocity setpoint (vx east, vy north, vz up, m/s) to the flying drone.
+
+        Returns at once. The setpoint travels the TDMA link like a command: it goes out in the
+        drone's next slot and arrives the latency later, but it is sent once and never resent
+        (a lost one is simply not applied). The drone flies it until the next one arrives, at
+        most at its speed limits and within the geofence, changing velocity at its acceleration
+        limit; after ``velocity_timeout_s`` (0.5 s by default) without a setpoint it brakes to
+        a hover. A goto or land ends velocity mode (the drone first brakes to rest); a setpoint
+        ends a goto in progress (the goto is reported done). ``yaw_rate``: these vehicles hold
+        a fixed heading, so only None or 0 is accepted.
+        """
+        velocity = _velocity(self.id, "set_velocity", (vx, vy, vz))
+        if yaw_rate is not None and yaw_rate != 0:
+            raise InvalidValueError(
+                f"drone {self.id}: set_velocity got yaw_rate={yaw_rate!r}, but these vehicles "
+                "hold a fixed heading; leave yaw_rate out (or 0)")
+        self.show.transport.set_velocity(self.id, velocity)
+
+    def run_onboard(self, fn: Callable[[OnboardState], Any], period_s: float) -> None:
+        """Run ``fn(state)`` on the drone every ``period_s`` seconds of show time, from now.
+
+        ``state`` has the drone's own ``position_m`` and ``velocity_mps`` and its sensor
+        ``reading`` (as :meth:`sense`); ``fn`` returns a velocity setpoint ``(vx, vy, vz)``
+        m/s, applied on board at once without the link, or None to keep the last one. It runs
+        while the script waits (``sleep``, ``wait``, a blocking command, a telemetry read) and
+        in the script's process. A new call replaces the drone's controller; an exception in
+        ``fn`` ends the wait it ran in. Stop it with :meth:`stop_onboard`.
+        """
+        if not callable(fn):
+            raise InvalidValueError(f"drone {self.id}: run_onboard needs a function "
+                                    f"fn(state) -> (vx, vy, vz) or None, got {fn!r}")
+        _positive_number("run_onboard", "period_s", period_s, self.id)
+        self.show._register_onboard(self.id, fn, float(period_s))
+
+    def stop_onboard(self) -> None:
+        """Stop the drone's on-board controller (the drone keeps its last setpoint until the
+        velocity timeout, then hovers). Nothing happens if none runs."""
+        self.show._register_onboard(self.id, None, None)
+
+
+def _positive_number(call: str, name: str, value: Any, drone: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not (math.isfinite(value) and value > 0):
+        raise InvalidValueError(f"drone {drone}: {call} needs {name} as a finite number > 0, "
+                                f"got {value!r}")
+
+
+def _velocity(drone: int, call: str, value: Any) -> tuple[float, float, float]:
+    """``value`` as three finite floats (m/s), else an InvalidValueError naming ``call``."""
+    try:
+        vx, vy, vz = value
+        ok = all(not isinstance(c, bool) and isinstance(c, numbers.Real) and math.isfinite(c)
+                 for c in (vx, vy, vz))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise InvalidValueError(f"drone {drone}: {call} needs a velocity of three finite "
+                                f"numbers (vx, vy, vz) in m/s, got {value!r}")
+    return float(vx), float(vy), float(vz)
 
 
 _ARGUMENT_NAMES = {"altitude_m": "altitude", "x_m": "x", "y_m": "y", "z_m": "z",

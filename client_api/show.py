@@ -9,12 +9,25 @@ telemetry (a read takes a round trip, as on a real link).
 from __future__ import annotations
 
 import contextlib
+import math
+import numbers
 import os
-from collections.abc import Iterator
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, Any, NamedTuple
 
-from client_api.errors import CommandTimeoutError, DroneIdError, error_from_wire
-from client_api.protocol import MOVEMENT_COMMANDS, Command, CommandStatus, Phase
+from client_api.errors import (
+    CommandTimeoutError,
+    DroneIdError,
+    InvalidValueError,
+    error_from_wire,
+)
+from client_api.protocol import (
+    MOVEMENT_COMMANDS,
+    Command,
+    CommandStatus,
+    OnboardTick,
+    Phase,
+)
 from client_api.transports.base import Transport
 
 if TYPE_CHECKING:
@@ -76,6 +89,22 @@ class CommandHandle:
         return self
 
 
+_TICK_EPS_S = 1e-9
+
+
+def _seconds(value: Any) -> bool:
+    """``value`` is a finite real number >= 0 (not a bool)."""
+    return (not isinstance(value, bool) and isinstance(value, numbers.Real)
+            and math.isfinite(value) and value >= 0)
+
+
+class Tick(NamedTuple):
+    """One tick of :meth:`Show.control_loop`: its ``index`` (0, 1, ...) and show time ``t_s``."""
+
+    index: int
+    t_s: float
+
+
 class Show:
     """A running show and its clock. Use :meth:`local` or :func:`current_show` to get one."""
 
@@ -88,6 +117,9 @@ class Show:
         #: True once :meth:`finish` ran (the show then takes no more commands).
         self.finished = False
         self._recording = None
+        #: on-board controllers by drone id (``Drone.run_onboard``)
+        self._controllers: dict[int, Callable] = {}
+        transport.onboard_handler = self._run_controllers
 
     # --------------------------------------------------------------- creation
     @classmethod
@@ -207,6 +239,32 @@ class Show:
                    if not drones or any(h.drone == d.id for d in drones)]
         self._wait_all(handles)
 
+    def control_loop(self, period_s: float, duration_s: float | None = None) -> Iterator[Tick]:
+        """Yield a :class:`Tick` every ``period_s`` seconds of show time, for ``duration_s``
+        seconds (None: until the show's time limit ends the script), for code that runs each
+        tick on the ground::
+
+            for tick in show.control_loop(0.1, duration_s=20):
+                drone.set_velocity(...)
+
+        Tick ``k`` is due at ``t0 + k * period_s`` (``t0``: show time at the first tick); show
+        time runs between ticks. A body that took longer than a period (telemetry reads cost
+        show time) gets its next tick at once, late; the schedule does not drift.
+        """
+        if not _seconds(period_s) or period_s <= 0:
+            raise InvalidValueError(f"control_loop needs period_s as a finite number of seconds "
+                                    f"> 0, got {period_s!r}")
+        if duration_s is not None and not _seconds(duration_s):
+            raise InvalidValueError(f"control_loop needs duration_s as a finite number of "
+                                    f"seconds >= 0 or None, got {duration_s!r}")
+        t0 = self.time_s
+        index = 0
+        while duration_s is None or index * period_s <= duration_s + _TICK_EPS_S:
+            if index:
+                self.sleep(max(0.0, t0 + index * period_s - self.time_s))
+            yield Tick(index, self.time_s)
+            index += 1
+
     @contextlib.contextmanager
     def parallel(self) -> Iterator[None]:
         """Inside the block every movement call returns at once; leaving it waits for all."""
@@ -229,6 +287,27 @@ class Show:
             self.finished = True
             self._recording = self.transport.finish(land_reason)
         return self._recording
+
+    # ----------------------------------------------------- on-board controllers
+    def _register_onboard(self, drone: int, fn: Callable | None, period_s: float | None) -> None:
+        """Run ``fn`` on board ``drone`` every ``period_s`` (None: stop it)."""
+        self.transport.set_onboard(drone, period_s)
+        if fn is None:
+            self._controllers.pop(drone, None)
+        else:
+            self._controllers[drone] = fn
+
+    def _run_controllers(self, tick: OnboardTick) -> list:
+        """The setpoints of one on-board tick: each due drone's controller on its state."""
+        from client_api.drone import _velocity
+
+        out = []
+        for state in tick.states:
+            fn = self._controllers.get(state.drone)
+            answer = None if fn is None else fn(state)
+            out.append(None if answer is None
+                       else _velocity(state.drone, "an on-board controller's result", answer))
+        return out
 
     # ------------------------------------------------------- command plumbing
     def _send(self, command: Command, wait: bool) -> CommandHandle:

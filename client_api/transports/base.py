@@ -8,11 +8,11 @@ runs are deterministic and need no background thread.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from client_api.protocol import Command, CommandStatus, Telemetry
+from client_api.protocol import Command, CommandStatus, OnboardTick, SensorReading, Telemetry
 
 
 class Transport(ABC):
@@ -20,6 +20,9 @@ class Transport(ABC):
 
     #: Number of drones in the show; valid ids are ``range(n_drones)``.
     n_drones: int
+    #: Runs the script's on-board controllers for one tick (set by the Show): one velocity
+    #: (m/s) or None per state. Blocking calls invoke it at every on-board tick they pass.
+    onboard_handler: Callable[[OnboardTick], list] | None = None
 
     @property
     @abstractmethod
@@ -63,6 +66,19 @@ class Transport(ABC):
         trip: at once if the ground station has heard from the drone since the last read, else
         after show time runs to its next report (at most one TDMA frame plus the latency).
         Raises :class:`~client_api.errors.ShowTimeLimitError` at the time limit."""
+
+    @abstractmethod
+    def sense(self, drone: int, radius_m: float | None) -> SensorReading:
+        """The drone's on-board sensor reading now (no show time passes)."""
+
+    @abstractmethod
+    def set_velocity(self, drone: int, velocity_mps: tuple[float, float, float]) -> None:
+        """Stream a velocity setpoint to ``drone`` through the link (returns at once)."""
+
+    @abstractmethod
+    def set_onboard(self, drone: int, period_s: float | None) -> None:
+        """Run ``drone``'s on-board controller every ``period_s`` from now (None: stop it):
+        blocking calls then call :attr:`onboard_handler` at each of its ticks."""
 
     @abstractmethod
     def finish(self, land_reason: str | None = None):

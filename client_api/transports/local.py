@@ -11,8 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from client_api.errors import ShowTimeLimitError
-from client_api.protocol import Command, CommandStatus, Phase, Telemetry
+from client_api.errors import DroneIdError, ShowTimeLimitError
+from client_api.protocol import Command, CommandStatus, OnboardTick, Phase, SensorReading, Telemetry
 from client_api.transports.base import Transport
 
 
@@ -24,6 +24,7 @@ class LocalTransport(Transport):
 
         self.engine = Engine(config)
         self.n_drones = self.engine.n_drones
+        self.engine.onboard_hook = self._onboard_tick
 
     @property
     def time_s(self) -> float:
@@ -71,8 +72,31 @@ class LocalTransport(Transport):
         self._raise_if_time_limit()  # else a polling loop would spin at the limit for ever
         return report
 
+    def sense(self, drone: int, radius_m: float | None) -> SensorReading:
+        self._check_id(drone)
+        return self.engine.sense([drone], radius_m)[0]
+
+    def set_velocity(self, drone: int, velocity_mps: tuple[float, float, float]) -> None:
+        self._check_id(drone)
+        self.engine.stream_velocity(drone, velocity_mps)
+
+    def set_onboard(self, drone: int, period_s: float | None) -> None:
+        self._check_id(drone)
+        self.engine.register_onboard(drone, period_s)
+
     def finish(self, land_reason: str | None = None):
         return self.engine.finish(land_reason)
+
+    def _onboard_tick(self, tick: OnboardTick) -> list:
+        if self.onboard_handler is None:
+            return [None] * len(tick.states)
+        return self.onboard_handler(tick)
+
+    def _check_id(self, drone: int) -> None:
+        if isinstance(drone, bool) or not isinstance(drone, int) \
+                or not 0 <= drone < self.n_drones:
+            raise DroneIdError(f"there is no drone {drone!r} in this show: valid ids are 0 to "
+                               f"{self.n_drones - 1}")
 
     def _raise_if_time_limit(self) -> None:
         if self.engine.time_limit_reached:

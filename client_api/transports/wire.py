@@ -19,10 +19,15 @@ from client_api.protocol import (
     CommandError,
     CommandStatus,
     FinishRequest,
+    OnboardRequest,
+    OnboardSetpoints,
     PollRequest,
     Reply,
     ReplyError,
     ScriptEnded,
+    SenseRequest,
+    SensorReading,
+    SetVelocityRequest,
     ShowInfo,
     SleepRequest,
     StatusRequest,
@@ -82,6 +87,15 @@ class RequestTransport(Transport):
     def telemetry(self, drone: int) -> Telemetry:
         return self._call(TelemetryRequest(drone=drone)).telemetry
 
+    def sense(self, drone: int, radius_m: float | None) -> SensorReading:
+        return self._call(SenseRequest(drone=drone, radius_m=radius_m)).reading
+
+    def set_velocity(self, drone: int, velocity_mps: tuple[float, float, float]) -> None:
+        self._call(SetVelocityRequest(drone=drone, velocity_mps=velocity_mps))
+
+    def set_onboard(self, drone: int, period_s: float | None) -> None:
+        self._call(OnboardRequest(drone=drone, period_s=period_s))
+
     def finish(self, land_reason: str | None = None):
         """End the show; the recording stays with the simulator's host, so this returns None.
         ``land_reason`` is not sent: the host lands the drones by the outcome it sees."""
@@ -95,11 +109,24 @@ class RequestTransport(Transport):
 
     # --------------------------------------------------------------- the wire
     def _call(self, request) -> Reply:
-        """Send one request, block for its reply, raise the error it carries."""
-        reply = Reply.model_validate_json(self._exchange(request.model_dump_json().encode()))
-        self._time_s = reply.time_s
+        """Send one request, block for its reply, raise the error it carries.
+
+        While the host runs the request it may stop at on-board ticks: each such reply carries
+        an ``onboard`` tick, answered with the script's :class:`OnboardSetpoints`, until the
+        request's own reply comes."""
+        reply = self._round_trip(request)
+        while reply.onboard is not None:
+            handler = self.onboard_handler
+            velocities = ([None] * len(reply.onboard.states) if handler is None
+                          else handler(reply.onboard))
+            reply = self._round_trip(OnboardSetpoints(velocities_mps=velocities))
         if reply.error is not None:
             raise reply_exception(reply.error)
+        return reply
+
+    def _round_trip(self, request) -> Reply:
+        reply = Reply.model_validate_json(self._exchange(request.model_dump_json().encode()))
+        self._time_s = reply.time_s
         return reply
 
 

@@ -5,22 +5,38 @@ engine is driven exactly as on the embedded simulator: same calls, same order, s
 recording for the same seed) and answers one request frame at a time. A request is accepted
 only if it parses as one of the :data:`client_api.protocol.Request` models (unknown types and
 extra fields are refused); nothing else reaches the engine, so a script can change the show
-only through its commands and the time it waits.
+only through its commands, its setpoints and the time it waits.
+
+On-board controllers run in the script's process, so a blocking request must stop at each
+on-board tick and ask the script: while a controller is registered, requests are served on a
+worker thread, and a tick is answered by a Reply carrying ``onboard`` (an OnboardTick); the
+script's next request must be its :class:`~client_api.protocol.OnboardSetpoints`, which the
+worker takes to resume the request. The exchange stays strictly one reply per request, in
+order, and :meth:`ShowHost.handle` stays bytes in, bytes out (the grader's pump and the course
+server's sessions drive it unchanged).
 """
 
 from __future__ import annotations
 
+import queue
+import threading
+
 from pydantic import TypeAdapter, ValidationError
 
-from client_api.errors import DroneError
+from client_api.errors import DroneError, TransportError
 from client_api.protocol import (
     FinishRequest,
     Hello,
+    OnboardRequest,
+    OnboardSetpoints,
+    OnboardTick,
     PollRequest,
     Reply,
     ReplyError,
     Request,
     ScriptEnded,
+    SenseRequest,
+    SetVelocityRequest,
     ShowInfo,
     SleepRequest,
     StatusRequest,
@@ -31,6 +47,10 @@ from client_api.protocol import (
 from client_api.transports.local import LocalTransport
 
 _REQUEST = TypeAdapter(Request)
+
+
+class _ScriptGone(Exception):
+    """The script ended (or the host finished) while a request waited at an on-board tick."""
 
 
 class ShowHost:
@@ -46,10 +66,66 @@ class ShowHost:
         #: Requests served, and how many of them the host could not accept.
         self.requests = 0
         self.refused = 0
+        self.transport.onboard_handler = self._ask_script
+        # the worker serving a request that stopped at an on-board tick (None: none)
+        self._worker: threading.Thread | None = None
+        self._to_worker: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
+        self._from_worker: queue.SimpleQueue[tuple[str, object]] = queue.SimpleQueue()
 
     def handle(self, body: bytes) -> bytes:
         """One request frame's body in, its reply's JSON out."""
         self.requests += 1
+        if self._worker is not None:  # a request waits at an on-board tick: resume it
+            self._to_worker.put(body)
+            return self._worker_output()
+        if self.engine.controllers.next_s == float("inf"):
+            return self._handle_now(body)  # no on-board code: nothing can stop mid-request
+        self._worker = threading.Thread(target=self._work, args=(body,), daemon=True,
+                                        name="showlab-host-request")
+        self._worker.start()
+        return self._worker_output()
+
+    def _work(self, body: bytes) -> None:
+        try:
+            self._from_worker.put(("reply", self._handle_now(body)))
+        except _ScriptGone:
+            self._from_worker.put(("reply", self._reply()))
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the serving thread
+            self._from_worker.put(("raise", exc))
+
+    def _worker_output(self) -> bytes:
+        kind, value = self._from_worker.get()
+        if kind == "tick":
+            return value
+        self._worker.join()
+        self._worker = None
+        if kind == "raise":
+            raise value
+        return value
+
+    def _ask_script(self, tick: OnboardTick) -> list:
+        """(On the worker) send ``tick`` as the reply and wait for the script's setpoints."""
+        if threading.current_thread() is not self._worker:
+            raise _ScriptGone  # no script to ask (the show is finishing)
+        self._from_worker.put(("tick", self._reply(onboard=tick)))
+        body = self._to_worker.get()
+        if body is None:
+            raise _ScriptGone
+        try:
+            answer = _REQUEST.validate_json(body)
+        except ValidationError:
+            answer = None
+        if isinstance(answer, ScriptEnded):  # the script ended inside its on-board code
+            self.ended = answer
+            raise _ScriptGone
+        if not isinstance(answer, OnboardSetpoints):
+            self.refused += 1
+            raise TransportError(
+                "the grader expected the on-board controllers' setpoints (OnboardSetpoints) "
+                "for the tick it sent; only client_api's calls reach the simulator")
+        return answer.velocities_mps
+
+    def _handle_now(self, body: bytes) -> bytes:
         try:
             request = _REQUEST.validate_json(body)
         except ValidationError as exc:
@@ -71,7 +147,11 @@ class ShowHost:
 
     def finish(self, land_reason: str | None = None):
         """Run the show to its end (every drone idle, or the time limit): the Recording.
-        With ``land_reason`` (the script stopped early) every drone still flying lands first."""
+        With ``land_reason`` (the script stopped early) every drone still flying lands first.
+        A request still waiting at an on-board tick (the script is gone) is ended first."""
+        if self._worker is not None:
+            self._to_worker.put(None)
+            self._worker_output()
         return self.transport.finish(land_reason)
 
     def _serve(self, request) -> dict:
@@ -100,6 +180,19 @@ class ShowHost:
             case ScriptEnded():
                 self.ended = request
                 return {}
+            case SenseRequest(drone=drone, radius_m=radius_m):
+                return {"reading": t.sense(drone, radius_m)}
+            case SetVelocityRequest(drone=drone, velocity_mps=velocity, yaw_rate_radps=yaw):
+                if yaw not in (None, 0.0):
+                    raise ValueError("set_velocity: these vehicles hold a fixed heading; "
+                                     "leave yaw_rate out (or 0)")
+                t.set_velocity(drone, velocity)
+                return {}
+            case OnboardRequest(drone=drone, period_s=period_s):
+                t.set_onboard(drone, period_s)
+                return {}
+            case OnboardSetpoints():
+                raise ValueError("on-board setpoints came with no on-board tick to answer")
         raise AssertionError(f"unhandled request {request!r}")  # the union is exhaustive
 
     def _reply(self, **fields) -> bytes:
