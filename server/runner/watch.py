@@ -199,5 +199,16 @@ class WatchedTransport(Transport):
         with self._watch.call():
             return self.inner.poll(seq)
 
+    def sense(self, drone, radius_m):
+        return self.inner.sense(drone, radius_m)  # on-board data: show time stays put
+
+    def set_velocity(self, drone, velocity_mps):
+        with self._watch.call():
+            return self.inner.set_velocity(drone, velocity_mps)
+
+    def set_onboard(self, drone, period_s):
+        with self._watch.call():
+            return self.inner.set_onboard(drone, period_s)
+
     def finish(self, land_reason=None):
         return self.inner.finish(land_reason)

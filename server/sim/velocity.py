@@ -9,8 +9,10 @@ norm), so the reference's acceleration never exceeds the limit; the target is fi
 * speed: the horizontal part to ``max_speed_horizontal_mps`` (direction kept), the vertical
   part to ``max_speed_up_mps`` / ``max_speed_down_mps``;
 * geofence: per axis, the speed towards a face is at most the speed from which the drone still
-  stops at the face in whole steps of braking at the limit (the discrete braking curve), so
-  the reference never leaves the fence, whatever the setpoints.
+  stops at the face in whole steps of braking at ``max_accel_mps2 / sqrt(3)`` per axis (the
+  discrete braking curve; three axes braking at once stay within the limit), so the reference
+  never leaves the fence, whatever the setpoints. The axes the fence slows get their velocity
+  change first; the others share what is left of the step's ``max_accel_mps2 * dt``.
 
 The reference position advances by the mean of the step's start and end velocities (exact for
 a constant acceleration). All updates are array operations on the drones in velocity mode.
@@ -69,16 +71,24 @@ class VelocityMode:
         goal[:, :2] *= np.minimum(1.0, lim.max_speed_horizontal_mps
                                   / np.maximum(horizontal, 1e-300))[:, None]
         np.clip(goal[:, 2], -lim.max_speed_down_mps, lim.max_speed_up_mps, out=goal[:, 2])
-        brake = lim.max_accel_mps2 * dt_s  # speed lost per step of braking
+        brake = lim.max_accel_mps2 * dt_s  # the most the velocity changes in a step
+        axis_brake = brake / np.sqrt(3.0)  # per axis: three axes braking at once fit in it
 
         def stoppable(gap: np.ndarray) -> np.ndarray:  # fastest speed that stops within gap
-            gap = np.maximum(gap - np.abs(v) * dt_s, 0.0)
-            return brake * np.maximum(np.sqrt(0.25 + 2.0 * gap / (brake * dt_s)) - 0.5, 0.0)
+            # less this step's travel and the half-step more that the trapezoidal position
+            # update covers per braking step than the discrete curve assumes
+            gap = np.maximum(gap - (1.5 * np.abs(v) + axis_brake) * dt_s, 0.0)
+            return axis_brake * np.maximum(
+                np.sqrt(0.25 + 2.0 * gap / (axis_brake * dt_s)) - 0.5, 0.0)
 
-        np.clip(goal, -stoppable(p - self._lo), stoppable(self._hi - p), out=goal)
-        change = goal - v
-        size = np.linalg.norm(change, axis=1)
-        change *= np.minimum(1.0, brake / np.maximum(size, 1e-300))[:, None]
+        fenced_goal = np.clip(goal, -stoppable(p - self._lo), stoppable(self._hi - p))
+        fenced = fenced_goal != goal  # axes the fence slows: they get their change first
+        change = fenced_goal - v
+        need = np.where(fenced, np.clip(change, -axis_brake, axis_brake), 0.0)
+        rest = np.where(fenced, 0.0, change)
+        left = np.sqrt(np.maximum(brake * brake - (need * need).sum(axis=1), 0.0))
+        size = np.linalg.norm(rest, axis=1)
+        change = need + rest * np.minimum(1.0, left / np.maximum(size, 1e-300))[:, None]
         v1 = v + change
         self.pos[ids] = p + 0.5 * (v + v1) * dt_s
         self.vel[ids] = v1
