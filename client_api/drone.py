@@ -130,7 +130,8 @@ class Drone:
         self.show.transport.set_velocity(self.id, velocity)
 
     def run_onboard(self, fn: Callable[[OnboardState], Any], period_s: float) -> None:
-        """Run ``fn(state)`` on the drone every ``period_s`` seconds of show time, from now.
+        """Run ``fn(state)`` on the drone every ``period_s`` seconds of show time, the first
+        time one period from now (at the first physics step at or after each due time).
 
         ``state`` has the drone's own ``position_m`` and ``velocity_mps`` and its sensor
         ``reading`` (as :meth:`sense`); ``fn`` returns a velocity setpoint ``(vx, vy, vz)``

@@ -1,6 +1,6 @@
 """When each drone's on-board controller runs: a period per drone and the next due time.
 
-A controller registered at ``t`` with period ``p`` is due at ``t, t + p, t + 2p, ...``; the
+A controller registered at ``t`` with period ``p`` is due at ``t + p, t + 2p, ...``; the
 engine runs it at the end of the first physics step at or after each due time (so with a
 period that is a multiple of the physics step, exactly then). A tick that the clock has
 already passed by a whole period is not repeated: the next one is a period after the run.
@@ -25,9 +25,9 @@ class OnboardSchedule:
         self.next_s = math.inf
 
     def register(self, drone: int, period_s: float | None, t_s: float) -> None:
-        """Run ``drone``'s controller every ``period_s`` from ``t_s`` (None: stop it)."""
+        """Run ``drone``'s controller every ``period_s`` after ``t_s`` (None: stop it)."""
         self.period_s[drone] = np.inf if period_s is None else period_s
-        self.due_s[drone] = np.inf if period_s is None else t_s
+        self.due_s[drone] = np.inf if period_s is None else t_s + period_s
         self.next_s = float(self.due_s.min(initial=math.inf))
 
     def clear(self) -> None:
