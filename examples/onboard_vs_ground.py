@@ -18,7 +18,7 @@ import argparse
 
 import numpy as np
 
-from client_api import DroneError, Show
+from client_api import DroneCrashedError, DroneError, Show
 
 #: Each follower's slot relative to the leader (east, north, up), m: a diamond behind it.
 OFFSETS = np.array([(-3.0, 3.0, 0.0), (-3.0, -3.0, 0.0), (-6.0, 0.0, 0.0), (-3.0, 0.0, 0.0)])
@@ -96,10 +96,11 @@ def fly(mode: str, loss: float, fidelity: str, seed: int):
             pos = np.array([t.position_m for t in seen])
             lead_v = np.array(seen[0].velocity_mps)
             for k, (f, r) in enumerate(zip(followers, OFFSETS, strict=True), start=1):
-                if seen[k].state == "crashed":
-                    continue  # it takes no setpoints any more
-                f.set_velocity(*follower_velocity(pos[0] - pos[k], lead_v, r,
-                                                  np.delete(pos, k, axis=0) - pos[k]))
+                try:
+                    f.set_velocity(*follower_velocity(pos[0] - pos[k], lead_v, r,
+                                                      np.delete(pos, k, axis=0) - pos[k]))
+                except DroneCrashedError:
+                    pass  # it collided (its last report may not say so yet)
             if _finished(legs[-1]):
                 break
     t_end = show.time_s

@@ -10,20 +10,27 @@ every drone at once (arrays of shape (N, ...); Python touches only the sparse co
 2. the TDMA slots beginning in the step run (:mod:`server.sim.link`): beacons, commands,
    telemetry; acknowledgements and completions reach the ground station;
 3. the fleet integrates towards the setpoint (sampled at the step start; the kinematic fleet
-   also takes the one at the step end, where its drones on their track arrive);
+   also takes the one at the step end, where its drones on their track arrive); drones in
+   velocity mode (:mod:`server.sim.velocity`) take their reference instead, advanced here;
 4. the collider checks every pair's motion within the step; touching drones crash, and so
    do a drone touching an obstacle during the step (a swept test, however thin the obstacle)
    and one hitting the ground faster than ``ground_impact_mps``;
-5. command packets that have arrived are taken in by their drones; finished segments complete
-   (land disarms on the ground); silent drones fail safe;
+5. command packets and streamed velocity setpoints that have arrived are taken in by their
+   drones; the sensors take their snapshot when due; finished segments complete (land
+   disarms on the ground); silent drones fail safe;
 6. at the record rate: geofence check, a recording sample, the frame listeners; with a
-   ``realtime_factor`` the step then waits for the wall clock.
+   ``realtime_factor`` the step then waits for the wall clock;
+7. (in :meth:`Engine.run_until`) the on-board controllers due run through
+   :attr:`Engine.onboard_hook`; their setpoints apply at once, without the link.
 
 Drone behaviour: ``takeoff(alt)`` climbs straight up from where the drone stands at the up
 limit; ``goto`` flies a straight segment from the current setpoint at the asked speed;
 ``land`` descends straight down at the down limit and turns the motors off on the ground;
-``set_led`` takes effect when delivered. A drone that has heard nothing (no beacon, no
-command) for the failsafe timeout drops its commands, hovers ``failsafe_hover_s`` and lands.
+``set_led`` takes effect when delivered; a velocity setpoint (ground-sent or on-board) puts a
+flying drone in velocity mode, which a command ends (brake, then the command) and which brakes
+to a hover after ``velocity_timeout_s`` without a setpoint (``docs/reactive-control.md``).
+A drone that has heard nothing (no beacon, no command) for the failsafe timeout drops its
+commands, hovers ``failsafe_hover_s`` and lands.
 When a script stops early, :meth:`Engine.land_everyone` lands every drone still flying.
 """
 

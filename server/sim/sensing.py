@@ -1,8 +1,9 @@
 """On-board sensing: what each drone's own sensors see, from snapshots of the fleet.
 
-Every ``1 / rate_hz`` seconds of show time :meth:`Sensors.snapshot` copies the fleet's
-positions and velocities (and the time); a reading (:meth:`Sensors.read`) is computed from
-the last snapshot, so it is at most one sensor period old and never waits for the radio link.
+At the first physics step at or after each multiple of ``1 / rate_hz`` seconds of show time
+:meth:`Sensors.snapshot` copies the fleet's positions and velocities (and the time); a reading
+(:meth:`Sensors.read`) is computed from the last snapshot, so it is at most one sensor period
+old (one physics step, if that is longer) and never waits for the radio link.
 
 Noise is counter-based: the Gaussian error of one number is a hash of (seed, snapshot index,
 observer, observed object, axis), so a reading does not depend on which drones were read
@@ -12,6 +13,7 @@ whole batch of observers is computed with array operations.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,7 +92,7 @@ class Sensors:
         np.copyto(self.vel, vel)
         self.sampled_s = t_s
         self.index += 1
-        self.next_s = (self.index + 1) * self.period_s
+        self.next_s = (math.floor(t_s / self.period_s + 1e-9) + 1) * self.period_s
 
     def read(self, ids: np.ndarray, radius_m: np.ndarray, nearest) -> Readings:
         """Readings of drones ``ids`` (k,) within ``radius_m`` (k,) metres each.
