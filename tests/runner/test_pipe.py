@@ -100,3 +100,28 @@ def test_the_host_refuses_what_is_not_a_client_api_request():
                  b'{"type": "sleep", "seconds": 1.0, "time_s": 0.0}'):
         assert b"the grader refused a message" in host.handle(body)
     assert host.refused == 3 and host.engine.time_s == 0.0
+
+
+def test_a_request_waiting_at_an_onboard_tick_ends_when_the_host_finishes():
+    """The script vanished while its on-board code was asked: finish() must not hang."""
+    from client_api.protocol import OnboardRequest, Reply, SleepRequest, SubmitRequest, Takeoff
+
+    host = ShowHost(EngineConfig(n_drones=1, fidelity="kinematic"))
+    host.handle(SubmitRequest(command=Takeoff(drone=0, altitude_m=2.0)).model_dump_json()
+                .encode())
+    host.handle(OnboardRequest(drone=0, period_s=0.2).model_dump_json().encode())
+    reply = Reply.model_validate_json(host.handle(SleepRequest(seconds=5.0).model_dump_json()
+                                                  .encode()))
+    assert reply.onboard is not None and reply.onboard.states[0].drone == 0
+    assert reply.time_s == pytest.approx(0.2)
+    recording = host.finish()
+    assert recording.meta["duration_s"] > 0.2 and not host._worker
+
+
+def test_onboard_setpoints_without_a_tick_are_refused():
+    from client_api.protocol import OnboardSetpoints, Reply
+
+    host = ShowHost(EngineConfig(n_drones=1))
+    reply = Reply.model_validate_json(host.handle(
+        OnboardSetpoints(velocities_mps=[(1.0, 0.0, 0.0)]).model_dump_json().encode()))
+    assert reply.error is not None and "no on-board tick" in reply.error.message
