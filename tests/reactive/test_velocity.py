@@ -136,3 +136,27 @@ def test_the_recording_of_a_velocity_flight_is_deterministic_for_a_seed():
     a, b, c = (_velocity_flight(s) for s in (5, 5, 6))
     assert np.array_equal(a.pos, b.pos) and np.array_equal(a.vel, b.vel)
     assert not np.array_equal(a.pos, c.pos)
+
+
+def test_land_and_failsafe_end_velocity_mode_from_the_reference():
+    show = make_show("local", n_drones=2, fidelity="kinematic",
+                     link=LinkConfig(failsafe_timeout_s=1.0))
+    drones = airborne(show)
+    engine = _engine(show)
+    for _ in show.control_loop(0.1, duration_s=1.0):
+        for d in drones:
+            d.set_velocity(1.5, 0.0, 0.0)
+    drones[0].land()  # brakes to rest, then descends
+    assert drones[0].get_telemetry().state == "landed"
+    assert not engine.velocity.active[0]
+    drones[1].set_velocity(1.5, 0.0, 0.0)
+    show.sleep(0.3)
+    engine.link.channel.set_loss_prob(1.0)  # silence: drone 1 fails safe while flying on
+    show.sleep(1.5)
+    assert engine.failsafe[1]  # failsafe: braked to a hover, then lands
+    assert not engine.velocity.active[1]
+    recording = show.finish()
+    vel = recording.vel[:, 1].astype(np.float64)
+    accel = np.linalg.norm(np.diff(vel, axis=0), axis=1) / np.diff(recording.t)
+    assert accel.max() <= DroneLimits().max_accel_mps2 * 1.001  # braked, never jumped
+    assert recording.pos[-1, 1, 2] == pytest.approx(0.0, abs=1e-6)
