@@ -15,7 +15,8 @@ norm), so the reference's acceleration never exceeds the limit; the target is fi
   change first; the others share what is left of the step's ``max_accel_mps2 * dt``.
 
 The reference position advances by the mean of the step's start and end velocities (exact for
-a constant acceleration). All updates are array operations on the drones in velocity mode.
+a constant acceleration). One compiled pass over the drones in velocity mode does it all
+(:mod:`server.sim.kernels.velocity`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.limits import DroneLimits, Geofence
+from server.sim.kernels.velocity import step_velocity
 
 
 class VelocityMode:
@@ -60,37 +62,12 @@ class VelocityMode:
         return np.flatnonzero(self.active & (t_s - self.last_setpoint_s > self.timeout_s))
 
     def step(self, dt_s: float) -> np.ndarray:
-        """Advance every active drone's reference by ``dt_s``; returns their ids."""
+        """Advance every active drone's reference by ``dt_s``; returns their ids (one compiled
+        pass, :func:`server.sim.kernels.velocity.step_velocity`)."""
         ids = np.flatnonzero(self.active)
-        if not ids.size:
-            return ids
-        lim = self.limits
-        p, v = self.pos[ids], self.vel[ids]
-        goal = self.target[ids].copy()
-        horizontal = np.hypot(goal[:, 0], goal[:, 1])
-        goal[:, :2] *= np.minimum(1.0, lim.max_speed_horizontal_mps
-                                  / np.maximum(horizontal, 1e-300))[:, None]
-        np.clip(goal[:, 2], -lim.max_speed_down_mps, lim.max_speed_up_mps, out=goal[:, 2])
-        brake = lim.max_accel_mps2 * dt_s  # the most the velocity changes in a step
-        axis_brake = brake / np.sqrt(3.0)  # per axis: three axes braking at once fit in it
-
-        def stoppable(gap: np.ndarray) -> np.ndarray:  # fastest speed that stops within gap
-            # less this step's travel and the half-step more that the trapezoidal position
-            # update covers per braking step than the discrete curve assumes
-            gap = np.maximum(gap - (1.5 * np.abs(v) + axis_brake) * dt_s, 0.0)
-            return axis_brake * np.maximum(
-                np.sqrt(0.25 + 2.0 * gap / (axis_brake * dt_s)) - 0.5, 0.0)
-
-        fenced_goal = np.clip(goal, -stoppable(p - self._lo), stoppable(self._hi - p))
-        fenced = fenced_goal != goal  # axes the fence slows: they get their change first
-        change = fenced_goal - v
-        need = np.where(fenced, np.clip(change, -axis_brake, axis_brake), 0.0)
-        rest = np.where(fenced, 0.0, change)
-        left = np.sqrt(np.maximum(brake * brake - (need * need).sum(axis=1), 0.0))
-        size = np.linalg.norm(rest, axis=1)
-        change = need + rest * np.minimum(1.0, left / np.maximum(size, 1e-300))[:, None]
-        v1 = v + change
-        self.pos[ids] = p + 0.5 * (v + v1) * dt_s
-        self.vel[ids] = v1
-        self.acc[ids] = change / dt_s
+        if ids.size:
+            lim = self.limits
+            step_velocity(dt_s, ids, self.target, self.pos, self.vel, self.acc, self._lo,
+                          self._hi, lim.max_speed_horizontal_mps, lim.max_speed_up_mps,
+                          lim.max_speed_down_mps, lim.max_accel_mps2)
         return ids

@@ -3,7 +3,8 @@
 The first run on a machine compiles the kernels (about ten seconds in all) and caches them
 beside their modules; later runs only load them. ``scripts/setup.sh`` runs this after
 installing, so a student's first show does not stop to compile. Flies two tiny shows, one per
-fidelity, through every kernel (segments, physics, collisions, obstacles, recording).
+fidelity, through every kernel (segments, physics, velocity mode, collisions, obstacles,
+recording).
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ def warm_up() -> float:
             engine.submit(Takeoff(drone=drone, altitude_m=2.0))
         engine.submit(Goto(drone=0, x_m=2.0, y_m=0.0, z_m=2.0, speed_mps=1.0))
         engine.advance(3.0)
+        engine.stream_velocity(1, (0.5, 0.0, 0.0))  # velocity mode
+        engine.advance(0.5)
         engine.finish()
     return time.perf_counter() - start
 
