@@ -10,6 +10,12 @@ Canvas CSV: ``"Student","ID","SIS User ID","SIS Login ID","Section"``, then one 
 assignment named ``"Title (id)"`` (the Showlab assignment id: Canvas adds a column it does
 not know as a new assignment), a second row ``Points Possible`` with each maximum, then a
 row per student; ``Student`` is "Last, First" when the display name has two parts.
+
+Moodle CSV (its "Import grades from CSV file"): one identifier column per student for the
+teacher to map — ``Username`` (Moodle's username), then ``ID number`` (the SIS User ID, empty
+without one) and ``Email address`` as alternatives — then ``First name`` / ``Last name`` for
+the reader and one column per assignment named ``"Title (id)"``. No ``Points Possible`` row:
+Moodle would read it as a student; the maximum is the grade item's, set in Moodle.
 """
 
 from __future__ import annotations
@@ -23,19 +29,40 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session as DbSession
 from sqlalchemy.orm import selectinload
 
-from server.accounts.scores import submission_score
-from server.db.models import Assignment, Course, CourseRole, Enrolment, Submission, User
+from server.accounts.scores import current_runs, submission_score
+from server.db.models import (
+    Assignment,
+    Course,
+    CourseRole,
+    Enrolment,
+    ScenarioVisibility,
+    Submission,
+    User,
+)
 
 Policy = Literal["best", "latest"]
 CANVAS_COLUMNS = ("Student", "ID", "SIS User ID", "SIS Login ID", "Section")
+MOODLE_COLUMNS = ("Username", "ID number", "Email address", "First name", "Last name")
 
 
 @dataclass(frozen=True)
 class Entry:
+    """The counted submission of one student and assignment: ``score`` (points) =
+    ``raw`` x (1 - late penalty) + ``adjustment`` (the manual points); ``run_id`` is its
+    first counted run (a test run when there is one), the one a gradebook cell links to."""
+
     score: float
     submission_id: int
     version: int
     late_days: int
+    raw: float = 0.0
+    adjustment: float = 0.0
+    run_id: int | None = None
+
+    @property
+    def late_points(self) -> float:
+        """Points the late penalty took (0 on time)."""
+        return self.raw + self.adjustment - self.score
 
 
 @dataclass(frozen=True)
@@ -62,13 +89,23 @@ def build_gradebook(db: DbSession, course: Course, policy: Policy = "best") -> G
                       .order_by(Submission.version)).all()
     entries: dict[tuple[int, int], Entry] = {}
     for sub in subs:
-        score = submission_score(by_id[sub.assignment_id], sub, staff=True).score
+        counted = submission_score(by_id[sub.assignment_id], sub, staff=True)
+        score = counted.score
         if score is None:
             continue
         key = (sub.user_id, sub.assignment_id)
         if policy == "latest" or key not in entries or score > entries[key].score:
-            entries[key] = Entry(score, sub.id, sub.version, sub.late_days)
+            entries[key] = Entry(score, sub.id, sub.version, sub.late_days,
+                                 raw=counted.raw or 0.0,
+                                 adjustment=sum(a.points for a in sub.adjustments),
+                                 run_id=_linked_run(sub))
     return Gradebook(assignments, students, entries)
+
+
+def _linked_run(sub: Submission) -> int | None:
+    runs = current_runs(sub)
+    tests = [r for r in runs if r.visibility == ScenarioVisibility.TEST]
+    return (tests or runs)[0].id if runs else None
 
 
 def canvas_name(user: User) -> str:
@@ -91,6 +128,22 @@ def canvas_csv(book: Gradebook) -> str:
                          user.sis_login_id or user.username, section,
                          *("" if e is None else _points(e.score) for e in cells)])
     return out.getvalue()
+
+
+def moodle_csv(book: Gradebook) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, quoting=csv.QUOTE_MINIMAL, lineterminator="\n")
+    writer.writerow([*MOODLE_COLUMNS, *(f"{a.title} ({a.id})" for a in book.assignments)])
+    for user, _ in book.students:
+        first, _, last = (user.display_name or user.username).partition(" ")
+        cells = [book.entries.get((user.id, a.id)) for a in book.assignments]
+        writer.writerow([user.username, user.sis_user_id or "", user.email or "", first, last,
+                         *("" if e is None else _points(e.score) for e in cells)])
+    return out.getvalue()
+
+
+#: The export formats by name (``?format=`` of the CSV route).
+EXPORTS = {"canvas": canvas_csv, "moodle": moodle_csv}
 
 
 def _points(x: float) -> str:

@@ -18,7 +18,7 @@ from argon2 import PasswordHasher
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.courses import enrol
-from server.accounts.users import create_user, find_user
+from server.accounts.users import create_user, find_user, normalize_username
 from server.db.models import Course, CourseRole, UserRole
 from server.errors import InvalidInput
 
@@ -45,8 +45,11 @@ def display_name(canvas_name: str) -> str:
     return f"{first.strip()} {last.strip()}" if sep and first.strip() else canvas_name.strip()
 
 
-def parse_roster(text: str) -> list[RosterRow]:
-    """The students of a Canvas CSV export; InvalidInput naming the line of a bad row."""
+def read_roster(text: str) -> tuple[list[RosterRow], list[tuple[int, str]]]:
+    """The students of a Canvas CSV export and the problem of every bad row as (line,
+    message): no username to make, a username that does not fit
+    :data:`server.accounts.users.USERNAME_PATTERN`, or one an earlier row already has.
+    InvalidInput when the file itself is not a roster (a required column missing)."""
     reader = csv.DictReader(io.StringIO(text.lstrip("\ufeff")))
     header = [h.strip() for h in reader.fieldnames or []]
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
@@ -55,6 +58,8 @@ def parse_roster(text: str) -> list[RosterRow]:
                            "has Student, ID, SIS User ID, SIS Login ID, Section)")
     reader.fieldnames = header
     rows: list[RosterRow] = []
+    problems: list[tuple[int, str]] = []
+    seen: dict[str, int] = {}
     for rec in reader:
         line = reader.line_num
         get = {k: (v or "").strip() for k, v in rec.items() if k is not None}
@@ -65,10 +70,30 @@ def parse_roster(text: str) -> list[RosterRow]:
             get.get("SIS Login ID", "")
         username = sis_login or sis_user or (f"canvas-{canvas_id}" if canvas_id else "")
         if not username:
-            raise InvalidInput(f"roster line {line}: {name!r} has no SIS Login ID, SIS User ID "
-                               "or ID to make a username from")
+            problems.append((line, f"{name!r} has no SIS Login ID, SIS User ID or ID to make "
+                                   "a username from"))
+            continue
+        try:
+            norm = normalize_username(username)
+        except InvalidInput as exc:
+            problems.append((line, exc.message))
+            continue
+        if norm in seen:
+            problems.append((line, f"username {norm!r} is already on line {seen[norm]}"))
+            continue
+        seen[norm] = line
         rows.append(RosterRow(line, display_name(name), username, canvas_id, sis_user,
                               sis_login, get.get("Section", "")))
+    return rows, problems
+
+
+def parse_roster(text: str) -> list[RosterRow]:
+    """The students of a Canvas CSV export; InvalidInput naming the line of the first bad
+    row (:func:`read_roster` lists them all)."""
+    rows, problems = read_roster(text)
+    if problems:
+        line, message = problems[0]
+        raise InvalidInput(f"roster line {line}: {message}")
     return rows
 
 

@@ -10,11 +10,13 @@ from __future__ import annotations
 from fastapi import APIRouter, FastAPI
 from fastapi.staticfiles import StaticFiles
 
+from server.pages import assignment_editor, course, gradebook, report, staff_run
 from server.pages.errors import install_page_errors
 from server.pages.routes import assignments, auth, dashboard, runs
 from server.pages.templating import STATIC_DIR, STATIC_URL
 
-ROUTERS = (auth, dashboard, assignments, runs)
+ROUTERS = (auth, dashboard, assignments, runs, course, gradebook, assignment_editor, report,
+           staff_run)
 
 
 def mount_pages(app: FastAPI) -> None:

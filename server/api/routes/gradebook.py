@@ -1,16 +1,17 @@
-"""``GET /courses/{id}/gradebook`` and ``/gradebook.csv`` (Canvas's import format): the
-score that counts per student and assignment (``?policy=best|latest``), staff only."""
+"""``GET /courses/{id}/gradebook`` and ``/gradebook.csv`` (Canvas's import format, or
+Moodle's with ``?format=moodle``): the score that counts per student and assignment
+(``?policy=best|latest``), staff only."""
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query
 from fastapi.responses import Response
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.courses import is_staff, visible_course
-from server.accounts.gradebook import Gradebook, Policy, build_gradebook, canvas_csv
+from server.accounts.gradebook import EXPORTS, Gradebook, Policy, build_gradebook
 from server.api.deps import CurrentUser, Db, ObjectId
 from server.api.schemas import GradebookColumn, GradebookOut, GradebookRow, GradeCell
 from server.db.models import User
@@ -18,6 +19,9 @@ from server.errors import Forbidden
 
 router = APIRouter(prefix="/courses", tags=["gradebook"])
 PolicyQuery = Annotated[Policy, Query(description="which finished submission counts")]
+FormatQuery = Annotated[Literal["canvas", "moodle"], Query(
+    description="canvas: Canvas's gradebook import (with its Points Possible row); moodle: "
+                "Moodle's CSV grade import (Username identifier column)")]
 
 
 def _book(db: DbSession, user: User, course_id: int, policy: Policy) -> tuple[Gradebook, str]:
@@ -52,8 +56,9 @@ def get_gradebook(course_id: ObjectId, user: CurrentUser, db: Db,
 @router.get("/{course_id}/gradebook.csv", response_class=Response,
             responses={200: {"content": {"text/csv": {}}}, 401: {}, 403: {}, 404: {}})
 def get_gradebook_csv(course_id: ObjectId, user: CurrentUser, db: Db,
-                      policy: PolicyQuery = "best") -> Response:
-    """The gradebook as a Canvas gradebook import CSV."""
+                      policy: PolicyQuery = "best", format: FormatQuery = "canvas"  # noqa: A002
+                      ) -> Response:
+    """The gradebook as a Canvas (default) or Moodle grade import CSV."""
     book, code = _book(db, user, course_id, policy)
-    return Response(canvas_csv(book), media_type="text/csv; charset=utf-8", headers={
-        "Content-Disposition": f'attachment; filename="{code}-gradebook.csv"'})
+    return Response(EXPORTS[format](book), media_type="text/csv; charset=utf-8", headers={
+        "Content-Disposition": f'attachment; filename="{code}-gradebook-{format}.csv"'})
