@@ -31,6 +31,7 @@ from server.api.state import ServerState
 from server.db.models import Assignment
 from server.pages.flash import flash
 from server.pages.forms import FormErrors, text_field
+from server.pages.import_map import allow_import_map
 from server.pages.routes.assignments import constraint_rows
 from server.pages.session import CheckedForm, PageUser
 from server.pages.staff_access import may_edit, staff_assignment
@@ -82,7 +83,7 @@ def read_policy(form: FormData, errors: FormErrors) -> dict[str, Any]:
 
 def preview(state: ServerState, row: Assignment) -> dict | None:
     """Start and target points of the folder's formations for the 3D preview (metres, x east
-    y north z up), or None when the folder is not loaded."""
+    y north z up) and their colours, or None when the folder is not loaded."""
     loaded = state.catalogue.assignments.get(row.slug)
     if loaded is None:
         return None
@@ -107,8 +108,8 @@ def editor_context(state: ServerState, row: Assignment, role, values: dict,  # n
 def editor_page(assignment_id: ObjectId, request: Request, state: State, db: Db,
                 user: PageUser) -> HTMLResponse:
     row, role = staff_assignment(db, user, assignment_id)
-    return render(request, "staff/edit.html",
-                  **editor_context(state, row, role, form_values(row), FormErrors(), user))
+    return allow_import_map(render(request, "staff/edit.html", **editor_context(
+        state, row, role, form_values(row), FormErrors(), user)))
 
 
 @router.post("/assignments/{assignment_id}/edit", response_model=None)
@@ -125,5 +126,5 @@ def editor_save(assignment_id: ObjectId, request: Request, state: State, db: Db,
               else "Nothing changed.")
         return response
     values = {k: v for k, v in form.items() if isinstance(v, str)}
-    return render(request, "staff/edit.html", status=422,
-                  **editor_context(state, row, role, values, errors, user))
+    return allow_import_map(render(request, "staff/edit.html", status=422,
+                                   **editor_context(state, row, role, values, errors, user)))

@@ -97,6 +97,9 @@ def visible_students(page) -> list[str]:  # noqa: ANN001
 def test_an_instructor_grades_in_the_browser(classroom: Staffed, browser_page, tmp_path) -> None:  # noqa: F811
     url, page = classroom.server.url, browser_page
     page.set_viewport_size(LAPTOP)
+    refused = []
+    page.on("console", lambda m: refused.append(m.text) if "Content Security Policy" in m.text
+            else None)
     log_in(page, url, "instr_a")
 
     page.goto(f"{url}/courses/{classroom.course}")
@@ -169,6 +172,7 @@ def test_an_instructor_grades_in_the_browser(classroom: Staffed, browser_page, t
     shot(page, "staff-regrade")
 
     page.goto(f"{url}/assignments/{classroom.assignment}/edit")
-    page.wait_for_selector(".preview-3d canvas[data-drones='8']", timeout=30_000)
+    page.wait_for_selector(".preview-3d canvas[data-drones='16']", timeout=30_000)
     no_serious_violations(page)
     shot(page, "staff-settings")
+    assert not refused, refused  # every script of these pages is allowed by their CSP
