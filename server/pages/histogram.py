@@ -30,6 +30,12 @@ def bin_counts(values: Sequence[float], lo: float, hi: float, bins: int = BINS
     return edges, counts
 
 
+def log_ticks(low: float, high: float, most: int = 7) -> np.ndarray:
+    """Whole exponents in ``[low, high]`` (at most ``most``: every second, third ... one)."""
+    exps = np.arange(np.ceil(low), np.floor(high) + 1.0)
+    return exps[:: int(np.ceil(exps.size / most)) or 1] if exps.size else np.array([low])
+
+
 def histogram(title: str, values: Sequence[float], x_label: str, *, log: bool = False,
               lo: float | None = None, hi: float | None = None, bins: int = BINS,
               mark: Mark | None = None) -> Markup:
@@ -53,11 +59,12 @@ def histogram(title: str, values: Sequence[float], x_label: str, *, log: bool = 
     edges, counts = bin_counts(data, low, high, bins)
     frame = _Frame(low, high, 0.0, float(counts.max()) * 1.1)
     frame.x0, frame.x1 = low, high
-    frame.x_ticks = edges[:: max(1, bins // 5)]
+    frame.x_ticks = log_ticks(low, high) if log else \
+        frame.x_ticks[(frame.x_ticks >= low - 1e-9) & (frame.x_ticks <= high + 1e-9)]
     body = frame.axes(x_label, "count")
     if log:  # the x ticks are exponents: label them as powers of ten
-        body = [b.replace(">", ">1e", 1) if b.startswith('<text class="tick"') else b
-                for b in body]
+        body = [b.replace(">", ">1e", 1).replace(".0<", "<") if b.startswith(
+            '<text class="tick"') else b for b in body]
     base = HEIGHT - BOTTOM
     for a, b, n in zip(edges[:-1], edges[1:], counts, strict=True):
         x0, x1, top = float(frame.px(a)), float(frame.px(b)), float(frame.py(np.float64(n)))

@@ -11,6 +11,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import HTMLResponse, Response
+from markupsafe import Markup
 
 from server.accounts.assignments import catalogue_entry
 from server.accounts.gradebook import Policy
@@ -29,19 +30,24 @@ router = APIRouter()
 Threshold = Annotated[float, Query(ge=0.0, le=1.0)]
 
 
-def charts(report: Report) -> list:
+def charts(report: Report) -> list[tuple[str, Markup]]:
+    """(heading, histogram) of the score and of the key figures of the counted runs."""
     graded = report.graded
     lines = [s for s in graded if s.max_p_coll is not None]
     c = report.assignment.spec["constraints"]
-    return [
-        histogram("Score", [s.entry.score for s in graded], "points",
-                  lo=0.0, hi=report.assignment.max_score),
-        histogram("Max P(collision), log axis", [s.max_p_coll for s in lines], "max P_coll",
-                  log=True, mark=Mark(report.epsilon, f"ε {report.epsilon:.0e}", "danger")),
-        histogram("Min separation", [s.min_separation_m for s in lines], "metres",
-                  mark=Mark(c["d_safe_m"], f"d_safe {c['d_safe_m']:g} m", "danger")),
-        histogram("Makespan", [s.makespan_m for s in lines], "metres (longest path)"),
+    named = [
+        ("Score", dict(values=[s.entry.score for s in graded], x_label="points", lo=0.0,
+                       hi=report.assignment.max_score)),
+        ("Max P(collision), log axis", dict(
+            values=[s.max_p_coll for s in lines], x_label="max P_coll", log=True,
+            mark=Mark(report.epsilon, f"ε {report.epsilon:.0e}", "danger"))),
+        ("Min separation", dict(values=[s.min_separation_m for s in lines], x_label="metres",
+                                mark=Mark(c["d_safe_m"], f"d_safe {c['d_safe_m']:g} m",
+                                          "danger"))),
+        ("Makespan", dict(values=[s.makespan_m for s in lines],
+                          x_label="metres (longest path)")),
     ]
+    return [(title, histogram(title, **kw)) for title, kw in named]
 
 
 @router.get("/assignments/{assignment_id}/report", response_class=HTMLResponse)
