@@ -44,12 +44,6 @@ class Member:
     section: str
 
 
-@dataclass(frozen=True)
-class AssignmentBlock:
-    assignment: Assignment
-    extensions: list[tuple[Extension, User]]
-
-
 def members(db: DbSession, course: Course) -> list[Member]:
     """Everyone in the course: staff first, then students, each by username."""
     found = db.execute(select(Enrolment, User).join(User).where(Enrolment.course_id == course.id)
@@ -68,7 +62,7 @@ def course_context(db: DbSession, course: Course, role: CourseRole | None) -> di
     return dict(nav="course", course=course, role=role, staff_people=[
         m for m in people if m.role != CourseRole.STUDENT], students=students,
         sections=sorted(sections.items()),
-        assignments=[AssignmentBlock(a, extensions_of(db, a)) for a in rows],
+        assignments=rows, extensions=[(a, e, u) for a in rows for e, u in extensions_of(db, a)],
         roster_errors=FormErrors(), problems=[], imported=None,
         extension_errors=FormErrors(), extension_form={})
 

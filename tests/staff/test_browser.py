@@ -138,7 +138,7 @@ def test_an_instructor_grades_in_the_browser(classroom: Staffed, browser_page, t
     page.goto(f"{url}/assignments/{classroom.assignment}/report")
     assert re.search(r"Submitted\s+6", page.inner_text(".report-figures"))
     assert page.locator("figure.chart svg").count() == 4
-    assert "bcopy" in page.inner_text("#similar-h + form + p + table")
+    assert "bcopy" in page.inner_text("section:has(#similar-h) table")
     no_serious_violations(page)
     shot(page, "staff-report")
     pdf = tmp_path / "report.pdf"
