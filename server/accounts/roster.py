@@ -24,6 +24,9 @@ from server.errors import InvalidInput
 
 REQUIRED_COLUMNS = ("Student", "ID")
 SKIPPED_NAMES = frozenset({"points possible", "test student", "student, test"})
+#: The longest value each column may have (what the accounts and enrolments store).
+FIELD_LIMITS = {"Student": 200, "ID": 64, "SIS User ID": 64, "SIS Login ID": 128,
+                "Section": 100}
 
 
 @dataclass(frozen=True)
@@ -47,10 +50,20 @@ def display_name(canvas_name: str) -> str:
 
 def read_roster(text: str) -> tuple[list[RosterRow], list[tuple[int, str]]]:
     """The students of a Canvas CSV export and the problem of every bad row as (line,
-    message): no username to make, a username that does not fit
+    message): a value longer than :data:`FIELD_LIMITS`, no username to make, a username that
+    does not fit
     :data:`server.accounts.users.USERNAME_PATTERN`, or one an earlier row already has.
-    InvalidInput when the file itself is not a roster (a required column missing)."""
-    reader = csv.DictReader(io.StringIO(text.lstrip("\ufeff")))
+    InvalidInput when the file itself is not a roster (a required column missing, NUL bytes,
+    a field the CSV reader refuses)."""
+    if "\x00" in text:
+        raise InvalidInput("roster: the file contains NUL bytes, so it is not a CSV text file")
+    try:
+        return _read_rows(csv.DictReader(io.StringIO(text.lstrip("\ufeff"))))
+    except csv.Error as exc:
+        raise InvalidInput(f"roster: not readable as CSV ({exc})") from None
+
+
+def _read_rows(reader: csv.DictReader) -> tuple[list[RosterRow], list[tuple[int, str]]]:
     header = [h.strip() for h in reader.fieldnames or []]
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:
@@ -72,6 +85,11 @@ def read_roster(text: str) -> tuple[list[RosterRow], list[tuple[int, str]]]:
         if not username:
             problems.append((line, f"{name!r} has no SIS Login ID, SIS User ID or ID to make "
                                    "a username from"))
+            continue
+        too_long = [f"{column} (at most {most} characters)" for column, most in
+                    FIELD_LIMITS.items() if len(get.get(column, "")) > most]
+        if too_long:
+            problems.append((line, "too long: " + ", ".join(too_long)))
             continue
         try:
             norm = normalize_username(username)

@@ -93,7 +93,8 @@ def test_roster_import_lists_every_bad_row_and_imports_nothing(staffed: Staffed)
                 ("roster.txt", "x", "is not a CSV file"),
                 ("roster.csv", b"\xff\xfe\x00bad", "not UTF-8"),
                 ("roster.csv", "Name,Email\nx,y\n", "missing column(s) Student, ID"),
-                ("roster.csv", ROSTER_HEADER, "no student rows")):
+                ("roster.csv", ROSTER_HEADER, "no student rows"),
+                ("roster.csv", ROSTER_HEADER + '"a\x00",1,,,,\n', "NUL bytes")):
             answer = post_form(c, page, action, {}, files={"roster": (name, content)})
             assert answer.status_code == 422
             assert message in error_of(answer.text, "roster"), name

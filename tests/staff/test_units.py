@@ -80,10 +80,16 @@ HEADER = "Student,ID,SIS User ID,SIS Login ID,Section\n"
 def test_roster_check_lists_every_bad_row_with_its_line() -> None:
     rows, problems = read_roster(HEADER + "Points Possible,,,,\n" "\"Doe, Jane\",1,,jdoe,A\n"
                                  "\"No, Id\",,,,A\n" "\"Bad, Name\",3,,bad name,B\n"
-                                 "\"Doe, Jane\",4,,JDOE,B\n" "\"Ok, Al\",5,,,C\n")
+                                 "\"Doe, Jane\",4,,JDOE,B\n" "\"Ok, Al\",5,,,C\n"
+                                 f"\"Long, Sec\",6,,long,{'S' * 101}\n")
     assert [r.username for r in rows] == ["jdoe", "canvas-5"]
-    assert [line for line, _ in problems] == [4, 5, 6]
+    assert [line for line, _ in problems] == [4, 5, 6, 8]
+    assert "Section (at most 100 characters)" in problems[3][1]
     assert "already on line 3" in problems[2][1]
+    for broken, why in ((HEADER + '"a\x00b",1,,,\n', "NUL bytes"),
+                        (HEADER + '"' + "x" * 200_000 + '",1,,,\n', "not readable as CSV")):
+        with pytest.raises(InvalidInput, match=why):
+            read_roster(broken)
     with pytest.raises(InvalidInput, match="roster line 4"):
         parse_roster(HEADER + "Points Possible,,,,\n\"Doe, Jane\",1,,jdoe,A\n\"No, Id\",,,,A\n")
 
