@@ -31,7 +31,6 @@ from server.api.state import ServerState
 from server.db.models import Assignment
 from server.pages.flash import flash
 from server.pages.forms import FormErrors, text_field
-from server.pages.import_map import allow_import_map
 from server.pages.routes.assignments import constraint_rows
 from server.pages.session import CheckedForm, PageUser
 from server.pages.staff_access import may_edit, staff_assignment
@@ -108,8 +107,8 @@ def editor_context(state: ServerState, row: Assignment, role, values: dict,  # n
 def editor_page(assignment_id: ObjectId, request: Request, state: State, db: Db,
                 user: PageUser) -> HTMLResponse:
     row, role = staff_assignment(db, user, assignment_id)
-    return allow_import_map(render(request, "staff/edit.html", **editor_context(
-        state, row, role, form_values(row), FormErrors(), user)))
+    return render(request, "staff/edit.html",
+                  **editor_context(state, row, role, form_values(row), FormErrors(), user))
 
 
 @router.post("/assignments/{assignment_id}/edit", response_model=None)
@@ -126,5 +125,5 @@ def editor_save(assignment_id: ObjectId, request: Request, state: State, db: Db,
               else "Nothing changed.")
         return response
     values = {k: v for k, v in form.items() if isinstance(v, str)}
-    return allow_import_map(render(request, "staff/edit.html", status=422,
-                                   **editor_context(state, row, role, values, errors, user)))
+    return render(request, "staff/edit.html", status=422,
+                  **editor_context(state, row, role, values, errors, user))

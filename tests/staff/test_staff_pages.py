@@ -166,9 +166,7 @@ def test_editor_validates_every_field_and_saves(staffed: Staffed) -> None:
         assert after["due_at"].startswith("2030-01-01T17:00")
         assert (after["late_penalty_per_day"], after["late_penalty_cap"]) == (0.1, 0.5)
         assert (after["submission_limit"], after["submission_period_s"]) == (20, 86400)
-        answer = c.get(page)
-        shown = answer.text
-        assert "'sha256-" in answer.headers["content-security-policy"]  # the import map only
+        shown = c.get(page).text
         assert "Saved:" in shown and 'value="2030-01-01T17:00"' in shown
         assert 'class="preview-3d"' in shown and "8 drones" in shown
         post_form(c, page, page, {**good, "due_at": "", "submission_limit": "",

@@ -122,22 +122,3 @@ def test_number_bounds_hold_for_every_value_in_range() -> None:
         got = number_field(form(n=f"{v:g}"), "n", errors, low=0, high=1)
         assert (got is not None) == (0 <= v <= 1) == (not errors)
 
-
-def test_only_the_import_map_is_allowed_by_its_hash() -> None:
-    import base64
-    import hashlib
-
-    from fastapi.responses import HTMLResponse
-
-    from server.pages.import_map import allow_import_map
-
-    body = ('<script type="importmap">{"imports": {"three": "/t.js"}}</script>'
-            "<script>alert(1)</script>")
-    response = allow_import_map(HTMLResponse(body, headers={
-        "Content-Security-Policy": "default-src 'self'"}))
-    policy = response.headers["Content-Security-Policy"]
-    digest = base64.b64encode(hashlib.sha256(b'{"imports": {"three": "/t.js"}}').digest())
-    assert policy == f"default-src 'self'; script-src 'self' 'sha256-{digest.decode()}'"
-    plain = allow_import_map(HTMLResponse("<p>x</p>", headers={
-        "Content-Security-Policy": "default-src 'self'"}))
-    assert plain.headers["Content-Security-Policy"] == "default-src 'self'"

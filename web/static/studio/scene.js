@@ -7,8 +7,8 @@
  * they are too close to. The canvas carries data-drones (how many are drawn) and
  * data-faults (how many are marked) for tests and assistive text.
  */
-import * as THREE from "three";
-import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import * as THREE from "../vendor/three-0.187.0/three.module.js";
+import { OrbitControls } from "../vendor/three-0.187.0/controls/OrbitControls.js";
 
 function sprite(draw) {
   const canvas = document.createElement("canvas");
@@ -126,8 +126,9 @@ export class DroneScene {
     return Math.abs(size / this.framedSize - 1) > 0.3 || shift > 0.3 * this.framedSize;
   }
 
-  /* One frame of a played show: ``pos`` Float32Array (N*3, Showlab axes), ``led`` (N*3). */
-  frameAt(pos, led) {
+  /* One frame of a played show: ``pos`` Float32Array (N*3, Showlab axes), ``led`` (N*3);
+   * the drones of ``pair`` ([i, j], e.g. a hotspot) ringed and joined in red. */
+  frameAt(pos, led, pair = null) {
     const n = pos.length / 3;
     const p = this.drones.geometry.getAttribute("position");
     const k = this.drones.geometry.getAttribute("color");
@@ -135,7 +136,7 @@ export class DroneScene {
       this._set(this.drones.geometry, new Float32Array(n * 3), new Float32Array(n * 3));
       this.renderer.domElement.dataset.drones = String(n);
       this.renderer.domElement.dataset.faults = "0";
-      return this.frameAt(pos, led);
+      return this.frameAt(pos, led, pair);
     }
     const c = new THREE.Color();
     for (let i = 0; i < n; i++) {
@@ -146,6 +147,10 @@ export class DroneScene {
     p.needsUpdate = true;
     k.needsUpdate = true;
     this.drones.geometry.computeBoundingSphere();
+    const marked = pair ? pair.flatMap((i) => toThree(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2])) : [];
+    this._set(this.faults.geometry, new Float32Array(marked));
+    this._set(this.lines.geometry, new Float32Array(marked));
+    this.renderer.domElement.dataset.faults = String(marked.length / 3);
   }
 
   _set(geometry, pos, col) {
