@@ -41,6 +41,8 @@ from server.db.models import (
 from server.grading.similarity import Pair, Script, compare
 
 TOP_REASONS = 8
+#: Similarity pairs below this score are not listed unless asked (the JSON route's default).
+DEFAULT_THRESHOLD = 0.5
 
 
 @dataclass(frozen=True)

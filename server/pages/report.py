@@ -16,10 +16,15 @@ from markupsafe import Markup
 from server.accounts.assignments import catalogue_entry
 from server.accounts.gradebook import Policy
 from server.api.deps import Db, ObjectId, State
-from server.api.routes.similarity import DEFAULT_THRESHOLD
 from server.db.base import utcnow
 from server.db.models import Course
-from server.pages.grading_report import Report, build_report, report_csv, similar_pairs
+from server.pages.grading_report import (
+    DEFAULT_THRESHOLD,
+    Report,
+    build_report,
+    report_csv,
+    similar_pairs,
+)
 from server.pages.histogram import histogram
 from server.pages.plots import Mark
 from server.pages.session import PageUser

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from sqlalchemy.orm import Session as DbSession
 
+from server.accounts.access import visible_submission
 from server.accounts.assignments import visible_assignment
 from server.accounts.courses import is_staff, visible_course
-from server.api.routes.runs import visible_run
 from server.db.models import Assignment, Course, CourseRole, Run, User
 from server.errors import NotFound
 
@@ -40,7 +40,13 @@ def staff_assignment(db: DbSession, user: User, assignment_id: int
 
 def staff_run(db: DbSession, user: User, run_id: int) -> tuple[Run, Assignment]:
     """A run of a course the user is staff of (a student's own run too: NotFound here)."""
-    run, row, staff = visible_run(db, user, run_id)
-    if not staff:
-        raise NotFound(f"no run {run_id}")
+    run = db.get(Run, run_id)
+    try:
+        if run is None:
+            raise NotFound("")
+        _, row, staff = visible_submission(db, user, run.submission_id)
+        if not staff:
+            raise NotFound("")
+    except NotFound:
+        raise NotFound(f"no run {run_id}") from None
     return run, row
