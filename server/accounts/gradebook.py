@@ -3,7 +3,8 @@ import CSV.
 
 The score of a submission is :func:`server.accounts.scores.submission_score` as staff see
 it (late penalty and manual adjustments applied). Per student and assignment the gradebook
-takes the ``best`` finished submission (default) or the ``latest`` finished one; a student
+takes the ``best`` or the ``latest`` finished submission, as the assignment's
+``score_policy`` says (or as one ``policy`` asked for every column); a student
 with none has no entry (an empty cell). Rows: the course's students, by username.
 
 Canvas CSV: ``"Student","ID","SIS User ID","SIS Login ID","Section"``, then one column per
@@ -74,7 +75,9 @@ class Gradebook:
     entries: dict[tuple[int, int], Entry]
 
 
-def build_gradebook(db: DbSession, course: Course, policy: Policy = "best") -> Gradebook:
+def build_gradebook(db: DbSession, course: Course, policy: Policy | None = None) -> Gradebook:
+    """The course's gradebook; ``policy`` counts the best or latest submission in every
+    column, None as each assignment's ``score_policy`` says."""
     assignments = list(db.scalars(select(Assignment).where(Assignment.course_id == course.id)
                                   .order_by(Assignment.due_at.is_(None), Assignment.due_at,
                                             Assignment.id)))
@@ -94,7 +97,8 @@ def build_gradebook(db: DbSession, course: Course, policy: Policy = "best") -> G
         if score is None:
             continue
         key = (sub.user_id, sub.assignment_id)
-        if policy == "latest" or key not in entries or score > entries[key].score:
+        rule = policy or by_id[sub.assignment_id].score_policy
+        if rule == "latest" or key not in entries or score > entries[key].score:
             entries[key] = Entry(score, sub.id, sub.version, sub.late_days,
                                  raw=counted.raw or 0.0,
                                  adjustment=sum(a.points for a in sub.adjustments),

@@ -146,6 +146,8 @@ class AssignmentPolicyIn(In):
         default=None, ge=60, le=366 * 86400,
         description="the limit counts per this many seconds (null: the whole assignment)")
     published: bool | None = Field(default=None, description="students see it (when released)")
+    score_policy: Literal["best", "latest"] | None = Field(
+        default=None, description="which finished submission the gradebook counts")
     scores_published: bool | None = Field(
         default=None, description="students see hidden-test scores (after the due date)")
 
@@ -171,6 +173,8 @@ class AssignmentSummary(Out):
     submission_period_s: int | None
     published: bool
     scores_published: bool
+    score_policy: str = Field(description="the gradebook counts the best or the latest "
+                                          "finished submission")
 
 
 class AssignmentList(Page[AssignmentSummary]):
@@ -309,6 +313,7 @@ class GradebookColumn(BaseModel):
     slug: str
     title: str
     max_score: float
+    score_policy: Literal["best", "latest"] = Field(description="what this column counts")
 
 
 class GradeCell(BaseModel):
@@ -327,6 +332,7 @@ class GradebookRow(BaseModel):
 
 
 class GradebookOut(BaseModel):
-    policy: Literal["best", "latest"]
+    policy: Literal["best", "latest"] | None = Field(
+        description="the ?policy= asked for every column; null: each assignment's own")
     assignments: list[GradebookColumn]
     students: list[GradebookRow]

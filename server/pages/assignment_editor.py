@@ -2,7 +2,8 @@
 
 Editable (the policies of the course's copy, ``server.accounts.assignments.POLICY_FIELDS``):
 title, release and due dates, the late penalty per day and its cap, the submission limit and
-its period, published, scores published. Shown, not editable here: the formations, the
+its period, which submission counts in the gradebook (best or latest), published, scores
+published. Shown, not editable here: the formations, the
 constraints, the scenarios and the rubric weights. They come from the assignment's folder
 (``assignment.yaml``), which is their one source: the workers grade from the folder, and an
 assignment regrade re-reads it into every course's copy, so an edit stored only in the
@@ -28,7 +29,7 @@ from server.accounts.access import require_editor
 from server.accounts.staff_actions import edit_assignment
 from server.api.deps import Db, ObjectId, State
 from server.api.state import ServerState
-from server.db.models import Assignment
+from server.db.models import Assignment, ScorePolicy
 from server.pages.flash import flash
 from server.pages.forms import FormErrors, text_field
 from server.pages.routes.assignments import constraint_rows
@@ -39,6 +40,7 @@ from server.pages.templating import render
 
 router = APIRouter()
 MAX_LIMIT = 1000
+SCORE_POLICIES = {p.value for p in ScorePolicy}
 MAX_PERIOD_H = 24 * 366
 #: The colours of the preview: start formation, target formation (RGB 0..255).
 START_RGB, TARGET_RGB = (90, 170, 255), (255, 190, 70)
@@ -54,8 +56,8 @@ def form_values(row: Assignment) -> dict[str, str]:
                 submission_limit="" if row.submission_limit is None else str(row.submission_limit),
                 submission_period_h="" if row.submission_period_s is None
                 else f"{row.submission_period_s / 3600:g}",
-                published="on" if row.published else "", scores_published="on"
-                if row.scores_published else "")
+                score_policy=row.score_policy.value, published="on" if row.published else "",
+                scores_published="on" if row.scores_published else "")
 
 
 def read_policy(form: FormData, errors: FormErrors) -> dict[str, Any]:
@@ -67,6 +69,9 @@ def read_policy(form: FormData, errors: FormErrors) -> dict[str, Any]:
     cap = number_field(form, "late_penalty_cap", errors, low=0, high=100, empty=100.0)
     limit = count_field(form, "submission_limit", errors, low=1, high=MAX_LIMIT)
     period_h = number_field(form, "submission_period_h", errors, low=1 / 60, high=MAX_PERIOD_H)
+    counts = text_field(form, "score_policy", errors, max_length=20)
+    if counts not in SCORE_POLICIES:
+        errors.add("score_policy", "choose the best or the latest submission")
     if release and due and due < release:
         errors.add("due_at", "the due date is before the release date")
     period_s = None if period_h is None else round(period_h * 3600)
@@ -76,7 +81,8 @@ def read_policy(form: FormData, errors: FormErrors) -> dict[str, Any]:
     return dict(title=title, release_at=release, due_at=due,
                 late_penalty_per_day=None if per_day is None else per_day / 100,
                 late_penalty_cap=None if cap is None else cap / 100, submission_limit=limit,
-                submission_period_s=period_s, published=checkbox(form, "published"),
+                submission_period_s=period_s, score_policy=ScorePolicy(counts)
+                if counts in SCORE_POLICIES else None, published=checkbox(form, "published"),
                 scores_published=checkbox(form, "scores_published"))
 
 

@@ -1,7 +1,8 @@
 """The gradebook page, ``GET /courses/{id}/gradebook``: one row per student, one column per
-assignment (``server.accounts.gradebook``: the best or the latest finished submission,
-``?policy=``), each cell its score with the late penalty and the manual adjustment shown
-beside it, and a link to the counted run's staff page.
+assignment (``server.accounts.gradebook``: the best or the latest finished submission, as each
+assignment's ``score_policy`` says, or ``?policy=best|latest`` for every column), each cell
+its score with the late penalty and the manual adjustment shown beside it, and a link to the
+counted run's staff page.
 
 Sorting (``?sort=student|section|total|<assignment id>``, ``?dir=asc|desc``) and filtering
 (``?q=`` in the username, name or section; ``?section=``) happen on the server, so the plain
@@ -18,7 +19,7 @@ from typing import Annotated, Literal
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import HTMLResponse
 
-from server.accounts.gradebook import Entry, Gradebook, Policy, build_gradebook
+from server.accounts.gradebook import Entry, Gradebook, build_gradebook
 from server.api.deps import Db, ObjectId
 from server.db.models import User
 from server.pages.session import PageUser
@@ -66,12 +67,13 @@ def sort_key(book: Gradebook, sort: str):  # noqa: ANN201 - a key function
 
 @router.get("/courses/{course_id}/gradebook", response_class=HTMLResponse)
 def gradebook_page(course_id: ObjectId, request: Request, db: Db, user: PageUser,
-                   policy: Policy = "best", q: Annotated[str, Query(max_length=100)] = "",
+                   policy: Literal["", "best", "latest"] = "",
+                   q: Annotated[str, Query(max_length=100)] = "",
                    section: Annotated[str, Query(max_length=100)] = "",
                    sort: Annotated[str, Query(max_length=20)] = "student",
                    dir: Literal["asc", "desc"] = "asc") -> HTMLResponse:  # noqa: A002
     course, _ = staff_course(db, user, course_id)
-    book = build_gradebook(db, course, policy)
+    book = build_gradebook(db, course, policy or None)
     every = rows_of(book)
     shown = sorted((r for r in every if matches(r, q, section)), key=sort_key(book, sort),
                    reverse=dir == "desc")

@@ -3,7 +3,8 @@ the key figures of each student's counted submission, the most common failure re
 the similarity pairs. Read through the domain layer; no HTTP here.
 
 Per student (course role student) the counted submission is the gradebook's
-(``server.accounts.gradebook``: best, or latest with ``policy="latest"``); its *counted runs*
+(``server.accounts.gradebook``: the best or the latest, as the assignment's ``score_policy``
+says); its *counted runs*
 are those its score counts (``server.accounts.scores``: the test scenarios, else the
 validation ones). Over those runs: ``max_p_coll`` is the largest, ``min_separation_m`` the
 smallest, ``makespan_m`` the largest, ``collisions`` the sum. **Safe** means every counted
@@ -26,7 +27,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session as DbSession
 from sqlalchemy.orm import selectinload
 
-from server.accounts.gradebook import Entry, Policy, build_gradebook
+from server.accounts.gradebook import Entry, build_gradebook
 from server.accounts.regrade import latest_submissions
 from server.accounts.scores import current_runs
 from server.db.models import (
@@ -123,9 +124,8 @@ def failure_reasons(lines: list[StudentLine], top: int = TOP_REASONS) -> list[Re
             for (kind, name), n in counts.most_common(top)]
 
 
-def build_report(db: DbSession, course: Course, row: Assignment,
-                 policy: Policy = "best") -> Report:
-    book = build_gradebook(db, course, policy)
+def build_report(db: DbSession, course: Course, row: Assignment) -> Report:
+    book = build_gradebook(db, course)
     epsilon = float(row.spec["constraints"]["epsilon"])
     subs = {s.id: s for s in db.scalars(
         select(Submission).where(Submission.assignment_id == row.id)

@@ -1,8 +1,9 @@
 """The grading report of an assignment for its staff: ``GET /assignments/{id}/report``
 (counts, histograms as inline SVG, the most common failure reasons, the similarity pairs
 above ``?threshold=``, the per-student table; printable: ``staff/print.css``) and
-``GET /assignments/{id}/report.csv`` (the per-student table). ``?policy=best|latest`` picks
-the counted submission as the gradebook does. Data: :mod:`server.pages.grading_report`.
+``GET /assignments/{id}/report.csv`` (the per-student table). Each student's counted
+submission is the gradebook's: the best or the latest, as the assignment's ``score_policy``
+says. Data: :mod:`server.pages.grading_report`.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from fastapi.responses import HTMLResponse, Response
 from markupsafe import Markup
 
 from server.accounts.assignments import catalogue_entry
-from server.accounts.gradebook import Policy
 from server.api.deps import Db, ObjectId, State
 from server.db.base import utcnow
 from server.db.models import Course
@@ -57,21 +57,20 @@ def charts(report: Report) -> list[tuple[str, Markup]]:
 
 @router.get("/assignments/{assignment_id}/report", response_class=HTMLResponse)
 def report_page(assignment_id: ObjectId, request: Request, state: State, db: Db,
-                user: PageUser, policy: Policy = "best",
+                user: PageUser,
                 threshold: Threshold = DEFAULT_THRESHOLD) -> HTMLResponse:
     row, _ = staff_assignment(db, user, assignment_id)
-    report = build_report(db, db.get(Course, row.course_id), row, policy)
+    report = build_report(db, db.get(Course, row.course_id), row)
     starter = catalogue_entry(state.catalogue, row.slug).read("starter.py") \
         if row.slug in state.catalogue.assignments else ""
     return render(request, "staff/report.html", nav="course", row=row, report=report,
-                  charts=charts(report), policy=policy, threshold=threshold,
+                  charts=charts(report), threshold=threshold,
                   pairs=similar_pairs(db, row, starter, threshold), generated=utcnow())
 
 
 @router.get("/assignments/{assignment_id}/report.csv", response_class=Response)
-def report_download(assignment_id: ObjectId, db: Db, user: PageUser,
-                    policy: Policy = "best") -> Response:
+def report_download(assignment_id: ObjectId, db: Db, user: PageUser) -> Response:
     row, _ = staff_assignment(db, user, assignment_id)
-    report = build_report(db, db.get(Course, row.course_id), row, policy)
+    report = build_report(db, db.get(Course, row.course_id), row)
     return Response(report_csv(report), media_type="text/csv; charset=utf-8", headers={
         "Content-Disposition": f'attachment; filename="{row.slug}-{row.id}-report.csv"'})

@@ -140,7 +140,7 @@ def test_editor_validates_every_field_and_saves(staffed: Staffed) -> None:
     page = f"/assignments/{staffed.assignment}/edit"
     bad = {"title": "", "release_at": "2027-02-01T00:00", "due_at": "2027-01-01T00:00",
            "late_penalty_per_day": "150", "late_penalty_cap": "lots",
-           "submission_limit": "0", "submission_period_h": "2"}
+           "submission_limit": "0", "submission_period_h": "2", "score_policy": "worst"}
     with staffed.client("instr_a") as c:
         before = c.get(f"/api/v1/assignments/{staffed.assignment}").json()
         answer = post_form(c, page, page, bad)
@@ -150,6 +150,7 @@ def test_editor_validates_every_field_and_saves(staffed: Staffed) -> None:
         assert "from 0 to 100" in error_of(answer.text, "late_penalty_per_day")
         assert "not a number" in error_of(answer.text, "late_penalty_cap")
         assert "whole number from 1" in error_of(answer.text, "submission_limit")
+        assert "best or the latest" in error_of(answer.text, "score_policy")
         assert 'value="2027-02-01T00:00"' in answer.text  # what was typed is kept
         answer = post_form(c, page, page, {**bad, "title": "Swap", "due_at": "",
                                            "late_penalty_per_day": "10",
@@ -159,19 +160,25 @@ def test_editor_validates_every_field_and_saves(staffed: Staffed) -> None:
 
         good = {"title": before["title"], "release_at": "", "due_at": "2030-01-01T17:00",
                 "late_penalty_per_day": "10", "late_penalty_cap": "50",
-                "submission_limit": "20", "submission_period_h": "24", "published": "on"}
+                "submission_limit": "20", "submission_period_h": "24", "published": "on",
+                "score_policy": "latest"}
         answer = post_form(c, page, page, good)
         assert answer.status_code == 303
         after = c.get(f"/api/v1/assignments/{staffed.assignment}").json()
         assert after["due_at"].startswith("2030-01-01T17:00")
         assert (after["late_penalty_per_day"], after["late_penalty_cap"]) == (0.1, 0.5)
         assert (after["submission_limit"], after["submission_period_s"]) == (20, 86400)
+        assert after["score_policy"] == "latest"
+        book = c.get(f"/api/v1/courses/{staffed.course}/gradebook").json()
+        assert book["policy"] is None
+        assert {a["id"]: a["score_policy"] for a in book["assignments"]}[
+            staffed.assignment] == "latest"
         shown = c.get(page).text
         assert "Saved:" in shown and 'value="2030-01-01T17:00"' in shown
         assert 'class="preview-3d"' in shown and "8 drones" in shown
         post_form(c, page, page, {**good, "due_at": "", "submission_limit": "",
                                   "submission_period_h": "", "late_penalty_per_day": "0",
-                                  "late_penalty_cap": "100"})
+                                  "late_penalty_cap": "100", "score_policy": "best"})
 
 
 def test_gradebook_filters_sorts_and_exports_canvas_and_moodle(staffed: Staffed) -> None:

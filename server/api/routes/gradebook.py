@@ -1,6 +1,7 @@
 """``GET /courses/{id}/gradebook`` and ``/gradebook.csv`` (Canvas's import format, or
 Moodle's with ``?format=moodle``): the score that counts per student and assignment
-(``?policy=best|latest``), staff only."""
+(each assignment's ``score_policy``, or ``?policy=best|latest`` for every column), staff
+only."""
 
 from __future__ import annotations
 
@@ -18,13 +19,16 @@ from server.db.models import User
 from server.errors import Forbidden
 
 router = APIRouter(prefix="/courses", tags=["gradebook"])
-PolicyQuery = Annotated[Policy, Query(description="which finished submission counts")]
+PolicyQuery = Annotated[Policy | None, Query(
+    description="which finished submission counts in every column (default: each "
+                "assignment's score_policy)")]
 FormatQuery = Annotated[Literal["canvas", "moodle"], Query(
     description="canvas: Canvas's gradebook import (with its Points Possible row); moodle: "
                 "Moodle's CSV grade import (Username identifier column)")]
 
 
-def _book(db: DbSession, user: User, course_id: int, policy: Policy) -> tuple[Gradebook, str]:
+def _book(db: DbSession, user: User, course_id: int, policy: Policy | None
+          ) -> tuple[Gradebook, str]:
     course, role = visible_course(db, user, course_id)
     if not is_staff(user, role):
         raise Forbidden("only the course's instructors and TAs see its gradebook")
@@ -34,12 +38,12 @@ def _book(db: DbSession, user: User, course_id: int, policy: Policy) -> tuple[Gr
 @router.get("/{course_id}/gradebook", response_model=GradebookOut,
             responses={401: {}, 403: {}, 404: {}})
 def get_gradebook(course_id: ObjectId, user: CurrentUser, db: Db,
-                  policy: PolicyQuery = "best") -> GradebookOut:
+                  policy: PolicyQuery = None) -> GradebookOut:
     """Per student, each assignment's counted score (after the late penalty and manual
     adjustments), or null without a finished submission."""
     book, _ = _book(db, user, course_id, policy)
-    columns = [GradebookColumn(id=a.id, slug=a.slug, title=a.title, max_score=a.max_score)
-               for a in book.assignments]
+    columns = [GradebookColumn(id=a.id, slug=a.slug, title=a.title, max_score=a.max_score,
+                               score_policy=policy or a.score_policy) for a in book.assignments]
     rows = []
     for u, section in book.students:
         cells = {}
@@ -56,7 +60,7 @@ def get_gradebook(course_id: ObjectId, user: CurrentUser, db: Db,
 @router.get("/{course_id}/gradebook.csv", response_class=Response,
             responses={200: {"content": {"text/csv": {}}}, 401: {}, 403: {}, 404: {}})
 def get_gradebook_csv(course_id: ObjectId, user: CurrentUser, db: Db,
-                      policy: PolicyQuery = "best", format: FormatQuery = "canvas"  # noqa: A002
+                      policy: PolicyQuery = None, format: FormatQuery = "canvas"  # noqa: A002
                       ) -> Response:
     """The gradebook as a Canvas (default) or Moodle grade import CSV."""
     book, code = _book(db, user, course_id, policy)

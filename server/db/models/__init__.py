@@ -13,11 +13,12 @@ from server.db.models.grading import (
     Run,
     RunStatus,
     ScenarioVisibility,
+    ScorePolicy,
     Submission,
 )
 
 __all__ = [
     "Adjustment", "ApiToken", "Assignment", "AuditEntry", "Course", "CourseRole", "Enrolment",
     "Extension", "Formation", "Job", "JobStatus", "LoginAttempt", "Run", "RunStatus",
-    "ScenarioVisibility", "Session", "Show", "Submission", "User", "UserRole",
+    "ScenarioVisibility", "ScorePolicy", "Session", "Show", "Submission", "User", "UserRole",
 ]

@@ -17,6 +17,13 @@ from sqlalchemy.orm import Mapped, mapped_column, relationship
 from server.db.base import Base, JSONDoc, UTCDateTime, str_enum, table_args, utcnow
 
 
+class ScorePolicy(enum.StrEnum):
+    """Which of a student's finished submissions counts in the gradebook."""
+
+    BEST = "best"
+    LATEST = "latest"
+
+
 class Assignment(Base):
     """An assignment of a course. ``spec`` is the validated assignment.yaml (scenarios, rubric,
     constraints); the dates and policies below are what instructors edit through the API.
@@ -24,7 +31,8 @@ class Assignment(Base):
     ``late_penalty_per_day`` and ``late_penalty_cap`` are fractions of the score (0.1 = 10 %).
     ``submission_limit`` submissions per ``submission_period_s`` (None: the whole assignment).
     ``published``: students see it (from ``release_at``); ``scores_published``: students see
-    their hidden-test scores.
+    their hidden-test scores. ``score_policy``: which finished submission of a student the
+    gradebook counts, the best or the latest.
     """
 
     __tablename__ = "assignments"
@@ -46,6 +54,9 @@ class Assignment(Base):
     submission_period_s: Mapped[int | None]
     published: Mapped[bool] = mapped_column(default=False)
     scores_published: Mapped[bool] = mapped_column(default=False)
+    score_policy: Mapped[ScorePolicy] = mapped_column(
+        str_enum(ScorePolicy, "score_policy"), default=ScorePolicy.BEST,
+        server_default=ScorePolicy.BEST.value)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow, onupdate=utcnow)
 
