@@ -13,6 +13,7 @@ import re
 
 import pytest
 
+from tests.pages.site import form_token
 from tests.staff.conftest import Staffed, post_form
 
 pytestmark = pytest.mark.slow
@@ -169,6 +170,12 @@ def test_editor_validates_every_field_and_saves(staffed: Staffed) -> None:
         assert (after["late_penalty_per_day"], after["late_penalty_cap"]) == (0.1, 0.5)
         assert (after["submission_limit"], after["submission_period_s"]) == (20, 86400)
         assert after["score_policy"] == "latest"
+        api = f"/api/v1/assignments/{staffed.assignment}"
+        shown_page = c.get(page).text
+        assert 'value="latest" selected' in shown_page
+        csrf = {"X-CSRF-Token": form_token(shown_page)}
+        assert c.patch(api, json={"score_policy": None}, headers=csrf).status_code == 422
+        assert c.patch(api, json={"score_policy": "worst"}, headers=csrf).status_code == 422
         book = c.get(f"/api/v1/courses/{staffed.course}/gradebook").json()
         assert book["policy"] is None
         assert {a["id"]: a["score_policy"] for a in book["assignments"]}[

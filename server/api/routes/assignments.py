@@ -96,7 +96,7 @@ def patch_assignment(assignment_id: ObjectId, body: AssignmentPolicyIn, user: Cu
     require_editor(user, role)
     changes = body.model_dump(exclude_unset=True)
     for name in ("title", "late_penalty_per_day", "late_penalty_cap", "published",
-                 "scores_published"):
+                 "scores_published", "score_policy"):
         if name in changes and changes[name] is None:
             raise InvalidInput(f"{name} cannot be null")
     changed = update_assignment(row, changes)
