@@ -33,7 +33,8 @@ from server.grading.loader import Catalogue, LoadedAssignment
 
 #: The policy fields an instructor sets (POST) and edits (PATCH).
 POLICY_FIELDS = ("title", "release_at", "due_at", "late_penalty_per_day", "late_penalty_cap",
-                 "submission_limit", "submission_period_s", "published", "scores_published")
+                 "submission_limit", "submission_period_s", "published", "scores_published",
+                 "score_policy")
 DAY = timedelta(days=1)
 
 

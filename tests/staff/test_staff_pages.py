@@ -171,18 +171,17 @@ def test_editor_validates_every_field_and_saves(staffed: Staffed) -> None:
         assert (after["submission_limit"], after["submission_period_s"]) == (20, 86400)
         assert after["score_policy"] == "latest"
         api = f"/api/v1/assignments/{staffed.assignment}"
-        shown_page = c.get(page).text
-        assert 'value="latest" selected' in shown_page
-        csrf = {"X-CSRF-Token": form_token(shown_page)}
+        shown = c.get(page).text
+        assert "Saved:" in shown and 'value="2030-01-01T17:00"' in shown
+        assert 'value="latest" selected' in shown
+        assert 'class="preview-3d"' in shown and "8 drones" in shown
+        csrf = {"X-CSRF-Token": form_token(shown)}
         assert c.patch(api, json={"score_policy": None}, headers=csrf).status_code == 422
         assert c.patch(api, json={"score_policy": "worst"}, headers=csrf).status_code == 422
         book = c.get(f"/api/v1/courses/{staffed.course}/gradebook").json()
         assert book["policy"] is None
         assert {a["id"]: a["score_policy"] for a in book["assignments"]}[
             staffed.assignment] == "latest"
-        shown = c.get(page).text
-        assert "Saved:" in shown and 'value="2030-01-01T17:00"' in shown
-        assert 'class="preview-3d"' in shown and "8 drones" in shown
         post_form(c, page, page, {**good, "due_at": "", "submission_limit": "",
                                   "submission_period_h": "", "late_penalty_per_day": "0",
                                   "late_penalty_cap": "100", "score_policy": "best"})
