@@ -119,6 +119,8 @@ def test_an_instructor_grades_in_the_browser(classroom: Staffed, browser_page, t
     order = visible_students(page)
     assert order[0] in {"stu_a2", "bcopy"} and order[-1] in {"ecrash", "stu_a"}
     assert page.evaluate("window.__notReloaded === true"), "sorting reloaded the page"
+    assert page.locator("#gradebook thead .arrow").count() == 1
+    assert page.get_attribute("#gradebook thead th[aria-sort]", "aria-sort") == "descending"
     assert "late 2 d" in page.inner_text("tr[data-student=dlate]")
     no_serious_violations(page)
     shot(page, "staff-gradebook")

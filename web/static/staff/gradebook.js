@@ -33,7 +33,9 @@
       event.preventDefault();
       const asc = th.getAttribute("aria-sort") !== "ascending";
       heads.forEach((h) => h.removeAttribute("aria-sort"));
+      table.tHead.querySelectorAll("a.sort .arrow").forEach((a) => a.remove());
       th.setAttribute("aria-sort", asc ? "ascending" : "descending");
+      link.insertAdjacentHTML("beforeend", ` <span class="arrow" aria-hidden="true">${asc ? "▲" : "▼"}</span>`);
       const value = (row) => row.cells[col].dataset.value;
       const rows = [...body.rows].sort((a, b) => {
         const x = value(a), y = value(b);
