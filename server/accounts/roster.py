@@ -18,12 +18,15 @@ from argon2 import PasswordHasher
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts.courses import enrol
-from server.accounts.users import create_user, find_user
+from server.accounts.users import create_user, find_user, normalize_username
 from server.db.models import Course, CourseRole, UserRole
 from server.errors import InvalidInput
 
 REQUIRED_COLUMNS = ("Student", "ID")
 SKIPPED_NAMES = frozenset({"points possible", "test student", "student, test"})
+#: The longest value each column may have (what the accounts and enrolments store).
+FIELD_LIMITS = {"Student": 200, "ID": 64, "SIS User ID": 64, "SIS Login ID": 128,
+                "Section": 100}
 
 
 @dataclass(frozen=True)
@@ -45,9 +48,22 @@ def display_name(canvas_name: str) -> str:
     return f"{first.strip()} {last.strip()}" if sep and first.strip() else canvas_name.strip()
 
 
-def parse_roster(text: str) -> list[RosterRow]:
-    """The students of a Canvas CSV export; InvalidInput naming the line of a bad row."""
-    reader = csv.DictReader(io.StringIO(text.lstrip("\ufeff")))
+def read_roster(text: str) -> tuple[list[RosterRow], list[tuple[int, str]]]:
+    """The students of a Canvas CSV export and the problem of every bad row as (line,
+    message): a value longer than :data:`FIELD_LIMITS`, no username to make, a username that
+    does not fit
+    :data:`server.accounts.users.USERNAME_PATTERN`, or one an earlier row already has.
+    InvalidInput when the file itself is not a roster (a required column missing, NUL bytes,
+    a field the CSV reader refuses)."""
+    if "\x00" in text:
+        raise InvalidInput("roster: the file contains NUL bytes, so it is not a CSV text file")
+    try:
+        return _read_rows(csv.DictReader(io.StringIO(text.lstrip("\ufeff"))))
+    except csv.Error as exc:
+        raise InvalidInput(f"roster: not readable as CSV ({exc})") from None
+
+
+def _read_rows(reader: csv.DictReader) -> tuple[list[RosterRow], list[tuple[int, str]]]:
     header = [h.strip() for h in reader.fieldnames or []]
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:
@@ -55,6 +71,8 @@ def parse_roster(text: str) -> list[RosterRow]:
                            "has Student, ID, SIS User ID, SIS Login ID, Section)")
     reader.fieldnames = header
     rows: list[RosterRow] = []
+    problems: list[tuple[int, str]] = []
+    seen: dict[str, int] = {}
     for rec in reader:
         line = reader.line_num
         get = {k: (v or "").strip() for k, v in rec.items() if k is not None}
@@ -65,10 +83,35 @@ def parse_roster(text: str) -> list[RosterRow]:
             get.get("SIS Login ID", "")
         username = sis_login or sis_user or (f"canvas-{canvas_id}" if canvas_id else "")
         if not username:
-            raise InvalidInput(f"roster line {line}: {name!r} has no SIS Login ID, SIS User ID "
-                               "or ID to make a username from")
+            problems.append((line, f"{name!r} has no SIS Login ID, SIS User ID or ID to make "
+                                   "a username from"))
+            continue
+        too_long = [f"{column} (at most {most} characters)" for column, most in
+                    FIELD_LIMITS.items() if len(get.get(column, "")) > most]
+        if too_long:
+            problems.append((line, "too long: " + ", ".join(too_long)))
+            continue
+        try:
+            norm = normalize_username(username)
+        except InvalidInput as exc:
+            problems.append((line, exc.message))
+            continue
+        if norm in seen:
+            problems.append((line, f"username {norm!r} is already on line {seen[norm]}"))
+            continue
+        seen[norm] = line
         rows.append(RosterRow(line, display_name(name), username, canvas_id, sis_user,
                               sis_login, get.get("Section", "")))
+    return rows, problems
+
+
+def parse_roster(text: str) -> list[RosterRow]:
+    """The students of a Canvas CSV export; InvalidInput naming the line of the first bad
+    row (:func:`read_roster` lists them all)."""
+    rows, problems = read_roster(text)
+    if problems:
+        line, message = problems[0]
+        raise InvalidInput(f"roster line {line}: {message}")
     return rows
 
 

@@ -11,10 +11,23 @@ from fastapi import APIRouter, FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from server.pages.errors import install_page_errors
-from server.pages.routes import assignments, auth, dashboard, runs, shows, studio
+from server.pages.routes import (
+    assignment_editor,
+    assignments,
+    auth,
+    course,
+    dashboard,
+    gradebook,
+    report,
+    runs,
+    shows,
+    staff_run,
+    studio,
+)
 from server.pages.templating import STATIC_DIR, STATIC_URL
 
-ROUTERS = (auth, dashboard, assignments, runs, studio, shows)
+ROUTERS = (auth, dashboard, assignments, runs, studio, shows, course, gradebook,
+           assignment_editor, report, staff_run)
 
 
 def mount_pages(app: FastAPI) -> None:

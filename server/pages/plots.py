@@ -52,7 +52,7 @@ def _fmt(v: float) -> str:
     return f"{v:.3g}"
 
 
-class _Frame:
+class PlotFrame:
     """Data -> view box mapping, with axes and grid lines."""
 
     def __init__(self, x_lo: float, x_hi: float, y_lo: float, y_hi: float) -> None:
@@ -90,7 +90,7 @@ class _Frame:
         return out
 
 
-def _svg(title: str, desc: str, body: list[str], legend: list[tuple[str, str]]) -> Markup:
+def svg_figure(title: str, desc: str, body: list[str], legend: list[tuple[str, str]]) -> Markup:
     keys = "".join(f'<li><span class="swatch {cls}" aria-hidden="true"></span>{escape(label)}'
                    f"</li>" for cls, label in legend)
     return Markup(  # noqa: S704 - every text above is escaped
@@ -100,7 +100,7 @@ def _svg(title: str, desc: str, body: list[str], legend: list[tuple[str, str]]) 
         + (f'<ul class="legend">{keys}</ul>' if keys else "") + "</figure>")
 
 
-def _polylines(frame: _Frame, x: np.ndarray, y: np.ndarray, cls: str) -> list[str]:
+def _polylines(frame: PlotFrame, x: np.ndarray, y: np.ndarray, cls: str) -> list[str]:
     """One polyline per run of finite values (a gap breaks the line)."""
     ok = np.isfinite(y)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
@@ -120,7 +120,7 @@ def line_chart(title: str, desc: str, t: Sequence[float], series: Sequence[Serie
     finite = np.concatenate([y[np.isfinite(y)] for y in ys] + [np.array([m.y for m in marks])])
     if x.size == 0 or finite.size == 0:
         return Markup('<p class="empty">No data to plot.</p>')
-    frame = _Frame(float(x[0]), float(x[-1]), min(0.0, float(finite.min())),
+    frame = PlotFrame(float(x[0]), float(x[-1]), min(0.0, float(finite.min())),
                    float(finite.max()) * 1.05)
     body = frame.axes(x_label, y_label)
     for m in marks:
@@ -132,7 +132,7 @@ def line_chart(title: str, desc: str, t: Sequence[float], series: Sequence[Serie
     for k, y in enumerate(ys):
         body += _polylines(frame, x, y, f"series-{k}")
     legend = [(f"series-{k}", s.label) for k, s in enumerate(series)]
-    return _svg(title, desc, body, legend)
+    return svg_figure(title, desc, body, legend)
 
 
 def bar_chart(title: str, desc: str, values: Sequence[float], x_label: str,
@@ -141,7 +141,7 @@ def bar_chart(title: str, desc: str, values: Sequence[float], x_label: str,
     v = np.asarray(values, dtype=np.float64)
     if v.size == 0:
         return Markup('<p class="empty">No data to plot.</p>')
-    frame = _Frame(-0.5, v.size - 0.5, 0.0, float(v.max()) * 1.05 or 1.0)
+    frame = PlotFrame(-0.5, v.size - 0.5, 0.0, float(v.max()) * 1.05 or 1.0)
     frame.x0, frame.x1 = -0.5, v.size - 0.5
     frame.x_ticks = np.unique(np.linspace(0, v.size - 1, min(v.size, 8)).round())
     body = frame.axes(x_label, y_label)
@@ -151,4 +151,4 @@ def bar_chart(title: str, desc: str, values: Sequence[float], x_label: str,
     body += [f'<rect class="bar" x="{x - width / 2:.1f}" y="{top:.1f}" width="{width:.1f}" '
              f'height="{base - top:.1f}"><title>drone {i}: {val:.2f}</title></rect>'
              for i, (x, top, val) in enumerate(zip(xs, tops, v, strict=True))]
-    return _svg(title, desc, body, [])
+    return svg_figure(title, desc, body, [])
