@@ -273,3 +273,15 @@ def test_publish_scores_and_regrade_progress(staffed: Staffed) -> None:
         assert 'data-status="running"' in c.get(f"{job}/progress").text
     with staffed.client("stu_a") as c:
         assert c.get(job).status_code == 404
+
+
+def test_the_dashboard_and_the_run_page_lead_staff_to_their_pages(staffed: Staffed) -> None:
+    course_link = f'href="/courses/{staffed.course}"'
+    review_link = f'href="/runs/{staffed.run}/staff"'
+    with staffed.client("instr_a") as c:
+        assert course_link in c.get("/dashboard").text
+        assert f'href="/courses/{staffed.course}/gradebook"' in c.get("/dashboard").text
+        assert review_link in c.get(f"/runs/{staffed.run}").text
+    with staffed.client("stu_a") as c:  # the run's author: their own run, no staff links
+        assert course_link not in c.get("/dashboard").text
+        assert review_link not in c.get(f"/runs/{staffed.run}").text
