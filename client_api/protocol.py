@@ -210,7 +210,8 @@ class OpenSession(_Message):
     assignment's validation scenario (``assignment`` id and ``scenario`` name: its drones,
     seed, link and limits; ``environment`` and ``settings`` are then refused). ``speed``:
     show seconds per wall second (1 = show speed; 0 = as fast as the server can). ``keep``:
-    store the finished show's recording and report with the session, to download. Before
+    store the finished show to download (an assignment's scenario as a run of the user's,
+    scored by its rubric; a free show with the session). Before
     its FinishRequest the script may send a ScriptEnded (how it ended), as in the sandbox.
     """
 
@@ -224,6 +225,9 @@ class OpenSession(_Message):
     keep: bool = False
     #: The script's file name, for the kept recording's ``meta["script"]``.
     script: str = Field(default="script.py", max_length=200)
+    #: The script's text: a kept scenario session is stored as a submission of it (a run of
+    #: the user's). The server refuses one longer than its submission size limit.
+    source: str = ""
 
 
 class SessionInfo(_Message):

@@ -10,6 +10,8 @@ to the wall clock at the session's speed. Uses the ``websockets`` package's sync
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit, urlunsplit
 
@@ -100,8 +102,22 @@ class RemoteTransport(RequestTransport):
 
 
 def open_remote(server: str, token: str, **fields: Any) -> RemoteTransport:
-    """A transport on a new session of ``server``; ``fields`` are OpenSession's."""
+    """A transport on a new session of ``server``; ``fields`` are OpenSession's (``source``
+    defaults to the running script's text, so a kept scenario session stores it)."""
+    fields.setdefault("source", main_source())
     return RemoteTransport(server, token, OpenSession(**fields))
+
+
+def main_source() -> str:
+    """The text of the script Python is running (``__main__``'s file); "" when there is none
+    (an interactive session, ``python -c``) or it cannot be read."""
+    path = getattr(sys.modules.get("__main__"), "__file__", None)
+    if not path:
+        return ""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return ""
 
 
 def _closed(exc: ConnectionClosed) -> str:

@@ -4,7 +4,8 @@ import CSV.
 The score of a submission is :func:`server.accounts.scores.submission_score` as staff see
 it (late penalty and manual adjustments applied). Per student and assignment the gradebook
 takes the ``best`` finished submission (default) or the ``latest`` finished one; a student
-with none has no entry (an empty cell). Rows: the course's students, by username.
+with none has no entry (an empty cell); live submissions (practice) never count. Rows: the
+course's students, by username.
 
 Canvas CSV: ``"Student","ID","SIS User ID","SIS Login ID","Section"``, then one column per
 assignment named ``"Title (id)"`` (the Showlab assignment id: Canvas adds a column it does
@@ -24,7 +25,15 @@ from sqlalchemy.orm import Session as DbSession
 from sqlalchemy.orm import selectinload
 
 from server.accounts.scores import submission_score
-from server.db.models import Assignment, Course, CourseRole, Enrolment, Submission, User
+from server.db.models import (
+    Assignment,
+    Course,
+    CourseRole,
+    Enrolment,
+    Submission,
+    SubmissionKind,
+    User,
+)
 
 Policy = Literal["best", "latest"]
 CANVAS_COLUMNS = ("Student", "ID", "SIS User ID", "SIS Login ID", "Section")
@@ -56,7 +65,8 @@ def build_gradebook(db: DbSession, course: Course, policy: Policy = "best") -> G
                                                  Enrolment.role == CourseRole.STUDENT)
         .order_by(User.username))]
     by_id = {a.id: a for a in assignments}
-    subs = db.scalars(select(Submission).where(Submission.assignment_id.in_(by_id))
+    subs = db.scalars(select(Submission).where(Submission.assignment_id.in_(by_id),
+                                               Submission.kind == SubmissionKind.GRADED)
                       .options(selectinload(Submission.runs),
                                selectinload(Submission.adjustments))
                       .order_by(Submission.version)).all()

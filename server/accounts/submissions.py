@@ -5,7 +5,9 @@ its SHA-256 and the next version number of that student and assignment, flagged 
 its late days, and queues one run per scenario of the assignment (telling the job queue, if
 there is one: ``server.grading.dispatch``), all in the caller's transaction (a refused upload
 leaves no record). The submission limit counts the student's submissions of the assignment,
-within the last ``submission_period_s`` when that is set.
+within the last ``submission_period_s`` when that is set; live submissions (a kept live
+session's flight, ``server.sessions.keep``) are practice and do not count against it, but
+take version numbers from the same sequence (versions are unique per student and assignment).
 """
 
 from __future__ import annotations
@@ -20,7 +22,14 @@ from sqlalchemy.orm import Session as DbSession
 from server.accounts.assignments import late_days
 from server.accounts.extensions import due_for
 from server.db.base import utcnow
-from server.db.models import Assignment, Run, ScenarioVisibility, Submission, User
+from server.db.models import (
+    Assignment,
+    Run,
+    ScenarioVisibility,
+    Submission,
+    SubmissionKind,
+    User,
+)
 from server.errors import InvalidInput, LimitReached, TooLarge
 from server.grading.dispatch import runs_queued
 
@@ -47,11 +56,12 @@ def decode_script(data: bytes, max_bytes: int) -> str:
 
 
 def check_limit(db: DbSession, row: Assignment, user: User) -> None:
-    """LimitReached when the student has used up the assignment's submissions (detail: the
-    limit, and when the next one frees with a period)."""
+    """LimitReached when the student has used up the assignment's graded submissions (detail:
+    the limit, and when the next one frees with a period). Live submissions do not count."""
     if row.submission_limit is None:
         return
-    where = [Submission.assignment_id == row.id, Submission.user_id == user.id]
+    where = [Submission.assignment_id == row.id, Submission.user_id == user.id,
+             Submission.kind == SubmissionKind.GRADED]
     since = None
     if row.submission_period_s is not None:
         since = utcnow() - timedelta(seconds=row.submission_period_s)
@@ -75,8 +85,7 @@ def check_limit(db: DbSession, row: Assignment, user: User) -> None:
 def create_submission(db: DbSession, row: Assignment, user: User, script: str) -> Submission:
     """Store ``script`` as the user's next version and queue a run per scenario."""
     check_limit(db, row, user)
-    version = 1 + (db.scalar(select(func.max(Submission.version)).where(
-        Submission.assignment_id == row.id, Submission.user_id == user.id)) or 0)
+    version = next_version(db, row, user)
     now = utcnow()
     days = late_days(due_for(db, row, user.id), now)
     sub = Submission(assignment_id=row.id, user_id=user.id, version=version, script=script,
@@ -86,6 +95,12 @@ def create_submission(db: DbSession, row: Assignment, user: User, script: str) -
     db.flush()
     queue_runs(db, row, sub)
     return sub
+
+
+def next_version(db: DbSession, row: Assignment, user: User) -> int:
+    """The user's next version number for ``row`` (1 + the highest of either kind)."""
+    return 1 + (db.scalar(select(func.max(Submission.version)).where(
+        Submission.assignment_id == row.id, Submission.user_id == user.id)) or 0)
 
 
 def queue_runs(db: DbSession, row: Assignment, sub: Submission) -> list[Run]:

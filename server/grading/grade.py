@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from planner.findings import Outcome
 from planner.recording import Recording
 from planner.report import Report, build_report
 from server.grading.criteria import evaluate
@@ -76,16 +77,27 @@ def grade_scenario(loaded: LoadedAssignment, scenario_name: str, script_text: st
     scenario = next(s for s in spec.scenarios if s.name == scenario_name)
     limits = Limits(wall_s=spec.constraints.wall_limit_s)
     run = run_sandboxed(script_text, spec.engine_config(scenario), limits, mode, script_name)
-    run.recording.meta["assignment"] = loaded.slug
-    run.recording.meta["scenario"] = scenario.name
-    report = build_report(run.recording, spec.scoring_params(), limits=spec.drone_limits())
-    criteria = rubric_results(loaded, report, run.recording)
-    result = ScenarioResult(
-        name=scenario.name, kind=scenario.kind, seed=scenario.seed, outcome=run.outcome,
-        message=run.message, points=sum(c.points for c in criteria), max_points=spec.max_points,
-        criteria=criteria, run_s=run.timings.get("total_s", 0.0))
+    result, report = score_flight(loaded, scenario_name, run.recording, run.outcome, run.message,
+                                  run.timings.get("total_s", 0.0))
     return ScenarioRun(result, report, run.recording, run.isolation.describe(), run.stdout,
                        run.stderr)
+
+
+def score_flight(loaded: LoadedAssignment, scenario_name: str, recording: Recording,
+                 outcome: Outcome, message: str, run_s: float) -> tuple[ScenarioResult, Report]:
+    """A flown scenario (however it was flown: the sandbox, a live session) scored by the
+    assignment's rubric; names the assignment and scenario in ``recording.meta``."""
+    spec = loaded.spec
+    scenario = next(s for s in spec.scenarios if s.name == scenario_name)
+    recording.meta["assignment"] = loaded.slug
+    recording.meta["scenario"] = scenario.name
+    report = build_report(recording, spec.scoring_params(), limits=spec.drone_limits())
+    criteria = rubric_results(loaded, report, recording)
+    result = ScenarioResult(
+        name=scenario.name, kind=scenario.kind, seed=scenario.seed, outcome=outcome,
+        message=message, points=sum(c.points for c in criteria), max_points=spec.max_points,
+        criteria=criteria, run_s=run_s)
+    return result, report
 
 
 def grade(loaded: LoadedAssignment, script_text: str, script_name: str = "script.py",

@@ -212,6 +212,12 @@ def _grade(loaded, scenario: str, script: str, name: str, data_dir: Path, run_id
         log.error("run %d: grading failed:\n%s", run_id, traceback.format_exc())
         return _failed("the server could not grade this run (not your script's fault); "
                        "your instructor has been told")
+    return graded_fields(graded, artefacts)
+
+
+def graded_fields(graded: ScenarioRun, artefacts: dict[str, str]) -> dict[str, object]:
+    """A graded scenario as its run's columns: ``done`` (whatever the score) or ``timed_out``,
+    the score, criteria, report, artefacts and, unless the script ended ok, why."""
     result = graded.result
     ok = result.outcome == Outcome.OK
     return {"status": RunStatus.TIMED_OUT if result.outcome == Outcome.TIMEOUT

@@ -17,10 +17,15 @@ from __future__ import annotations
 import sys
 import threading
 from collections import deque
+from functools import partial
 from pathlib import Path
+
+from sqlalchemy.orm import Session as DbSession
+from sqlalchemy.orm import sessionmaker
 
 from client_api.protocol import OpenSession
 from server.errors import NotFound
+from server.sessions.keep import keep_as_run
 from server.sessions.limits import LiveLimits, MessageRate
 from server.sessions.people import Principal
 from server.sessions.session import LiveSession, SessionStatus
@@ -31,13 +36,16 @@ SESSIONS_DIR = "sessions"
 
 
 class SessionRegistry:
-    def __init__(self, settings) -> None:
-        """The registry of a server with ``settings``; sets the interpreter's thread switch
-        interval to ``settings.live_switch_interval_s`` (process-wide: the sessions' worker
-        threads and the event loop take turns at the interpreter lock that often)."""
+    def __init__(self, settings, sessions: sessionmaker[DbSession]) -> None:
+        """The registry of a server with ``settings`` and the database ``sessions`` (where
+        kept scenario sessions become runs, :mod:`server.sessions.keep`); sets the
+        interpreter's thread switch interval to ``settings.live_switch_interval_s``
+        (process-wide: the sessions' worker threads and the event loop take turns at the
+        interpreter lock that often)."""
         sys.setswitchinterval(settings.live_switch_interval_s)
         self.limits = LiveLimits.from_settings(settings)
         self.folder = Path(settings.data_dir) / SESSIONS_DIR
+        self._store = partial(keep_as_run, sessions, Path(settings.data_dir))
         self._lock = threading.Lock()
         self._live: dict[str, LiveSession] = {}
         self._recent: deque[LiveSession] = deque()
@@ -51,7 +59,7 @@ class SessionRegistry:
             self.limits.check_open(self._live.values(), owner.user_id, show.config.n_drones,
                                    show.config.time_limit_s)
             session = LiveSession(owner, show, opening.speed, opening.keep, opening.assignment,
-                                  opening.script, self.folder)
+                                  opening.script, opening.source, self.folder, self._store)
             self._live[session.id] = session
             return session
 
@@ -108,5 +116,7 @@ def registry_of(app) -> SessionRegistry:
         with _create_lock:
             registry = getattr(app.state, "live_sessions", None)
             if registry is None:
-                registry = app.state.live_sessions = SessionRegistry(app.state.showlab.settings)
+                state = app.state.showlab
+                registry = app.state.live_sessions = SessionRegistry(state.settings,
+                                                                     state.sessions)
     return registry

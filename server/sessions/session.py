@@ -9,8 +9,10 @@ hands each sample to the session's :class:`~server.sessions.frames.FrameHub`.
 
 Ending a session (:meth:`LiveSession.end`) sets a flag the next frame sees: a request still
 stepping stops there (:class:`SessionCancelled`), the executor's thread exits and the engine
-is released. Only a session that finished with ``keep`` writes files: the recording and the
-report in ``<data_dir>/sessions/<id>/``.
+is released. Only a session that finished with ``keep`` writes files: an assignment
+scenario's becomes a run of the owner's (:mod:`server.sessions.keep`, under
+``<data_dir>/runs/<id>/``), a free show's recording and report go to
+``<data_dir>/sessions/<id>/``.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import asyncio
 import secrets
 import shutil
 import threading
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime
 from enum import StrEnum
@@ -37,6 +40,8 @@ from server.sessions.shows import LiveShow
 
 #: Prefix of every session worker thread's name (a test counts them).
 THREAD_PREFIX = "showlab-session"
+#: How a kept live run was held (a graded run names its sandbox here).
+ISOLATION = "a live session: the script ran on the student's machine, the show on the server"
 
 
 class SessionCancelled(Exception):
@@ -57,7 +62,10 @@ class LiveSession:
     """A show, its owner, its worker and its frames."""
 
     def __init__(self, owner: Principal, show: LiveShow, speed: float, keep: bool,
-                 assignment_id: int | None, script_name: str, folder: Path) -> None:
+                 assignment_id: int | None, script_name: str, source: str, folder: Path,
+                 store: Callable[..., tuple[int, Path]]) -> None:
+        """``source``: the script's text (a kept scenario session's submission); ``store``:
+        :func:`server.sessions.keep.keep_as_run` bound to the database and data folder."""
         self.id = secrets.token_urlsafe(9)
         self.owner_id = owner.user_id
         self.owner_name = owner.username
@@ -78,7 +86,10 @@ class LiveSession:
         self.report_path: Path | None = None
         self.score: float | None = None
         self.max_score: float | None = None
-        self.script_name = script_name
+        #: The run a kept scenario session became (``GET /api/v1/runs/{id}``), else None.
+        self.run_id: int | None = None
+        self.script_name, self.source = script_name, source
+        self._store = store
         #: How the script ended, judged as the grader judges (once it said so), else None.
         self.verdict: Verdict | None = None
         self.hub = FrameHub()
@@ -185,28 +196,36 @@ class LiveSession:
             host.finish(land_reason=self.verdict.outcome.value)
 
     def _keep(self, host: ShowHost) -> None:
-        """Write the finished show's recording and report (scored by the assignment's
-        rubric for a scenario session, as the grader scores it)."""
+        """Keep the finished show: a scenario session as a run of the owner's (scored by the
+        assignment's rubric, as the grader scores it: :mod:`server.sessions.keep`), a free
+        show as a recording and report in the session's folder."""
         recording = host.finish()
         verdict = self.verdict or Verdict(Outcome.OK, "the script finished its show")
         ok = verdict.outcome is Outcome.OK
         recording.meta["script"] = ScriptOutcome(self.script_name, verdict.outcome,
                                                  None if ok else verdict.message).to_meta()
-        show = self.show
-        self._folder.mkdir(parents=True, exist_ok=True)
-        if show.assignment is not None:
-            from server.grading.grade import rubric_results
-
-            loaded = show.assignment
-            recording.meta.update(assignment=loaded.slug, scenario=show.scenario)
-            report = build_report(recording, loaded.spec.scoring_params(),
-                                  limits=loaded.spec.drone_limits())
-            criteria = rubric_results(loaded, report, recording)
-            self.score = sum(c.points for c in criteria)
-            self.max_score = loaded.spec.max_points
+        if self.show.assignment is None:
+            self._folder.mkdir(parents=True, exist_ok=True)
+            recording.save(self._folder / "recording.npz")
+            build_report(recording).write(self._folder / "report.json")
+            folder = self._folder
         else:
-            report = build_report(recording)
-        recording.save(self._folder / "recording.npz")
-        report.write(self._folder / "report.json")
-        self.recording_path = self._folder / "recording.npz"
-        self.report_path = self._folder / "report.json"
+            folder = self._keep_run(host, recording, verdict)
+        self.recording_path = folder / "recording.npz"
+        self.report_path = folder / "report.json"
+
+    def _keep_run(self, host: ShowHost, recording, verdict: Verdict) -> Path:
+        from server.grading.grade import ScenarioRun, score_flight
+
+        run_s = (utcnow() - self.created_at).total_seconds()
+        result, report = score_flight(self.show.assignment, self.show.scenario, recording,
+                                      verdict.outcome, verdict.message, run_s)
+        ended = host.ended
+        flown = ScenarioRun(result, report, recording, ISOLATION, stdout="",
+                            stderr=(ended.traceback_text or "") if ended else "")
+        assert self.assignment_id is not None
+        self.run_id, folder = self._store(session_id=self.id, owner_id=self.owner_id,
+                                          assignment_id=self.assignment_id, script=self.source,
+                                          started_at=self.created_at, flown=flown)
+        self.score, self.max_score = result.points, result.max_points
+        return folder

@@ -109,12 +109,14 @@ def test_a_silent_script_is_ended_after_the_idle_timeout(tight, tokens):
 
 
 def test_a_server_with_live_sessions_switches_threads_at_its_interval(tmp_path):
+    from sqlalchemy.orm import sessionmaker
+
     from server.sessions.registry import SessionRegistry
     from tests.server.conftest import fast_settings
 
     before = sys.getswitchinterval()
     try:
-        SessionRegistry(fast_settings(tmp_path, live_switch_interval_s=0.002))
+        SessionRegistry(fast_settings(tmp_path, live_switch_interval_s=0.002), sessionmaker())
         assert sys.getswitchinterval() == pytest.approx(0.002)
     finally:
         sys.setswitchinterval(before)

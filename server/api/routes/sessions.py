@@ -63,6 +63,8 @@ class SessionOut(BaseModel):
     score: float | None
     max_score: float | None
     recording: bool
+    #: The run a kept scenario session became (``GET /api/v1/runs/{run_id}``), else None.
+    run_id: int | None
 
     @classmethod
     def of(cls, s: LiveSession) -> SessionOut:
@@ -71,7 +73,7 @@ class SessionOut(BaseModel):
                    assignment_id=s.assignment_id, scenario=s.scenario, created_at=s.created_at,
                    ended_at=s.ended_at, time_s=s.time_s, messages=s.messages,
                    watchers=s.hub.subscribers, score=s.score, max_score=s.max_score,
-                   recording=s.recording_path is not None)
+                   recording=s.recording_path is not None, run_id=s.run_id)
 
 
 def get_registry(request: Request) -> SessionRegistry:
@@ -199,6 +201,11 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
             f"this client_api speaks Showlab protocol version {opening.version}, the course "
             f"server speaks version {PROTOCOL_VERSION}; install the client library version "
             "the course uses"))
+    max_bytes = state.settings.max_script_bytes
+    if len(opening.source.encode()) > max_bytes:
+        return await _refuse(websocket, "limit", f"the script has {len(opening.source.encode())}"
+                             f" bytes; a live session takes at most {max_bytes} (the "
+                             "submission limit, SHOWLAB_MAX_SCRIPT_BYTES)")
     if 0 < opening.speed < 0.1:
         return await _refuse(websocket, "ValueError", f"speed {opening.speed:g} is too slow: "
                              "use 0 (as fast as possible) or at least 0.1")

@@ -14,10 +14,12 @@ from server.db.models.grading import (
     RunStatus,
     ScenarioVisibility,
     Submission,
+    SubmissionKind,
 )
 
 __all__ = [
     "Adjustment", "ApiToken", "Assignment", "AuditEntry", "Course", "CourseRole", "Enrolment",
     "Extension", "Formation", "Job", "JobStatus", "LoginAttempt", "Run", "RunStatus",
-    "ScenarioVisibility", "Session", "Show", "Submission", "User", "UserRole",
+    "ScenarioVisibility", "Session", "Show", "Submission", "SubmissionKind", "User",
+    "UserRole",
 ]

@@ -64,9 +64,18 @@ class Extension(Base):
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
 
 
+class SubmissionKind(enum.StrEnum):
+    """``graded``: uploaded for grading (counted in the gradebook and against the submission
+    limit); ``live``: a kept live session's flight (``server.sessions``), practice only."""
+
+    GRADED = "graded"
+    LIVE = "live"
+
+
 class Submission(Base):
     """One version of a student's script for an assignment (versions count from 1 per student
-    and assignment). ``late_days`` is the whole days past the due date (0 when on time)."""
+    and assignment, over both kinds). ``late_days`` is the whole days past the due date (0
+    when on time). A ``live`` submission has one run, flown live and stored when it ended."""
 
     __tablename__ = "submissions"
     __table_args__ = table_args(UniqueConstraint("assignment_id", "user_id", "version"))
@@ -80,6 +89,9 @@ class Submission(Base):
     submitted_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
     late: Mapped[bool] = mapped_column(default=False)
     late_days: Mapped[int] = mapped_column(default=0)
+    kind: Mapped[SubmissionKind] = mapped_column(
+        str_enum(SubmissionKind, "submission_kind"), default=SubmissionKind.GRADED,
+        server_default=SubmissionKind.GRADED.value)
 
     runs: Mapped[list[Run]] = relationship(back_populates="submission",
                                            cascade="all, delete-orphan")
