@@ -14,6 +14,7 @@ from server.api.routes import (
     adjustments,
     assignments,
     auth,
+    client,
     courses,
     extensions,
     formations,
@@ -60,5 +61,6 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     api.include_router(sessions.router)
     api.include_router(shows.router)
     app.include_router(api)
+    app.include_router(client.router)  # /client/<wheel>: the student library, no login
     mount_pages(app)  # the web pages at / (server/pages, docs/pages.md)
     return app

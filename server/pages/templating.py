@@ -4,9 +4,10 @@ Autoescaping is on for every template (text from users, scripts and README files
 unless a helper built it as ``Markup``, like :func:`server.pages.markdown.render_markdown`).
 Every page gets ``user`` (or None), ``csrf`` (the session's form token, or None), ``flashes``
 (messages left by the previous request's redirect, shown once), ``nav`` (the current section,
-given by the route), the ``static()`` URL helper and ``install_command``
-(:data:`INSTALL_COMMAND`). Filters: ``when`` (a UTC datetime to minutes, or "—"), ``num``
-(fixed decimals), ``prob`` (a probability in scientific notation), ``points``.
+given by the route), the ``static()`` URL helper and ``install_command`` (pip on this
+server's wheel of the student library, :func:`install_command`). Filters: ``when`` (a UTC
+datetime to minutes, or "—"), ``num`` (fixed decimals), ``prob`` (a probability in scientific
+notation), ``points``.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from fastapi.responses import HTMLResponse
 from jinja2 import Environment, FileSystemLoader, select_autoescape
 
 from server.pages.flash import pop_flashes
+from server.sessions.wheel import install_command as wheel_install_command
 
 WEB_DIR = Path(__file__).resolve().parents[2] / "web"
 TEMPLATES_DIR = WEB_DIR / "templates"
@@ -35,9 +37,13 @@ SECURITY_HEADERS = {
     "X-Content-Type-Options": "nosniff",
     "Referrer-Policy": "same-origin",
 }
-#: The one command that installs the student library, as the pages show it. A placeholder
-#: until the library's package is published: change it here only.
-INSTALL_COMMAND = "pip install showlab"
+
+
+def install_command(request: Request) -> str:
+    """The one command that installs the student library, as the pages show it: pip on this
+    server's wheel (``GET /client/<wheel>``, :mod:`server.sessions.wheel`), at the address the
+    page was asked for."""
+    return wheel_install_command(str(request.base_url))
 
 
 def when(value: datetime | None) -> str:
@@ -72,7 +78,7 @@ def make_environment() -> Environment:
                       autoescape=select_autoescape(default=True, default_for_string=True),
                       trim_blocks=True, lstrip_blocks=True)
     env.filters.update(when=when, num=num, prob=prob, points=points)
-    env.globals.update(static=static, install_command=INSTALL_COMMAND)
+    env.globals.update(static=static)
     return env
 
 
@@ -86,7 +92,7 @@ def render(request: Request, template: str, status: int = 200, **context: Any) -
     page = getattr(request.state, "page", None)
     body = ENV.get_template(template).render(
         request=request, user=page.user if page else None, csrf=page.csrf if page else None,
-        flashes=flashes, **context)
+        flashes=flashes, install_command=install_command(request), **context)
     response = HTMLResponse(body, status_code=status, headers=SECURITY_HEADERS)
     if clear:
         clear(response)

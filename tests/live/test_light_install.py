@@ -1,27 +1,32 @@
-"""The student library installs light: the project's base requirements (what ``pip install
-showlab`` resolves; the server's packages are the ``[server]`` extra) pull nothing of the
-server (numba, viser, FastAPI, SQLAlchemy, ...), and an example flies from a fresh venv that
-holds only ``client_api`` and that dependency closure, against a running course server.
+"""The student library installs light, with the one command the course server shows: ``pip
+install <server>/client/showlab_client-<version>-py3-none-any.whl`` into a fresh venv, then an
+example flies from it against that server.
 
-Offline: the closure's distributions are linked from this venv's site-packages (exactly those
-the requirements resolve to, computed from their metadata), and ``client_api`` is copied in
-alone — no ``planner``, no ``server``, so any import of them on the remote path fails here.
+The wheel requires the project's base requirements (the server's packages are the
+``[server]`` extra), whose closure holds nothing of the server (numba, viser, FastAPI,
+SQLAlchemy, ...). Offline: pip installs the wheel from the server's URL with ``--no-deps``,
+and the closure's distributions (exactly those the requirements resolve to, computed from
+their metadata) are linked from this venv into a folder the fresh venv reads through a
+``.pth`` — no ``planner``, no ``server``, so any import of them on the remote path fails.
 """
 
 from __future__ import annotations
 
+import html
 import os
-import shutil
+import re
 import subprocess
 import sys
 import tomllib
 from importlib import metadata
 from pathlib import Path
 
+import httpx
 import pytest
 from packaging.requirements import Requirement
 
 from tests.live.test_flight import ROOT
+from tests.server.seed import QUICK
 
 pytestmark = pytest.mark.slow
 
@@ -59,6 +64,7 @@ def closure(requirements: list[Requirement]) -> set[str]:
 
 def link_distributions(names: set[str], site: Path) -> None:
     """Make ``site`` hold exactly these installed distributions (symlinks to their files)."""
+    site.mkdir(parents=True, exist_ok=True)
     for name in names:
         dist = metadata.distribution(name)
         base = Path(dist.locate_file(""))
@@ -84,9 +90,20 @@ def test_the_student_library_alone_flies_an_example_on_a_course_server(server, t
     site = Path(subprocess.run([str(python), "-c", "import sysconfig; "
                                 "print(sysconfig.get_paths()['purelib'])"],
                                check=True, capture_output=True, text=True).stdout.strip())
-    link_distributions(deps, site)
-    shutil.copytree(ROOT / "client_api", site / "client_api",
-                    ignore=shutil.ignore_patterns("__pycache__"))
+    link_distributions(deps, tmp_path / "deps")
+    (site / "showlab_deps.pth").write_text(f"{tmp_path / 'deps'}\n")
+    command = install_command(server)
+    assert command.startswith(f"pip install {server.url}/client/showlab_client-")
+    installed = subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(python), *command.split()[1:],
+         "--no-deps", "--no-index", "--disable-pip-version-check", "--no-cache-dir"],
+        capture_output=True, text=True, timeout=300)
+    assert installed.returncode == 0, installed.stdout + installed.stderr
+    assert (site / "client_api" / "transports" / "remote.py").is_file()
+    requires = subprocess.run([str(python), "-I", "-c", "from importlib import metadata; "
+                               "print(metadata.requires('showlab-client'))"],
+                              capture_output=True, text=True, check=True).stdout
+    assert requires.strip() == repr([str(r) for r in requirements])
 
     token, _ = server.token("stu_b")
     runner = tmp_path / "fly.py"
@@ -105,10 +122,22 @@ def test_the_student_library_alone_flies_an_example_on_a_course_server(server, t
     assert f"CLIENT {site}" in flown.stdout  # the installed library, not this tree
     assert "LOADED []" in flown.stdout
     assert "at corner (0, 0)" in flown.stdout
-    for module in ("numba", "fastapi", "sqlalchemy", "viser"):
+    for module in ("numba", "fastapi", "sqlalchemy", "viser", "server", "planner"):
         missing = subprocess.run([str(python), "-I", "-c", f"import {module}"],
                                  capture_output=True, text=True)
         assert missing.returncode != 0, f"{module} is importable in the light venv"
     with server.bearer("stu_b") as c:
         kept = [s for s in c.get("/sessions").json()["items"] if s["recording"]]
     assert kept and kept[0]["status"] == "finished"
+
+
+def install_command(server) -> str:
+    """The install command an assignment page of ``server`` shows a student."""
+    with server.login("stu_b") as c:
+        assignment = server.world.assignments["course-b", QUICK]
+        with httpx.Client(base_url=server.url, cookies=c.cookies) as web:
+            page = web.get(f"/assignments/{assignment}")
+    assert page.status_code == 200, page.text
+    found = re.search(r'id="install-cmd">([^<]+)<', page.text)
+    assert found, "the assignment page shows no install command"
+    return html.unescape(found.group(1))

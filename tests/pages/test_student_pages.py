@@ -47,7 +47,8 @@ def test_assignment_page_shows_readme_constraints_and_visible_scenarios(site: Si
     assert "slow-link" not in page  # the hidden test scenario's name is not shown
     assert "1 hidden test scenario counts" in page
     assert f'href="/api/v1/assignments/{quick}/starter"' in page
-    assert "pip install showlab" in page and "export SHOWLAB_SERVER=http://testserver" in page
+    assert "pip install http://testserver/client/showlab_client-" in page
+    assert "export SHOWLAB_SERVER=http://testserver" in page
     assert "showlab submit crossing_swap my_show.py" in page
     assert "You have not submitted yet" in page
 
