@@ -38,6 +38,7 @@ from server.db.models import (
     Run,
     RunStatus,
     Submission,
+    SubmissionKind,
     User,
 )
 from server.errors import InvalidInput
@@ -78,12 +79,13 @@ def reload_spec(db: DbSession, catalogue: Catalogue, assignments_dir: Path,
 
 
 def latest_submissions(db: DbSession, row: Assignment) -> list[Submission]:
-    """Each student's newest submission of ``row``, by user id: only users enrolled as
+    """Each student's newest graded submission of ``row``, by user id: only users enrolled as
     students of its course (what staff submit to try an assignment is neither regraded with
-    the class nor compared with it)."""
+    the class nor compared with it; a live submission is practice, never regraded)."""
     newest = (select(Submission.user_id, func.max(Submission.version).label("v"))
-              .where(Submission.assignment_id == row.id).group_by(Submission.user_id)
-              .subquery())
+              .where(Submission.assignment_id == row.id,
+                     Submission.kind == SubmissionKind.GRADED)
+              .group_by(Submission.user_id).subquery())
     return list(db.scalars(select(Submission).join(
         newest, (Submission.user_id == newest.c.user_id) & (Submission.version == newest.c.v))
         .join(Enrolment, (Enrolment.user_id == Submission.user_id)

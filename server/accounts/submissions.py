@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import ast
 import hashlib
-from datetime import timedelta
+from datetime import datetime, timedelta
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
@@ -55,17 +55,24 @@ def decode_script(data: bytes, max_bytes: int) -> str:
     return text
 
 
-def check_limit(db: DbSession, row: Assignment, user: User) -> None:
-    """LimitReached when the student has used up the assignment's graded submissions (detail:
-    the limit, and when the next one frees with a period). Live submissions do not count."""
-    if row.submission_limit is None:
-        return
+def counted_submissions(row: Assignment, user: User) -> tuple[list, datetime | None]:
+    """The filter of the submissions the limit counts (the user's graded ones of ``row``,
+    within the period if there is one), and the period's start (None: no period)."""
     where = [Submission.assignment_id == row.id, Submission.user_id == user.id,
              Submission.kind == SubmissionKind.GRADED]
     since = None
     if row.submission_period_s is not None:
         since = utcnow() - timedelta(seconds=row.submission_period_s)
         where.append(Submission.submitted_at > since)
+    return where, since
+
+
+def check_limit(db: DbSession, row: Assignment, user: User) -> None:
+    """LimitReached when the student has used up the assignment's graded submissions (detail:
+    the limit, and when the next one frees with a period). Live submissions do not count."""
+    if row.submission_limit is None:
+        return
+    where, since = counted_submissions(row, user)
     used = db.scalar(select(func.count()).select_from(Submission).where(*where)) or 0
     if used < row.submission_limit:
         return

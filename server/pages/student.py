@@ -6,7 +6,7 @@ their submission history and recent runs. Plain data for the templates; no HTTP 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from datetime import datetime, timedelta
+from datetime import datetime
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
@@ -16,7 +16,7 @@ from server.accounts.assignments import released
 from server.accounts.courses import is_staff
 from server.accounts.extensions import due_for
 from server.accounts.scores import SubmissionScore, run_score_visible, submission_score
-from server.db.base import utcnow
+from server.accounts.submissions import counted_submissions
 from server.db.models import Assignment, Course, CourseRole, Enrolment, Run, Submission, User
 
 RECENT_RUNS = 10
@@ -58,10 +58,7 @@ def submissions_left(db: DbSession, row: Assignment, user: User) -> int | None:
     submissions as :func:`server.accounts.submissions.check_limit` does."""
     if row.submission_limit is None:
         return None
-    where = [Submission.assignment_id == row.id, Submission.user_id == user.id]
-    if row.submission_period_s is not None:
-        where.append(Submission.submitted_at > utcnow()
-                     - timedelta(seconds=row.submission_period_s))
+    where, _ = counted_submissions(row, user)
     used = db.scalar(select(func.count()).select_from(Submission).where(*where)) or 0
     return max(0, row.submission_limit - used)
 

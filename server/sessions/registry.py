@@ -64,8 +64,8 @@ class SessionRegistry:
             return session
 
     async def close(self, session: LiveSession, status: SessionStatus, reason: str) -> None:
-        """End ``session`` (if live) and move it to the recent list."""
-        await session.end(status, reason)
+        """End ``session`` (if live) and move it to the recent list. It leaves the live ones
+        (and the limits) at once, before its worker process is reaped."""
         dropped = []
         with self._lock:
             if self._live.pop(session.id, None) is not None:
@@ -74,6 +74,7 @@ class SessionRegistry:
                     dropped.append(self._recent.pop())
             if not any(s.owner_id == session.owner_id for s in self._live.values()):
                 self._rates.pop(session.owner_id, None)
+        await session.end(status, reason)
         for old in dropped:
             old.delete_files()
 

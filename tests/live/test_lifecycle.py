@@ -5,6 +5,7 @@ a flying session reach any number of watchers."""
 from __future__ import annotations
 
 import asyncio
+import os
 import signal
 import subprocess
 import sys
@@ -35,6 +36,15 @@ def session_threads(session_id: str) -> list[str]:
         f"{THREAD_PREFIX}-{session_id}")]
 
 
+def process_alive(pid: int) -> bool:
+    """The process exists (a reaped one does not; a zombie's state is Z)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[-1][0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
 def wait_until(condition, timeout_s: float = 30.0, what: str = "") -> None:
     deadline = time.monotonic() + timeout_s
     while not condition():
@@ -56,6 +66,8 @@ def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(ser
         wait_until(flying, what="the session to fly")
         session = flying()[0]
         assert session_threads(session.id)
+        pid = session.process.pid
+        assert process_alive(pid)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
@@ -64,7 +76,40 @@ def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(ser
     wait_until(lambda: not session_threads(session.id), what="the worker thread to exit")
     assert session.time_s < 20.0  # stopped at once, not flown to its end
     assert not (server.data_dir / "sessions" / session.id).exists()
-    assert session._host is None  # the engine is released
+    assert session.process is None and not process_alive(pid)  # the engine is released
+
+
+def test_a_worker_process_killed_mid_show_fails_its_session_only(server, tmp_path):
+    token, _ = server.token("stu_a2")
+    script = tmp_path / "long.py"
+    script.write_text(LONG_FLIGHT)
+    env = client_env(server, token, SHOWLAB_DRONES="3", SHOWLAB_SPEED="1")
+    proc = subprocess.Popen([sys.executable, str(script)], env=env, cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        def flying():
+            return [s for s in server.registry.live_sessions()
+                    if s.owner_name == "stu_a2" and s.time_s > 1.0]
+        wait_until(flying, what="the session to fly")
+        session = flying()[0]
+        pid = session.process.pid
+        os.kill(pid, signal.SIGKILL)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+        proc.wait(timeout=30)
+    assert proc.returncode != 0
+    assert "TransportError: the course server ended the session: the session's simulator " \
+           "process stopped unexpectedly (exit code -9)" in stderr
+    wait_until(lambda: not session.live, what="the session to end")
+    assert session.status == "failed"
+    wait_until(lambda: not session_threads(session.id), what="the reader thread to exit")
+    assert session.process is None and not process_alive(pid)
+    with server.bearer("stu_a2") as c:  # the server stays up, and flies the next one
+        assert c.get(f"/sessions/{session.id}").json()["status"] == "failed"
+    show = Show.remote(server.url, token, drones=1, speed=0)
+    show.connect(0).takeoff(1.0)
+    show.finish()
 
 
 CRASHING = """

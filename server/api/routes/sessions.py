@@ -3,9 +3,9 @@
 
 The WebSocket speaks :mod:`client_api.protocol` (docs/live.md): the script's first message is
 an ``OpenSession``; the server answers with a ``Reply`` carrying the show and the session, then
-one ``Reply`` per ``Request``. The simulator runs in the session's worker thread; this handler
-only moves messages, watches for the connection dropping (which ends the session at the
-worker's next frame) and for the idle timeout. A session is visible to its owner, admins and
+one ``Reply`` per ``Request``. The simulator runs in the session's worker process; this
+handler only moves messages, watches for the connection dropping (which ends the session:
+its process is stopped) and for the idle timeout. A session is visible to its owner, admins and
 its course's staff; to anyone else it does not exist (404).
 """
 
@@ -31,6 +31,7 @@ from server.db.engine import transaction
 from server.errors import NotAuthenticated, NotFound, ShowlabError
 from server.sessions.limits import SessionLimitReached
 from server.sessions.people import Principal, connection_user, principal
+from server.sessions.process import WorkerLost
 from server.sessions.registry import SessionRegistry, registry_of
 from server.sessions.session import LiveSession, SessionCancelled, SessionStatus
 from server.sessions.shows import LiveShow, ShowRefused, live_show
@@ -275,6 +276,9 @@ async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveS
                 reply, finished = handling.result()
             except SessionCancelled:
                 return session.status, session.reason or "the session was ended"
+            except WorkerLost as exc:
+                log.error("live session %s: %s", session.id, exc)
+                return SessionStatus.FAILED, str(exc)
             try:
                 await websocket.send_text(reply.decode())
             except WebSocketDisconnect:
