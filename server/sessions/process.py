@@ -9,28 +9,28 @@ loaded, and nothing of the server's threads, sockets or database connections is 
 The pipe carries, parent to child, one request body at a time (``send_bytes``); child to
 parent, ``("frame", (t_s, pos, vel, led, state))`` at the record rate (sampled once in the
 child, fanned out by the session's hub in the parent) and one ``("reply", value)`` or
-``("error", traceback text)`` per request. A reader thread per session (``showlab-session-
-<id>``, blocked in ``recv`` without the interpreter lock) hands frames to the hub and replies
-to the waiting future. :meth:`ShowProcess.close` kills the process, reaps it and joins the
-reader: nothing is left. A process that dies on its own fails the waiting request with
-:class:`WorkerLost`, naming its exit code.
+``("error", traceback text)`` per request. The event loop reads the pipe itself
+(``add_reader``: no thread per session, no hop through one): frames go to the hub, the reply
+to the waiting future. :meth:`ShowProcess.close` stops reading and :meth:`ShowProcess.reap`
+kills the process and reaps it: nothing is left. A process that dies on its own fails the
+waiting request with :class:`WorkerLost`, naming its exit code.
 """
 
 from __future__ import annotations
 
+import asyncio
 import multiprocessing
 import threading
 import traceback
 from collections.abc import Callable
-from concurrent.futures import Future
 from multiprocessing.connection import Connection
 
 from server.sessions.flight import Flight, FlightPlan
 
-#: Prefix of every session's worker process and reader thread name (tests look for them).
+#: Prefix of every session's worker process name.
 PREFIX = "showlab-session"
 #: What the forkserver imports once, so each session's process starts with the simulator.
-PRELOAD = ["server.sessions.flight"]
+PRELOAD = ["server.sessions.warm"]
 _context_lock = threading.Lock()
 _context: multiprocessing.context.BaseContext | None = None
 
@@ -76,12 +76,12 @@ def _serve(conn: Connection, plan: FlightPlan) -> None:
 
 
 class ShowProcess:
-    """The server's handle on one session's worker process."""
+    """The server's handle on one session's worker process (made on the event loop)."""
 
     def __init__(self, session_id: str, plan: FlightPlan,
                  on_frame: Callable[..., None]) -> None:
         """Start the process; :attr:`started` resolves to the show's ``ShowInfo``.
-        ``on_frame`` is called (in the reader thread) with each frame's fields."""
+        ``on_frame`` is called (on the event loop) with each frame's fields."""
         context = _worker_context()
         self._conn, child = context.Pipe()
         self._process = context.Process(target=_serve, args=(child, plan),
@@ -90,61 +90,69 @@ class ShowProcess:
         child.close()
         self.pid = self._process.pid
         self._on_frame = on_frame
+        self._loop = asyncio.get_running_loop()
         #: Resolves to the show's ShowInfo once the engine is built.
-        self.started: Future = self._running()
-        self._pending: Future | None = self.started
-        self._reader = threading.Thread(target=self._read, name=f"{PREFIX}-{session_id}",
-                                        daemon=True)
-        self._reader.start()
+        self.started: asyncio.Future = self._loop.create_future()
+        self._pending: asyncio.Future | None = self.started
+        self._loop.add_reader(self._conn.fileno(), self._readable)
+        self._reading, self._closed = True, False
 
-    def request(self, body: bytes) -> Future:
+    def request(self, body: bytes) -> asyncio.Future:
         """Send one request; the future resolves to ``Flight.handle``'s result."""
-        future = self._pending = self._running()
+        future = self._pending = self._loop.create_future()
         try:
             self._conn.send_bytes(body)
         except OSError:
-            self._fail(future)
+            self._lost()
         return future
 
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
     def close(self) -> None:
-        """Kill the process (a request still stepping stops at once), reap it, join the
-        reader. Blocks briefly: call it off the event loop."""
+        """Stop reading the pipe (call it on the event loop), then :meth:`reap`."""
+        self._closed = True
+        self._stop_reading()
+
+    def reap(self) -> None:
+        """Kill the process (a request still stepping stops at once) and reap it. Blocks
+        briefly: call it off the event loop, after :meth:`close`."""
         if self._process.is_alive():
             self._process.kill()
         self._process.join()
-        self._reader.join()
         self._conn.close()
 
-    def _read(self) -> None:
-        while True:
-            try:
+    def _readable(self) -> None:
+        """Everything the worker has sent so far: frames to the hub, the reply to its
+        waiter."""
+        try:
+            while self._reading and self._conn.poll():
                 kind, value = self._conn.recv()
-            except (EOFError, OSError):
-                break
-            if kind == "frame":
-                self._on_frame(*value)
-                continue
-            future, self._pending = self._pending, None
-            if future is None:
-                continue
-            if kind == "reply":
-                future.set_result(value)
-            else:
-                future.set_exception(FlightFailed(value))
-        self._process.join(timeout=5.0)
-        if self._pending is not None:
-            self._fail(self._pending)
+                if kind == "frame":
+                    self._on_frame(*value)
+                    continue
+                future, self._pending = self._pending, None
+                if future is None or future.done():
+                    continue
+                if kind == "reply":
+                    future.set_result(value)
+                else:
+                    future.set_exception(FlightFailed(value))
+        except (EOFError, OSError):
+            self._lost()
 
-    def _fail(self, future: Future) -> None:
-        if not future.done():
+    def _lost(self) -> None:
+        """The pipe closed: the process has gone."""
+        self._stop_reading()
+        self._process.join(timeout=5.0)
+        future, self._pending = self._pending, None
+        if future is not None and not future.done():
             future.set_exception(WorkerLost(
                 f"the session's simulator process stopped unexpectedly (exit code "
                 f"{self._process.exitcode}); the session has ended"))
 
-    @staticmethod
-    def _running() -> Future:
-        """A future that cannot be cancelled (the reader resolves it whatever the waiter
-        does)."""
-        future: Future = Future()
-        future.set_running_or_notify_cancel()
-        return future
+    def _stop_reading(self) -> None:
+        if self._reading:
+            self._reading = False
+            self._loop.remove_reader(self._conn.fileno())

@@ -30,11 +30,8 @@ from server.db.base import utcnow
 from server.sessions.flight import FlightPlan, Kept
 from server.sessions.frames import FrameHub
 from server.sessions.people import Principal
-from server.sessions.process import PREFIX, ShowProcess, WorkerLost
+from server.sessions.process import ShowProcess, WorkerLost
 from server.sessions.shows import LiveShow
-
-#: Prefix of every session's worker process and reader thread name (a test looks for them).
-THREAD_PREFIX = PREFIX
 
 
 class SessionCancelled(Exception):
@@ -115,7 +112,7 @@ class LiveSession:
         plan = FlightPlan(show.config, self.script_name, self.keep, self._folder,
                           show.assignment, show.scenario)
         self.process = ShowProcess(self.id, plan, self._on_frame)
-        info = await asyncio.wrap_future(self.process.started)
+        info = await self.process.started
         self.status = SessionStatus.LIVE
         return info
 
@@ -127,7 +124,7 @@ class LiveSession:
             raise SessionCancelled(self.reason)
         self.messages += 1
         try:
-            reply, finished, kept = await asyncio.wrap_future(process.request(body))
+            reply, finished, kept = await process.request(body)
         except WorkerLost:
             if self._ended.is_set():
                 raise SessionCancelled(self.reason) from None
@@ -148,9 +145,11 @@ class LiveSession:
             self.ended_at = utcnow()
         self._ended.set()
         self.hub.close()
-        process, self.process = self.process, None
-        if process is not None:
-            await asyncio.to_thread(process.close)
+        process = self.process
+        if process is not None and not process.closed:
+            process.close()
+            await asyncio.to_thread(process.reap)
+            self.process = None
 
     def delete_files(self) -> None:
         """Remove what the session kept in its own folder (it left the list of recent
@@ -159,7 +158,7 @@ class LiveSession:
 
     # ------------------------------------------------------------ the worker's
     def _on_frame(self, t_s: float, pos, vel, led, state) -> None:
-        """A frame from the worker (in its reader thread)."""
+        """A frame from the worker (on the event loop)."""
         self._show_time_s = t_s
         self.hub.publish(t_s, pos, vel, led, state)
 

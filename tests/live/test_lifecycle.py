@@ -18,7 +18,6 @@ from client_api import Show, TransportError
 from planner.recording import DroneState, EventKind, Recording
 from server.grading.grade import grade_scenario
 from server.grading.loader import load_assignment
-from server.sessions.session import THREAD_PREFIX
 from server.settings import REPO_ASSIGNMENTS
 from tests.live.test_flight import client_env, fly_client
 from tests.server.seed import QUICK
@@ -29,11 +28,6 @@ d = connect(0)
 d.takeoff(2.0)
 d.goto(0.0, 40.0, 2.0, speed=1.0)   # 40 s at show speed
 """
-
-
-def session_threads(session_id: str) -> list[str]:
-    return [t.name for t in threading.enumerate() if t.name.startswith(
-        f"{THREAD_PREFIX}-{session_id}")]
 
 
 def process_alive(pid: int) -> bool:
@@ -65,7 +59,6 @@ def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(ser
                     if s.owner_name == "stu_a2" and s.time_s > 2.0]
         wait_until(flying, what="the session to fly")
         session = flying()[0]
-        assert session_threads(session.id)
         pid = session.process.pid
         assert process_alive(pid)
     finally:
@@ -73,10 +66,11 @@ def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(ser
         proc.wait(timeout=30)
     wait_until(lambda: not session.live, what="the session to end")
     assert session.status == "disconnected"
-    wait_until(lambda: not session_threads(session.id), what="the worker thread to exit")
+    wait_until(lambda: session.process is None, what="the worker process to be reaped")
     assert session.time_s < 20.0  # stopped at once, not flown to its end
     assert not (server.data_dir / "sessions" / session.id).exists()
-    assert session.process is None and not process_alive(pid)  # the engine is released
+    assert not process_alive(pid)  # the engine is released
+    assert not [t for t in threading.enumerate() if session.id in t.name]
 
 
 def test_a_worker_process_killed_mid_show_fails_its_session_only(server, tmp_path):
@@ -103,8 +97,8 @@ def test_a_worker_process_killed_mid_show_fails_its_session_only(server, tmp_pat
            "process stopped unexpectedly (exit code -9)" in stderr
     wait_until(lambda: not session.live, what="the session to end")
     assert session.status == "failed"
-    wait_until(lambda: not session_threads(session.id), what="the reader thread to exit")
-    assert session.process is None and not process_alive(pid)
+    wait_until(lambda: session.process is None, what="the worker process to be reaped")
+    assert not process_alive(pid)
     with server.bearer("stu_a2") as c:  # the server stays up, and flies the next one
         assert c.get(f"/sessions/{session.id}").json()["status"] == "failed"
     show = Show.remote(server.url, token, drones=1, speed=0)

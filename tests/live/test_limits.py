@@ -13,7 +13,11 @@ from tests.live.server import in_process_server
 
 LIMITS = {"live_max_sessions_per_user": 1, "live_max_sessions": 2,
           "live_max_drones_per_user": 10, "live_max_drones": 12, "live_max_show_s": 60.0,
-          "live_max_messages_per_s": 50.0, "live_idle_timeout_s": 1.0}
+          "live_max_messages_per_s": 50.0, "live_idle_timeout_s": 30.0}
+#: The idle timeout's test has a server of its own: a session's start (forking its worker
+#: process) may take a good part of a second on a loaded machine, and the other tests here
+#: hold a session open while they open the next.
+IDLE_TIMEOUT_S = 1.0
 
 
 @pytest.fixture(scope="module")
@@ -98,9 +102,14 @@ def test_message_rate(tight, tokens):
         show.finish()
 
 
-def test_a_silent_script_is_ended_after_the_idle_timeout(tight, tokens):
-    show = fly(tight, tokens, "stu_b", drones=1, time_limit_s=30)
-    time.sleep(1.6)
+def test_a_silent_script_is_ended_after_the_idle_timeout(tmp_path):
+    with in_process_server(tmp_path, live_idle_timeout_s=IDLE_TIMEOUT_S) as silent:
+        _ended_when_silent(silent)
+
+
+def _ended_when_silent(tight) -> None:
+    show = Show.remote(tight.url, tight.token("stu_b")[0], speed=0, drones=1, time_limit_s=30)
+    time.sleep(IDLE_TIMEOUT_S + 0.6)
     with pytest.raises(TransportError, match=r"the script sent nothing for 1 s \(the server's "
                                              "idle timeout"):
         show.connect(0).takeoff(1.0)
