@@ -83,8 +83,9 @@ class LiveSession:
         self.hub = FrameHub()
         self._folder = folder / self.id
         self._ended = asyncio.Event()
-        #: The worker process (None before start and once ended).
+        #: The worker process (None before start and once ended and reaped).
         self.process: ShowProcess | None = None
+        self._process_to_reap: ShowProcess | None = None
         self._show_time_s = 0.0
 
     @property
@@ -111,8 +112,8 @@ class LiveSession:
         show = self.show
         plan = FlightPlan(show.config, self.script_name, self.keep, self._folder,
                           show.assignment, show.scenario)
-        self.process = ShowProcess(self.id, plan, self._on_frame)
-        info = await self.process.started
+        self.process = self._process_to_reap = ShowProcess(self.id, plan, self._on_frame)
+        info = await asyncio.wrap_future(self.process.started)
         self.status = SessionStatus.LIVE
         return info
 
@@ -124,7 +125,7 @@ class LiveSession:
             raise SessionCancelled(self.reason)
         self.messages += 1
         try:
-            reply, finished, kept = await process.request(body)
+            reply, finished, kept = await asyncio.wrap_future(process.request(body))
         except WorkerLost:
             if self._ended.is_set():
                 raise SessionCancelled(self.reason) from None
@@ -145,10 +146,9 @@ class LiveSession:
             self.ended_at = utcnow()
         self._ended.set()
         self.hub.close()
-        process = self.process
-        if process is not None and not process.closed:
-            process.close()
-            await asyncio.to_thread(process.reap)
+        process, self._process_to_reap = self._process_to_reap, None
+        if process is not None:
+            await asyncio.to_thread(process.close)
             self.process = None
 
     def delete_files(self) -> None:
@@ -158,7 +158,7 @@ class LiveSession:
 
     # ------------------------------------------------------------ the worker's
     def _on_frame(self, t_s: float, pos, vel, led, state) -> None:
-        """A frame from the worker (on the event loop)."""
+        """A frame from the worker (in its reader thread)."""
         self._show_time_s = t_s
         self.hub.publish(t_s, pos, vel, led, state)
 

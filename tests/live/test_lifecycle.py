@@ -99,6 +99,7 @@ def test_a_worker_process_killed_mid_show_fails_its_session_only(server, tmp_pat
     assert session.status == "failed"
     wait_until(lambda: session.process is None, what="the worker process to be reaped")
     assert not process_alive(pid)
+    assert not [t for t in threading.enumerate() if session.id in t.name]
     with server.bearer("stu_a2") as c:  # the server stays up, and flies the next one
         assert c.get(f"/sessions/{session.id}").json()["status"] == "failed"
     show = Show.remote(server.url, token, drones=1, speed=0)
