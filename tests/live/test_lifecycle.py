@@ -30,6 +30,25 @@ d.goto(0.0, 40.0, 2.0, speed=1.0)   # 40 s at show speed
 """
 
 
+def start_long_flight(server, tmp_path, **variables: str) -> subprocess.Popen:
+    """A client process flying LONG_FLIGHT (3 drones, show speed) as stu_a2."""
+    script = tmp_path / "long.py"
+    script.write_text(LONG_FLIGHT)
+    env = client_env(server, server.token("stu_a2")[0], SHOWLAB_DRONES="3", SHOWLAB_SPEED="1",
+                     **variables)
+    return subprocess.Popen([sys.executable, str(script)], env=env, cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def flying_session(server, owner: str):
+    """``owner``'s live session once it has flown 2 s of show time."""
+    def flying():
+        return [s for s in server.registry.live_sessions()
+                if s.owner_name == owner and s.time_s > 2.0]
+    wait_until(flying, what="the session to fly")
+    return flying()[0]
+
+
 def process_alive(pid: int) -> bool:
     """The process exists (a reaped one does not; a zombie's state is Z)."""
     try:
@@ -47,18 +66,9 @@ def wait_until(condition, timeout_s: float = 30.0, what: str = "") -> None:
 
 
 def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(server, tmp_path):
-    token, _ = server.token("stu_a2")
-    script = tmp_path / "long.py"
-    script.write_text(LONG_FLIGHT)
-    env = client_env(server, token, SHOWLAB_DRONES="3", SHOWLAB_SPEED="1", SHOWLAB_KEEP="1")
-    proc = subprocess.Popen([sys.executable, str(script)], env=env, cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = start_long_flight(server, tmp_path, SHOWLAB_KEEP="1")
     try:
-        def flying():
-            return [s for s in server.registry.live_sessions()
-                    if s.owner_name == "stu_a2" and s.time_s > 2.0]
-        wait_until(flying, what="the session to fly")
-        session = flying()[0]
+        session = flying_session(server, "stu_a2")
         pid = session.process.pid
         assert process_alive(pid)
     finally:
@@ -74,18 +84,9 @@ def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(ser
 
 
 def test_a_worker_process_killed_mid_show_fails_its_session_only(server, tmp_path):
-    token, _ = server.token("stu_a2")
-    script = tmp_path / "long.py"
-    script.write_text(LONG_FLIGHT)
-    env = client_env(server, token, SHOWLAB_DRONES="3", SHOWLAB_SPEED="1")
-    proc = subprocess.Popen([sys.executable, str(script)], env=env, cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = start_long_flight(server, tmp_path)
     try:
-        def flying():
-            return [s for s in server.registry.live_sessions()
-                    if s.owner_name == "stu_a2" and s.time_s > 1.0]
-        wait_until(flying, what="the session to fly")
-        session = flying()[0]
+        session = flying_session(server, "stu_a2")
         pid = session.process.pid
         os.kill(pid, signal.SIGKILL)
         _, stderr = proc.communicate(timeout=60)
@@ -102,7 +103,7 @@ def test_a_worker_process_killed_mid_show_fails_its_session_only(server, tmp_pat
     assert not [t for t in threading.enumerate() if session.id in t.name]
     with server.bearer("stu_a2") as c:  # the server stays up, and flies the next one
         assert c.get(f"/sessions/{session.id}").json()["status"] == "failed"
-    show = Show.remote(server.url, token, drones=1, speed=0)
+    show = Show.remote(server.url, server.token("stu_a2")[0], drones=1, speed=0)
     show.connect(0).takeoff(1.0)
     show.finish()
 
