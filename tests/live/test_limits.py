@@ -129,3 +129,12 @@ def test_a_server_with_live_sessions_switches_threads_at_its_interval(tmp_path):
         assert sys.getswitchinterval() == pytest.approx(0.002)
     finally:
         sys.setswitchinterval(before)
+
+
+def test_a_script_longer_than_the_submission_limit_is_refused(tight, tokens):
+    from client_api.transports.remote import open_remote
+
+    limit = 256 * 1024  # fast_settings keeps the default SHOWLAB_MAX_SCRIPT_BYTES
+    with pytest.raises(SessionLimitError, match=f"the script has {limit + 1} bytes; a live "
+                       f"session takes at most {limit}"):
+        open_remote(tight.url, tokens["stu_a"], source="#" * (limit + 1))
