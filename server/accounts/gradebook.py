@@ -5,7 +5,8 @@ The score of a submission is :func:`server.accounts.scores.submission_score` as 
 it (late penalty and manual adjustments applied). Per student and assignment the gradebook
 takes the ``best`` or the ``latest`` finished submission, as the assignment's
 ``score_policy`` says (or as one ``policy`` asked for every column); a student
-with none has no entry (an empty cell). Rows: the course's students, by username.
+with none has no entry (an empty cell); live submissions (practice) never count.
+Rows: the course's students, by username.
 
 Canvas CSV: ``"Student","ID","SIS User ID","SIS Login ID","Section"``, then one column per
 assignment named ``"Title (id)"`` (the Showlab assignment id: Canvas adds a column it does
@@ -38,6 +39,7 @@ from server.db.models import (
     Enrolment,
     ScenarioVisibility,
     Submission,
+    SubmissionKind,
     User,
 )
 
@@ -86,7 +88,8 @@ def build_gradebook(db: DbSession, course: Course, policy: Policy | None = None)
                                                  Enrolment.role == CourseRole.STUDENT)
         .order_by(User.username))]
     by_id = {a.id: a for a in assignments}
-    subs = db.scalars(select(Submission).where(Submission.assignment_id.in_(by_id))
+    subs = db.scalars(select(Submission).where(Submission.assignment_id.in_(by_id),
+                                               Submission.kind == SubmissionKind.GRADED)
                       .options(selectinload(Submission.runs),
                                selectinload(Submission.adjustments))
                       .order_by(Submission.version)).all()

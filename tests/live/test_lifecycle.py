@@ -5,6 +5,7 @@ a flying session reach any number of watchers."""
 from __future__ import annotations
 
 import asyncio
+import os
 import signal
 import subprocess
 import sys
@@ -17,7 +18,6 @@ from client_api import Show, TransportError
 from planner.recording import DroneState, EventKind, Recording
 from server.grading.grade import grade_scenario
 from server.grading.loader import load_assignment
-from server.sessions.session import THREAD_PREFIX
 from server.settings import REPO_ASSIGNMENTS
 from tests.live.test_flight import client_env, fly_client
 from tests.server.seed import QUICK
@@ -30,9 +30,32 @@ d.goto(0.0, 40.0, 2.0, speed=1.0)   # 40 s at show speed
 """
 
 
-def session_threads(session_id: str) -> list[str]:
-    return [t.name for t in threading.enumerate() if t.name.startswith(
-        f"{THREAD_PREFIX}-{session_id}")]
+def start_long_flight(server, tmp_path, **variables: str) -> subprocess.Popen:
+    """A client process flying LONG_FLIGHT (3 drones, show speed) as stu_a2."""
+    script = tmp_path / "long.py"
+    script.write_text(LONG_FLIGHT)
+    env = client_env(server, server.token("stu_a2")[0], SHOWLAB_DRONES="3", SHOWLAB_SPEED="1",
+                     **variables)
+    return subprocess.Popen([sys.executable, str(script)], env=env, cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def flying_session(server, owner: str):
+    """``owner``'s live session once it has flown 2 s of show time."""
+    def flying():
+        return [s for s in server.registry.live_sessions()
+                if s.owner_name == owner and s.time_s > 2.0]
+    wait_until(flying, what="the session to fly")
+    return flying()[0]
+
+
+def process_alive(pid: int) -> bool:
+    """The process exists (a reaped one does not; a zombie's state is Z)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[-1][0] != "Z"
+    except FileNotFoundError:
+        return False
 
 
 def wait_until(condition, timeout_s: float = 30.0, what: str = "") -> None:
@@ -43,28 +66,46 @@ def wait_until(condition, timeout_s: float = 30.0, what: str = "") -> None:
 
 
 def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(server, tmp_path):
-    token, _ = server.token("stu_a2")
-    script = tmp_path / "long.py"
-    script.write_text(LONG_FLIGHT)
-    env = client_env(server, token, SHOWLAB_DRONES="3", SHOWLAB_SPEED="1", SHOWLAB_KEEP="1")
-    proc = subprocess.Popen([sys.executable, str(script)], env=env, cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = start_long_flight(server, tmp_path, SHOWLAB_KEEP="1")
     try:
-        def flying():
-            return [s for s in server.registry.live_sessions()
-                    if s.owner_name == "stu_a2" and s.time_s > 2.0]
-        wait_until(flying, what="the session to fly")
-        session = flying()[0]
-        assert session_threads(session.id)
+        session = flying_session(server, "stu_a2")
+        pid = session.process.pid
+        assert process_alive(pid)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
     wait_until(lambda: not session.live, what="the session to end")
     assert session.status == "disconnected"
-    wait_until(lambda: not session_threads(session.id), what="the worker thread to exit")
+    wait_until(lambda: session.process is None, what="the worker process to be reaped")
     assert session.time_s < 20.0  # stopped at once, not flown to its end
     assert not (server.data_dir / "sessions" / session.id).exists()
-    assert session._host is None  # the engine is released
+    assert not process_alive(pid)  # the engine is released
+    assert not [t for t in threading.enumerate() if session.id in t.name]
+
+
+def test_a_worker_process_killed_mid_show_fails_its_session_only(server, tmp_path):
+    proc = start_long_flight(server, tmp_path)
+    try:
+        session = flying_session(server, "stu_a2")
+        pid = session.process.pid
+        os.kill(pid, signal.SIGKILL)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+        proc.wait(timeout=30)
+    assert proc.returncode != 0
+    assert "TransportError: the course server ended the session: the session's simulator " \
+           "process stopped unexpectedly (exit code -9)" in stderr
+    wait_until(lambda: not session.live, what="the session to end")
+    assert session.status == "failed"
+    wait_until(lambda: session.process is None, what="the worker process to be reaped")
+    assert not process_alive(pid)
+    assert not [t for t in threading.enumerate() if session.id in t.name]
+    with server.bearer("stu_a2") as c:  # the server stays up, and flies the next one
+        assert c.get(f"/sessions/{session.id}").json()["status"] == "failed"
+    show = Show.remote(server.url, server.token("stu_a2")[0], drones=1, speed=0)
+    show.connect(0).takeoff(1.0)
+    show.finish()
 
 
 CRASHING = """

@@ -3,9 +3,9 @@
 
 The WebSocket speaks :mod:`client_api.protocol` (docs/live.md): the script's first message is
 an ``OpenSession``; the server answers with a ``Reply`` carrying the show and the session, then
-one ``Reply`` per ``Request``. The simulator runs in the session's worker thread; this handler
-only moves messages, watches for the connection dropping (which ends the session at the
-worker's next frame) and for the idle timeout. A session is visible to its owner, admins and
+one ``Reply`` per ``Request``. The simulator runs in the session's worker process; this
+handler only moves messages, watches for the connection dropping (which ends the session:
+its process is stopped) and for the idle timeout. A session is visible to its owner, admins and
 its course's staff; to anyone else it does not exist (404).
 """
 
@@ -31,6 +31,7 @@ from server.db.engine import transaction
 from server.errors import NotAuthenticated, NotFound, ShowlabError
 from server.sessions.limits import SessionLimitReached
 from server.sessions.people import Principal, connection_user, principal
+from server.sessions.process import WorkerLost
 from server.sessions.registry import SessionRegistry, registry_of
 from server.sessions.session import LiveSession, SessionCancelled, SessionStatus
 from server.sessions.shows import LiveShow, ShowRefused, live_show
@@ -63,6 +64,8 @@ class SessionOut(BaseModel):
     score: float | None
     max_score: float | None
     recording: bool
+    #: The run a kept scenario session became (``GET /api/v1/runs/{run_id}``), else None.
+    run_id: int | None
 
     @classmethod
     def of(cls, s: LiveSession) -> SessionOut:
@@ -71,7 +74,7 @@ class SessionOut(BaseModel):
                    assignment_id=s.assignment_id, scenario=s.scenario, created_at=s.created_at,
                    ended_at=s.ended_at, time_s=s.time_s, messages=s.messages,
                    watchers=s.hub.subscribers, score=s.score, max_score=s.max_score,
-                   recording=s.recording_path is not None)
+                   recording=s.recording_path is not None, run_id=s.run_id)
 
 
 def get_registry(request: Request) -> SessionRegistry:
@@ -199,6 +202,11 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
             f"this client_api speaks Showlab protocol version {opening.version}, the course "
             f"server speaks version {PROTOCOL_VERSION}; install the client library version "
             "the course uses"))
+    max_bytes = state.settings.max_script_bytes
+    if len(opening.source.encode()) > max_bytes:
+        return await _refuse(websocket, "limit", f"the script has {len(opening.source.encode())}"
+                             f" bytes; a live session takes at most {max_bytes} (the "
+                             "submission limit, SHOWLAB_MAX_SCRIPT_BYTES)")
     if 0 < opening.speed < 0.1:
         return await _refuse(websocket, "ValueError", f"speed {opening.speed:g} is too slow: "
                              "use 0 (as fast as possible) or at least 0.1")
@@ -268,6 +276,9 @@ async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveS
                 reply, finished = handling.result()
             except SessionCancelled:
                 return session.status, session.reason or "the session was ended"
+            except WorkerLost as exc:
+                log.error("live session %s: %s", session.id, exc)
+                return SessionStatus.FAILED, str(exc)
             try:
                 await websocket.send_text(reply.decode())
             except WebSocketDisconnect:

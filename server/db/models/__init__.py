@@ -15,10 +15,12 @@ from server.db.models.grading import (
     ScenarioVisibility,
     ScorePolicy,
     Submission,
+    SubmissionKind,
 )
 
 __all__ = [
     "Adjustment", "ApiToken", "Assignment", "AuditEntry", "Course", "CourseRole", "Enrolment",
     "Extension", "Formation", "Job", "JobStatus", "LoginAttempt", "Run", "RunStatus",
-    "ScenarioVisibility", "ScorePolicy", "Session", "Show", "Submission", "User", "UserRole",
+    "ScenarioVisibility", "ScorePolicy", "Session", "Show", "Submission", "SubmissionKind",
+    "User", "UserRole",
 ]
