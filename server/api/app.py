@@ -31,8 +31,10 @@ from server.api.routes import (
 )
 from server.api.state import ServerState, open_state
 from server.pages import mount_pages
+from server.sessions.registry import registry_of
 from server.settings import Settings
 from server.watch import routes as watch
+from server.watch.sessions import SessionViews
 
 API_PREFIX = "/api/v1"
 log = logging.getLogger("showlab.server")
@@ -62,7 +64,9 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
     api.include_router(sessions.router)
     api.include_router(shows.router)
     app.include_router(api)
-    watch.install(app)  # /sessions/{id}/view and its watch links (docs/live-view.md)
+    # /sessions/{id}/view and its watch links (docs/live-view.md), for every live session
+    watch.install(app)
+    registry_of(app).listeners.append(SessionViews(app.state))
     app.include_router(client.router)  # /client/<wheel>: the student library, no login
     mount_pages(app)  # the web pages at / (server/pages, docs/pages.md)
     return app

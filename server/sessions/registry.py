@@ -7,6 +7,10 @@ The in-process API the course server's routes use, and the one a live viewer bui
     with session.hub.subscribe() as frames:      # frames of the show as it flies
         frame = await frames.next()              # LiveFrame(index, t_s, pos, vel, led, state)
 
+Listeners (``registry.listeners``, e.g. the live 3D view of :mod:`server.watch.sessions`)
+hear of each session when it opens (``opened(session)``), once it has ended (``ended(session)``:
+its kept files, if any, are written) and when it leaves the recent list (``forgotten(session)``).
+
 Opening checks the limits (:mod:`server.sessions.limits`) under the registry's lock, so
 concurrent opens cannot overshoot them. Ended sessions stay listed (newest first, up to
 ``live_recent_sessions``); a session dropping off that list has its kept files deleted.
@@ -19,6 +23,7 @@ import threading
 from collections import deque
 from functools import partial
 from pathlib import Path
+from typing import Protocol
 
 from sqlalchemy.orm import Session as DbSession
 from sqlalchemy.orm import sessionmaker
@@ -33,6 +38,17 @@ from server.sessions.shows import LiveShow
 
 #: Where kept sessions' files go, below the data folder.
 SESSIONS_DIR = "sessions"
+
+
+class SessionListener(Protocol):
+    """What a registry tells about its sessions (each call on the event loop's thread; keep
+    it short)."""
+
+    def opened(self, session: LiveSession) -> None: ...
+
+    def ended(self, session: LiveSession) -> None: ...
+
+    def forgotten(self, session: LiveSession) -> None: ...
 
 
 class SessionRegistry:
@@ -51,6 +67,8 @@ class SessionRegistry:
         self._recent: deque[LiveSession] = deque()
         self._recent_max = settings.live_recent_sessions
         self._rates: dict[int, MessageRate] = {}
+        #: Told of each session's opening, end and leaving (see the module docstring).
+        self.listeners: list[SessionListener] = []
 
     def open(self, owner: Principal, show: LiveShow, opening: OpenSession) -> LiveSession:
         """A new session of ``owner`` (SessionLimitReached naming the limit if a limit is
@@ -61,7 +79,9 @@ class SessionRegistry:
             session = LiveSession(owner, show, opening.speed, opening.keep, opening.assignment,
                                   opening.script, opening.source, self.folder, self._store)
             self._live[session.id] = session
-            return session
+        for listener in self.listeners:
+            listener.opened(session)
+        return session
 
     async def close(self, session: LiveSession, status: SessionStatus, reason: str) -> None:
         """End ``session`` (if live) and move it to the recent list. It leaves the live ones
@@ -75,8 +95,12 @@ class SessionRegistry:
             if not any(s.owner_id == session.owner_id for s in self._live.values()):
                 self._rates.pop(session.owner_id, None)
         await session.end(status, reason)
+        for listener in self.listeners:
+            listener.ended(session)
         for old in dropped:
             old.delete_files()
+            for listener in self.listeners:
+                listener.forgotten(old)
 
     def count_message(self, user_id: int) -> None:
         """One message of ``user_id`` (SessionLimitReached over the message rate)."""
