@@ -13,6 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: part -> prefixes of Showlab modules it must never import
 FORBIDDEN = {
     "planner": ("client_api", "server"),
+    "control": ("client_api", "server"),
     "client_api": ("server.api", "server.db", "server.accounts", "server.runner",
                    "server.grading", "server.cli", "server.viewer"),
     "server/sim": ("server.api", "server.db", "server.accounts", "server.runner",
