@@ -29,9 +29,9 @@ class ConsensusGains:
     gamma0: float = 0.25
     gamma1: float = 1.0
     sensor_radius_m: float = 60.0
-    k_rep: float = 400.0
+    k_rep: float = 8000.0
     safety_radius_m: float = 8.0
-    obstacle_radius_m: float = 25.0
+    obstacle_radius_m: float = 40.0
 
 
 def offsets(formation: Formation, dims: int = 2) -> np.ndarray:

@@ -11,7 +11,9 @@ fi
 stamp="$root/.venv/.installed-${1:-base}"
 if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
     "$root/.venv/bin/python" -m pip install --quiet --upgrade pip
-    spec="$root[server${1:+,$1}]"
+    # the [learn] extra needs the CPU build of torch first (any other spec pulls CUDA)
+    [ "${1:-}" != dev ] || "$root/.venv/bin/python" -m pip install --quiet torch==2.13.0
+    spec="$root[server${1:+,$1}${1:+,learn}]"
     "$root/.venv/bin/python" -m pip install --quiet -e "$spec"
     # compile the simulator's kernels now (about 10 s, once) rather than in the first show
     (cd "$root" && "$root/.venv/bin/python" -m server.sim.kernels)

@@ -60,11 +60,11 @@ class LeaderConfig:
 
 
 def segment_clearance(a: np.ndarray, b: np.ndarray, centers: np.ndarray) -> np.ndarray:
-    """Distance (K, M) from each centre (K, M, 2) to the segment a→b (K, 2)."""
-    ab = (b - a)[:, None, :]
-    t = np.clip(np.sum((centers - a[:, None, :]) * ab, -1) / np.maximum(np.sum(ab * ab, -1),
-                                                                      1e-12), 0.0, 1.0)
-    return np.linalg.norm(a[:, None, :] + t[..., None] * ab - centers, axis=-1)
+    """Distance (..., M) from centres (..., M, 2) to the segments a→b (..., 2)."""
+    ab = (b - a)[..., None, :]
+    t = np.clip(np.sum((centers - a[..., None, :]) * ab, -1)
+                / np.maximum(np.sum(ab * ab, -1), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(a[..., None, :] + t[..., None] * ab - centers, axis=-1)
 
 
 class LeaderFleet:

@@ -18,7 +18,7 @@ EXIT_BROKEN_PIPE = 141
 
 #: Sub-command modules under server.cli, in the order ``showlab --help`` lists them.
 COMMANDS = ("run", "score", "view", "plan", "formation", "export", "serve", "admin", "grade",
-            "submit", "worker")
+            "submit", "worker", "learn")
 
 
 def showlab_version() -> str:

@@ -1,0 +1,70 @@
+"""Seeded Monte Carlo missions: a leader policy plus consensus-APF followers in K worlds at once.
+
+Each of the K worlds is one episode: the leader (``policy``: states (K, 5) → actions (K,)) flies
+the fleet's task; the followers, starting in their slots, fly ``control.consensus`` on the same
+vehicle model. Per episode: leader success, collision-free (no drone touched an obstacle and no
+two drones came within ``contact_m``), completion time (s, successful episodes), and the mean
+formation error (m, followers from their slots, averaged over the flight).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from control import consensus
+from control.learn.fleet import LeaderFleet, segment_clearance
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Per-episode results, arrays (K,)."""
+
+    success: np.ndarray
+    collision_free: np.ndarray
+    time_s: np.ndarray
+    formation_error_m: np.ndarray
+    min_obstacle_clearance_m: np.ndarray
+
+
+def fly(fleet: LeaderFleet, policy: Policy, seed: int, formation=None,
+        gains: consensus.ConsensusGains | None = None, contact_m: float = 2.0) -> Outcome:
+    """Fly ``fleet.k`` episodes drawn from ``seed``; ``formation`` None flies the leader alone."""
+    gains = gains or consensus.ConsensusGains()
+    obs = fleet.reset(np.random.default_rng(seed))
+    k, dt, veh = fleet.k, fleet.cfg.dt, fleet.vehicle
+    offs = consensus.offsets(formation) if formation is not None else np.zeros((0, 2))
+    x = fleet.x[:, None, :] + offs
+    v = np.repeat(fleet.v[:, None, :], len(offs), axis=1)
+    active = np.ones(k, dtype=bool)
+    success, hit = np.zeros(k, dtype=bool), np.zeros(k, dtype=bool)
+    steps, err_sum = np.zeros(k), np.zeros(k)
+    clearance = np.full(k, np.inf)
+    centers, radii = fleet.worlds.centers, fleet.worlds.radii
+    while active.any():
+        xl, vl = fleet.x.copy(), fleet.v.copy()
+        obs, _, term, trunc, info = fleet.step(np.asarray(policy(obs)).reshape(k))
+        gap = np.min(np.linalg.norm(fleet.x[:, None] - centers, axis=-1) - radii, axis=-1)
+        if len(offs):
+            u = consensus.follower_control(x, v, xl, vl, offs, gains, centers, radii)
+            x_new, v = veh.step(x, v, u, dt)
+            seg = segment_clearance(x, x_new, centers[:, None]) - radii[:, None]  # (K, n, M)
+            x = x_new
+            gap = np.minimum(gap, seg.min(axis=(1, 2)))
+            every = np.concatenate([fleet.x[:, None], x], axis=1)
+            pair = np.linalg.norm(every[:, :, None] - every[:, None], axis=-1)
+            pair[:, np.arange(pair.shape[1]), np.arange(pair.shape[1])] = np.inf
+            hit |= active & ((seg.min(axis=(1, 2)) <= 0) | (pair.min(axis=(1, 2)) < contact_m))
+            err_sum += np.where(active, consensus.formation_error(x, fleet.x, offs), 0.0)
+        clearance = np.where(active, np.minimum(clearance, gap), clearance)
+        hit |= active & info["collision"]
+        success |= active & info["success"]
+        steps += active
+        active &= ~(term | trunc)
+    return Outcome(success, ~hit, np.where(success, steps * dt, np.nan),
+                   err_sum / np.maximum(steps, 1) if len(offs) else np.full(k, np.nan),
+                   clearance)

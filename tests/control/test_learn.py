@@ -1,0 +1,78 @@
+"""The Gymnasium envs and Greedy-DDPG (skipped, saying why, without the [learn] extra)."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium", reason="the [learn] extra (gymnasium) is not installed")
+th = pytest.importorskip("torch", reason="the [learn] extra (torch==2.13.0) is not installed")
+pytest.importorskip("stable_baselines3", reason="the [learn] extra (stable-baselines3) is absent")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+from control.learn.env import LeaderEnv, LeaderVectorEnv  # noqa: E402
+from control.learn.evaluate import evaluate  # noqa: E402
+from control.learn.greedy import ARGMAX, ARGMIN, RANDOM, choose, make  # noqa: E402
+from control.learn.policies import apf_leader  # noqa: E402
+
+
+def test_the_leader_env_passes_gymnasiums_checker():
+    check_env(LeaderEnv(), skip_render_check=True)
+    check_env(LeaderEnv("small_dense"), skip_render_check=True)
+
+
+def test_the_vector_env_steps_k_worlds_and_resets_ended_ones():
+    env = LeaderVectorEnv(16, "random")
+    obs, _ = env.reset(seed=3)
+    ended = 0
+    for _ in range(400):
+        obs, _, term, trunc, info = env.step(np.ones((16, 1), dtype=np.float32))  # circles
+        assert obs.shape == (16, 5) and env.observation_space.contains(obs)
+        if "final_obs" in info:
+            ended += int(info["_final_obs"].sum())
+            assert np.all(env.fleet.steps[info["_final_obs"]] == 0)
+    assert ended >= 16
+
+
+def test_choose_plays_argmax_argmin_random_at_the_configured_rates():
+    rng = np.random.default_rng(7)
+    n, k = 200_000, 6
+    q = rng.normal(size=(n, k))
+    idx, rule = choose(q, rng.random(n), rng.integers(0, k, n), 0.3, 0.1)
+    rates = np.bincount(rule, minlength=3) / n
+    np.testing.assert_allclose(rates, [0.3, 0.1, 0.6], atol=0.005)   # ≈ 5 σ
+    np.testing.assert_array_equal(idx[rule == ARGMAX], q[rule == ARGMAX].argmax(1))
+    np.testing.assert_array_equal(idx[rule == ARGMIN], q[rule == ARGMIN].argmin(1))
+    picked = np.bincount(idx[rule == RANDOM], minlength=k) / (rule == RANDOM).sum()
+    np.testing.assert_allclose(picked, 1 / k, atol=0.01)
+
+
+def test_greedy_ddpg_explores_through_the_critic_and_decays_eps2_per_episode():
+    model = make("greedy-ddpg", LeaderEnv(), 0, learning_starts=50, candidates=5)
+    assert model.eps2 == pytest.approx(0.1)
+    model.learn(600)
+    assert model._episode_num >= 2
+    assert model.eps2 == pytest.approx(0.1 * 0.95 ** model._episode_num)
+    counts = model.rule_counts
+    assert counts.sum() == 600 - 50
+    assert counts[ARGMAX] / counts.sum() == pytest.approx(0.3, abs=0.08)
+    # the critic has the seeds' separate 80-unit state and action branches
+    assert model.critic.state_branch[0].out_features == 80
+    assert model.critic.action_branch[0].out_features == 80
+    assert [m.out_features for m in model.actor.mu if hasattr(m, "out_features")] == [60, 80, 1]
+
+
+def test_evaluation_is_deterministic_for_a_seed():
+    a = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=5)
+    b = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=5)
+    c = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=6)
+    assert a == b and a != c
+
+
+def test_the_base_install_and_the_cli_need_no_torch():
+    code = ("import sys, server.cli, control.apf, control.consensus, control.learn.fleet\n"
+            "server.cli.build_parser()\n"
+            "assert 'torch' not in sys.modules and 'stable_baselines3' not in sys.modules\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
