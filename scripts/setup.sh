@@ -11,9 +11,13 @@ fi
 stamp="$root/.venv/.installed-${1:-base}"
 if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
     "$root/.venv/bin/python" -m pip install --quiet --upgrade pip
-    # the [learn] extra needs the CPU build of torch first (any other spec pulls CUDA)
-    [ "${1:-}" != dev ] || "$root/.venv/bin/python" -m pip install --quiet torch==2.13.0
-    spec="$root[server${1:+,$1}${1:+,learn}]"
+    spec="$root[server${1:+,$1}]"
+    if [ "${1:-}" = dev ]; then
+        # the tests run the learning lab too: its [learn] extra needs the CPU build of torch
+        # installed first (any other torch spec pulls a multi-GB CUDA build)
+        "$root/.venv/bin/python" -m pip install --quiet torch==2.13.0
+        spec="$root[server,dev,learn]"
+    fi
     "$root/.venv/bin/python" -m pip install --quiet -e "$spec"
     # compile the simulator's kernels now (about 10 s, once) rather than in the first show
     (cd "$root" && "$root/.venv/bin/python" -m server.sim.kernels)
