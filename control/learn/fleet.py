@@ -7,9 +7,9 @@ State (seeds 001/002, §2.1), each world:
 d_target the distance to the goal (m), F_rep the APF repulsion of the obstacles within the
 sensor range (``control.apf``), θ_target and θ_F the bearings of the goal and of the combined
 force F_att + F_rep relative to the heading, θ_heading the heading; angles wrapped and divided
-by π. Action a ∈ [−1, 1]: the heading rate a θ̇_max (``turn_rate_rad_s``). Speed from the attractive field:
-s = clip(k_v d_target, v_min, v_max). The vehicle turns the wanted velocity into motion under
-its own limits (``control.fixed_wing`` or ``control.point_mass``).
+by π. Action a ∈ [−1, 1]: the heading rate a θ̇_max (θ̇_max = ``turn_rate_rad_s``). Speed
+from the attractive field: s = clip(k_v d_target, v_min, v_max). The vehicle turns the wanted
+velocity into motion under its own limits (``control.fixed_wing`` or ``control.point_mass``).
 
 Rewards, as the seeds give them (|a|/a_max = |a| here):
 
@@ -90,8 +90,9 @@ class LeaderFleet:
         n = int(m.sum())
         if n:
             w = sample(self.scenario, rng, n)
-            for old, new in zip((self.worlds.goal, self.worlds.heading0, self.worlds.centers,
-                                 self.worlds.radii), (w.goal, w.heading0, w.centers, w.radii)):
+            mine = (self.worlds.goal, self.worlds.heading0, self.worlds.centers,
+                    self.worlds.radii)
+            for old, new in zip(mine, (w.goal, w.heading0, w.centers, w.radii), strict=True):
                 old[m] = new
             self.x[m] = 0.0
             self.heading[m] = w.heading0

@@ -58,7 +58,7 @@ def plot_curve(returns: np.ndarray, path: Path, size: tuple[int, int] = (640, 36
     def xy(vals):
         xs = pad + (w - 2 * pad) * np.arange(len(vals)) / max(len(vals) - 1, 1)
         ys = h - pad - (h - 2 * pad) * (vals - lo) / (hi - lo)
-        return list(zip(xs.tolist(), ys.tolist()))
+        return list(zip(xs.tolist(), ys.tolist(), strict=True))
     draw.rectangle([pad, pad, w - pad, h - pad], outline="black")
     if len(returns) > 1:
         draw.line(xy(returns), fill=(170, 170, 170), width=1)

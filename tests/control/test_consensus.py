@@ -8,7 +8,6 @@ from control.fixed_wing import FixedWing
 from control.point_mass import PointMass
 from planner.formations.shapes import grid
 
-
 #: the closest approach the crossing test requires, metres: half the 8 m safety radius (the
 #: point mass brakes at most 6 m/s², so repulsion that starts at 8 m cannot hold 8 m)
 CLOSEST_M = 4.0
