@@ -48,17 +48,19 @@ def fly(fleet: LeaderFleet, policy: Policy, seed: int, formation=None,
     while active.any():
         xl, vl = fleet.x.copy(), fleet.v.copy()
         obs, _, term, trunc, info = fleet.step(np.asarray(policy(obs)).reshape(k))
-        gap = np.min(np.linalg.norm(fleet.x[:, None] - centers, axis=-1) - radii, axis=-1)
+        gap = np.min(np.linalg.norm(fleet.x[:, None] - centers, axis=-1) - radii, axis=-1,
+                     initial=np.inf)
         if len(offs):
             u = consensus.follower_control(x, v, xl, vl, offs, gains, centers, radii)
             x_new, v = veh.step(x, v, u, dt)
             seg = segment_clearance(x, x_new, centers[:, None]) - radii[:, None]  # (K, n, M)
             x = x_new
-            gap = np.minimum(gap, seg.min(axis=(1, 2)))
+            seg_gap = seg.min(axis=(1, 2), initial=np.inf)
+            gap = np.minimum(gap, seg_gap)
             every = np.concatenate([fleet.x[:, None], x], axis=1)
             pair = np.linalg.norm(every[:, :, None] - every[:, None], axis=-1)
             pair[:, np.arange(pair.shape[1]), np.arange(pair.shape[1])] = np.inf
-            hit |= active & ((seg.min(axis=(1, 2)) <= 0) | (pair.min(axis=(1, 2)) < contact_m))
+            hit |= active & ((seg_gap <= 0) | (pair.min(axis=(1, 2)) < contact_m))
             err_sum += np.where(active, consensus.formation_error(x, fleet.x, offs), 0.0)
         clearance = np.where(active, np.minimum(clearance, gap), clearance)
         hit |= active & info["collision"]

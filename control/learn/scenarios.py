@@ -4,7 +4,7 @@ Every world starts at the origin heading roughly at its goal (± 30°), the goal
 on a random bearing; M circular obstacles sit in the corridor between them (along-track
 fraction 0.25–0.8, across-track N(0, σ)), so they are in the way without covering start or
 goal. ``random`` is the field the leader trains on; ``large_sparse`` and ``small_dense`` are
-the unseen fields. Units metres, radians.
+the unseen fields; ``open`` has no obstacles. Units metres, radians.
 """
 
 from __future__ import annotations
@@ -29,7 +29,12 @@ SCENARIOS = {
     "random": Scenario("random", 5, 10.0, 25.0, 40.0),
     "large_sparse": Scenario("large_sparse", 3, 30.0, 45.0, 30.0),
     "small_dense": Scenario("small_dense", 14, 4.0, 10.0, 60.0),
+    # no obstacles: the goal-seeking and formation-keeping part of the task alone
+    "open": Scenario("open", 0, 0.0, 0.0, 0.0),
 }
+
+#: The seeds' three Monte Carlo fields (what ``showlab learn eval`` runs by default).
+PAPER_SCENARIOS = ("random", "large_sparse", "small_dense")
 
 
 def scenario(name: str) -> Scenario:

@@ -13,7 +13,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from control.learn.scenarios import SCENARIOS
+from control.learn.scenarios import PAPER_SCENARIOS, SCENARIOS
 
 MISSING = ("showlab learn needs the learning extra: pip install torch==2.13.0 && "
            "pip install -e '.[learn]'  ({error})")
@@ -35,7 +35,7 @@ def register(sub) -> None:
     ev.add_argument("--policy", action="append", default=None,
                     help="'apf' or a leader.zip (repeatable; default apf)")
     ev.add_argument("--scenario", action="append", choices=sorted(SCENARIOS), default=None,
-                    help="repeatable; default all three")
+                    help="repeatable; default the seeds' three fields")
     ev.add_argument("--episodes", type=int, default=200)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--out", type=Path, default=Path("runs/learn/eval"))
@@ -78,7 +78,8 @@ def run_eval(args: argparse.Namespace) -> int:
     except FileNotFoundError as error:
         print(f"showlab learn eval: {error}", file=sys.stderr)
         return 2
-    rows = evaluate(policies, args.scenario or list(SCENARIOS), args.episodes, args.seed)
+    rows = evaluate(policies, args.scenario or list(PAPER_SCENARIOS), args.episodes,
+                    args.seed)
     md, csv = write_tables(rows, args.out)
     print(md.read_text(), end="")
     print(f"→ {md}, {csv}")

@@ -13,9 +13,7 @@ pytest.importorskip("stable_baselines3", reason="the [learn] extra (stable-basel
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from control.learn.env import LeaderEnv, LeaderVectorEnv  # noqa: E402
-from control.learn.evaluate import evaluate  # noqa: E402
 from control.learn.greedy import ARGMAX, ARGMIN, RANDOM, choose, make  # noqa: E402
-from control.learn.policies import apf_leader  # noqa: E402
 
 
 def test_the_leader_env_passes_gymnasiums_checker():
@@ -62,13 +60,6 @@ def test_greedy_ddpg_explores_through_the_critic_and_decays_eps2_per_episode():
     assert model.critic.state_branch[0].out_features == 80
     assert model.critic.action_branch[0].out_features == 80
     assert [m.out_features for m in model.actor.mu if hasattr(m, "out_features")] == [60, 80, 1]
-
-
-def test_evaluation_is_deterministic_for_a_seed():
-    a = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=5)
-    b = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=5)
-    c = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=6)
-    assert a == b and a != c
 
 
 def test_the_base_install_and_the_cli_need_no_torch():

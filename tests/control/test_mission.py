@@ -1,0 +1,30 @@
+"""Monte Carlo missions (pure numpy): open space, determinism, the table files."""
+
+import dataclasses
+
+import numpy as np
+
+from control import consensus
+from control.learn.evaluate import evaluate, write_tables
+from control.learn.fleet import LeaderFleet
+from control.learn.mission import fly
+from control.learn.policies import apf_leader
+from control.learn.scenarios import SCENARIOS
+
+
+def test_in_open_space_every_mission_succeeds_without_contact():
+    empty = dataclasses.replace(SCENARIOS["random"], count=0)
+    o = fly(LeaderFleet(32, empty), apf_leader, 2, consensus.diamond())
+    assert o.success.all() and o.collision_free.all()
+    assert np.all(o.min_obstacle_clearance_m == np.inf)
+    assert np.all(o.time_s > 300 / 16)                      # ≥ 300 m at ≤ 16 m/s
+
+
+def test_evaluation_is_deterministic_for_a_seed(tmp_path):
+    a = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=5)
+    b = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=5)
+    c = evaluate({"apf": apf_leader}, ["random", "small_dense"], 20, seed=6)
+    assert a == b and a != c
+    md, csv = write_tables(a, tmp_path)
+    assert md.read_text().count("\n") == 2 + 2
+    assert csv.read_text().splitlines()[0].startswith("policy,scenario,episodes,success_%")
