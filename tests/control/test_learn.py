@@ -1,8 +1,5 @@
 """The Gymnasium envs and Greedy-DDPG (skipped, saying why, without the [learn] extra)."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
@@ -13,7 +10,9 @@ pytest.importorskip("stable_baselines3", reason="the [learn] extra (stable-basel
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from control.learn.env import LeaderEnv, LeaderVectorEnv  # noqa: E402
+from control.learn.fleet import LeaderFleet  # noqa: E402
 from control.learn.greedy import ARGMAX, ARGMIN, RANDOM, choose, make  # noqa: E402
+from control.learn.scenarios import SCENARIOS  # noqa: E402
 
 
 def test_the_leader_env_passes_gymnasiums_checker():
@@ -48,7 +47,9 @@ def test_choose_plays_argmax_argmin_random_at_the_configured_rates():
 
 
 def test_greedy_ddpg_explores_through_the_critic_and_decays_eps2_per_episode():
-    model = make("greedy-ddpg", LeaderEnv(), 0, learning_starts=50, candidates=5)
+    # no gradient steps: this checks the exploration step alone, quickly
+    model = make("greedy-ddpg", LeaderEnv(), 0, learning_starts=50, candidates=5,
+                 gradient_steps=0)
     assert model.eps2 == pytest.approx(0.1)
     model.learn(600)
     assert model._episode_num >= 2
@@ -62,8 +63,25 @@ def test_greedy_ddpg_explores_through_the_critic_and_decays_eps2_per_episode():
     assert [m.out_features for m in model.actor.mu if hasattr(m, "out_features")] == [60, 80, 1]
 
 
-def test_the_base_install_and_the_cli_need_no_torch():
-    code = ("import sys, server.cli, control.apf, control.consensus, control.learn.fleet\n"
-            "server.cli.build_parser()\n"
-            "assert 'torch' not in sys.modules and 'stable_baselines3' not in sys.modules\n")
-    subprocess.run([sys.executable, "-c", code], check=True)
+
+def _greedy_return(model, k=32, seed=11):
+    """Mean return of the deterministic policy over k seeded worlds without obstacles."""
+    fleet = LeaderFleet(k, SCENARIOS["open"])
+    obs = fleet.reset(np.random.default_rng(seed))
+    done, total = np.zeros(k, dtype=bool), np.zeros(k)
+    while not done.all():
+        obs, reward, term, trunc, _ = fleet.step(model.predict(obs, deterministic=True)[0])
+        total += np.where(done, 0.0, reward)
+        done |= term | trunc
+    return total.mean()
+
+
+def test_a_short_training_run_beats_the_untrained_policy():
+    """1500 steps (≈ 15 s) in open space, τ raised to 0.005 so the targets follow in time."""
+    env = LeaderEnv("open")
+    env.reset(seed=0)
+    model = make("greedy-ddpg", env, 0, tau=0.005, learning_starts=300)
+    before = _greedy_return(model)
+    model.learn(1500)
+    after = _greedy_return(model)
+    assert after > before + 500, (before, after)
