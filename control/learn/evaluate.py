@@ -17,6 +17,7 @@ from control.learn.fleet import LeaderFleet
 from control.learn.mission import Policy, fly
 from control.learn.policies import apf_leader
 from control.learn.scenarios import SCENARIOS
+from control.vehicles import vehicle
 
 COLUMNS = ("policy", "scenario", "episodes", "success_%", "collision_free_%",
            "completion_s", "formation_error_m")
@@ -35,13 +36,15 @@ def load_policy(spec: str) -> Policy:
     return lambda obs: model.predict(obs, deterministic=True)[0].reshape(-1)
 
 
-def evaluate(policies: dict[str, Policy], scenarios: list[str], episodes: int, seed: int
-             ) -> list[dict[str, float | str]]:
-    """One row per (policy, scenario): the module's metrics over ``episodes`` seeded worlds."""
+def evaluate(policies: dict[str, Policy], scenarios: list[str], episodes: int, seed: int,
+             vehicle_name: str = "fixed-wing") -> list[dict[str, float | str]]:
+    """One row per (policy, scenario): the module's metrics over ``episodes`` seeded worlds,
+    leader and followers flying ``vehicle_name`` (``control.vehicles``)."""
     rows = []
     for name, policy in policies.items():
         for sc in scenarios:
-            o = fly(LeaderFleet(episodes, SCENARIOS[sc]), policy, seed, consensus.diamond())
+            o = fly(LeaderFleet(episodes, SCENARIOS[sc], vehicle(vehicle_name)), policy, seed,
+                    consensus.diamond())
             rows.append({"policy": name, "scenario": sc, "episodes": episodes,
                          "success_%": 100 * o.success.mean(),
                          "collision_free_%": 100 * o.collision_free.mean(),

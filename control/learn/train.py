@@ -16,6 +16,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from control.learn.env import LeaderEnv
 from control.learn.greedy import make
+from control.vehicles import vehicle
 
 
 class EpisodeLog(BaseCallback):
@@ -69,11 +70,12 @@ def plot_curve(returns: np.ndarray, path: Path, size: tuple[int, int] = (640, 36
 
 
 def train(algo: str, episodes: int, seed: int, out: Path, scenario_name: str = "random",
-          checkpoint_every: int = 50, command: str = "", report: Callable[[str], None] = print,
+          vehicle_name: str = "fixed-wing", checkpoint_every: int = 50, command: str = "",
+          report: Callable[[str], None] = print,
           **overrides) -> list[tuple[int, float, int, int]]:
     """Train and write ``out``'s files; returns the (episode, return, success, steps) rows."""
     out.mkdir(parents=True, exist_ok=True)
-    env = LeaderEnv(scenario_name)
+    env = LeaderEnv(scenario_name, vehicle(vehicle_name))
     env.reset(seed=seed)
     model = make(algo, env, seed, **overrides)
     log = EpisodeLog(episodes, out, checkpoint_every, report)

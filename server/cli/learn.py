@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from control.learn.scenarios import PAPER_SCENARIOS, SCENARIOS
+from control.vehicles import VEHICLES
 
 MISSING = ("showlab learn needs the learning extra: pip install torch==2.13.0 && "
            "pip install -e '.[learn]'  ({error})")
@@ -28,6 +29,7 @@ def register(sub) -> None:
     train.add_argument("--episodes", type=int, default=200)
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--scenario", choices=sorted(SCENARIOS), default="random")
+    train.add_argument("--vehicle", choices=sorted(VEHICLES), default="fixed-wing")
     train.add_argument("--out", type=Path, default=None,
                        help="output folder (default runs/learn/ALGO-seedS)")
     train.set_defaults(func=run_train)
@@ -36,6 +38,8 @@ def register(sub) -> None:
                     help="'apf' or a leader.zip (repeatable; default apf)")
     ev.add_argument("--scenario", action="append", choices=sorted(SCENARIOS), default=None,
                     help="repeatable; default the seeds' three fields")
+    ev.add_argument("--vehicle", choices=sorted(VEHICLES), default="fixed-wing",
+                    help="what the leader and the followers fly")
     ev.add_argument("--episodes", type=int, default=200)
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--out", type=Path, default=Path("runs/learn/eval"))
@@ -57,8 +61,10 @@ def run_train(args: argparse.Namespace) -> int:
     out = args.out or Path("runs/learn") / f"{args.algo}-seed{args.seed}"
     command = shlex.join(["showlab", "learn", "train", "leader", "--algo", args.algo,
                           "--episodes", str(args.episodes), "--seed", str(args.seed),
-                          "--scenario", args.scenario, "--out", str(out)])
-    rows = train(args.algo, args.episodes, args.seed, out, args.scenario, command=command,
+                          "--scenario", args.scenario, "--vehicle", args.vehicle,
+                          "--out", str(out)])
+    rows = train(args.algo, args.episodes, args.seed, out, args.scenario, args.vehicle,
+                 command=command,
                  report=lambda line: print(line, flush=True))
     wins = sum(r[2] for r in rows)
     print(f"trained {len(rows)} episodes ({wins} reached the goal) → {out}/leader.zip, "
@@ -79,7 +85,7 @@ def run_eval(args: argparse.Namespace) -> int:
         print(f"showlab learn eval: {error}", file=sys.stderr)
         return 2
     rows = evaluate(policies, args.scenario or list(PAPER_SCENARIOS), args.episodes,
-                    args.seed)
+                    args.seed, args.vehicle)
     md, csv = write_tables(rows, args.out)
     print(md.read_text(), end="")
     print(f"→ {md}, {csv}")
