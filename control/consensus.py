@@ -8,7 +8,9 @@ For follower i (of n) behind the leader L:
 with b_ij = 1 when followers i ≠ j are within the sensor radius R_s (else 0), h_i = 1 (every
 follower hears the leader) and f_i the APF repulsion (``control.apf``) from obstacles and from
 the other drones (leader included) within the safety radius r0 = ``safety_radius_m``. The
-offsets r'_i come from any planner Formation: point 0 is the leader, the others the followers.
+offsets r'_i come from any planner Formation: point 0 is the leader, the others the followers;
+they are world-frame (east, north): the formation keeps its compass orientation as the leader
+turns, as a light-show formation does.
 Units: metres, m/s, and u in m/s² (an acceleration command for a vehicle model).
 """
 

@@ -98,6 +98,7 @@ class GreedyDDPG(DDPG):
                                                             ou_sigma * np.ones(shape))
         self.rule_counts = np.zeros(3, dtype=np.int64)
         self._episodes_seen = 0
+        self._choice_rng = np.random.default_rng(self.seed)
 
     @property
     def eps2(self) -> float:
@@ -118,7 +119,7 @@ class GreedyDDPG(DDPG):
             k = self.candidates
             q = self.critic.q1_forward(obs.repeat_interleave(k, 0),
                                        cand.reshape(n_envs * k, -1)).reshape(n_envs, k)
-        rng = np.random.default_rng(int(th.randint(0, 2**31 - 1, ()).item()))
+        rng = self._choice_rng
         idx, rule = choose(q.cpu().numpy(), rng.random(n_envs), rng.integers(0, k, n_envs),
                            self.eps1, self.eps2)
         self.rule_counts += np.bincount(rule, minlength=3)

@@ -85,3 +85,18 @@ def test_a_short_training_run_beats_the_untrained_policy():
     model.learn(1500)
     after = _greedy_return(model)
     assert after > before + 500, (before, after)
+
+
+def test_learn_train_writes_policy_curve_and_command_and_eval_loads_it(tmp_path, capsys):
+    from server.cli import main
+    out = tmp_path / "run"
+    assert main(["learn", "train", "leader", "--algo", "greedy-ddpg", "--episodes", "1",
+                 "--scenario", "open", "--out", str(out)]) == 0
+    assert "episode 1/1" in capsys.readouterr().out
+    assert (out / "curve.csv").read_text().count("\n") == 2
+    assert (out / "curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert (out / "command.txt").read_text().startswith(
+        "showlab learn train leader --algo greedy-ddpg --episodes 1 --seed 0 --scenario open")
+    assert main(["learn", "eval", "--policy", str(out / "leader.zip"), "--episodes", "3",
+                 "--scenario", "open", "--out", str(tmp_path / "eval")]) == 0
+    assert "leader.zip | open | 3 |" in capsys.readouterr().out
