@@ -8,8 +8,9 @@ d_target the distance to the goal (m), F_rep the APF repulsion of the obstacles 
 sensor range (``control.apf``), θ_target and θ_F the bearings of the goal and of the combined
 force F_att + F_rep relative to the heading, θ_heading the heading; angles wrapped and divided
 by π. Action a ∈ [−1, 1]: the heading rate a θ̇_max (θ̇_max = ``turn_rate_rad_s``). Speed
-from the attractive field: s = clip(k_v d_target, v_min, v_max). The vehicle turns the wanted
-velocity into motion under its own limits (``control.fixed_wing`` or ``control.point_mass``).
+from the attractive field: s = clip(k_v d_target, v_min, min(v_max, cruise)). The vehicle
+turns the wanted velocity into motion under its own limits (``control.fixed_wing`` or
+``control.point_mass``).
 
 Rewards, as the seeds give them (|a|/a_max = |a| here):
 
@@ -52,6 +53,9 @@ class LeaderConfig:
     k_att: float = 0.02
     d_star_m: float = 50.0
     k_v: float = 0.1
+    #: the leader's top speed command, m/s: below the vehicle's v_max so followers that fell
+    #: behind (a detour round an obstacle) can catch up
+    cruise_m_s: float = 12.0
     goal_radius_m: float = 10.0
     body_radius_m: float = 1.0
     max_steps: int = 300
@@ -137,7 +141,7 @@ class LeaderFleet:
         to_goal = self.worlds.goal - self.x
         heading_err = np.abs(wrap(self.heading - np.arctan2(to_goal[:, 1], to_goal[:, 0])))
         new_heading = self.heading + a * c.turn_rate_rad_s * c.dt
-        speed = np.clip(c.k_v * self.d, veh.v_min, veh.v_max)
+        speed = np.clip(c.k_v * self.d, veh.v_min, min(veh.v_max, c.cruise_m_s))
         want = speed[:, None] * np.stack([np.cos(new_heading), np.sin(new_heading)], -1)
         x_old = self.x
         self.x, self.v = veh.step(self.x, self.v, (want - self.v) / c.dt, c.dt)

@@ -15,12 +15,12 @@ def _fleet(k=4):
 
 def test_a_step_that_jumps_through_an_obstacle_is_a_collision():
     f = _fleet(1)
-    f.worlds.centers[0] = [[6.0, 0.0]] * f.scenario.count      # a 1 m circle on the path
-    f.worlds.radii[0] = 1.0
+    f.worlds.centers[0] = [[4.0, 0.0]] * f.scenario.count      # a 0.5 m circle on the path
+    f.worlds.radii[0] = 0.5
     f.heading[0], f.v[0] = 0.0, [16.0, 0.0]
     f.worlds.goal[0] = [400.0, 0.0]
     _, reward, term, _, info = f.step(np.zeros(1))
-    assert f.x[0, 0] > 7.0                                     # ended beyond the circle
+    assert f.x[0, 0] > 4.5 + f.cfg.body_radius_m                # ended beyond its reach
     assert info["collision"][0] and term[0]
     assert reward[0] < -f.cfg.end_reward / 2
 

@@ -28,3 +28,11 @@ def test_evaluation_is_deterministic_for_a_seed(tmp_path):
     md, csv = write_tables(a, tmp_path)
     assert md.read_text().count("\n") == 2 + 2
     assert csv.read_text().splitlines()[0].startswith("policy,scenario,episodes,success_%")
+
+
+def test_fixed_wing_followers_hold_the_diamond_in_open_space():
+    """The leader cruises below the followers' top speed, so they can close on their slots
+    (at the vehicle's v_max they could only trail: 4.4 m mean error)."""
+    empty = dataclasses.replace(SCENARIOS["random"], count=0)
+    o = fly(LeaderFleet(64, empty), apf_leader, 1, consensus.diamond())
+    assert o.formation_error_m.mean() < 2.0
