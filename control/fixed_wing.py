@@ -5,7 +5,8 @@ point-mass quadrotor takes, so every controller runs on both), one step of dt se
 
     v* = v + u dt                                    (what u asks for)
     θ' = θ + clip(wrap(∠v* − θ), ±θ̇_max dt)          (turn towards it, rate-limited)
-    s' = clip(‖v*‖, s ± a_max dt, [v_min, v_max])     (speed change, accel- and speed-limited)
+    s' = clip(v* · ĥ', s ± a_max dt, [v_min, v_max])  (the part of v* along the new heading,
+                                                       accel- and speed-limited)
     v' = s' (cos θ', sin θ'),   x' = x + v' dt
 
 Shapes: any leading axes (K worlds × N vehicles), last axis 2. Units m, m/s, m/s², rad/s.
@@ -52,9 +53,10 @@ class FixedWing:
         speed = np.linalg.norm(v, axis=-1)
         turn = np.clip(wrap(np.arctan2(want[..., 1], want[..., 0]) - heading),
                        -self.turn_rate_max * dt, self.turn_rate_max * dt)
-        dv = self.accel_max * dt
-        new_speed = np.clip(np.clip(np.linalg.norm(want, axis=-1), speed - dv, speed + dv),
-                            self.v_min, self.v_max)
         h = heading + turn
-        v_new = new_speed[..., None] * np.stack([np.cos(h), np.sin(h)], axis=-1)
+        along = np.stack([np.cos(h), np.sin(h)], axis=-1)
+        dv = self.accel_max * dt
+        new_speed = np.clip(np.clip(np.sum(want * along, axis=-1), speed - dv, speed + dv),
+                            self.v_min, self.v_max)
+        v_new = new_speed[..., None] * along
         return x + v_new * dt, v_new

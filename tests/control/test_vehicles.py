@@ -37,3 +37,12 @@ def test_point_mass_limits_acceleration_and_speed_and_may_hover():
     for _ in range(20):
         x, v = pm.step(x, v, np.array([[100.0, 0, 0], [0, 0, 0]]), 1.0)
     np.testing.assert_allclose(np.linalg.norm(v, axis=-1), [10.0, 0.0])
+
+
+def test_a_fixed_wing_asked_to_reverse_slows_down_while_it_turns():
+    """v* behind the aircraft: it brakes (the part of v* along its heading is negative),
+    never speeds up to turn on a wider circle."""
+    fw = FixedWing(v_min=8.0, v_max=16.0, accel_max=4.0)
+    v = fw.initial_velocity(np.zeros(1), 12.0)
+    _, v = fw.step(np.zeros((1, 2)), v, np.array([[-1e3, 1.0]]), 0.5)
+    assert np.linalg.norm(v) == pytest.approx(12.0 - 4.0 * 0.5)
