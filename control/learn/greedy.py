@@ -44,10 +44,10 @@ def choose(q: np.ndarray, u: np.ndarray, pick: np.ndarray, eps1: float, eps2: fl
 class BranchCritic(ContinuousCritic):
     """Q(s, a) = W3 ReLU(W2 [ReLU(S s) + ReLU(A a)]) with S, A 80 units, W2 60 units."""
 
-    def __init__(self, *args, branch: int = 80, hidden: int = 60, **kwargs) -> None:
-        kwargs["n_critics"] = 0
-        super().__init__(*args, **kwargs)
-        features_dim = kwargs.get("features_dim", args[4] if len(args) > 4 else None)
+    def __init__(self, *, features_dim: int, branch: int = 80, hidden: int = 60,
+                 **kwargs) -> None:
+        kwargs["n_critics"] = 0                  # SB3 builds no MLP of its own; ours follow
+        super().__init__(features_dim=features_dim, **kwargs)
         act_dim = int(np.prod(self.action_space.shape))
         self.state_branch = nn.Sequential(nn.Linear(features_dim, branch), nn.ReLU())
         self.action_branch = nn.Sequential(nn.Linear(act_dim, branch), nn.ReLU())
