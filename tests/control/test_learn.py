@@ -77,12 +77,13 @@ def _greedy_return(model, k=32, seed=11):
 
 
 def test_a_short_training_run_beats_the_untrained_policy():
-    """1500 steps (≈ 15 s) in open space, τ raised to 0.005 so the targets follow in time."""
+    """2500 steps (15–40 s here) in open space, τ raised to 0.005 so the targets follow in
+    time; the untrained actor strays or times out (return ≈ −800), a trained one arrives."""
     env = LeaderEnv("open")
     env.reset(seed=0)
     model = make("greedy-ddpg", env, 0, tau=0.005, learning_starts=300)
     before = _greedy_return(model)
-    model.learn(1500)
+    model.learn(2500)
     after = _greedy_return(model)
     assert after > before + 500, (before, after)
 
