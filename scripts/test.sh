@@ -34,5 +34,5 @@ if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
     fi
 fi
 cd "$root"
-.venv/bin/python -m ruff check client_api planner server tests bench examples
+.venv/bin/python -m ruff check client_api control planner server tests bench examples
 exec .venv/bin/python -m pytest "$@"
