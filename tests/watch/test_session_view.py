@@ -14,30 +14,9 @@ import pytest
 
 from client_api.show import Show
 from tests.viewer.browser_helpers import green, in_region, screenshot, wait_for
-from tests.watch.test_browser import MAX_HOVER_S, N_DRONES, panel_text
+from tests.watch.test_browser import N_DRONES, fly, panel_text
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
-
-
-def fly(show: Show, go: threading.Event, seen: threading.Event, done: list) -> None:
-    """The student's script on their laptop: light up, wait for the watcher, take off, hover
-    until seen, land."""
-    drones = [show.connect(i) for i in range(show.n_drones)]
-    for d in drones:
-        d.set_led(0, 255, 0)
-    go.wait(60.0)
-    with show.parallel():
-        for d in drones:
-            d.takeoff(4.0)
-    hovered = 0.0
-    while not seen.is_set() and hovered < MAX_HOVER_S:
-        show.sleep(0.5)
-        hovered += 0.5
-    with show.parallel():
-        for d in drones:
-            d.land()
-    show.finish()
-    done.append(True)
 
 
 def test_a_live_session_is_watched_while_it_flies_then_played_back(browser_page, course,
@@ -70,7 +49,7 @@ def test_a_live_session_is_watched_while_it_flies_then_played_back(browser_page,
         assert "(live)" in panel_text(page) and not done
         seen.set()
         pilot.join(60.0)
-        assert done, "the script did not finish"
+        assert done, "the script did not finish"  # (its recording stays on the server)
         wait_for(lambda: "(live)" not in panel_text(page) and " of " in panel_text(page),
                  page=page, timeout_s=60.0, what="the kept show's playback")
         page.screenshot(path=str(tmp_path / "session-playback.png"))
