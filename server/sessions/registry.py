@@ -18,6 +18,7 @@ concurrent opens cannot overshoot them. Ended sessions stay listed (newest first
 
 from __future__ import annotations
 
+import asyncio
 import sys
 import threading
 from collections import deque
@@ -41,8 +42,8 @@ SESSIONS_DIR = "sessions"
 
 
 class SessionListener(Protocol):
-    """What a registry tells about its sessions (each call on the event loop's thread; keep
-    it short)."""
+    """What a registry tells about its sessions: ``opened`` on the thread that opens the
+    session (keep it short); ``ended`` and ``forgotten`` in a worker thread (they may block)."""
 
     def opened(self, session: LiveSession) -> None: ...
 
@@ -95,6 +96,12 @@ class SessionRegistry:
             if not any(s.owner_id == session.owner_id for s in self._live.values()):
                 self._rates.pop(session.owner_id, None)
         await session.end(status, reason)
+        await asyncio.to_thread(self._after_end, session, dropped)
+
+    def _after_end(self, session: LiveSession, dropped: list[LiveSession]) -> None:
+        """Tell the listeners that ``session`` ended and that ``dropped`` left the recent list,
+        and delete what those kept: in a worker thread, since that work blocks (loading a kept
+        show for playback, stopping a view's server, removing folders)."""
         for listener in self.listeners:
             listener.ended(session)
         for old in dropped:
