@@ -335,6 +335,9 @@ class ShowInfo(_Message):
     version: int = PROTOCOL_VERSION
     n_drones: int
     home_positions_m: list[tuple[float, float, float]]
+    #: Drones the show flies itself (an assignment's leader), by id: why a script may not
+    #: connect to them (what ``Show.connect`` raises).
+    scripted_drones: dict[int, str] = Field(default_factory=dict)
 
 
 class ReplyError(_Message):

@@ -221,6 +221,8 @@ class Show:
             raise DroneIdError(
                 f"there is no drone {drone_id} in this show: valid ids are 0 to "
                 f"{self.n_drones - 1} ({self.n_drones} drones; ask for more with --drones)")
+        if drone_id in self.transport.scripted_drones:
+            raise DroneIdError(self.transport.scripted_drones[drone_id])
         if drone_id not in self._drones:
             self._drones[drone_id] = Drone(self, drone_id)
         return self._drones[drone_id]

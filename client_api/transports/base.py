@@ -8,7 +8,8 @@ runs are deterministic and need no background thread.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from types import MappingProxyType
 
 import numpy as np
 
@@ -23,6 +24,9 @@ class Transport(ABC):
     #: Runs the script's on-board controllers for one tick (set by the Show): one velocity
     #: (m/s) or None per state. Blocking calls invoke it at every on-board tick they pass.
     onboard_handler: Callable[[OnboardTick], list] | None = None
+    #: Drones the show flies itself (an assignment's leader): id -> why a script may not
+    #: connect to them. Read-only; set from the show's description.
+    scripted_drones: Mapping[int, str] = MappingProxyType({})
 
     @property
     @abstractmethod

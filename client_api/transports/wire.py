@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from collections.abc import Sequence
+from types import MappingProxyType
 
 import numpy as np
 
@@ -54,6 +55,7 @@ class RequestTransport(Transport):
             raise TransportError("the simulator did not describe the show in its first reply")
         self.n_drones = info.n_drones
         self._home = np.array(info.home_positions_m, dtype=np.float64).reshape(-1, 3)
+        self.scripted_drones = MappingProxyType(dict(info.scripted_drones))
 
     @abstractmethod
     def _exchange(self, body: bytes) -> bytes:

@@ -19,7 +19,7 @@ from scipy.spatial import cKDTree
 from planner import formations
 from planner.formation_files import load_formation
 from planner.limits import DroneLimits, Geofence, ScoringParams
-from planner.obstacles import Obstacle
+from planner.obstacles import Obstacle, ObstacleSet, label
 from server.grading.criteria import (
     Check,
     Operand,
@@ -28,7 +28,12 @@ from server.grading.criteria import (
     parse_check,
     parse_operand,
 )
+from server.runner.leader import LeaderPath
 from server.sim.config import DisturbanceConfig, EngineConfig, Fidelity, LinkConfig
+from server.sim.obstacle_field import ObstacleField
+
+#: How finely the leader's path is checked against the obstacles at load, s of its reference.
+LEADER_CHECK_STEP_S = 0.1
 
 #: Formation generators an assignment may name (``planner.formations``), by ``shape``.
 GENERATORS = {name: getattr(formations, name) for name in (
@@ -103,6 +108,9 @@ class Scenario(_Model):
     seed: int = Field(0, ge=0)
     link: LinkConfig = LinkConfig()
     disturbances: DisturbanceConfig = DisturbanceConfig()
+    obstacle_field: ObstacleField | None = Field(
+        None, description="a seeded random field of static obstacles (server.sim.obstacle_field)"
+        " beside the assignment's own obstacles: hidden fields make test scenarios")
 
 
 class Criterion(_Model):
@@ -160,6 +168,10 @@ class Assignment(_Model):
     obstacles: tuple[Obstacle, ...] = Field(
         (), description="obstacles every scenario's show has (planner.obstacles: cylinders and "
         "spheres, static or on a path); a rubric may check min_obstacle_clearance_m")
+    leader: LeaderPath | None = Field(
+        None, description="a drone the grader flies along a path itself (the script may not "
+        "command it) and the followers' slots behind it (server.runner.leader); a rubric "
+        "checks formation.* (server.grading.follow_check)")
     accepts: list[Literal["script", "show"]] = Field(
         default=["script"], min_length=1, description="what a student may submit: a script, "
         "and/or a show from the show builder (graded as its generated script)")
@@ -195,7 +207,8 @@ class Assignment(_Model):
             n_drones=self.drones, seed=scenario.seed, fidelity=c.fidelity,
             time_limit_s=c.time_limit_s, limits=self.drone_limits(), geofence=c.geofence,
             link=scenario.link, disturbances=scenario.disturbances,
-            collision_radius_m=c.drone_radius_m, obstacles=self.obstacles)
+            collision_radius_m=c.drone_radius_m, obstacles=self.obstacles,
+            obstacle_field=scenario.obstacle_field)
 
     def start_points(self, base_dir: Path) -> np.ndarray:
         """(N, 3) metres: ``start``, or the landed home grid of the engine."""
@@ -227,11 +240,14 @@ class Assignment(_Model):
                 out.append(((key,), str(exc)))
                 continue
             out += [((key,), m) for m in _tolerance_problems(pts, self.constraints)]
+        out += self._leader_problems()
         for k, s in enumerate(self.scenarios):
             try:
-                self.engine_config(s)
+                config = self.engine_config(s)
             except ValueError as exc:
                 out.append((("scenarios", k), _first_line(exc)))
+            else:
+                out += [(("scenarios", k), m) for m in self._leader_path_problems(config)]
             if self.constraints.fidelity == "kinematic" and s.disturbances != DisturbanceConfig():
                 out.append((("scenarios", k, "disturbances"), "wind and position noise act on "
                             "the dynamic model only: set constraints.fidelity: dynamic"))
@@ -240,6 +256,9 @@ class Assignment(_Model):
             check = c.parsed
             if not known_field(check.field):
                 out.append((("rubric", k, "check"), f"unknown field {check.field!r}"))
+            elif check.field.split(".")[0] == "formation" and self.leader is None:
+                out.append((("rubric", k, "check"), f"{check.field!r} measures the followers "
+                            "behind a scripted leader: this assignment has no 'leader'"))
             for what, operand in (("check", check.operand), ("partial", c.partial_operand)):
                 if operand is not None and operand.name is not None and operand.name not in names:
                     out.append((("rubric", k, what), f"unknown name {operand.name!r}: a "
@@ -252,6 +271,49 @@ class Assignment(_Model):
                 except (ValueError, TypeError) as exc:
                     out.append((("rubric", k, "partial"), str(exc)))
         return out
+
+
+    def _leader_problems(self) -> list[tuple[tuple, str]]:
+        """The leader's id, its number of slots and its speed against the show."""
+        lead = self.leader
+        if lead is None:
+            return []
+        out: list[tuple[tuple, str]] = []
+        if lead.drone >= self.drones:
+            out.append((("leader", "drone"), f"drone {lead.drone} is not in a show of "
+                        f"{self.drones} drones (ids 0 to {self.drones - 1})"))
+        if len(lead.slots_m) != self.drones - 1:
+            out.append((("leader", "slots_m"), f"{len(lead.slots_m)} slots for "
+                        f"{self.drones - 1} followers: give one per drone but the leader, in "
+                        "id order"))
+        if lead.speed_mps > self.constraints.max_speed_horizontal_mps:
+            out.append((("leader", "speed_mps"), f"{lead.speed_mps:g} m/s is above the "
+                        f"horizontal speed limit ({self.constraints.max_speed_horizontal_mps:g}"
+                        " m/s): the leader could not keep to its schedule"))
+        return out
+
+    def _leader_path_problems(self, config: EngineConfig) -> list[str]:
+        """The leader's reference must stay ``leader.clearance_m`` clear of every obstacle of
+        the scenario (its field included), at the time it passes: else the grader's own drone
+        would crash. Checked every :data:`LEADER_CHECK_STEP_S` of the reference."""
+        lead = self.leader
+        if lead is None or lead.drone >= self.drones or not config.world_obstacles:
+            return []
+        home = config.home_positions()[lead.drone]
+        t = np.arange(0.0, lead.end_s(home) + LEADER_CHECK_STEP_S, LEADER_CHECK_STEP_S)
+        pos, _ = lead.reference(home, t)
+        world = ObstacleSet(config.world_obstacles)
+        near = [world.nearest(pos[k:k + 1], float(t[k])) for k in range(len(t))] \
+            if world.any_moving else [world.nearest(pos)]
+        gap = np.concatenate([n.distance_m for n in near]) - config.collision_radius_m
+        worst = int(np.argmin(gap))
+        if gap[worst] >= lead.clearance_m:
+            return []
+        k = int(np.concatenate([n.obstacle for n in near])[worst])
+        return [f"the leader's path passes {gap[worst]:.2f} m from "
+                f"{label(config.world_obstacles[k], k)} at {t[worst]:.1f} s, closer than "
+                f"leader.clearance_m ({lead.clearance_m:g} m): move the path, or give the "
+                "obstacle field another seed, fewer obstacles or an area that spares it"]
 
 
 def _pick(constraints: Constraints, model: type[BaseModel]) -> dict[str, Any]:

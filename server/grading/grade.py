@@ -15,6 +15,7 @@ from planner.findings import Outcome
 from planner.recording import Recording
 from planner.report import Report, build_report
 from server.grading.criteria import evaluate
+from server.grading.follow_check import check_following
 from server.grading.formation_check import FormationResult, check_formation
 from server.grading.loader import LoadedAssignment
 from server.grading.namespace import TargetResult, namespace
@@ -54,7 +55,11 @@ def rubric_results(loaded: LoadedAssignment, report: Report, recording: Recordin
         if loaded.start_points is not None else _landed_start(recording)
     target = check_formation(recording, loaded.target_points, tol)
     after = target.reached and start.reached and target.first_s >= start.first_s
-    ns = namespace(report, start, TargetResult(**target.model_dump(), after_start=after))
+    lead = spec.leader
+    formation = None if lead is None else check_following(
+        recording, lead, recording.pos[0, lead.drone].astype(float), tol)  # at home at 0 s
+    ns = namespace(report, start, TargetResult(**target.model_dump(), after_start=after),
+                   formation)
     names = spec.names()
     out = []
     for c in spec.rubric:
@@ -76,7 +81,8 @@ def grade_scenario(loaded: LoadedAssignment, scenario_name: str, script_text: st
     spec = loaded.spec
     scenario = next(s for s in spec.scenarios if s.name == scenario_name)
     limits = Limits(wall_s=spec.constraints.wall_limit_s)
-    run = run_sandboxed(script_text, spec.engine_config(scenario), limits, mode, script_name)
+    run = run_sandboxed(script_text, spec.engine_config(scenario), limits, mode, script_name,
+                        spec.leader)
     result, report = score_flight(loaded, scenario_name, run.recording, run.outcome, run.message,
                                   run.timings.get("total_s", 0.0))
     return ScenarioRun(result, report, run.recording, run.isolation.describe(), run.stdout,

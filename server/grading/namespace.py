@@ -1,8 +1,10 @@
 """What a rubric's field paths read: the report's fields plus the grader's own.
 
-``namespace(report, start, target)`` is ``report.model_dump(mode="json")`` with three more
-keys: ``warning_codes`` (the report's warning codes, most serious first), ``start`` and
-``target`` (:class:`TargetResult`: how the show met those formations). ``known_field(path)``
+``namespace(report, start, target, formation)`` is ``report.model_dump(mode="json")`` with
+four more keys: ``warning_codes`` (the report's warning codes, most serious first), ``start``
+and ``target`` (:class:`TargetResult`: how the show met those formations) and ``formation``
+(:class:`~server.grading.follow_check.FollowResult`: the followers behind a scripted leader;
+null when the assignment has none). ``known_field(path)``
 checks a dotted path against these models' fields without a show (the loader uses it).
 """
 
@@ -15,6 +17,7 @@ from typing import Any
 from pydantic import BaseModel, Field
 
 from planner.report import Report
+from server.grading.follow_check import FollowResult
 from server.grading.formation_check import FormationResult
 
 
@@ -31,12 +34,14 @@ class GraderFields(BaseModel):
     warning_codes: list[str]
     start: FormationResult
     target: TargetResult
+    formation: FollowResult | None = None
 
 
-def namespace(report: Report, start: FormationResult, target: TargetResult) -> dict[str, Any]:
+def namespace(report: Report, start: FormationResult, target: TargetResult,
+              formation: FollowResult | None = None) -> dict[str, Any]:
     """The dict a rubric is evaluated against (see the module docstring)."""
     extra = GraderFields(warning_codes=[w.code for w in report.warnings], start=start,
-                         target=target)
+                         target=target, formation=formation)
     return report.model_dump(mode="json") | extra.model_dump(mode="json")
 
 

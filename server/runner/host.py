@@ -45,6 +45,7 @@ from client_api.protocol import (
     WaitFinishedRequest,
 )
 from client_api.transports.local import LocalTransport
+from server.runner.leader import LeaderPath, LeaderPilot
 
 _REQUEST = TypeAdapter(Request)
 
@@ -56,7 +57,7 @@ class _ScriptGone(Exception):
 class ShowHost:
     """Serves one script's requests against one engine; finishes the show afterwards."""
 
-    def __init__(self, engine_config) -> None:
+    def __init__(self, engine_config, leader: LeaderPath | None = None) -> None:
         self.transport = LocalTransport(engine_config)
         self.engine = self.transport.engine
         #: The script's own account of how it ended (advisory: the sandbox is untrusted).
@@ -67,6 +68,11 @@ class ShowHost:
         self.requests = 0
         self.refused = 0
         self.transport.onboard_handler = self._ask_script
+        #: The assignment's scripted leader (None: every drone is the script's).
+        self.pilot = None if leader is None else LeaderPilot(leader, self.engine)
+        if self.pilot is not None:
+            self.transport.onboard_handler = self.pilot.wrap(self._ask_script)
+            self.pilot.start()
         # the worker serving a request that stopped at an on-board tick (None: none)
         self._worker: threading.Thread | None = None
         self._to_worker: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
@@ -152,10 +158,14 @@ class ShowHost:
         if self._worker is not None:
             self._to_worker.put(None)
             self._worker_output()
+        if self.pilot is not None and land_reason is None:
+            self.pilot.land()  # the script ended before the leader's path did
         return self.transport.finish(land_reason)
 
     def _serve(self, request) -> dict:
         t = self.transport
+        if self.pilot is not None:
+            self.pilot.refuse(request)
         match request:
             case SubmitRequest(command=command):
                 return {"status": t.submit(command)}
@@ -171,8 +181,11 @@ class ShowHost:
             case PollRequest(seq=seq):
                 return {"status": t.poll(seq)}
             case Hello():
+                scripted = {} if self.pilot is None else {self.pilot.path.drone:
+                                                          self.pilot.refusal()}
                 return {"show": ShowInfo(n_drones=t.n_drones,
-                                         home_positions_m=t.home_positions.tolist())}
+                                         home_positions_m=t.home_positions.tolist(),
+                                         scripted_drones=scripted)}
             case FinishRequest():
                 t.finish()
                 self.finished = True

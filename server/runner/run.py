@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 from planner.findings import Outcome, ScriptOutcome
 from server.runner.host import ShowHost
+from server.runner.leader import LeaderPath
 from server.runner.outcome import decide
 from server.runner.pump import pump
 from server.runner.sandbox import Isolation, Limits, Mode, SandboxStartError, start
@@ -45,7 +46,8 @@ class SandboxResult:
 
 
 def run_sandboxed(script_text: str, engine_config, limits: Limits | None = None,
-                  mode: Mode = "auto", script_name: str = "script.py") -> SandboxResult:
+                  mode: Mode = "auto", script_name: str = "script.py",
+                  leader: LeaderPath | None = None) -> SandboxResult:
     """Fly ``script_text`` on an engine built from ``engine_config`` (an ``EngineConfig``).
 
     When the script did not end ``ok`` the show lands every drone still flying (an
@@ -55,11 +57,13 @@ def run_sandboxed(script_text: str, engine_config, limits: Limits | None = None,
     ``mode``: ``auto`` (bubblewrap where the machine allows it, else rlimits, logged),
     ``bubblewrap`` (or :class:`~server.runner.sandbox.SandboxUnavailable`), ``rlimits``, or
     ``none`` (no isolation: trusted scripts and the benchmark's baseline only).
+    ``leader``: a drone the host flies along a path itself, which the script may not command
+    (:mod:`server.runner.leader`).
     Raises :class:`~server.runner.sandbox.SandboxStartError` if the sandbox failed before the
     script began (a machine problem, not the student's: the worker may retry).
     """
     limits = limits or Limits()
-    host = ShowHost(engine_config)
+    host = ShowHost(engine_config, leader)
     t0 = time.monotonic()
     with start(script_text, limits, mode) as sandbox:
         deadline = t0 + limits.wall_s
