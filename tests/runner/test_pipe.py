@@ -30,8 +30,8 @@ def _read_exactly(fd: int, n: int) -> bytes:
 class ThreadHost:
     """A ShowHost serving a PipeTransport over two os.pipe()s from a thread."""
 
-    def __init__(self, config) -> None:
-        self.host = ShowHost(config)
+    def __init__(self, config, leader=None) -> None:
+        self.host = ShowHost(config, leader)
         req_r, self.req_w = os.pipe()
         self.rep_r, rep_w = os.pipe()
         self.thread = threading.Thread(target=self._serve, args=(req_r, rep_w), daemon=True)
