@@ -247,7 +247,9 @@ class Assignment(_Model):
             except ValueError as exc:
                 out.append((("scenarios", k), _first_line(exc)))
             else:
-                out += [(("scenarios", k), m) for m in self._leader_path_problems(config)]
+                where = ("scenarios", k, "obstacle_field") if s.obstacle_field else \
+                    ("leader", "path_m")
+                out += [(where, m) for m in self._leader_path_problems(config)]
             if self.constraints.fidelity == "kinematic" and s.disturbances != DisturbanceConfig():
                 out.append((("scenarios", k, "disturbances"), "wind and position noise act on "
                             "the dynamic model only: set constraints.fidelity: dynamic"))

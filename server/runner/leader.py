@@ -12,9 +12,9 @@ waypoint at :attr:`LeaderPath.arrive_s` and stays there until :attr:`LeaderPath.
 leader's take-off, and an on-board controller of the host's own (not the script's) steers the
 leader with velocity setpoints ``v = v_ref(t) + k_p (r(t) - x)`` (on board: no link delay, no
 loss; the vehicle's limits hold, so it lags the reference as it sets off and cuts its corners
-by about a metre at 2.5 m/s); at ``end_s`` it submits the leader's landing. It wraps the transport's on-board handler:
-the leader's states are answered here, every other drone's go to the script as before, so the
-script never sees the leader's ticks.
+by about a metre at 2.5 m/s); at ``end_s`` it submits the leader's landing. It wraps the
+transport's on-board handler: the leader's states are answered here, every other drone's go to
+the script as before, so the script never sees the leader's ticks.
 """
 
 from __future__ import annotations
