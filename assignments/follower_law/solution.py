@@ -12,7 +12,7 @@ v̂_i − v̂_j = −(v_j − v_i). u_i is an acceleration, m/s²; the setpoint 
 
 import numpy as np
 
-from client_api import DroneCrashedError, current_show, parallel, sleep
+from client_api import current_show, parallel, sleep
 
 LEADER = 2
 SLOTS = {0: (-3.0, -3.0, 0.0), 1: (-3.0, 0.0, 0.0), 3: (-6.0, 0.0, 0.0), 4: (-3.0, 3.0, 0.0)}
@@ -80,18 +80,21 @@ def consensus_apf(me):
     return law
 
 
-show = current_show()
-followers = [show.connect(i) for i in SLOTS]
-with parallel():
-    for f in followers:
-        f.takeoff(ALTITUDE_M)
-for f in followers:
-    f.run_onboard(consensus_apf(f.id), PERIOD_S)
-sleep(LAND_AT_S - show.time_s)
-for f in followers:
-    try:
+def fly():
+    """Take off, let the on-board laws fly the followers behind the leader, land after it."""
+    show = current_show()
+    followers = {i: show.connect(i) for i in SLOTS}
+    with parallel():
+        for f in followers.values():
+            f.takeoff(ALTITUDE_M)
+    for i, f in followers.items():
+        f.run_onboard(consensus_apf(i), PERIOD_S)
+    sleep(LAND_AT_S - show.time_s)     # the laws run on board meanwhile
+    for f in followers.values():
         f.stop_onboard()
-        f.land(wait=False)
-    except DroneCrashedError:
-        print(f"drone {f.id} crashed")        # it hit something: nothing to land
-sleep(4.0)                                    # the landings take about 2 s
+    with parallel():
+        for f in followers.values():
+            f.land()
+
+
+fly()
