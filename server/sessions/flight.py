@@ -58,7 +58,8 @@ class Flight:
     def __init__(self, plan: FlightPlan, on_frame: FrameSink) -> None:
         """Build the engine; every recorded frame (25 Hz of show time) goes to ``on_frame``."""
         self.plan = plan
-        self.host = ShowHost(plan.config)
+        leader = None if plan.assignment is None else plan.assignment.spec.leader
+        self.host = ShowHost(plan.config, leader)  # an assignment's scripted leader flies too
         self.verdict: Verdict | None = None
         self._started = time.monotonic()
         engine = self.host.engine
