@@ -14,7 +14,8 @@ opened from disk (where browsers refuse to let a page read another file) it says
 the command that serves the folder.
 
 The scene is the same as the live viewer's (glowing drones, proximity lines, hotspot markers,
-ghost targets, grid, geofence) without the Python panel; the client's own playback bar gives
+ghost targets, grid, geofence, the show's obstacles with the report's clearance hotspots,
+moving obstacles moving) without the Python panel; the client's own playback bar gives
 play/pause, speed and scrubbing. Frames are downsampled to ``fps`` (default 10 per second);
 positions stay float32 and colours are only written when they change.
 """
@@ -32,6 +33,7 @@ import viser
 
 from planner.atomic import write_atomic
 from planner.limits import ScoringParams
+from planner.obstacles import obstacles_from_json
 from planner.recording import Recording
 from planner.report import Report
 from server.viewer import cameras
@@ -163,6 +165,8 @@ def _serialize(server: viser.ViserServer, recording: Recording, figures: ShowFig
     scene = ShowScene(server, recording.n_drones, bounds, geofence_of(recording.meta),
                       recording.targets)
     scene.show_hotspots(figures.hotspots)
+    scene.set_obstacles(obstacles_from_json(recording.meta.get("obstacles")),
+                        figures.obstacle_hotspots)
     set_initial_camera(server, cameras.show_view(bounds))
     serializer = server.get_scene_serializer()
     previous_t = float(recording.t[frames[0]])
@@ -172,6 +176,6 @@ def _serialize(server: viser.ViserServer, recording: Recording, figures: ShowFig
         previous_t = t_k
         state = recording.state[k]
         lines = proximity_lines(recording.pos[k], state, params, figures.candidate_pairs)
-        scene.show_frame(recording.pos[k], recording.led[k], state, lines)
+        scene.show_frame(recording.pos[k], recording.led[k], state, lines, t_s=t_k)
     serializer.insert_sleep(1.0 / DEFAULT_EXPORT_FPS)  # hold the last frame a moment
     return serializer.serialize()

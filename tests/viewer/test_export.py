@@ -67,3 +67,23 @@ def test_a_scene_too_large_to_embed_gets_an_entry_page_that_works_served_and_fro
     assert f'location.replace("viser-client/index.html?playbackPath=../{SCENE_FILE}' in page
     assert 'location.protocol !== "file:"' in page
     assert f"python3 -m http.server --directory '{(tmp_path / 'big show').resolve()}'" in page
+
+
+def test_the_export_draws_the_obstacles_and_moves_the_moving_ones_frame_by_frame(
+        tmp_path: Path):
+    from tests.viewer.test_obstacles import obstacle_show
+
+    rec = obstacle_show()  # a fixed tower and a balloon crossing 12 m in 3.96 s
+    result = export_show(rec, tmp_path / "out", fps=10.0)
+    messages = read_viser(result.scene_file)["messages"]
+    meshes = [m["name"] for _, m in messages if m["type"] == "MeshMessage"]
+    assert meshes == ["/obstacles/0", "/obstacles/1"]
+    assert any(m["type"] == "LineSegmentsMessage" and m["name"] == "/obstacles/clearance"
+               for _, m in messages)
+    moves = [(t, m["position"]) for t, m in messages
+             if m["type"] == "SetPositionMessage" and m["name"].startswith("/obstacles/")]
+    assert {m["name"] for _, m in messages if m["type"] == "SetPositionMessage"
+            and m["name"].startswith("/obstacles/")} == {"/obstacles/1"}  # the tower stays
+    assert len(moves) == result.frames
+    t_mid, at_mid = moves[len(moves) // 2]
+    assert at_mid[0] == pytest.approx(-6.0 + 12.0 * t_mid / 3.96, abs=0.35)
