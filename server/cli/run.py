@@ -109,7 +109,8 @@ def _start_live_view(show: Show, config, port: int):
     """Open the browser view before the script runs; frames arrive at the record rate."""
     from server.viewer.live import LiveView
 
-    live = LiveView(show.n_drones, port=port, geofence=config.geofence)
+    live = LiveView(show.n_drones, port=port, geofence=config.geofence,
+                    obstacles=config.world_obstacles)
     show.transport.engine.add_frame_listener(live.on_frame)
     print(f"viewer: open http://localhost:{live.port} -- the show starts when the page opens "
           "(Ctrl+C to quit)", flush=True)

@@ -2,12 +2,16 @@
 
 Wiring (what ``showlab run --view`` does)::
 
-    live = LiveView(engine.n_drones, port=8080)
+    live = LiveView(engine.n_drones, port=8080, obstacles=engine.config.world_obstacles)
     engine.add_frame_listener(live.on_frame)     # called at the record rate, on the sim thread
     live.wait_for_client()                       # the show starts when someone looks
     recording = engine.finish()
     live.switch_to_playback(recording, build_report(recording))
     live.serve_forever()                         # until Ctrl+C
+
+The show's obstacles (``obstacles``, as the engine's ``config.world_obstacles`` lists them) are
+drawn from the start; the moving ones follow each frame's show time (``frame.t_s``), as in
+playback (:class:`~server.viewer.obstacles.ObstacleLayer`).
 
 A live show is watched from its start: the run waits for the first browser before the script
 starts (``wait_for_client``), so nobody opens the page onto a show already over. Browsers that
@@ -26,12 +30,14 @@ since a frame is four plain arrays.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import viser
 
 from planner.limits import Geofence, ScoringParams
+from planner.obstacles import Cylinder, Sphere
 from planner.recording import Recording
 from planner.report import Report
 from server.viewer.cameras import ShowBounds
@@ -54,12 +60,13 @@ class LiveView:
 
     def __init__(self, n_drones: int, *, port: int = DEFAULT_PORT, host: str = DEFAULT_HOST,
                  params: ScoringParams | None = None, geofence: Geofence | None = None,
-                 server: viser.ViserServer | None = None, update_hz: float = 25.0) -> None:
+                 server: viser.ViserServer | None = None, update_hz: float = 25.0,
+                 obstacles: Sequence[Cylinder | Sphere] = ()) -> None:
         self.params = params or ScoringParams()
         self._source = LiveSource(n_drones)
         self.session = ViewerSession(server or start_server(host, port), self._source,
                                      INITIAL_LIVE_BOUNDS, self.params, geofence or Geofence(),
-                                     update_hz=update_hz)
+                                     update_hz=update_hz, obstacles=tuple(obstacles))
         self._bounds_seen: ShowBounds | None = None
 
     @property

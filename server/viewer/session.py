@@ -21,7 +21,7 @@ import numpy as np
 import viser
 
 from planner.limits import Geofence, ScoringParams
-from planner.obstacles import obstacles_from_json
+from planner.obstacles import Cylinder, Sphere, obstacles_from_json
 from planner.recording import LINK_STATS, DroneState, Recording
 from server.viewer import cameras
 from server.viewer.cameras import CameraPose, ShowBounds
@@ -61,12 +61,14 @@ def geofence_of(meta: dict) -> Geofence:
 
 class ViewerSession:
     """Server + scene + panel + source; see the module docstring. Thread-safe entry points:
-    every panel action and :meth:`play_recording` take the session lock."""
+    every panel action and :meth:`play_recording` take the session lock. ``obstacles`` are
+    drawn for a live source (a recording brings its own, in its meta)."""
 
     def __init__(self, server: viser.ViserServer, source: RecordingSource | LiveSource,
                  bounds: ShowBounds, params: ScoringParams, geofence: Geofence,
                  targets: np.ndarray | None = None, figures: ShowFigures | None = None,
-                 update_hz: float = 25.0, panel_hz: float = 5.0) -> None:
+                 update_hz: float = 25.0, panel_hz: float = 5.0,
+                 obstacles: tuple[Cylinder | Sphere, ...] = ()) -> None:
         self.server = server
         self.params = params
         self.source = source
@@ -101,7 +103,9 @@ class ViewerSession:
         server.scene.on_click()(self._on_click)
         server.on_client_connect(self._on_connect)
         if isinstance(source, RecordingSource):
-            self._enter_playback(source)
+            self._enter_playback(source)  # the recording's own obstacles
+        else:
+            self.scene.set_obstacles(obstacles)
         self._thread = threading.Thread(target=self._loop, name="showlab-viewer", daemon=True)
         self._thread.start()
 

@@ -137,7 +137,8 @@ class LiveHost:
 
         show = self.show
         view = LiveView(show.n_drones, host=LOOPBACK, port=0, params=show.params,
-                        geofence=show.geofence, update_hz=self.update_hz)
+                        geofence=show.geofence, update_hz=self.update_hz,
+                        obstacles=show.obstacles)
         if self._ended is not None:
             view.switch_to_playback(*self._ended)
         else:

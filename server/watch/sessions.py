@@ -43,7 +43,8 @@ class SessionViews:
         self.registry.register(WatchedShow.of_hub(
             session.id, session.hub, n_drones=session.n_drones, owner_id=session.owner_id,
             course_ids=session.course_ids, params=params,
-            geofence=session.show.config.geofence))
+            geofence=session.show.config.geofence,
+            obstacles=session.show.config.world_obstacles))
 
     def ended(self, session) -> None:
         host = self.registry.get(session.id)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from planner.limits import Geofence, ScoringParams
+from planner.obstacles import Cylinder, Sphere
 
 if TYPE_CHECKING:  # the course server imports this module; the simulator only when it flies
     from server.sim.engine import Engine, FrameListener
@@ -28,7 +29,8 @@ class WatchedShow:
     ``id`` is the session id of ``/sessions/{id}/view`` (letters, digits, ``-`` and ``_``);
     ``owner_id`` the user id of the session's owner; ``course_ids`` the courses whose staff
     may watch too (empty: only the owner and admins). ``params`` and ``geofence`` are what the
-    viewer scores and draws against (proximity colours, the fence box).
+    viewer scores and draws against (proximity colours, the fence box); ``obstacles`` the
+    show's obstacles it draws (the engine's ``config.world_obstacles``).
     """
 
     id: str
@@ -39,6 +41,7 @@ class WatchedShow:
     unsubscribe: Callable[[FrameListener], None] = field(repr=False)
     params: ScoringParams = field(default_factory=ScoringParams)
     geofence: Geofence = field(default_factory=Geofence)
+    obstacles: tuple[Cylinder | Sphere, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.id or not all(c.isascii() and (c.isalnum() or c in "-_") for c in self.id):
@@ -57,12 +60,14 @@ class WatchedShow:
                    n_drones=engine.n_drones,
                    subscribe=engine.add_frame_listener,
                    unsubscribe=engine.remove_frame_listener,
-                   params=params or ScoringParams(), geofence=engine.config.geofence)
+                   params=params or ScoringParams(), geofence=engine.config.geofence,
+                   obstacles=engine.config.world_obstacles)
 
     @classmethod
     def of_hub(cls, id: str, hub, *, n_drones: int, owner_id: int,
                course_ids: Iterable[int] = (), params: ScoringParams | None = None,
-               geofence: Geofence | None = None) -> WatchedShow:
+               geofence: Geofence | None = None,
+               obstacles: tuple[Cylinder | Sphere, ...] = ()) -> WatchedShow:
         """A show whose frames are published to ``hub`` (a live session's frame hub, whose
         simulator may run in another thread or process); see :mod:`server.watch.feed`."""
         from server.watch.feed import HubFeed
@@ -70,4 +75,5 @@ class WatchedShow:
         feed = HubFeed(hub)
         return cls(id=id, owner_id=owner_id, course_ids=frozenset(course_ids), n_drones=n_drones,
                    subscribe=feed.subscribe, unsubscribe=feed.unsubscribe,
-                   params=params or ScoringParams(), geofence=geofence or Geofence())
+                   params=params or ScoringParams(), geofence=geofence or Geofence(),
+                   obstacles=obstacles)

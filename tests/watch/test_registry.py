@@ -169,3 +169,20 @@ def test_an_engine_frame_listener_can_be_removed_by_the_same_bound_method():
     watched.unsubscribe(viewer.on_frame)  # a new bound-method object, equal to the first
     engine.advance(0.2)
     assert len(seen) == count and watched.geofence == engine.config.geofence
+
+
+def test_the_watch_view_draws_the_shows_obstacles():
+    from planner.obstacles import Cylinder
+
+    tower = Cylinder(name="tower", centre_m=(20.0, 0.0), radius_m=1.0, height_m=8.0)
+    show = Show.local(n_drones=2, seed=1, fidelity="kinematic", obstacles=[tower])
+    watched = WatchedShow.of_engine("o", show.transport.engine, owner_id=1)
+    assert watched.obstacles == (tower,)
+    registry = WatchRegistry()
+    try:
+        host = registry.register(watched)
+        host.attach()
+        assert [n.name for n in host.view.session.scene.obstacles.nodes] == ["/obstacles/0"]
+        host.detach()
+    finally:
+        registry.close()
