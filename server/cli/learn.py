@@ -3,7 +3,7 @@
 ``learn train leader --algo greedy-ddpg|ddpg [--episodes N] [--seed S] [--out DIR]`` and
 ``learn eval [--policy apf|PATH ...] [--episodes N] [--seed S] [--out DIR]``. They need the
 optional ``[learn]`` extra (PyTorch, Gymnasium, Stable-Baselines3), imported only when run.
-(``learn view``, an episode in the 3D view, comes in a later session.)
+``learn view`` (one episode in the 3D view) is :mod:`server.cli.learn_view`.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from pathlib import Path
 
 from control.learn.scenarios import PAPER_SCENARIOS, SCENARIOS
 from control.vehicles import VEHICLES
+from server.cli import learn_view
 
 MISSING = ("showlab learn needs the learning extra: pip install torch==2.13.0 && "
            "pip install -e '.[learn]'  ({error})")
@@ -44,6 +45,7 @@ def register(sub) -> None:
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--out", type=Path, default=Path("runs/learn/eval"))
     ev.set_defaults(func=run_eval)
+    learn_view.register(cmds)
 
 
 def _positive(n: int, what: str) -> None:

@@ -25,6 +25,7 @@ from __future__ import annotations
 import base64
 import shlex
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -114,16 +115,18 @@ def embed_html(scene_bytes: bytes) -> str:
 
 def export_show(recording: Recording, out_dir: str | Path, *, fps: float = DEFAULT_EXPORT_FPS,
                 params: ScoringParams | None = None, figures: ShowFigures | None = None,
-                embed: bool | None = None) -> ExportResult:
+                embed: bool | None = None,
+                decorate: Callable[[ShowScene], None] | None = None) -> ExportResult:
     """Render ``recording`` to static files in ``out_dir`` (see the module docstring).
 
     ``embed``: build the scene into index.html (None: if it is at most
-    :data:`MAX_EMBED_BYTES`).
+    :data:`MAX_EMBED_BYTES`). ``decorate(scene)`` adds a caller's own nodes and timed layers
+    (:meth:`ShowScene.add_layer`) before the frames are written (the learning lab's view).
     """
     params = params or ScoringParams()
     figures = figures if figures is not None else score(recording, params)
     frames = export_frames(recording.t, fps)
-    scene_bytes = serialize_scene(recording, figures, params, frames)
+    scene_bytes = serialize_scene(recording, figures, params, frames, decorate)
     out = Path(out_dir)
     (out / CLIENT_DIR).mkdir(parents=True, exist_ok=True)
     shutil.copyfile(CLIENT_BUILD, out / CLIENT_DIR / "index.html")
@@ -149,24 +152,28 @@ def write_scene(recording: Recording, report: Report, path: str | Path, *,
 
 
 def serialize_scene(recording: Recording, figures: ShowFigures, params: ScoringParams,
-                    frames: np.ndarray) -> bytes:
+                    frames: np.ndarray,
+                    decorate: Callable[[ShowScene], None] | None = None) -> bytes:
     """The ``.viser`` bytes of ``recording`` sampled at ``frames``, from a private viser
     server on a free loopback port that lives only while serializing."""
     server = start_server("127.0.0.1", 0)
     try:
-        return _serialize(server, recording, figures, params, frames)
+        return _serialize(server, recording, figures, params, frames, decorate)
     finally:
         stop_server(server)
 
 
 def _serialize(server: viser.ViserServer, recording: Recording, figures: ShowFigures,
-               params: ScoringParams, frames: np.ndarray) -> bytes:
+               params: ScoringParams, frames: np.ndarray,
+               decorate: Callable[[ShowScene], None] | None) -> bytes:
     bounds = show_bounds(recording)
     scene = ShowScene(server, recording.n_drones, bounds, geofence_of(recording.meta),
                       recording.targets)
     scene.show_hotspots(figures.hotspots)
     scene.set_obstacles(obstacles_from_json(recording.meta.get("obstacles")),
                         figures.obstacle_hotspots)
+    if decorate is not None:
+        decorate(scene)
     set_initial_camera(server, cameras.show_view(bounds))
     serializer = server.get_scene_serializer()
     previous_t = float(recording.t[frames[0]])

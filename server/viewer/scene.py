@@ -12,7 +12,9 @@ Nodes (never one per drone):
 * ``/hotspots`` markers of the report's hotspots plus one ``/hotspots/label`` for the selected
   one; ``/selection`` pin and label of the picked drone;
 * ``/obstacles/<k>`` one mesh per obstacle (moving ones follow the frame's time) and
-  ``/obstacles/clearance`` the report's clearance hotspots (:mod:`server.viewer.obstacles`).
+  ``/obstacles/clearance`` the report's clearance hotspots (:mod:`server.viewer.obstacles`);
+* the nodes of any further :class:`TimedLayer` a caller adds (:meth:`ShowScene.add_layer`; the
+  learning lab's leader path and follower slots, :mod:`server.viewer.learn_scene`).
 
 :meth:`ShowScene.show_frame` assigns only arrays that changed and returns the bytes it queued,
 so callers (the live view, the benchmark) can account for bandwidth.
@@ -21,6 +23,7 @@ so callers (the live view, the benchmark) can account for bandwidth.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import viser
@@ -95,6 +98,13 @@ def sky_image(height_px: int = 64) -> np.ndarray:
     return np.repeat(rows[:, None, :], 2, axis=1)
 
 
+class TimedLayer(Protocol):
+    """Scene nodes that follow the show's time (the obstacles, the learning lab's overlay)."""
+
+    def show_at(self, t_s: float) -> None:
+        """Show the layer as it is at show time ``t_s`` seconds."""
+
+
 class ShowScene:
     """The scene nodes of one show on a viser server; see the module docstring."""
 
@@ -152,6 +162,8 @@ class ShowScene:
         self.selection_label = scene.add_label("/selection_label", "", visible=False,
                                                anchor="bottom-left")
         self.obstacles = ObstacleLayer(server)
+        #: Layers moved to each frame's time by :meth:`show_frame`, the obstacles first.
+        self.layers: list[TimedLayer] = [self.obstacles]
         self.trails_enabled = False
         self.proximity_enabled = True
 
@@ -176,7 +188,8 @@ class ShowScene:
                    t_s: float | None = None) -> int:
         """Show one instant: positions (N,3) m, LED colours (N,3) u8, states (N,) u8, proximity
         lines, optionally the trail history (K,N,3) m oldest first, and with its time ``t_s``
-        the moving obstacles where they are then. Returns the bytes queued (drones)."""
+        every timed layer (moving obstacles ...) as it is then. Returns the bytes queued
+        (drones)."""
         pos32 = np.asarray(pos, dtype=np.float32)
         colors = display_colors(led, state)
         sent = 0
@@ -207,8 +220,13 @@ class ShowScene:
             if self.trails_enabled and trail is not None and trail.shape[0] >= 2:
                 sent += self._set_segments(self.trails, *trail_segments(trail, colors))
             if t_s is not None:
-                self.obstacles.show_at(t_s)
+                for layer in self.layers:
+                    layer.show_at(t_s)
         return sent
+
+    def add_layer(self, layer: TimedLayer) -> None:
+        """Move ``layer`` to each frame's time from now on (after the ones added before)."""
+        self.layers.append(layer)
 
     @staticmethod
     def _set_segments(node: viser.LineSegmentsHandle, points: np.ndarray,

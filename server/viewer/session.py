@@ -27,7 +27,7 @@ from server.viewer import cameras
 from server.viewer.cameras import CameraPose, ShowBounds
 from server.viewer.figures import ShowFigures
 from server.viewer.panel import ViewerPanel
-from server.viewer.scene import ShowScene
+from server.viewer.scene import ShowScene, TimedLayer
 from server.viewer.scene_state import (
     ProximityLines,
     airborne,
@@ -144,6 +144,13 @@ class ViewerSession:
             self._autoplay = not self.first_client.is_set()
             self.source = source
             self._enter_playback(source, figures)
+
+    def add_layer(self, layer: TimedLayer) -> None:
+        """Add a caller's timed layer to the scene, shown at the current frame's time now and
+        moved with every frame after."""
+        with self._lock:
+            self.scene.add_layer(layer)
+            self._rendered_key = None  # the next tick renders the frame again, the layer too
 
     def _enter_playback(self, source: RecordingSource, figures: ShowFigures | None = None
                         ) -> None:
