@@ -12,14 +12,17 @@ with both numbers named.
 from __future__ import annotations
 
 from enum import StrEnum
-from typing import Annotated, Any, Literal
+from functools import cached_property
+from typing import Annotated, Any, Literal, NamedTuple
 
-from pydantic import BaseModel, ConfigDict, Field
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 #: 2: ``PollRequest`` (a handle's poll no longer reads telemetry) and ``OpenSession``.
 #: 3: on-board sensing and velocity control (``SenseRequest``, ``SetVelocityRequest``,
 #: ``OnboardRequest``, ``OnboardSetpoints``; ``Reply.reading`` and ``Reply.onboard``).
-PROTOCOL_VERSION = 3
+#: 4: ``SensorReading`` carries its neighbours as flat columns (``neighbour_ids``, ...).
+PROTOCOL_VERSION = 4
 
 
 class _Message(BaseModel):
@@ -127,9 +130,10 @@ class Telemetry(_Message):
 Vec3 = tuple[float, float, float]
 
 
-class Neighbour(_Message):
+class Neighbour(NamedTuple):
     """A drone the sensors see: its id, position and velocity relative to the observer (the
-    neighbour's minus the observer's, m and m/s) and the measured range, m."""
+    neighbour's minus the observer's, m and m/s) and the measured range, m. A plain immutable
+    record (a tuple), built only when :attr:`SensorReading.neighbours` is read."""
 
     id: int
     position_m: Vec3
@@ -147,16 +151,64 @@ class ObstacleSeen(_Message):
     distance_m: float
 
 
+class NeighbourArrays(NamedTuple):
+    """A reading's neighbours as numpy arrays, row ``k`` one neighbour: ``ids`` (n,) int,
+    ``positions_m`` and ``velocities_mps`` (n, 3) relative (theirs minus mine), ``distances_m``
+    (n,)."""
+
+    ids: np.ndarray
+    positions_m: np.ndarray
+    velocities_mps: np.ndarray
+    distances_m: np.ndarray
+
+
 class SensorReading(_Message):
     """What one drone's own sensors saw in their last snapshot (``sampled_at_s``, at most one
-    sensor period before the read, ``age_s`` ago), within ``radius_m``."""
+    sensor period before the read, ``age_s`` ago), within ``radius_m``.
+
+    The neighbours travel as flat columns (id order): ``neighbour_ids`` (n), the relative
+    positions ``neighbour_positions_m`` (3 n: x, y, z of each neighbour in turn, m), the
+    relative velocities ``neighbour_velocities_mps`` (3 n, m/s) and the measured ranges
+    ``neighbour_distances_m`` (n, m). A reading of many neighbours is then a few lists of
+    numbers (no object per neighbour to build, send or collect); :attr:`neighbours` gives
+    them as :class:`Neighbour` records, :meth:`arrays` as numpy arrays.
+    """
 
     drone: int
     sampled_at_s: float
     age_s: float
     radius_m: float
-    neighbours: list[Neighbour]
+    neighbour_ids: list[int]
+    neighbour_positions_m: list[float]
+    neighbour_velocities_mps: list[float]
+    neighbour_distances_m: list[float]
     obstacles: list[ObstacleSeen]
+
+    @model_validator(mode="after")
+    def _columns_of_one_length(self) -> SensorReading:
+        n = len(self.neighbour_ids)
+        lengths = (len(self.neighbour_positions_m), len(self.neighbour_velocities_mps),
+                   len(self.neighbour_distances_m))
+        if lengths != (3 * n, 3 * n, n):
+            raise ValueError(f"a sensor reading of {n} neighbours needs {3 * n} position and "
+                             f"velocity numbers and {n} distances, got {lengths[0]}, "
+                             f"{lengths[1]} and {lengths[2]}")
+        return self
+
+    @cached_property
+    def neighbours(self) -> list[Neighbour]:
+        """Every drone within the radius as a :class:`Neighbour` (id order; built on the first
+        read, then kept)."""
+        p, v = self.neighbour_positions_m, self.neighbour_velocities_mps
+        return list(map(Neighbour, self.neighbour_ids, zip(p[0::3], p[1::3], p[2::3]),
+                        zip(v[0::3], v[1::3], v[2::3]), self.neighbour_distances_m))
+
+    def arrays(self) -> NeighbourArrays:
+        """The neighbours as numpy arrays (for vectorized control laws)."""
+        return NeighbourArrays(np.array(self.neighbour_ids, dtype=np.int64),
+                               np.array(self.neighbour_positions_m).reshape(-1, 3),
+                               np.array(self.neighbour_velocities_mps).reshape(-1, 3),
+                               np.array(self.neighbour_distances_m))
 
 
 class OnboardState(_Message):

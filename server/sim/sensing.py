@@ -18,10 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from client_api.protocol import Neighbour, ObstacleSeen, SensorReading
+from client_api.protocol import ObstacleSeen, SensorReading
 from server.sim.config import SensorConfig
 
-_MASK64 = np.uint64(0xFFFFFFFFFFFFFFFF)
+_M64 = 0xFFFFFFFFFFFFFFFF
+_GOLDEN = 0x9E3779B97F4A7C15
+_KEY_ADD = 0x632BE59BD9B4E019
 #: Chunk of observers whose (k, N) distance rows are computed at once (bounds the memory).
 _CHUNK_CELLS = 4_000_000
 # Salts separating the noise streams (relative position, velocity, surface point, distance).
@@ -29,23 +31,37 @@ _POS, _VEL, _POINT, _DIST = range(4)
 
 
 def _mix(x: np.ndarray) -> np.ndarray:
-    """splitmix64's finaliser on uint64 ``x``: a well-mixed 64-bit hash of each value."""
-    with np.errstate(over="ignore"):
-        x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-        x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-        return x ^ (x >> np.uint64(31))
+    """splitmix64's finaliser on uint64 ``x``: a well-mixed 64-bit hash of each value (uint64
+    arithmetic wraps modulo 2**64)."""
+    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
 
 
-def gaussian(seed: int, *keys: np.ndarray) -> np.ndarray:
+def _mix_int(x: int) -> int:
+    """:func:`_mix` of one value as a Python int in [0, 2**64)."""
+    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & _M64
+    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & _M64
+    return x ^ (x >> 31)
+
+
+def gaussian(seed: int, *keys: np.ndarray | int) -> np.ndarray:
     """Standard normal numbers, one per element of the broadcast integer ``keys``, each a
-    deterministic function of ``seed`` and its keys (Box-Muller on two hashed uniforms)."""
+    deterministic function of ``seed`` and its keys (Box-Muller on two hashed uniforms).
+
+    The leading scalar keys (salt, snapshot index) are hashed once as Python ints and only the
+    array keys element-wise, so a reading of one drone costs a few array operations."""
+    shape = np.broadcast_shapes(*(np.shape(k) for k in keys))
+    h0 = (seed * _GOLDEN) & _M64
+    rest = list(keys)
+    while rest and np.ndim(rest[0]) == 0:
+        h0 = _mix_int(h0 ^ ((int(rest.pop(0)) + _KEY_ADD) & _M64))
     with np.errstate(over="ignore"):
-        h = np.full(np.broadcast_shapes(*(np.shape(k) for k in keys)),
-                    np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15) & _MASK64, dtype=np.uint64)
-        for key in keys:
-            h = _mix(h ^ (np.asarray(key).astype(np.uint64) + np.uint64(0x632BE59BD9B4E019)))
-    u1 = ((h >> np.uint64(11)).astype(np.float64) + 0.5) / 2.0 ** 53
-    u2 = ((_mix(h) >> np.uint64(11)).astype(np.float64) + 0.5) / 2.0 ** 53
+        h = np.full(shape, h0, dtype=np.uint64)
+        for key in rest:
+            h = _mix(h ^ (np.asarray(key).astype(np.uint64) + np.uint64(_KEY_ADD)))
+        u1 = ((h >> np.uint64(11)).astype(np.float64) + 0.5) / 2.0 ** 53
+        u2 = ((_mix(h) >> np.uint64(11)).astype(np.float64) + 0.5) / 2.0 ** 53
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
 
 
@@ -134,22 +150,28 @@ class Sensors:
 
 
 def to_wire(ids: np.ndarray, readings: Readings, now_s: float) -> list[SensorReading]:
-    """The readings of drones ``ids`` as wire :class:`~client_api.protocol.SensorReading`s."""
-    by_observer = np.split(np.arange(readings.observer.size),
-                           np.searchsorted(readings.observer, np.arange(1, ids.size)))
-    pos, vel, dist = (readings.rel_pos_m.tolist(), readings.rel_vel_mps.tolist(),
-                      readings.distance_m.tolist())
-    nbr = readings.neighbour.tolist()
+    """The readings of drones ``ids`` as wire :class:`~client_api.protocol.SensorReading`s.
+
+    The neighbour columns are converted to flat Python lists once for all observers and cut
+    per observer (``readings.observer`` is sorted), and the readings are built without
+    re-validation (the engine's own numbers): no Python container per neighbour is made here
+    (so none for the garbage collector to scan either);
+    :attr:`SensorReading.neighbours` builds its records only when a script reads them.
+    """
+    cut = np.searchsorted(readings.observer, np.arange(ids.size + 1)).tolist()
+    nbr, dist = readings.neighbour.tolist(), readings.distance_m.tolist()
+    pos, vel = readings.rel_pos_m.ravel().tolist(), readings.rel_vel_mps.ravel().tolist()
+    obstacle, radius = readings.obstacle.tolist(), readings.radius_m.tolist()
+    point, gap = readings.obstacle_point_m.tolist(), readings.obstacle_distance_m.tolist()
     out = []
-    for k, (d, rows) in enumerate(zip(ids.tolist(), by_observer, strict=True)):
-        seen = []
-        if readings.obstacle[k] >= 0:
-            seen = [ObstacleSeen(obstacle=int(readings.obstacle[k]),
-                                 point_m=tuple(readings.obstacle_point_m[k].tolist()),
-                                 distance_m=float(readings.obstacle_distance_m[k]))]
-        out.append(SensorReading(
+    for k, d in enumerate(ids.tolist()):
+        lo, hi = cut[k], cut[k + 1]
+        seen = [] if obstacle[k] < 0 else [ObstacleSeen.model_construct(
+            obstacle=obstacle[k], point_m=tuple(point[k]), distance_m=gap[k])]
+        out.append(SensorReading.model_construct(
             drone=d, sampled_at_s=readings.sampled_s, age_s=now_s - readings.sampled_s,
-            radius_m=float(readings.radius_m[k]), obstacles=seen,
-            neighbours=[Neighbour(id=nbr[r], position_m=tuple(pos[r]), velocity_mps=tuple(vel[r]),
-                                  distance_m=dist[r]) for r in rows.tolist()]))
+            radius_m=radius[k], neighbour_ids=nbr[lo:hi],
+            neighbour_positions_m=pos[3 * lo:3 * hi], neighbour_velocities_mps=vel[3 * lo:3 * hi],
+            neighbour_distances_m=dist[lo:hi],
+            obstacles=seen))
     return out

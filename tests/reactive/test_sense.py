@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from client_api.errors import InvalidValueError
+from client_api.protocol import SensorReading
 from planner.obstacles import Cylinder, Sphere
 from server.sim.config import EngineConfig, SensorConfig
 from server.sim.engine import Engine
@@ -82,3 +83,38 @@ def test_a_bad_radius_is_refused(transport_kind, radius):
     show = make_show(transport_kind, n_drones=1)
     with pytest.raises(InvalidValueError, match="radius"):
         show.connect(0).sense(radius)
+
+
+def test_a_reading_carries_its_neighbours_as_columns_and_builds_records_only_when_read():
+    grid = [(x, y, 2.0) for x in range(0, 15, 3) for y in range(0, 15, 3)]  # 25 drones 3 m apart
+    engine = _placed(grid, sensor=EXACT)
+    readings = engine.sense(np.arange(len(grid)))
+    assert all("neighbours" not in r.__dict__ for r in readings)  # nothing built per neighbour
+    r = readings[12]  # the middle drone: 12 others within 10 m
+    ids, pos, vel, dist = r.arrays()
+    assert pos.shape == (len(ids), 3) == vel.shape and dist.shape == ids.shape
+    expected = np.array(grid)[ids] - np.array(grid[12])
+    np.testing.assert_allclose(pos, expected)
+    np.testing.assert_allclose(dist, np.linalg.norm(expected, axis=1))
+    assert [n.id for n in r.neighbours] == ids.tolist()
+    assert [n.position_m for n in r.neighbours] == [tuple(p) for p in expected.tolist()]
+    wire = r.model_dump_json()
+    assert '"neighbour_ids"' in wire and '"id"' not in wire  # columns, not one object each
+    back = SensorReading.model_validate_json(wire)
+    assert back == r and back.neighbours == r.neighbours
+
+
+def test_a_reading_whose_columns_disagree_is_refused():
+    with pytest.raises(ValueError, match="2 neighbours needs 6 position"):
+        SensorReading(drone=0, sampled_at_s=0.0, age_s=0.0, radius_m=10.0, neighbour_ids=[1, 2],
+                      neighbour_positions_m=[1.0, 2.0, 3.0], neighbour_velocities_mps=[0.0] * 6,
+                      neighbour_distances_m=[3.7, 1.0], obstacles=[])
+
+
+def test_the_noise_of_scalar_keys_hashed_as_ints_is_the_noise_of_array_keys():
+    from server.sim.sensing import gaussian
+
+    me, other, axis = np.arange(7)[:, None], np.arange(7)[None, :, None], np.arange(3)
+    fast = gaussian(11, 2, 40, me, other, axis)  # salt and snapshot index: Python ints
+    slow = gaussian(11, np.array([2]), np.array([40]), me, other, axis)  # all element-wise
+    np.testing.assert_array_equal(fast, slow)

@@ -107,35 +107,51 @@ def _gold(img: np.ndarray) -> np.ndarray:
 def test_the_learn_view_draws_the_drones_and_the_obstacles_in_the_browser(browser_page, trace,
                                                                          tmp_path):
     from server.viewer import cameras
-    from tests.viewer.browser_helpers import in_region, near, project, wait_for
+    from tests.viewer.browser_helpers import (
+        in_region,
+        near,
+        pause,
+        project,
+        screenshot,
+        wait_for,
+    )
     from tests.viewer.test_browser import (
         DOCS_IMAGES,
         UPDATE_DOCS_IMAGES,
         open_in_browser,
-        picture_from,
+        wait_for_camera,
     )
     from tests.viewer.test_obstacles import _brown
 
     session = open_learn_view(trace, "apf", forces=True, port=0).session
     page = browser_page
+    page.set_default_timeout(120_000)  # SwiftShader drawing the large field on a loaded machine
     try:
         mid = len(trace.t_s) // 2
         session.seek(float(trace.t_s[mid]))
         client = open_in_browser(page, session, "?logCamera")
+        # the "software WebGL" notice is hidden rather than clicked away (a click on a loaded
+        # machine can time out while SwiftShader draws the large field)
+        page.add_style_tag(content=".mantine-Notifications-root { display: none !important; }")
         leader = np.array([[*trace.leader[mid], ALTITUDE_M]])
-        wait_for(lambda: session.scene.core.points is not None, page=page, what="the scene")
         look = np.array([*trace.leader[mid], ALTITUDE_M])
         k = int(np.argmin(np.linalg.norm(trace.centers - trace.leader[mid], axis=1)))
         between = (look + np.array([*trace.centers[k], ALTITUDE_M])) / 2.0
         away = between[:2] - np.array([*trace.centers[k]])
         side = np.array([-away[1], away[0]]) / max(np.linalg.norm(away), 1e-9)
-        eye = between + np.array([*(side * 160.0), 110.0])
-        img = picture_from(page, session, cameras.CameraPose(tuple(eye), tuple(between)),
-                           "the episode")
+        eye = between + np.array([*(side * 260.0), 190.0])
+        pose = cameras.CameraPose(tuple(eye), tuple(between))
+        session.set_camera(pose)
+        wait_for_camera(page, pose.position, "the episode")
+        uv = project(client.camera, leader)
+        # SwiftShader on a loaded machine fades the first frames in: wait for the leader's gold
+        wait_for(lambda: bool(near(in_region(_gold(screenshot(page))), uv, radius_px=8).all()),
+                 timeout_s=90.0, page=page, what="the leader drone to be drawn")
+        pause(page, 2.0)
+        img = screenshot(page)
         out = DOCS_IMAGES / "learn-view.png" if UPDATE_DOCS_IMAGES else tmp_path / "learn.png"
         Image.fromarray(img).save(out)
-        assert near(in_region(_gold(img)), project(client.camera, leader), radius_px=8).all(), \
-            f"no leader drone: {out}"
+        assert near(in_region(_gold(img)), uv, radius_px=8).all(), f"no leader drone: {out}"
         c, r = trace.centers[k], trace.radii[k]
         wall = np.array([[c[0] + r * np.cos(a), c[1] + r * np.sin(a), z]
                          for a in np.linspace(0, 2 * np.pi, 12, endpoint=False)
