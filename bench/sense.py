@@ -83,7 +83,10 @@ def measure(n: int, repeat: int) -> list[dict]:
     wire = [r.model_dump_json() for r in readings]
 
     def touch() -> None:
+        """Read every record, each time built afresh (the first read of a reading builds
+        them; a cached list would measure nothing)."""
         for r in readings:
+            r.__dict__.pop("neighbours", None)
             for nb in r.neighbours:
                 _ = (nb.id, nb.position_m, nb.velocity_mps, nb.distance_m)
 
@@ -98,8 +101,6 @@ def measure(n: int, repeat: int) -> list[dict]:
     }
     out = []
     for case, (fn, calls) in cases.items():
-        if case == "neighbours":  # first touch builds the records; measure that, not a cache
-            fn = (lambda: ([r.__dict__.pop("neighbours", None) for r in readings], touch()))
         out.append({"case": case, "drones": n, "neighbours_per_drone": round(per, 1),
                     "us_per_reading": round(cpu_us(fn, calls, repeat), 2)})
     show.finish()

@@ -200,8 +200,9 @@ class SensorReading(_Message):
         """Every drone within the radius as a :class:`Neighbour` (id order; built on the first
         read, then kept)."""
         p, v = self.neighbour_positions_m, self.neighbour_velocities_mps
-        return list(map(Neighbour, self.neighbour_ids, zip(p[0::3], p[1::3], p[2::3]),
-                        zip(v[0::3], v[1::3], v[2::3]), self.neighbour_distances_m))
+        return list(map(Neighbour, self.neighbour_ids,
+                        zip(p[0::3], p[1::3], p[2::3], strict=True),
+                        zip(v[0::3], v[1::3], v[2::3], strict=True), self.neighbour_distances_m))
 
     def arrays(self) -> NeighbourArrays:
         """The neighbours as numpy arrays (for vectorized control laws)."""

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from control.learn.scenarios import SCENARIOS
 from control.vehicles import VEHICLES
+from server.cli.view import add_viewer_options, serve_until_interrupted
 
 EXIT_BAD_INPUT = 2
 
@@ -38,11 +38,7 @@ def register(cmds: argparse._SubParsersAction) -> None:
     p.add_argument("--vehicle", choices=sorted(VEHICLES), default="fixed-wing")
     p.add_argument("--forces", action="store_true",
                    help="draw the APF repulsion on each drone as an arrow")
-    p.add_argument("--export", type=Path, metavar="DIR",
-                   help="write a static replay into DIR instead of serving (open DIR/index.html)")
-    p.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
-    p.add_argument("--host", default="127.0.0.1",
-                   help="interface to listen on (default: this machine only)")
+    add_viewer_options(p)
     p.set_defaults(func=run_view)
 
 
@@ -75,10 +71,4 @@ def run_view(args: argparse.Namespace) -> int:
     session = open_learn_view(trace, args.policy, forces=args.forces, host=args.host,
                               port=args.port).session
     print(f"viewer: http://localhost:{session.server.get_port()} (Ctrl+C to quit)", flush=True)
-    try:
-        session.wait()
-    except KeyboardInterrupt:
-        pass
-    finally:
-        session.close()
-    return 0
+    return serve_until_interrupted(session)

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from planner.recording import Recording
+    from server.viewer.session import ViewerSession
 
 EXIT_BAD_INPUT = 2
 
@@ -23,14 +24,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("view", help="open a recording, plan or formation in the 3D viewer",
                        description=__doc__)
     p.add_argument("show", type=Path, help="RECORDING.npz, PLAN.json or FORMATION.json")
+    add_viewer_options(p)
+    p.add_argument("--fps", type=float, default=None,
+                   help="frames per second kept in an export (default 10)")
+    p.set_defaults(func=run)
+
+
+def add_viewer_options(p: argparse.ArgumentParser) -> None:
+    """``--port``, ``--host`` and ``--export DIR``: where to serve a view, or write it instead
+    (shared with ``showlab learn view``)."""
     p.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
     p.add_argument("--host", default="127.0.0.1",
                    help="interface to listen on (default: this machine only)")
     p.add_argument("--export", type=Path, metavar="DIR",
                    help="write a static replay into DIR instead of serving (open DIR/index.html)")
-    p.add_argument("--fps", type=float, default=None,
-                   help="frames per second kept in an export (default 10)")
-    p.set_defaults(func=run)
+
+
+def serve_until_interrupted(session: ViewerSession) -> int:
+    """Keep ``session`` served until Ctrl+C (or its close), then close it; exit status 0."""
+    try:
+        session.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        session.close()
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -48,13 +66,7 @@ def run(args: argparse.Namespace) -> int:
     session = open_playback(recording, host=args.host, port=args.port)
     print(f"viewer: http://localhost:{session.server.get_port()} "
           f"({recording.n_drones} drones, {recording.duration_s:.1f} s; Ctrl+C to quit)")
-    try:
-        session.wait()
-    except KeyboardInterrupt:
-        pass
-    finally:
-        session.close()
-    return 0
+    return serve_until_interrupted(session)
 
 
 def _export(recording: Recording, args: argparse.Namespace) -> int:
