@@ -60,10 +60,13 @@ def sample_times(trace: EpisodeTrace) -> np.ndarray:
 
 
 def _interp(t: np.ndarray, t_s: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """``values`` (T, ...) at times ``t_s`` linearly interpolated to ``t`` (S,)."""
-    flat = values.reshape(len(t_s), -1)
-    out = np.stack([np.interp(t, t_s, flat[:, c]) for c in range(flat.shape[1])], axis=-1)
-    return out.reshape(len(t), *values.shape[1:])
+    """``values`` (T, ...) at the increasing times ``t_s`` linearly interpolated to ``t`` (S,)
+    within [t_s[0], t_s[-1]], all columns at once."""
+    if len(t_s) < 2:
+        return np.repeat(values[:1], len(t), axis=0)
+    k = np.clip(np.searchsorted(t_s, t, side="right") - 1, 0, len(t_s) - 2)
+    w = ((t - t_s[k]) / (t_s[k + 1] - t_s[k])).reshape(-1, *([1] * (values.ndim - 1)))
+    return (1.0 - w) * values[k] + w * values[k + 1]
 
 
 def _lift(xy: np.ndarray) -> np.ndarray:
