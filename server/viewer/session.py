@@ -21,13 +21,13 @@ import numpy as np
 import viser
 
 from planner.limits import Geofence, ScoringParams
-from planner.obstacles import obstacles_from_json
+from planner.obstacles import Cylinder, Sphere, obstacles_from_json
 from planner.recording import LINK_STATS, DroneState, Recording
 from server.viewer import cameras
 from server.viewer.cameras import CameraPose, ShowBounds
 from server.viewer.figures import ShowFigures
 from server.viewer.panel import ViewerPanel
-from server.viewer.scene import ShowScene
+from server.viewer.scene import ShowScene, TimedLayer
 from server.viewer.scene_state import (
     ProximityLines,
     airborne,
@@ -61,12 +61,14 @@ def geofence_of(meta: dict) -> Geofence:
 
 class ViewerSession:
     """Server + scene + panel + source; see the module docstring. Thread-safe entry points:
-    every panel action and :meth:`play_recording` take the session lock."""
+    every panel action and :meth:`play_recording` take the session lock. ``obstacles`` are
+    drawn for a live source (a recording brings its own, in its meta)."""
 
     def __init__(self, server: viser.ViserServer, source: RecordingSource | LiveSource,
                  bounds: ShowBounds, params: ScoringParams, geofence: Geofence,
                  targets: np.ndarray | None = None, figures: ShowFigures | None = None,
-                 update_hz: float = 25.0, panel_hz: float = 5.0) -> None:
+                 update_hz: float = 25.0, panel_hz: float = 5.0,
+                 obstacles: tuple[Cylinder | Sphere, ...] = ()) -> None:
         self.server = server
         self.params = params
         self.source = source
@@ -101,7 +103,9 @@ class ViewerSession:
         server.scene.on_click()(self._on_click)
         server.on_client_connect(self._on_connect)
         if isinstance(source, RecordingSource):
-            self._enter_playback(source)
+            self._enter_playback(source)  # the recording's own obstacles
+        else:
+            self.scene.set_obstacles(obstacles)
         self._thread = threading.Thread(target=self._loop, name="showlab-viewer", daemon=True)
         self._thread.start()
 
@@ -140,6 +144,13 @@ class ViewerSession:
             self._autoplay = not self.first_client.is_set()
             self.source = source
             self._enter_playback(source, figures)
+
+    def add_layer(self, layer: TimedLayer) -> None:
+        """Add a caller's timed layer to the scene, shown at the current frame's time now and
+        moved with every frame after."""
+        with self._lock:
+            self.scene.add_layer(layer)
+            self._rendered_key = None  # the next tick renders the frame again, the layer too
 
     def _enter_playback(self, source: RecordingSource, figures: ShowFigures | None = None
                         ) -> None:
