@@ -7,8 +7,10 @@ Two models, both functions of the continuous minimum distance ``d_min`` (metres)
   cap, which would rate a head-on crash (d = 0) safer than a near miss at d_safe; we cap it.
 * **Gaussian position error**: each drone's position error is N(0, sigma_pos^2) per axis and
   independent, so the relative error has variance ``s^2 = 2 sigma_pos^2`` per axis and
-  ``P(|rel| < 2r) = ncx2.cdf((2r)^2 / s^2, df=3, nc=d^2 / s^2)``.  Deep in the tail (below
-  1e-60, where scipy's ncx2 underflows early) the exact 3-D closed form is evaluated in log
+  ``P(|rel| < 2r) = ncx2.cdf((2r)^2 / s^2, df=3, nc=d^2 / s^2)`` (``scipy.special.chndtr``, the
+  function ``scipy.stats.ncx2.cdf`` evaluates, without importing scipy.stats: a second of
+  start-up for every server and grader process).  Deep in the tail (below 1e-60, where it
+  underflows early) the exact 3-D closed form is evaluated in log
   space; :func:`log10_p_coll_gaussian` stays finite there, :func:`p_coll_gaussian` reaches
   the float64 floor (0.0 below about 1e-308; far below any epsilon, so pass/fail holds).
 
@@ -20,8 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import erfcx
-from scipy.stats import chi2, ncx2
+from scipy.special import chdtr, chndtr, erfcx
 
 from planner.limits import ScoringParams
 
@@ -43,7 +44,7 @@ def log10_p_coll_gaussian(d_min_m: np.ndarray | float,
                           params: ScoringParams = DEFAULT_PARAMS) -> np.ndarray:
     """log10 of :func:`p_coll_gaussian`, finite far below the float64 floor (1e-308).
 
-    ``scipy.stats.ncx2.cdf`` is used while it is above 1e-60 (it is accurate there); deeper in
+    The non-central chi-square CDF (``scipy.special.chndtr``) is used while it is above 1e-60 (it is accurate there); deeper in
     the tail it underflows early, so the exact closed form of the 3-D non-central chi
     distribution is used instead, in log space:
     ``P = Phi(-x1) - Phi(-x2) - (s/d) (phi(x1) - phi(x2))``, ``x1 = (d - 2r)/s``,
@@ -53,9 +54,9 @@ def log10_p_coll_gaussian(d_min_m: np.ndarray | float,
     reach = 2.0 * params.drone_radius_m
     nc = (d / s) ** 2
     with np.errstate(under="ignore", divide="ignore", invalid="ignore"):
-        # ncx2 with nc = 0 is the central chi-square; scipy's ncx2 wants nc > 0.
-        direct = np.where(nc > 0, ncx2.cdf((reach / s) ** 2, 3, np.maximum(nc, 1e-300)),
-                          chi2.cdf((reach / s) ** 2, 3))
+        # with nc = 0 it is the central chi-square; chndtr wants nc > 0.
+        direct = np.where(nc > 0, chndtr((reach / s) ** 2, 3, np.maximum(nc, 1e-300)),
+                          chdtr(3, (reach / s) ** 2))
         out = np.log10(direct)
         tail = (direct < 1e-60) & (d > reach)
         if tail.any():

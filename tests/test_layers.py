@@ -4,6 +4,8 @@ each part may import (anywhere in a module, a lazy import included)."""
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -51,3 +53,13 @@ def test_a_part_imports_nothing_above_it(part):
              for name in sorted(imported_modules(path))
              if name.startswith(FORBIDDEN[part])]
     assert not wrong, "\n".join(wrong)
+
+
+def test_the_course_server_starts_without_scipy_stats_or_the_simulator_compiler() -> None:
+    """``showlab serve`` (and every grading worker) imports the app at start: scipy.stats
+    (≈ 1 s) and numba stay out of it (P_coll uses scipy.special)."""
+    code = ("import sys, server.api.app; "
+            "print(sorted(m for m in ('scipy.stats', 'numba') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120, check=True)
+    assert done.stdout.strip() == "[]"
