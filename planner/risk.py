@@ -44,9 +44,9 @@ def log10_p_coll_gaussian(d_min_m: np.ndarray | float,
                           params: ScoringParams = DEFAULT_PARAMS) -> np.ndarray:
     """log10 of :func:`p_coll_gaussian`, finite far below the float64 floor (1e-308).
 
-    The non-central chi-square CDF (``scipy.special.chndtr``) is used while it is above 1e-60 (it is accurate there); deeper in
-    the tail it underflows early, so the exact closed form of the 3-D non-central chi
-    distribution is used instead, in log space:
+    The non-central chi-square CDF (``scipy.special.chndtr``) is used while it is above 1e-60
+    (it is accurate there); deeper in the tail it underflows early, so the exact closed form
+    of the 3-D non-central chi distribution is used instead, in log space:
     ``P = Phi(-x1) - Phi(-x2) - (s/d) (phi(x1) - phi(x2))``, ``x1 = (d - 2r)/s``,
     ``x2 = (d + 2r)/s`` (see :func:`_log_tail`)."""
     d = np.atleast_1d(np.asarray(d_min_m, dtype=np.float64))
