@@ -65,12 +65,25 @@ class BranchCritic(ContinuousCritic):
         return self._q(obs, actions)
 
 
+#: Layers whose output depends on train/eval mode; the seeds' networks have none.
+MODE_DEPENDENT = (nn.modules.dropout._DropoutNd, nn.modules.batchnorm._NormBase)
+
+
 class SeedPolicy(TD3Policy):
     """TD3Policy with the seeds' actor (60, 80) and ``BranchCritic``."""
 
     def __init__(self, *args, **kwargs) -> None:
         kwargs.setdefault("net_arch", {"pi": [60, 80], "qf": []})
         super().__init__(*args, **kwargs)
+        self._mode_free = not any(isinstance(m, MODE_DEPENDENT) for m in self.modules())
+
+    def set_training_mode(self, mode: bool) -> None:
+        """Only the flag when no layer depends on the mode (SB3 calls this twice per env step,
+        and walking every submodule was ≈ 15 % of a training step); else SB3's walk."""
+        if self._mode_free:
+            self.training = mode
+        else:
+            super().set_training_mode(mode)
 
     def make_critic(self, features_extractor=None) -> ContinuousCritic:
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
