@@ -68,11 +68,19 @@ def follower_control(x: np.ndarray, v: np.ndarray, x_leader: np.ndarray, v_leade
     err = gains.gamma0 * x_hat + gains.gamma1 * v_hat                     # (K, n, D)
     # Σ_j b_ij (e_i − e_j) = deg_i e_i − Σ_j b_ij e_j
     consensus = b.sum(-1)[..., None] * err - np.einsum("kij,kjd->kid", b.astype(float), err)
+    return -consensus - err + repulsion(x, x_leader, gains, centers, radii)
+
+
+def repulsion(x: np.ndarray, x_leader: np.ndarray, gains: ConsensusGains,
+              centers: np.ndarray | None = None, radii: np.ndarray | None = None) -> np.ndarray:
+    """f_i (K, n, D), m/s²: APF repulsion on followers ``x`` from the other drones (leader
+    included) within ``gains.safety_radius_m`` and from obstacles within
+    ``gains.obstacle_radius_m`` of their surface (none when ``centers`` is None)."""
     everyone = np.concatenate([x_leader[:, None, :], x], axis=1)
     f = apf.neighbour_repulsion(everyone, gains.k_rep, gains.safety_radius_m)[:, 1:]
     if centers is not None:
         f = f + apf.circle_repulsion(x, centers, radii, gains.k_rep, gains.obstacle_radius_m)
-    return -consensus - err + f
+    return f
 
 
 def formation_error(x: np.ndarray, x_leader: np.ndarray, r_offsets: np.ndarray) -> np.ndarray:

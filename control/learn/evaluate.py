@@ -1,56 +1,76 @@
 """Seeded Monte Carlo evaluation of leader policies → a Markdown and a CSV table.
 
-A policy is ``apf`` (the pure-APF leader) or the path of a trained ``leader.zip``. Every
-(policy, scenario) row flies ``episodes`` worlds drawn from ``seed`` (the same worlds for every
-policy), the leader with consensus-APF followers in the default diamond
-(``control.learn.mission``), so the table is deterministic for a seed.
+A policy is ``apf`` (the pure-APF leader), a shipped policy's name (``control.learn.shipped``)
+or the path of a trained ``leader.zip``. Every (policy, followers, scenario) row flies
+``episodes`` worlds drawn from ``seed`` (the same worlds for every policy), the leader with
+followers in the default diamond (``control.learn.mission``) flying ``consensus`` (the seeds'
+consensus-APF law) or ``apf`` (``control.apf_followers``, the seeds' "APF for all" baseline),
+so the table is deterministic for a seed.
 """
 
 from __future__ import annotations
 
+from itertools import product
 from pathlib import Path
 
 import numpy as np
 
 from control import consensus
+from control.apf_followers import ApfFollowers
 from control.learn.fleet import LeaderFleet
-from control.learn.mission import Policy, fly
+from control.learn.mission import FollowerLaw, Policy, fly
 from control.learn.policies import apf_leader
 from control.learn.scenarios import SCENARIOS
+from control.learn.shipped import shipped_names, shipped_path
 from control.vehicles import vehicle
 
-COLUMNS = ("policy", "scenario", "episodes", "success_%", "collision_free_%",
+#: The follower laws by the names the command line uses.
+FOLLOWERS = ("consensus", "apf")
+
+COLUMNS = ("policy", "followers", "scenario", "episodes", "success_%", "collision_free_%",
            "completion_s", "formation_error_m")
 
 
 def load_policy(spec: str) -> Policy:
-    """``apf`` or a Stable-Baselines3 checkpoint (greedy-ddpg and ddpg load alike)."""
+    """``apf``, a shipped policy's name, or a Stable-Baselines3 checkpoint (greedy-ddpg and
+    ddpg load alike)."""
     if spec == "apf":
         return apf_leader
-    path = Path(spec)
+    path = shipped_path(spec) or Path(spec)
     if not path.is_file():
-        raise FileNotFoundError(f"no policy file {spec!r}: give 'apf' or the leader.zip that "
+        raise FileNotFoundError(f"no policy file {spec!r}: give 'apf', a shipped policy "
+                                f"({', '.join(shipped_names())}) or the leader.zip that "
                                 f"'showlab learn train' wrote")
     from stable_baselines3 import DDPG
     model = DDPG.load(path, device="cpu", custom_objects={"learning_rate": 0.0})
     return lambda obs: model.predict(obs, deterministic=True)[0].reshape(-1)
 
 
+def follower_law(name: str, fleet: LeaderFleet) -> FollowerLaw:
+    """The follower law ``name`` (one of ``FOLLOWERS``) for ``fleet``'s vehicle and task."""
+    if name == "consensus":
+        return consensus.follower_control
+    if name == "apf":
+        c = fleet.cfg
+        return ApfFollowers(c.dt, fleet.vehicle.v_max, c.k_att, c.d_star_m, c.k_v)
+    raise ValueError(f"unknown follower law {name!r}; choose one of {', '.join(FOLLOWERS)}")
+
+
 def evaluate(policies: dict[str, Policy], scenarios: list[str], episodes: int, seed: int,
-             vehicle_name: str = "fixed-wing") -> list[dict[str, float | str]]:
-    """One row per (policy, scenario): the module's metrics over ``episodes`` seeded worlds,
-    leader and followers flying ``vehicle_name`` (``control.vehicles``)."""
+             vehicle_name: str = "fixed-wing", followers: tuple[str, ...] = ("consensus",)
+             ) -> list[dict[str, float | str]]:
+    """One row per (policy, follower law, scenario): the module's metrics over ``episodes``
+    seeded worlds, leader and followers flying ``vehicle_name`` (``control.vehicles``)."""
     rows = []
-    for name, policy in policies.items():
-        for sc in scenarios:
-            o = fly(LeaderFleet(episodes, SCENARIOS[sc], vehicle(vehicle_name)), policy, seed,
-                    consensus.diamond())
-            rows.append({"policy": name, "scenario": sc, "episodes": episodes,
-                         "success_%": 100 * o.success.mean(),
-                         "collision_free_%": 100 * o.collision_free.mean(),
-                         "completion_s": float(np.nanmean(o.time_s)) if o.success.any()
-                         else float("nan"),
-                         "formation_error_m": float(o.formation_error_m.mean())})
+    for (name, policy), law, sc in product(policies.items(), followers, scenarios):
+        fleet = LeaderFleet(episodes, SCENARIOS[sc], vehicle(vehicle_name))
+        o = fly(fleet, policy, seed, consensus.diamond(), law=follower_law(law, fleet))
+        rows.append({"policy": name, "followers": law, "scenario": sc, "episodes": episodes,
+                     "success_%": 100 * o.success.mean(),
+                     "collision_free_%": 100 * o.collision_free.mean(),
+                     "completion_s": float(np.nanmean(o.time_s)) if o.success.any()
+                     else float("nan"),
+                     "formation_error_m": float(o.formation_error_m.mean())})
     return rows
 
 

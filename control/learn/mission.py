@@ -1,10 +1,11 @@
 """Seeded Monte Carlo missions: a leader policy plus consensus-APF followers in K worlds at once.
 
 Each of the K worlds is one episode: the leader (``policy``: states (K, 5) → actions (K,)) flies
-the fleet's task; the followers, starting in their slots, fly ``control.consensus`` on the same
-vehicle model. Per episode: leader success, collision-free (no drone touched an obstacle and no
-two drones came within ``contact_m``), completion time (s, successful episodes), and the mean
-formation error (m, followers from their slots, averaged over the flight).
+the fleet's task; the followers, starting in their slots, fly ``control.consensus`` (or any
+``FollowerLaw``, e.g. ``control.apf_followers``) on the same vehicle model. Per episode: leader
+success, collision-free (no drone touched an obstacle and no two drones came within
+``contact_m``), completion time (s, successful episodes), and the mean formation error (m,
+followers from their slots, averaged over the flight).
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ from control import consensus
 from control.learn.fleet import LeaderFleet, segment_clearance
 
 Policy = Callable[[np.ndarray], np.ndarray]
+#: ``law(x, v, x_leader, v_leader, offsets, gains, centers, radii) -> u`` with the arguments and
+#: result of ``control.consensus.follower_control`` (the default law).
+FollowerLaw = Callable[..., np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -32,8 +36,10 @@ class Outcome:
 
 
 def fly(fleet: LeaderFleet, policy: Policy, seed: int, formation=None,
-        gains: consensus.ConsensusGains | None = None, contact_m: float = 2.0) -> Outcome:
-    """Fly ``fleet.k`` episodes drawn from ``seed``; ``formation`` None flies the leader alone."""
+        gains: consensus.ConsensusGains | None = None, contact_m: float = 2.0,
+        law: FollowerLaw = consensus.follower_control) -> Outcome:
+    """Fly ``fleet.k`` episodes drawn from ``seed``; ``formation`` None flies the leader alone;
+    the followers fly ``law`` with ``gains``."""
     gains = gains or consensus.ConsensusGains()
     obs = fleet.reset(np.random.default_rng(seed))
     k, dt, veh = fleet.k, fleet.cfg.dt, fleet.vehicle
@@ -51,7 +57,7 @@ def fly(fleet: LeaderFleet, policy: Policy, seed: int, formation=None,
         gap = np.min(np.linalg.norm(fleet.x[:, None] - centers, axis=-1) - radii, axis=-1,
                      initial=np.inf)
         if len(offs):
-            u = consensus.follower_control(x, v, xl, vl, offs, gains, centers, radii)
+            u = law(x, v, xl, vl, offs, gains, centers, radii)
             x_new, v = veh.step(x, v, u, dt)
             seg = segment_clearance(x, x_new, centers[:, None]) - radii[:, None]  # (K, n, M)
             x = x_new

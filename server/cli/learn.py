@@ -1,7 +1,8 @@
 """``showlab learn``: train a leader policy and evaluate leaders (the control.learn lab).
 
 ``learn train leader --algo greedy-ddpg|ddpg [--episodes N] [--seed S] [--out DIR]`` and
-``learn eval [--policy apf|PATH ...] [--episodes N] [--seed S] [--out DIR]``. They need the
+``learn eval [--policy apf|NAME|PATH ...] [--followers consensus|apf ...] [--episodes N]
+[--seed S] [--out DIR]`` (NAME a shipped policy, ``control/policies/MANIFEST.toml``). They need the
 optional ``[learn]`` extra (PyTorch, Gymnasium, Stable-Baselines3), imported only when run.
 (``learn view``, an episode in the 3D view, comes in a later session.)
 """
@@ -13,6 +14,7 @@ import shlex
 import sys
 from pathlib import Path
 
+from control.learn.evaluate import FOLLOWERS
 from control.learn.scenarios import PAPER_SCENARIOS, SCENARIOS
 from control.vehicles import VEHICLES
 
@@ -30,12 +32,18 @@ def register(sub) -> None:
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--scenario", choices=sorted(SCENARIOS), default="random")
     train.add_argument("--vehicle", choices=sorted(VEHICLES), default="fixed-wing")
+    train.add_argument("--checkpoint-every", type=int, default=50, metavar="N",
+                       help="write checkpoint_<episode>.zip every N episodes (default 50)")
     train.add_argument("--out", type=Path, default=None,
                        help="output folder (default runs/learn/ALGO-seedS)")
     train.set_defaults(func=run_train)
     ev = cmds.add_parser("eval", help="seeded Monte Carlo evaluation → Markdown + CSV")
     ev.add_argument("--policy", action="append", default=None,
-                    help="'apf' or a leader.zip (repeatable; default apf)")
+                    help="'apf', a shipped policy (greedy-ddpg, ddpg) or a leader.zip "
+                         "(repeatable; default apf)")
+    ev.add_argument("--followers", action="append", choices=FOLLOWERS,
+                    default=None, help="the followers' law: the seeds' consensus-APF or pure "
+                                       "APF, 'APF for all' (repeatable; default consensus)")
     ev.add_argument("--scenario", action="append", choices=sorted(SCENARIOS), default=None,
                     help="repeatable; default the seeds' three fields")
     ev.add_argument("--vehicle", choices=sorted(VEHICLES), default="fixed-wing",
@@ -62,9 +70,10 @@ def run_train(args: argparse.Namespace) -> int:
     command = shlex.join(["showlab", "learn", "train", "leader", "--algo", args.algo,
                           "--episodes", str(args.episodes), "--seed", str(args.seed),
                           "--scenario", args.scenario, "--vehicle", args.vehicle,
-                          "--out", str(out)])
+                          "--checkpoint-every", str(args.checkpoint_every), "--out", str(out)])
+    _positive(args.checkpoint_every, "--checkpoint-every")
     rows = train(args.algo, args.episodes, args.seed, out, args.scenario, args.vehicle,
-                 command=command,
+                 checkpoint_every=args.checkpoint_every, command=command,
                  report=lambda line: print(line, flush=True))
     wins = sum(r[2] for r in rows)
     print(f"trained {len(rows)} episodes ({wins} reached the goal) → {out}/leader.zip, "
@@ -85,7 +94,7 @@ def run_eval(args: argparse.Namespace) -> int:
         print(f"showlab learn eval: {error}", file=sys.stderr)
         return 2
     rows = evaluate(policies, args.scenario or list(PAPER_SCENARIOS), args.episodes,
-                    args.seed, args.vehicle)
+                    args.seed, args.vehicle, tuple(args.followers or ["consensus"]))
     md, csv = write_tables(rows, args.out)
     print(md.read_text(), end="")
     print(f"→ {md}, {csv}")

@@ -6,7 +6,7 @@ from server.cli import main
 def test_learn_eval_writes_markdown_and_csv(tmp_path, capsys):
     assert main(["learn", "eval", "--episodes", "4", "--scenario", "small_dense",
                  "--vehicle", "quadrotor", "--out", str(tmp_path)]) == 0
-    assert "| apf | small_dense | 4 |" in capsys.readouterr().out
+    assert "| apf | consensus | small_dense | 4 |" in capsys.readouterr().out
     assert (tmp_path / "eval.csv").read_text().count("\n") == 2
 
 

@@ -100,4 +100,4 @@ def test_learn_train_writes_policy_curve_and_command_and_eval_loads_it(tmp_path,
         "showlab learn train leader --algo greedy-ddpg --episodes 1 --seed 0 --scenario open")
     assert main(["learn", "eval", "--policy", str(out / "leader.zip"), "--episodes", "3",
                  "--scenario", "open", "--out", str(tmp_path / "eval")]) == 0
-    assert "leader.zip | open | 3 |" in capsys.readouterr().out
+    assert "leader.zip | consensus | open | 3 |" in capsys.readouterr().out

@@ -27,7 +27,8 @@ def test_evaluation_is_deterministic_for_a_seed(tmp_path):
     assert a == b and a != c
     md, csv = write_tables(a, tmp_path)
     assert md.read_text().count("\n") == 2 + 2
-    assert csv.read_text().splitlines()[0].startswith("policy,scenario,episodes,success_%")
+    assert csv.read_text().splitlines()[0].startswith(
+        "policy,followers,scenario,episodes,success_%")
 
 
 def test_fixed_wing_followers_hold_the_diamond_in_open_space():
