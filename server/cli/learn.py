@@ -85,7 +85,7 @@ def run_eval(args: argparse.Namespace) -> int:
     _positive(args.episodes, "--episodes")
     specs = args.policy or ["apf"]
     try:
-        from control.learn.evaluate import evaluate, load_policy, write_tables
+        from control.learn.evaluate import fly_all, load_policy, summarize, write_tables
         policies = {spec: load_policy(spec) for spec in specs}
     except ImportError as error:
         print(MISSING.format(error=error), file=sys.stderr)
@@ -93,9 +93,9 @@ def run_eval(args: argparse.Namespace) -> int:
     except FileNotFoundError as error:
         print(f"showlab learn eval: {error}", file=sys.stderr)
         return 2
-    rows = evaluate(policies, args.scenario or list(PAPER_SCENARIOS), args.episodes,
+    flown = fly_all(policies, args.scenario or list(PAPER_SCENARIOS), args.episodes,
                     args.seed, args.vehicle, tuple(args.followers or ["consensus"]))
-    md, csv = write_tables(rows, args.out)
+    md, csv = write_tables(summarize(flown), args.out, flown)
     print(md.read_text(), end="")
-    print(f"→ {md}, {csv}")
+    print(f"→ {md}, {csv}, {args.out / 'episodes.csv'}")
     return 0

@@ -64,6 +64,19 @@ def test_greedy_ddpg_explores_through_the_critic_and_decays_eps2_per_episode():
 
 
 
+@pytest.mark.parametrize("algo", ["greedy-ddpg", "ddpg"])
+def test_training_is_deterministic_for_a_seed(algo):
+    """What lets one commit reproduce a shipped policy: the same seed, the same weights."""
+    def trained(seed):
+        env = LeaderEnv("random")
+        env.reset(seed=seed)
+        model = make(algo, env, seed, learning_starts=100)
+        model.learn(400)
+        return th.cat([p.detach().flatten() for p in model.policy.parameters()])
+    a = trained(0)
+    assert th.equal(a, trained(0)) and not th.equal(a, trained(1))
+
+
 def _greedy_return(model, k=32, seed=11):
     """Mean return of the deterministic policy over k seeded worlds without obstacles."""
     fleet = LeaderFleet(k, SCENARIOS["open"])
