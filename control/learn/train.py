@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import configure as configure_sb3_logger
 
 from control.learn.env import LeaderEnv
 from control.learn.greedy import make
@@ -79,6 +80,8 @@ def train(algo: str, episodes: int, seed: int, out: Path, scenario_name: str = "
     env.reset(seed=seed)
     model = make(algo, env, seed, **overrides)
     log = EpisodeLog(episodes, out, checkpoint_every, report)
+    # SB3's default logger makes a folder under /tmp on every run; ours writes nothing there
+    model.set_logger(configure_sb3_logger(str(out), format_strings=[]))
     model.learn(total_timesteps=episodes * env.fleet.cfg.max_steps, callback=log)
     model.save(out / "leader.zip")
     with open(out / "curve.csv", "w") as f:

@@ -1,5 +1,7 @@
 """The Gymnasium envs and Greedy-DDPG (skipped, saying why, without the [learn] extra)."""
 
+import tempfile
+
 import numpy as np
 import pytest
 
@@ -101,14 +103,18 @@ def test_a_short_training_run_beats_the_untrained_policy():
     assert after > before + 500, (before, after)
 
 
-def test_learn_train_writes_policy_curve_and_command_and_eval_loads_it(tmp_path, capsys):
+def test_learn_train_writes_policy_curve_and_command_and_eval_loads_it(tmp_path, capsys,
+                                                                      monkeypatch):
     from server.cli import main
     out = tmp_path / "run"
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))  # SB3's default log home
+    (tmp_path / "tmp").mkdir()
     assert main(["learn", "train", "leader", "--algo", "greedy-ddpg", "--episodes", "1",
                  "--scenario", "open", "--out", str(out)]) == 0
     assert "episode 1/1" in capsys.readouterr().out
     assert (out / "curve.csv").read_text().count("\n") == 2
     assert (out / "curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert not list((tmp_path / "tmp").glob("SB3-*"))  # no log folder left in /tmp
     assert (out / "command.txt").read_text().startswith(
         "showlab learn train leader --algo greedy-ddpg --episodes 1 --seed 0 --scenario open")
     assert main(["learn", "eval", "--policy", str(out / "leader.zip"), "--episodes", "3",
