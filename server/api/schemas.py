@@ -267,6 +267,10 @@ class SubmissionOut(Out):
     submitted_at: datetime
     late: bool
     late_days: int
+    kind: Literal["graded", "live"] = Field(
+        description="graded: uploaded for grading (a script, or a show's generated script), "
+        "counted in the gradebook and the submission limit; live: a kept live session's "
+        "flight, practice only")
     status: str = Field(description="queued, running, or done once every run finished")
     score: float | None = Field(
         description="mean over the counted scenarios after the late penalty and adjustments; "

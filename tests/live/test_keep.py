@@ -65,6 +65,7 @@ def test_the_runs_api_and_the_run_page_serve_a_live_run(server, kept, tmp_path):
         got = c.get(f"/runs/{run_id}").json()
         assert got["status"] == "done" and got["score"] == pytest.approx(session["score"])
         assert got["criteria"] and got["report"]["drones"] > 0
+        assert c.get(f"/submissions/{got['submission_id']}").json()["kind"] == "live"
         recording = c.get(f"/runs/{run_id}/recording")
         assert recording.status_code == 200
         assert c.get(f"/runs/{run_id}/report").status_code == 200

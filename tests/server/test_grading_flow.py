@@ -64,6 +64,7 @@ def test_submit_grade_and_fetch(server) -> None:
         assert made.status_code == 201, made.text
         sub = made.json()
         assert (sub["version"], sub["late"], sub["late_days"]) == (2, True, 2)
+        assert sub["kind"] == "graded"
         assert len(sub["runs"]) == 2 and sub["status"] == "queued"
         second = stu.post(f"/assignments/{aid}/submissions", json={"script": SOLUTION})
         assert second.status_code == 429, second.text  # the seeded one + this = the limit

@@ -190,6 +190,7 @@ def test_a_planned_show_is_submitted_where_shows_are_accepted(world, alice, two_
     assert made.status_code == 201, made.text
     sub = made.json()
     assert len(sub["runs"]) == 2 and all(r["status"] == "queued" for r in sub["runs"])
+    assert sub["kind"] == "graded"  # a show is graded as its generated script
     assert alice.post(f"/shows/{sid}/submit", json={"assignment_id": 987654}).status_code == 404
 
 

@@ -109,7 +109,8 @@ def submission_out(row: Assignment, sub: Submission, staff: bool) -> SubmissionO
         adjustments = [adjustment_out(a) for a in sorted(sub.adjustments, key=lambda a: a.id)]
     return SubmissionOut(id=sub.id, assignment_id=sub.assignment_id, user_id=sub.user_id,
                          version=sub.version, sha256=sub.sha256, submitted_at=sub.submitted_at,
-                         late=sub.late, late_days=sub.late_days, status=score.status,
+                         late=sub.late, late_days=sub.late_days, kind=sub.kind.value,
+                         status=score.status,
                          score=score.score, raw_score=score.raw, max_score=row.max_score,
                          runs=[_summary(row, staff, r) for r in current],
                          history=[_summary(row, staff, r) for r in history],
