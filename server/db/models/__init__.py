@@ -15,12 +15,13 @@ from server.db.models.grading import (
     ScenarioVisibility,
     ScorePolicy,
     Submission,
+    SpecOverride,
     SubmissionKind,
 )
 
 __all__ = [
     "Adjustment", "ApiToken", "Assignment", "AuditEntry", "Course", "CourseRole", "Enrolment",
     "Extension", "Formation", "Job", "JobStatus", "LoginAttempt", "Run", "RunStatus",
-    "ScenarioVisibility", "ScorePolicy", "Session", "Show", "Submission", "SubmissionKind",
-    "User", "UserRole",
+    "ScenarioVisibility", "ScorePolicy", "Session", "Show", "SpecOverride", "Submission",
+    "SubmissionKind", "User", "UserRole",
 ]

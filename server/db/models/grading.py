@@ -61,6 +61,24 @@ class Assignment(Base):
     updated_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow, onupdate=utcnow)
 
 
+class SpecOverride(Base):
+    """A course's edit of its assignment's spec (formations, constraints, scenarios, rubric:
+    the staff editor's), validated by the same model as ``assignment.yaml``. Kept per
+    SHA-256 of the spec document: the assignment's ``spec`` is an edit while its
+    ``spec_sha256`` is one of its overrides (``server.assignments.overrides``), and a run
+    queued with an edited spec is graded with it even after a later edit or a reset."""
+
+    __tablename__ = "spec_overrides"
+    __table_args__ = table_args(UniqueConstraint("assignment_id", "sha256"))
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    assignment_id: Mapped[int] = mapped_column(ForeignKey("assignments.id", ondelete="CASCADE"))
+    sha256: Mapped[str] = mapped_column(String(64))
+    spec: Mapped[dict[str, Any]] = mapped_column(JSONDoc)
+    saved_by_id: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"))
+    saved_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utcnow)
+
+
 class Extension(Base):
     """A later due date for one student on one assignment."""
 
