@@ -26,6 +26,7 @@ FORBIDDEN = {
     "server/db": ("server.api", "server.accounts", "server.runner", "server.grading",
                   "server.cli", "server.viewer", "server.sim"),
     "server/accounts": ("server.api", "server.cli", "server.viewer"),
+    "server/assignments": ("server.api", "server.cli", "server.viewer", "server.pages"),
     "server/api": ("server.cli",),
     # pages share the API's HTTP layer (deps, state, cookies), never its route modules
     "server/shows": ("server.api", "server.cli", "server.pages"),

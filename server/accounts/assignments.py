@@ -44,8 +44,13 @@ def spec_document(loaded: LoadedAssignment) -> tuple[dict[str, Any], str]:
     """The validated spec as JSON and its SHA-256 (over canonical JSON: a rubric change
     changes it, a reformatted YAML does not)."""
     doc = loaded.spec.model_dump(mode="json")
+    return doc, spec_digest(doc)
+
+
+def spec_digest(doc: dict[str, Any]) -> str:
+    """SHA-256 of a spec document's canonical JSON (what runs are stamped with)."""
     canonical = json.dumps(doc, sort_keys=True, separators=(",", ":"))
-    return doc, hashlib.sha256(canonical.encode()).hexdigest()
+    return hashlib.sha256(canonical.encode()).hexdigest()
 
 
 def catalogue_entry(catalogue: Catalogue, slug: str) -> LoadedAssignment:

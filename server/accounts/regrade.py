@@ -5,7 +5,8 @@
   assignment regrade its stored spec is re-read from its folder (a rubric or scenario
   change takes effect: the in-memory catalogue the workers grade from gets the new folder,
   and the spec, its SHA-256 and the max score of every course's assignment made from that
-  folder follow it — the folder is their one source; only the asked assignment's
+  folder follow it, except the courses that edited their spec in the editor
+  (``server.assignments.overrides``: their edit stays); only the asked assignment's
   submissions are regraded).
 - Each submission gets a new batch of runs (one per scenario, ``queue_runs``); that batch is
   the one its score counts (``server.accounts.scores.current_runs``). Older runs stay as
@@ -21,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from sqlalchemy import func, select, update
+from sqlalchemy import exists, func, select, update
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts import audit
@@ -37,6 +38,7 @@ from server.db.models import (
     JobStatus,
     Run,
     RunStatus,
+    SpecOverride,
     Submission,
     SubmissionKind,
     User,
@@ -58,8 +60,9 @@ class Progress:
 def reload_spec(db: DbSession, catalogue: Catalogue, assignments_dir: Path,
                 row: Assignment) -> bool:
     """Re-read ``row``'s folder into the catalogue and the rows made from it; returns
-    whether ``row``'s spec changed. InvalidInput listing the file's problems (line by line)
-    when it no longer validates — everything is then kept as it was."""
+    whether ``row``'s spec changed (never while ``row`` has an edit of its own). InvalidInput
+    listing the file's problems (line by line) when it no longer validates — everything is
+    then kept as it was."""
     known = catalogue.assignments.get(row.slug)
     folder = known.folder if known else assignments_dir / row.slug
     try:
@@ -70,12 +73,14 @@ def reload_spec(db: DbSession, catalogue: Catalogue, assignments_dir: Path,
                            [str(p) for p in exc.problems]) from None
     catalogue.assignments[row.slug] = loaded
     doc, sha = spec_document(loaded)
-    changed = sha != row.spec_sha256
+    before = row.spec_sha256
+    edited = exists().where(SpecOverride.assignment_id == Assignment.id,
+                            SpecOverride.sha256 == Assignment.spec_sha256)
     for same in db.scalars(select(Assignment).where(Assignment.slug == row.slug,
-                                                    Assignment.spec_sha256 != sha)):
+                                                    Assignment.spec_sha256 != sha, ~edited)):
         same.spec, same.spec_sha256, same.max_score = doc, sha, loaded.spec.max_points
     db.flush()
-    return changed
+    return row.spec_sha256 != before
 
 
 def latest_submissions(db: DbSession, row: Assignment) -> list[Submission]:

@@ -113,7 +113,7 @@ def load_assignment(folder: str | Path) -> LoadedAssignment:
         spec = Assignment.model_validate(data)
     except ValidationError as exc:
         raise AssignmentFileError([
-            Problem(path, _line(node, err["loc"]), _where(err["loc"]), _message(err))
+            Problem(path, _line(node, err["loc"]), _where(err["loc"]), error_message(err))
             for err in exc.errors()]) from None
     problems = [Problem(path, _line(node, loc), _where(loc), msg)
                 for loc, msg in spec.problems(folder, known_field)]
@@ -172,7 +172,8 @@ def _where(loc: tuple) -> str:
     return out
 
 
-def _message(err: dict) -> str:
+def error_message(err: dict) -> str:
+    """One pydantic error as a sentence an instructor can act on."""
     msg = err["msg"].removeprefix("Value error, ")
     if err["type"] == "extra_forbidden":
         return "unknown field (a typo?)"

@@ -18,6 +18,8 @@ crash retries only its own scenario, and each run has one visibility (validation
   graded (whatever the score), ``timed_out`` when the script hit its wall-clock limit (still
   graded as flown), ``failed`` with a reason when it could not be graded, or when this
   grader's assignment folder is not the spec it was queued with (:func:`current_assignment`).
+  A run queued with a course's edit of the spec grades with that edit
+  (:func:`server.assignments.overrides.edited_assignment`).
   ``worker`` stays on the run: who graded it.
 - **Recover** (:func:`recover`, at start): runs left ``running`` by a killed server go back
   to ``queued`` if they were started once, and are ``failed`` with a reason after a second
@@ -41,6 +43,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from planner.atomic import write_atomic
 from planner.findings import Outcome
 from server.accounts.assignments import spec_document
+from server.assignments.overrides import edited_assignment
 from server.db.base import utcnow
 from server.db.engine import transaction
 from server.db.models import Assignment, Run, RunStatus, Submission
@@ -149,7 +152,8 @@ def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Pat
         slug = db.scalar(select(Assignment.slug).where(Assignment.id == sub.assignment_id))
         script, name, scenario = sub.script, f"v{sub.version}.py", run.scenario
         spec_sha, attempt = run.spec_sha256, run.attempts
-    loaded = current_assignment(catalogue, slug or "", spec_sha)
+        edited = edited_assignment(db, catalogue, sub.assignment_id, slug or "", spec_sha)
+    loaded = edited or current_assignment(catalogue, slug or "", spec_sha)
     fields: dict[str, object]
     if loaded is None and slug in catalogue.assignments:
         fields = _failed(f"this grader's copy of the assignment {slug!r} is not the one the "

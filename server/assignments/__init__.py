@@ -1,0 +1,1 @@
+"""Assignments as a course has them: its edits of the folder's spec (``overrides``)."""
