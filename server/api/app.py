@@ -12,6 +12,7 @@ from server.api.errors import install_error_handlers
 from server.api.limits import BodySizeLimit
 from server.api.routes import (
     adjustments,
+    assignment_spec,
     assignments,
     auth,
     client,
@@ -59,6 +60,7 @@ def create_app(settings: Settings | None = None, state: ServerState | None = Non
                    runs, gradebook, similarity):
         api.include_router(module.router)
     api.include_router(adjustments.router)
+    api.include_router(assignment_spec.router)
     api.include_router(extensions.router)
     api.include_router(regrade.router)
     api.include_router(sessions.router)

@@ -203,6 +203,27 @@ class ScriptIn(In):
     script: str = Field(description="the Python script's text (UTF-8)")
 
 
+class SpecIn(In):
+    spec: dict[str, Any] = Field(
+        description="the whole spec as GET /assignments/{id}/spec gives it (the fields of "
+        "assignment.yaml: drones, start, target, constraints, scenarios, rubric, ...)")
+
+
+class SpecOut(Out):
+    assignment_id: int
+    source: Literal["course", "folder"] = Field(
+        description="course: edited for this course (the editor or PUT); folder: the "
+        "published assignment.yaml")
+    spec: dict[str, Any] = Field(description="the spec new submissions are graded with")
+    sha256: str = Field(description="its SHA-256 (what each run is stamped with)")
+    max_score: float
+    saved_at: datetime | None = Field(description="when the edit was saved (null: folder)")
+    saved_by: str | None
+    graded_submissions: int = Field(
+        description="submissions graded so far: their runs keep their scores until a regrade "
+        "(POST /assignments/{id}/regrade)")
+
+
 class AdjustmentIn(In):
     points: float = Field(allow_inf_nan=False, description="added to the score (may be < 0)")
     comment: str = Field(min_length=1, max_length=2000, description="why (students see it)")

@@ -22,18 +22,20 @@ Invariants:
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
+from datetime import datetime
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session as DbSession
 
 from server.accounts import audit
 from server.accounts.assignments import catalogue_entry, spec_digest, spec_document
 from server.db.base import utcnow
-from server.db.models import Assignment, SpecOverride, User
+from server.db.models import Assignment, SpecOverride, Submission, SubmissionKind, User
 from server.errors import InvalidInput
 from server.grading.assignment import Assignment as AssignmentSpec
 from server.grading.loader import Catalogue, LoadedAssignment, error_message
@@ -70,6 +72,27 @@ def active_override(db: DbSession, row: Assignment) -> SpecOverride | None:
     """The edit ``row`` grades with now, or None when it grades with its folder's spec."""
     return db.scalar(select(SpecOverride).where(SpecOverride.assignment_id == row.id,
                                                 SpecOverride.sha256 == row.spec_sha256))
+
+
+@dataclass(frozen=True)
+class SpecStatus:
+    """Where a course's spec comes from: ``edited`` (an edit, saved at ``saved_at`` by
+    ``saved_by``) or the folder's YAML; ``submissions``: graded submissions of the
+    assignment (their runs keep their scores until a regrade when the spec changes)."""
+
+    edited: bool
+    saved_at: datetime | None
+    saved_by: str | None
+    submissions: int
+
+
+def spec_status(db: DbSession, row: Assignment) -> SpecStatus:
+    edit = active_override(db, row)
+    author = db.get(User, edit.saved_by_id) if edit and edit.saved_by_id else None
+    count = db.scalar(select(func.count()).select_from(Submission).where(
+        Submission.assignment_id == row.id, Submission.kind == SubmissionKind.GRADED)) or 0
+    return SpecStatus(edit is not None, edit.saved_at if edit else None,
+                      author.username if author else None, count)
 
 
 def save_spec(db: DbSession, catalogue: Catalogue, row: Assignment, doc: dict[str, Any],

@@ -87,7 +87,7 @@ def test_new_runs_grade_with_the_edit_and_queued_ones_keep_theirs(course) -> Non
         entry = db.scalar(select(AuditEntry).where(AuditEntry.action == "assignment.spec"))
         assert entry.detail["changed"] == ["constraints", "rubric"] and entry.actor == "instr_a"
         assert course_assignment(catalogue, row).spec.constraints.d_safe_m == 0.6
-        sub = create_submission(db, row, user(db, "stu_b"), SOLUTION)
+        sub = create_submission(db, row, user(db, "stu_a2"), SOLUTION)
         runs = {r.scenario: r.id for r in sub.runs}
         edited_sha = row.spec_sha256
         assert edited_sha != folder_sha
@@ -116,3 +116,38 @@ def test_an_assignment_regrade_reloads_the_folder_but_keeps_the_edit(course) -> 
         assert row.spec_sha256 == edited_sha and row.spec["constraints"]["d_safe_m"] == 0.6
         folder = load_assignment(REPO_ASSIGNMENTS / QUICK)
         assert folder.spec.constraints.d_safe_m == 1.0   # the YAML itself is untouched
+
+
+def test_the_api_reads_edits_and_resets_the_spec(tmp_path: Path) -> None:
+    from fastapi.testclient import TestClient
+
+    from server.api import create_app
+    from tests.server.conftest import fast_settings
+    from tests.server.seed import PASSWORD
+
+    url = f"sqlite:///{tmp_path / 'data' / 'showlab.db'}"
+    aid = seed_world(url).assignments["course-a", QUICK]
+    app = create_app(fast_settings(tmp_path / "data", url))
+
+    def client(name: str) -> TestClient:
+        c = TestClient(app, raise_server_exceptions=False)
+        login = c.post("/api/v1/auth/login", json={"username": name, "password": PASSWORD})
+        assert login.status_code == 200, login.text
+        c.headers["X-CSRF-Token"] = login.json()["csrf_token"]
+        return c
+
+    path = f"/api/v1/assignments/{aid}/spec"
+    instr, ta, student = client("instr_a"), client("ta_a"), client("stu_a")
+    got = instr.get(path).json()
+    assert (got["source"], got["graded_submissions"], got["saved_by"]) == ("folder", 1, None)
+    assert ta.get(path).status_code == 200 and student.get(path).status_code == 404
+    bad = instr.put(path, json={"spec": edited(got["spec"], d_safe_m=0.0)})
+    assert bad.status_code == 422 and bad.json()["error"]["code"] == "invalid_input"
+    assert bad.json()["error"]["detail"][0]["loc"] == ["constraints", "d_safe_m"]
+    assert ta.put(path, json={"spec": edited(got["spec"])}).status_code == 403
+    assert instr.get(path).json()["sha256"] == got["sha256"]   # nothing stored
+    saved = instr.put(path, json={"spec": edited(got["spec"])}).json()
+    assert (saved["source"], saved["saved_by"], saved["max_score"]) == ("course", "instr_a", 110)
+    assert instr.get(f"/api/v1/assignments/{aid}").json()["constraints"]["d_safe_m"] == 0.6
+    reset = instr.delete(path).json()
+    assert (reset["source"], reset["sha256"]) == ("folder", got["sha256"])

@@ -14,8 +14,8 @@ from server.db.models.grading import (
     RunStatus,
     ScenarioVisibility,
     ScorePolicy,
-    Submission,
     SpecOverride,
+    Submission,
     SubmissionKind,
 )
 
