@@ -21,13 +21,14 @@ from server.pages.routes import (
     report,
     runs,
     shows,
+    spec_editor,
     staff_run,
     studio,
 )
 from server.pages.templating import STATIC_DIR, STATIC_URL
 
 ROUTERS = (auth, dashboard, assignments, runs, studio, shows, course, gradebook,
-           assignment_editor, report, staff_run)
+           assignment_editor, spec_editor, report, staff_run)
 
 
 def mount_pages(app: FastAPI) -> None:

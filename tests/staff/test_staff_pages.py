@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import html as html_text
 import io
+import json
 import re
 
 import pytest
@@ -185,6 +186,76 @@ def test_editor_validates_every_field_and_saves(staffed: Staffed) -> None:
         post_form(c, page, page, {**good, "due_at": "", "submission_limit": "",
                                   "submission_period_h": "", "late_penalty_per_day": "0",
                                   "late_penalty_cap": "100", "score_policy": "best"})
+
+
+def spec_form(html: str) -> dict[str, str]:
+    """The spec form's fields as the page fills them (inputs' values, selects' choices)."""
+    form = html[html.index('action="/assignments/'):]
+    form = form[:form.index("</form>")]
+    out = {n: html_text.unescape(v) for n, v in re.findall(
+        r'<input type="text" id="[^"]+" name="([^"]+)" value="([^"]*)"', form)}
+    for name, options in re.findall(r'<select id="[^"]+" name="([^"]+)"[^>]*>(.*?)</select>',
+                                    form, re.S):
+        chosen = re.search(r'<option value="([^"]*)" selected', options)
+        out[name] = chosen.group(1) if chosen else re.search(r'value="([^"]*)"', options)[1]
+    return {k: v for k, v in out.items() if "." in k or k == "drones"}
+
+
+def test_editor_edits_the_spec_validated_as_the_yaml_and_resets_it(staffed: Staffed) -> None:
+    page = f"/assignments/{staffed.assignment}/edit"
+    action = f"/assignments/{staffed.assignment}/spec"
+    api = f"/api/v1/assignments/{staffed.assignment}/spec"
+    with staffed.client("instr_a") as c:
+        shown = c.get(page).text
+        fields = spec_form(shown[shown.index('id="spec"'):])
+        before = c.get(api).json()
+        assert before["source"] == "folder" and "Reset to the published YAML" not in shown
+        assert fields["constraints.d_safe_m"] == "1" and fields["rubric.0.weight"] == "40"
+        assert fields["target.source"] == "line" and fields["rubric.7.name"] == ""  # a blank row
+        bad = {**fields, "constraints.d_safe_m": "-1", "rubric.1.weight": "lots",
+               "rubric.2.check": "no_such_figure == 0", "target.params": "{length_m: 17.5",
+               "scenarios.0.kind": "secret"}
+        answer = post_form(c, page, action, bad)
+        assert answer.status_code == 422
+        assert "not JSON" in error_of(answer.text, "target.params")
+        bad["target.params"] = fields["target.params"]
+        answer = post_form(c, page, action, bad)
+        assert answer.status_code == 422
+        assert "greater than 0" in error_of(answer.text, "constraints.d_safe_m")
+        assert "valid number" in error_of(answer.text, "rubric.1.weight")
+        assert "'validation' or 'test'" in error_of(answer.text, "scenarios.0.kind")
+        assert 'value="lots"' in answer.text   # what was typed is kept
+        answer = post_form(c, page, action, {**fields, "rubric.2.check": "no_such_figure == 0"})
+        assert "unknown field 'no_such_figure'" in error_of(answer.text, "rubric.2.check")
+        assert c.get(api).json() == before   # nothing stored
+
+        moved = fields["target.params"].replace("[1.5, 0.0, 7.0]", "[1.5, 0.0, 9.0]")
+        assert moved != fields["target.params"]
+        edit = {**fields, "constraints.d_safe_m": "0.8", "rubric.0.weight": "50",
+                "target.params": moved, "rubric.7.name": "quick", "rubric.7.weight": "5",
+                "rubric.7.check": "makespan_m <= 30"}
+        answer = post_form(c, page, action, edit)
+        assert answer.status_code == 303, error_of(answer.text, "drones")
+        shown = c.get(page).text
+        assert "keep their scores until you regrade" in html_text.unescape(shown)
+        saved = c.get(api).json()
+        assert (saved["source"], saved["saved_by"], saved["max_score"]) == ("course", "instr_a",
+                                                                            115)
+        assert saved["spec"]["constraints"]["d_safe_m"] == 0.8
+        assert saved["spec"]["rubric"][-1]["name"] == "quick"
+        assert "Edited for this course" in shown and "Reset to the published YAML" in shown
+        points = json.loads(html_text.unescape(re.search(r'data-points="([^"]+)"', shown)[1]))
+        assert max(p[2] for p in points) == pytest.approx(9.0)   # the preview follows it
+        student = c.get(f"/api/v1/assignments/{staffed.assignment}").json()
+        assert student["constraints"]["d_safe_m"] == 0.8
+        token_page = c.get(page).text
+        reset = c.post(f"{action}/reset", data={"csrf_token": form_token(token_page)})
+        assert reset.status_code == 303
+        assert c.get(api).json()["sha256"] == before["sha256"]
+    with staffed.client("ta_a") as c:
+        assert 'name="constraints.d_safe_m"' in c.get(page).text
+        assert post_form(c, page, action, fields).status_code == 403
+        assert post_form(c, page, f"{action}/reset", {}).status_code == 403
 
 
 def test_gradebook_filters_sorts_and_exports_canvas_and_moodle(staffed: Staffed) -> None:

@@ -1,42 +1,45 @@
-"""The assignment editor: ``GET /assignments/{id}/edit`` and ``POST`` of its form.
+"""The assignment editor: ``GET /assignments/{id}/edit`` and ``POST`` of its policy form (the
+spec form posts to ``server.pages.routes.spec_editor``).
 
-Editable (the policies of the course's copy, ``server.accounts.assignments.POLICY_FIELDS``):
-title, release and due dates, the late penalty per day and its cap, the submission limit and
-its period, which submission counts in the gradebook (best or latest), published, scores
-published. Shown, not editable here: the formations, the
-constraints, the scenarios and the rubric weights. They come from the assignment's folder
-(``assignment.yaml``), which is their one source: the workers grade from the folder, and an
-assignment regrade re-reads it into every course's copy, so an edit stored only in the
-database would be graded by nobody and overwritten by the next reload. To change them, edit
-the folder and press "Regrade the assignment" (its validation problems are listed and
-nothing changes when it does not validate).
+Policies (the course's copy, ``server.accounts.assignments.POLICY_FIELDS``): title, release
+and due dates, the late penalty per day and its cap, the submission limit and its period,
+which submission counts in the gradebook (best or latest), published, scores published.
+Spec (``server.pages.spec_form``): the drone count, the start and target formations, the
+constraints, the scenarios and the rubric, from ``assignment.yaml`` unless the course edited
+them (``server.assignments.overrides``); the 3D preview draws the formations of the spec the
+course grades with.
 
 Form units: the penalty and its cap in percent of the score (stored as fractions), the
-period in hours (stored in seconds), dates in UTC. Every field is checked on the server with
-its message next to it; instructors and admins may save, a TA sees the form disabled (and
-gets 403 for a post).
+period in hours (stored in seconds), dates in UTC; the spec's fields in the spec's own units
+(named in each label). Every field is checked on the server with its message next to it;
+instructors and admins may save, a TA sees the forms disabled (and gets 403 for a post).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, get_args
 
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from sqlalchemy.orm import Session as DbSession
 from starlette.datastructures import FormData
 
 from server.accounts.access import require_editor
 from server.accounts.staff_actions import edit_assignment
 from server.api.deps import Db, ObjectId, State
 from server.api.state import ServerState
+from server.assignments.overrides import course_assignment, spec_status
 from server.db.models import Assignment, ScorePolicy
 from server.pages.flash import flash
 from server.pages.forms import FormErrors, text_field
-from server.pages.routes.assignments import constraint_rows
+from server.pages.routes.assignments import CONSTRAINTS
 from server.pages.session import CheckedForm, PageUser
+from server.pages.spec_form import FORMATIONS, row_count, sources
+from server.pages.spec_form import spec_values as form_spec_values
 from server.pages.staff_access import may_edit, staff_assignment
 from server.pages.staff_forms import checkbox, count_field, date_field, date_input, number_field
 from server.pages.templating import render
+from server.sim.config import Fidelity
 
 router = APIRouter()
 MAX_LIMIT = 1000
@@ -44,6 +47,9 @@ SCORE_POLICIES = {p.value for p in ScorePolicy}
 MAX_PERIOD_H = 24 * 366
 #: The colours of the preview: start formation, target formation (RGB 0..255).
 START_RGB, TARGET_RGB = (90, 170, 255), (255, 190, 70)
+#: The constraints the spec form edits (all but the geofence, which has its own fields).
+CONSTRAINT_KEYS = list(CONSTRAINTS)
+FIDELITIES = list(get_args(Fidelity))
 
 
 def form_values(row: Assignment) -> dict[str, str]:
@@ -87,9 +93,10 @@ def read_policy(form: FormData, errors: FormErrors) -> dict[str, Any]:
 
 
 def preview(state: ServerState, row: Assignment) -> dict | None:
-    """Start and target points of the folder's formations for the 3D preview (metres, x east
-    y north z up) and their colours, or None when the folder is not loaded."""
-    loaded = state.catalogue.assignments.get(row.slug)
+    """Start and target points of the course's spec (its edit, or the folder's) for the 3D
+    preview (metres, x east y north z up) and their colours, or None when the folder is not
+    loaded."""
+    loaded = course_assignment(state.catalogue, row)
     if loaded is None:
         return None
     start = loaded.spec.start_points(loaded.folder)
@@ -98,15 +105,21 @@ def preview(state: ServerState, row: Assignment) -> dict | None:
                 start_rgb=START_RGB, target_rgb=TARGET_RGB)
 
 
-def editor_context(state: ServerState, row: Assignment, role, values: dict,  # noqa: ANN001
-                   errors: FormErrors, user) -> dict:  # noqa: ANN001
-    spec = row.spec
+def editor_context(state: ServerState, db: DbSession, row: Assignment, role,  # noqa: ANN001
+                   user, values: dict, errors: FormErrors,  # noqa: ANN001
+                   spec_values: dict | None = None, spec_errors: FormErrors | None = None
+                   ) -> dict:
+    """What ``staff/edit.html`` shows: both forms (as typed when one is shown again with its
+    errors), where the spec comes from, the preview."""
+    spec_values = spec_values or form_spec_values(row.spec, CONSTRAINT_KEYS)
     return dict(nav="course", row=row, values=values, errors=errors,
-                editable=may_edit(user, role), constraints=constraint_rows(spec),
-                scenarios=spec["scenarios"], rubric=spec["rubric"],
-                rubric_total=sum(c["weight"] for c in spec["rubric"]),
-                formations=[("Start", spec["start"]), ("Target", spec["target"])],
-                preview=preview(state, row))
+                spec_values=spec_values, spec_errors=spec_errors or FormErrors(),
+                editable=may_edit(user, role), constraint_fields=CONSTRAINTS,
+                fidelities=FIDELITIES, sources={k: sources(k) for k in FORMATIONS},
+                scenario_rows=row_count(spec_values, "scenarios"),
+                rubric_rows=row_count(spec_values, "rubric"),
+                rubric_total=sum(c["weight"] for c in row.spec["rubric"]),
+                spec_status=spec_status(db, row), preview=preview(state, row))
 
 
 @router.get("/assignments/{assignment_id}/edit", response_class=HTMLResponse)
@@ -114,7 +127,7 @@ def editor_page(assignment_id: ObjectId, request: Request, state: State, db: Db,
                 user: PageUser) -> HTMLResponse:
     row, role = staff_assignment(db, user, assignment_id)
     return render(request, "staff/edit.html",
-                  **editor_context(state, row, role, form_values(row), FormErrors(), user))
+                  **editor_context(state, db, row, role, user, form_values(row), FormErrors()))
 
 
 @router.post("/assignments/{assignment_id}/edit", response_model=None)
@@ -132,4 +145,4 @@ def editor_save(assignment_id: ObjectId, request: Request, state: State, db: Db,
         return response
     values = {k: v for k, v in form.items() if isinstance(v, str)}
     return render(request, "staff/edit.html", status=422,
-                  **editor_context(state, row, role, values, errors, user))
+                  **editor_context(state, db, row, role, user, values, errors))
