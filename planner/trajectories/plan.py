@@ -11,8 +11,11 @@ Invariants (checked on construction, :meth:`Plan.validate`):
 * every move respects ``limits`` (horizontal, climb and descent speed, acceleration); a plan
   that does not raises ValueError naming the drone and segment.
 * LED keyframes: ``led_times`` (L,) non-decreasing seconds, ``led_colors`` uint8 (L, N, 3),
-  ``led_effects`` one effect name per keyframe; from ``led_times[l]`` until the next keyframe
-  drone ``i`` shows ``led_colors[l, i]``.
+  ``led_effects`` (L,) one entry per keyframe: an effect name for every drone, or a tuple of
+  N names, one per drone (per-group effects); from ``led_times[l]`` until the next keyframe
+  drone ``i`` shows ``led_colors[l, i]`` with its effect of keyframe ``l``
+  (:meth:`Plan.effect_codes`). A per-drone entry naming one effect for all is stored as that
+  name, so the JSON of a plan without per-group effects is what it always was.
 * ``targets`` float64 (N, 3) or None: where each drone is meant to end (the final formation).
 """
 
@@ -53,7 +56,7 @@ class Plan:
     scalings: tuple[str, ...] = ()
     led_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     led_colors: np.ndarray | None = None
-    led_effects: tuple[str, ...] = ()
+    led_effects: tuple[str | tuple[str, ...], ...] = ()
     targets: np.ndarray | None = None
     method: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
@@ -74,8 +77,8 @@ class Plan:
         if colors.size and (colors.min() < 0 or colors.max() > 255):
             raise ValueError("LED colours must be in 0..255")
         self.led_colors = colors.astype(np.uint8).reshape(-1, n, 3)
-        self.led_effects = (tuple(self.led_effects) if self.led_effects
-                            else ("solid",) * self.led_times.shape[0])
+        self.led_effects = (tuple(_effect_entry(e) for e in self.led_effects)
+                            if self.led_effects else ("solid",) * self.led_times.shape[0])
         if self.targets is not None:
             self.targets = np.asarray(self.targets, dtype=np.float64)
         self.validate()
@@ -133,11 +136,15 @@ class Plan:
                              f"keyframe ({n_led})")
         if np.any(np.diff(self.led_times) < 0):
             raise ValueError("LED keyframe times must be non-decreasing")
-        for effect in self.led_effects:
-            if effect not in EFFECTS:
-                raise ValueError(f"unknown LED effect {effect!r}; choose one of "
-                                 f"{', '.join(EFFECTS)}")
         n = self.n_drones
+        for key, entry in enumerate(self.led_effects):
+            if not isinstance(entry, str) and len(entry) != n:
+                raise ValueError(f"LED keyframe {key} has {len(entry)} per-drone effects for "
+                                 f"{n} drones")
+            for effect in (entry,) if isinstance(entry, str) else entry:
+                if effect not in EFFECTS:
+                    raise ValueError(f"unknown LED effect {effect!r}; choose one of "
+                                     f"{', '.join(EFFECTS)}")
         if self.targets is not None and self.targets.shape != (n, 3):
             raise ValueError(f"targets must have shape ({n}, 3), got {self.targets.shape}")
         self.check_limits()
@@ -201,9 +208,17 @@ class Plan:
         if self.led_times.shape[0] == 0:
             return np.full((t.shape[0], self.n_drones, 3), WHITE, dtype=np.uint8)
         key = np.clip(np.searchsorted(self.led_times, t, side="right") - 1, 0, None)
-        effect = np.array([EFFECT_CODE[e] for e in self.led_effects], dtype=np.uint8)[key]
         phase = effect_phase(t - self.led_times[key], LED_PERIOD_S)
-        return shown_colors(self.led_colors[key], effect[:, None], phase[:, None])
+        return shown_colors(self.led_colors[key], self.effect_codes()[key], phase[:, None])
+
+    def effect_codes(self) -> np.ndarray:
+        """(L, N) uint8 effect code (:data:`planner.leds.EFFECTS` index) of each drone at each
+        LED keyframe."""
+        codes = np.zeros((len(self.led_effects), self.n_drones), dtype=np.uint8)
+        for key, entry in enumerate(self.led_effects):
+            codes[key] = EFFECT_CODE[entry] if isinstance(entry, str) else \
+                [EFFECT_CODE[e] for e in entry]
+        return codes
 
     def states_at(self, t_s: np.ndarray, pos: np.ndarray) -> np.ndarray:
         """(T, N) DroneState: LANDED on the ground, TAKING_OFF / LANDING in segments that leave
@@ -236,8 +251,9 @@ class Plan:
 
     # ------------------------------------------------------------ composition
     def with_leds(self, times: np.ndarray, colors: np.ndarray,
-                  effects: tuple[str, ...] = ()) -> Plan:
-        """A copy with these LED keyframes instead of the current ones."""
+                  effects: tuple[str | tuple[str, ...], ...] = ()) -> Plan:
+        """A copy with these LED keyframes instead of the current ones (``effects``: as
+        :attr:`led_effects`)."""
         return replace(self, led_times=times, led_colors=colors, led_effects=effects)
 
     def permuted(self, order: np.ndarray) -> Plan:
@@ -245,6 +261,8 @@ class Plan:
         order = np.asarray(order, dtype=np.int64)
         return replace(self, positions=self.positions[order],
                        led_colors=self.led_colors[:, order],
+                       led_effects=tuple(e if isinstance(e, str) else tuple(e[i] for i in order)
+                                         for e in self.led_effects),
                        targets=None if self.targets is None else self.targets[order])
 
     # -------------------------------------------------------------------- I/O
@@ -256,7 +274,8 @@ class Plan:
             "positions": self.positions.tolist(),
             "scalings": list(self.scalings),
             "leds": {"times": self.led_times.tolist(), "colors": self.led_colors.tolist(),
-                     "effects": list(self.led_effects)},
+                     "effects": [e if isinstance(e, str) else list(e)
+                                 for e in self.led_effects]},
             "targets": None if self.targets is None else self.targets.tolist(),
             "limits": self.limits.model_dump(),
             "meta": self.meta,
@@ -289,6 +308,15 @@ class Plan:
             return cls.from_json_dict(json.loads(path.read_text()))
         except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"{path} is not a Showlab plan (.json): {exc}") from exc
+
+
+def _effect_entry(entry: str | list | tuple) -> str | tuple[str, ...]:
+    """A keyframe's effects as stored: a name, or a tuple of per-drone names unless they are
+    all one name (then that name)."""
+    if isinstance(entry, str):
+        return entry
+    names = tuple(entry)
+    return names[0] if names and all(e == names[0] for e in names) else names
 
 
 def closest_approach(plan: Plan) -> tuple[float, tuple[int, int]]:

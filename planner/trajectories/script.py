@@ -29,6 +29,7 @@ import numpy as np
 
 from planner.atomic import write_atomic
 from planner.ground import HOME_SPACING_M
+from planner.leds import EFFECTS, SOLID
 from planner.profiles import max_speed_along, segment_duration
 from planner.trajectories.plan import GROUND_Z_M, Plan
 from planner.trajectories.show import CLIMB_ALTITUDE_M, flight_plan
@@ -74,10 +75,11 @@ def _check_flyable(plan: Plan) -> None:
 def _led_lines(plan: Plan, lo_s: float, hi_s: float, indent: str) -> list[str]:
     """set_led calls for keyframes in ``[lo_s, hi_s)``, the last one per drone winning."""
     lines = []
+    codes = plan.effect_codes()
     for key in np.flatnonzero((plan.led_times >= lo_s) & (plan.led_times < hi_s)):
-        effect = plan.led_effects[key]
-        extra = "" if effect == "solid" else f", effect={effect!r}"
-        for i, (r, g, b) in enumerate(plan.led_colors[key].tolist()):
+        for i, ((r, g, b), code) in enumerate(zip(plan.led_colors[key].tolist(),
+                                                  codes[key].tolist(), strict=True)):
+            extra = "" if code == SOLID else f", effect={EFFECTS[code]!r}"
             lines.append(f"{indent}drones[{i}].set_led({r}, {g}, {b}{extra})")
     return lines
 

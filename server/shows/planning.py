@@ -1,6 +1,7 @@
 """Planning a builder show with the machinery of ``showlab plan``: the planner's
 ``plan_show`` (takeoff from the home grid, each formation reached with its method and held, the
-landing), the group LED keyframes of :mod:`server.shows.spec` on top, the plan sampled at
+landing), the group LED keyframes of :mod:`server.shows.spec` on top (a colour and an effect
+per group: per-drone effects in the plan), the plan sampled at
 25 Hz and scored by ``build_report``, and the client_api script that flies it.
 
 ``write_outputs`` writes every file a planned show offers (``OUTPUTS``) into a folder through a
@@ -21,6 +22,7 @@ import numpy as np
 from planner.formation_files import save_formation
 from planner.formations import Formation
 from planner.io import export_skybrush_csv
+from planner.leds import EFFECTS
 from planner.limits import ScoringParams
 from planner.recording import Recording
 from planner.report import Report, build_report
@@ -61,24 +63,28 @@ def group_mask(points: np.ndarray, group: Group | None) -> np.ndarray:
 
 def with_keyframes(plan: Plan, spec: ShowIn) -> Plan:
     """``plan`` (from ``plan_show``, without step LEDs) with each step's keyframes: from the
-    colours the drones took on reaching the formation, a keyframe recolours its group
-    (each drone's formation colour when ``color`` is None) and sets the effect."""
-    times, colors, effects = [plan.led_times], [plan.led_colors], list(plan.led_effects)
+    colours and effects the drones had on reaching the formation, a keyframe sets its group's
+    colour (each drone's formation colour when ``color`` is None) and effect; the other drones
+    keep theirs. Each keyframe of the plan carries every drone's colour and effect."""
+    times, colors = [plan.led_times], [plan.led_colors]
+    effects: list[str | tuple[str, ...]] = list(plan.led_effects)
     arrivals = plan.meta["formation_times_s"]
+    codes = plan.effect_codes()
     for step, t_arrive in zip(spec.steps, arrivals, strict=True):
         if not step.leds:
             continue
         at = int(np.searchsorted(plan.led_times, t_arrive, side="right")) - 1
         own = plan.led_colors[at]
         where = plan.state_at(np.array([t_arrive]))[0][0]
-        shown = own.copy()
+        shown, fx = own.copy(), np.array(EFFECTS)[codes[at]]
         for key in sorted(step.leds, key=lambda k: k.t_s):
             mask = group_mask(where, key.group)
-            shown = shown.copy()
+            shown, fx = shown.copy(), fx.copy()
             shown[mask] = own[mask] if key.color is None else key.color
+            fx[mask] = key.effect
             times.append(np.array([t_arrive + key.t_s]))
             colors.append(shown[None])
-            effects.append(key.effect)
+            effects.append(tuple(fx.tolist()))
     t = np.concatenate(times)
     order = np.argsort(t, kind="stable")
     return plan.with_leds(t[order], np.concatenate(colors)[order],

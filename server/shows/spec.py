@@ -2,11 +2,11 @@
 a planning method and its settings. Stored as ``shows.data["spec"]`` (kind ``builder``).
 
 Units: seconds (``hold_s``, a keyframe's ``t_s`` after its formation is reached), metres
-(``keep_m``, ``cell_m``), colours 0..255. A keyframe sets the colour of one *group* of the
-formation's drones (all of them without ``group``): the formation's box cut into ``parts``
-equal slices along ``axis``, ``part`` counted from the low end (``x``: west to east, ``z``:
-bottom to top). Its ``effect`` holds for every drone from its time on — the plan keeps one
-effect per keyframe — so keyframes of one step at the same time must agree on it.
+(``keep_m``, ``cell_m``), colours 0..255. A keyframe sets the colour and the effect of one
+*group* of the formation's drones (all of them without ``group``): the formation's box cut
+into ``parts`` equal slices along ``axis``, ``part`` counted from the low end (``x``: west to
+east, ``z``: bottom to top). The other drones keep their colour and effect; keyframes of one
+step apply in time order (at the same time, in the order given).
 """
 
 from __future__ import annotations
@@ -58,14 +58,10 @@ class Step(_In):
     @classmethod
     def _keyframes_fit(cls, leds: list[Keyframe], info: ValidationInfo) -> list[Keyframe]:
         hold_s = info.data.get("hold_s", MAX_HOLD_S)
-        effects: dict[float, str] = {}
         for key in leds:
             if key.t_s > hold_s:
                 raise ValueError(f"a keyframe at {key.t_s:g} s is after the {hold_s:g} s "
                                  "hold; hold longer or start it sooner")
-            if effects.setdefault(key.t_s, key.effect) != key.effect:
-                raise ValueError(f"keyframes at {key.t_s:g} s have different effects; an "
-                                 "effect holds for every drone, so give them one")
         return leds
 
 

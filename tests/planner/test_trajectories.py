@@ -72,6 +72,58 @@ def test_led_effects_are_shown_as_the_simulator_shows_them(effect):
     np.testing.assert_array_equal(plan.leds_at(times), expected)
 
 
+def test_a_keyframe_may_give_each_drone_its_own_effect():
+    from server.sim.recorder import LedState
+
+    colors = [[200, 100, 0], [0, 50, 250], [90, 90, 90]]
+    plan = Plan(times=[0.0, 3.0], positions=np.zeros((3, 2, 3)), led_times=[0.0, 0.5],
+                led_colors=[colors, colors], led_effects=(("pulse",) * 3,
+                                                          ("blink", "solid", "rainbow")))
+    assert plan.led_effects == ("pulse", ("blink", "solid", "rainbow"))  # one for all: a name
+    assert plan.effect_codes().tolist() == [[2, 2, 2], [1, 0, 3]]
+    sim = LedState(3)
+    for i, (rgb, effect) in enumerate(zip(colors, ("blink", "solid", "rainbow"), strict=True)):
+        sim.set(i, tuple(rgb), effect, 1.0, 0.5)
+    times = np.linspace(0.5, 3.0, 37)
+    np.testing.assert_array_equal(plan.leds_at(times), np.stack([sim.shown(t) for t in times]))
+    swapped = plan.permuted(np.array([2, 0, 1]))
+    assert swapped.led_effects[1] == ("rainbow", "blink", "solid")
+    with pytest.raises(ValueError, match="2 per-drone effects for 3 drones"):
+        Plan(times=[0, 1], positions=np.zeros((3, 2, 3)), led_times=[0],
+             led_colors=[colors], led_effects=(("blink", "solid"),))
+    with pytest.raises(ValueError, match="LED effect 'sparkle'"):
+        Plan(times=[0, 1], positions=np.zeros((3, 2, 3)), led_times=[0],
+             led_colors=[colors], led_effects=(("blink", "solid", "sparkle"),))
+
+
+def test_per_drone_effects_round_trip_and_old_plan_json_still_loads(tmp_path):
+    old = {"format": "showlab-plan", "version": 1, "method": "old", "times": [0.0, 1.0],
+           "positions": [[[0, 0, 0], [0, 0, 0]], [[2, 0, 0], [2, 0, 0]]],
+           "scalings": ["min_jerk"], "targets": None, "meta": {},
+           "leds": {"times": [0.0], "colors": [[[1, 2, 3], [4, 5, 6]]], "effects": ["pulse"]}}
+    plan = Plan.from_json_dict(old)            # a plan JSON from before per-drone effects
+    assert plan.led_effects == ("pulse",) and plan.effect_codes().tolist() == [[2, 2]]
+    assert plan.to_json_dict()["leds"]["effects"] == ["pulse"]   # written as it was
+    mixed = plan.with_leds(np.array([0.0, 0.5]), np.repeat(plan.led_colors, 2, axis=0),
+                           ("pulse", ("blink", "solid")))
+    assert mixed.to_json_dict()["leds"]["effects"] == ["pulse", ["blink", "solid"]]
+    back = Plan.load(mixed.save(tmp_path / "plan.json"))
+    assert back.led_effects == mixed.led_effects
+    np.testing.assert_array_equal(back.leds_at(np.linspace(0, 1, 11)),
+                                  mixed.leds_at(np.linspace(0, 1, 11)))
+
+
+def test_the_script_sets_each_drones_own_effect():
+    starts = ground_grid(2) + [0, 0, 10]
+    plan = capt(starts, starts + [0, 3, 0])
+    n = plan.n_drones
+    plan = plan.with_leds(np.array([plan.times[0]]), np.full((1, n, 3), 200),
+                          (("blink",) + ("solid",) * (n - 1),))
+    text = script_text(flight_plan(plan))
+    assert "drones[0].set_led(200, 200, 200, effect='blink')" in text
+    assert "drones[1].set_led(200, 200, 200)\n" in text
+
+
 def test_too_fast_a_segment_is_refused_naming_drone_and_segment():
     positions = np.array([[[0, 0, 10], [100, 0, 10]], [[0, 5, 10], [1, 5, 10]]], dtype=float)
     with pytest.raises(ValueError, match=r"drone 0, segment 0: horizontal speed"):
