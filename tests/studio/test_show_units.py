@@ -52,3 +52,56 @@ def test_assignments_accept_scripts_unless_they_say_shows_too() -> None:
         "script", "show"]
     with pytest.raises(ValidationError, match="accepts"):
         Assignment.model_validate({**base, "accepts": ["video"]})
+
+
+def test_each_group_gets_its_own_effect_in_the_plan_its_files_and_the_flown_script(
+        tmp_path) -> None:
+    """Two groups keyed at the same time, west blinking red and east pulsing blue: the plan
+    keeps both effects, its recording and Skybrush CSV show them, and the generated script,
+    flown in the simulator, shows them too."""
+    import csv
+    import io
+    import zipfile
+
+    from planner.formations import ring
+    from planner.io import export_skybrush_csv
+    from planner.leds import BLINK, PULSE
+    from server.shows.planning import plan_builder
+    from server.shows.spec import ShowIn
+    from server.sim.config import EngineConfig
+    from tests.runner.conftest import embedded_recording
+
+    halves = [{"axis": "x", "parts": 2, "part": k} for k in (0, 1)]
+    spec = ShowIn(name="fx", steps=[{"formation_id": 1, "hold_s": 4, "leds": [
+        {"t_s": 1, "color": [255, 0, 0], "effect": "blink", "group": halves[0]},
+        {"t_s": 1, "color": [0, 0, 255], "effect": "pulse", "group": halves[1]}]}])
+    planned = plan_builder(spec, [ring(8, 2.4, center_m=(0.0, 0.0, 10.0))])
+    plan = planned.plan
+    t_key = plan.meta["formation_times_s"][0] + 1
+    key = int(np.flatnonzero(np.isclose(plan.led_times, t_key))[-1])
+    west = group_mask(plan.state_at(np.array([t_key]))[0][0], Group(**halves[0]))
+    assert west.sum() == 3
+    codes = plan.effect_codes()[key]
+    assert (codes[west] == BLINK).all() and (codes[~west] == PULSE).all()
+
+    rec = planned.recording
+    k = int(np.argmin(np.abs(rec.t - (t_key + 0.75))))   # blink off, pulse at half
+    assert (rec.led[k, west] == 0).all()
+    assert (rec.led[k, ~west] == [0, 0, 128]).all()
+    zipped = export_skybrush_csv(rec, tmp_path / "show.zip")
+    with zipfile.ZipFile(zipped) as z:
+        first_west = sorted(z.namelist(), key=lambda n: int("".join(filter(str.isdigit, n))))[
+            int(np.flatnonzero(west)[0])]
+        rows = list(csv.reader(io.StringIO(z.read(first_west).decode())))[1:]
+    row = next(r for r in rows if int(r[0]) == round(rec.t[k] * 1000))
+    assert [int(v) for v in row[4:7]] == [0, 0, 0]
+
+    assert planned.script.count("effect='blink'") >= 3
+    assert planned.script.count("effect='pulse'") >= 5
+    config = EngineConfig(n_drones=8, fidelity="kinematic", time_limit_s=plan.duration_s + 30)
+    flown = embedded_recording(planned.script, config, tmp_path)
+    window = (flown.t > t_key + 0.3) & (flown.t < t_key + 2.9)
+    west_seen = {tuple(c) for c in flown.led[window][:, west].reshape(-1, 3).tolist()}
+    east_blue = flown.led[window][:, ~west]
+    assert west_seen == {(255, 0, 0), (0, 0, 0)}                 # blinking red
+    assert (east_blue[..., :2] == 0).all() and len(np.unique(east_blue[..., 2])) > 10
