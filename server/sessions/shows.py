@@ -15,6 +15,7 @@ from sqlalchemy.orm import Session as DbSession
 from client_api.protocol import OpenSession
 from server.accounts.assignments import visible_assignment
 from server.accounts.courses import is_staff
+from server.assignments.overrides import course_assignment
 from server.db.models import User
 from server.grading.loader import Catalogue
 from server.sim.config import EngineConfig
@@ -85,7 +86,7 @@ def _scenario_show(db: DbSession, catalogue: Catalogue, user: User, opening: Ope
     if opening.scenario not in allowed:
         raise ShowRefused(f"assignment {row.id} has no scenario {opening.scenario!r} you may "
                           f"fly live; its validation scenarios: {', '.join(allowed) or 'none'}")
-    loaded = catalogue.assignments.get(row.slug)
+    loaded = course_assignment(catalogue, row)  # the course's edit of the spec, if any
     if loaded is None:
         raise ShowRefused(f"assignment {row.id} ({row.slug}) is not loaded on the server; "
                           "ask your instructor")

@@ -151,3 +151,19 @@ def test_the_api_reads_edits_and_resets_the_spec(tmp_path: Path) -> None:
     assert instr.get(f"/api/v1/assignments/{aid}").json()["constraints"]["d_safe_m"] == 0.6
     reset = instr.delete(path).json()
     assert (reset["source"], reset["sha256"]) == ("folder", got["sha256"])
+
+
+def test_a_live_scenario_session_flies_and_scores_with_the_courses_edit(course) -> None:
+    from client_api.protocol import OpenSession
+    from server.sessions.shows import live_show
+
+    sessions, catalogue, aid, _ = course
+    with transaction(sessions) as db:
+        row = db.get(Assignment, aid)
+        doc = edited(row.spec)
+        doc["constraints"]["time_limit_s"] = 45.0
+        save_spec(db, catalogue, row, doc, user(db, "instr_a"))
+        show = live_show(db, catalogue, user(db, "stu_a"),
+                         OpenSession(assignment=aid, scenario="calm"), 600.0)
+        assert show.config.time_limit_s == 45.0
+        assert show.assignment.spec.constraints.d_safe_m == 0.6   # scored with the edit

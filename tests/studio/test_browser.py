@@ -112,6 +112,13 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
     key.locator("[data-k=own]").uncheck()
     key.locator("[data-k=color]").fill("#ff2050")
     key.locator("[data-k=axis]").select_option("x")
+    first.locator("text=Add an LED keyframe").focus()      # the east half blinks meanwhile
+    page.keyboard.press("Enter")
+    east = first.locator("tr.key").nth(1)
+    east.locator("[data-k=t_s]").fill("1")
+    east.locator("[data-k=effect]").select_option("blink")
+    east.locator("[data-k=axis]").select_option("x")
+    east.locator("[data-k=part]").fill("2")
     page.click("#plan-button")
     page.wait_for_selector("#plan-result:not([hidden])", timeout=180_000)
     assert "safe" in page.inner_text("#plan-status")
@@ -119,9 +126,11 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
     page.screenshot(path=str(SHOTS / "show-builder.png"), full_page=True)
     saved = page.evaluate("fetch(location.pathname.replace('/shows/', '/api/v1/shows/'))"
                           ".then(r => r.json())")
-    assert saved["spec"]["steps"][0]["leds"] == [{"t_s": 1.0, "color": [255, 32, 80],
-                                                  "effect": "solid", "group": {
-                                                      "axis": "x", "parts": 2, "part": 0}}]
+    assert saved["spec"]["steps"][0]["leds"] == [
+        {"t_s": 1.0, "color": [255, 32, 80], "effect": "solid",
+         "group": {"axis": "x", "parts": 2, "part": 0}},
+        {"t_s": 1.0, "color": None, "effect": "blink",
+         "group": {"axis": "x", "parts": 2, "part": 1}}]
     assert lit_pixels(page, "#scene") > 200
     assert page.locator("#downloads a").count() == 5
     no_serious_violations(page)
