@@ -72,7 +72,9 @@ def test_the_runs_api_and_the_run_page_serve_a_live_run(server, kept, tmp_path):
         assert c.get(f"/runs/{run_id}/output").status_code == 200
         with httpx.Client(base_url=server.url, cookies=c.cookies) as web:
             page = web.get(f"/runs/{run_id}")
+            mine = web.get(f"/assignments/{server.world.assignments['course-a', QUICK]}")
         assert page.status_code == 200 and "calm" in page.text
+        assert "live practice</span>" in mine.text   # the history marks the live submission
     (tmp_path / "r.npz").write_bytes(recording.content)
     meta = Recording.load(tmp_path / "r.npz").meta
     assert meta["scenario"] == "calm" and meta["script"]["name"] == "my_swap.py"
