@@ -127,8 +127,6 @@ def test_a_formation_deleted_before_planning_is_named(alice) -> None:
      ["body", "steps", 0, "leds", 0, "group"]),
     (lambda d, _: d.__setitem__("method", "teleport"), ["body", "method"]),
     (lambda d, _: d.__setitem__("steps", []), ["body", "steps"]),
-    (lambda d, _: d["steps"][0]["leds"].append({"t_s": 1, "effect": "blink"}),
-     ["body", "steps", 0, "leds"]),
 ])
 def test_bad_show_documents_name_the_field(alice, bob, two_step, change, where) -> None:
     doc = json.loads(json.dumps(two_step["doc"]))
@@ -136,6 +134,16 @@ def test_bad_show_documents_name_the_field(alice, bob, two_step, change, where) 
     answer = alice.post("/shows", json=doc)
     assert answer.status_code == 422, answer.text
     assert answer.json()["error"]["detail"][0]["loc"][:len(where)] == where
+
+
+def test_groups_keyed_at_one_time_may_take_different_effects(alice, two_step) -> None:
+    doc = json.loads(json.dumps(two_step["doc"]))
+    doc["steps"][0]["leds"].append({"t_s": 1, "effect": "blink",
+                                    "group": {"axis": "x", "parts": 2, "part": 1}})
+    made = alice.post("/shows", json=doc)
+    assert made.status_code == 201, made.text
+    assert [k["effect"] for k in made.json()["spec"]["steps"][0]["leds"]] == ["solid", "blink"]
+    assert alice.delete(f"/shows/{made.json()['id']}").status_code == 204
 
 
 def test_a_later_formation_larger_than_the_first_is_refused(alice, two_step) -> None:
