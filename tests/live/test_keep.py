@@ -65,13 +65,16 @@ def test_the_runs_api_and_the_run_page_serve_a_live_run(server, kept, tmp_path):
         got = c.get(f"/runs/{run_id}").json()
         assert got["status"] == "done" and got["score"] == pytest.approx(session["score"])
         assert got["criteria"] and got["report"]["drones"] > 0
+        assert c.get(f"/submissions/{got['submission_id']}").json()["kind"] == "live"
         recording = c.get(f"/runs/{run_id}/recording")
         assert recording.status_code == 200
         assert c.get(f"/runs/{run_id}/report").status_code == 200
         assert c.get(f"/runs/{run_id}/output").status_code == 200
         with httpx.Client(base_url=server.url, cookies=c.cookies) as web:
             page = web.get(f"/runs/{run_id}")
+            mine = web.get(f"/assignments/{server.world.assignments['course-a', QUICK]}")
         assert page.status_code == 200 and "calm" in page.text
+        assert "live practice</span>" in mine.text   # the history marks the live submission
     (tmp_path / "r.npz").write_bytes(recording.content)
     meta = Recording.load(tmp_path / "r.npz").meta
     assert meta["scenario"] == "calm" and meta["script"]["name"] == "my_swap.py"

@@ -14,6 +14,7 @@ from server.db.models.grading import (
     RunStatus,
     ScenarioVisibility,
     ScorePolicy,
+    SpecOverride,
     Submission,
     SubmissionKind,
 )
@@ -21,6 +22,6 @@ from server.db.models.grading import (
 __all__ = [
     "Adjustment", "ApiToken", "Assignment", "AuditEntry", "Course", "CourseRole", "Enrolment",
     "Extension", "Formation", "Job", "JobStatus", "LoginAttempt", "Run", "RunStatus",
-    "ScenarioVisibility", "ScorePolicy", "Session", "Show", "Submission", "SubmissionKind",
-    "User", "UserRole",
+    "ScenarioVisibility", "ScorePolicy", "Session", "Show", "SpecOverride", "Submission",
+    "SubmissionKind", "User", "UserRole",
 ]
