@@ -33,6 +33,7 @@ import os
 import socket
 import threading
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 
 from sqlalchemy import select, text, update
@@ -46,6 +47,7 @@ from server.db.engine import transaction
 from server.db.models import Assignment, Run, RunStatus, Submission
 from server.grading.downloads import write_downloads
 from server.grading.grade import ScenarioRun, grade_scenario
+from server.grading.grader_process import GraderProcess
 from server.grading.loader import (
     AssignmentFileError,
     Catalogue,
@@ -53,6 +55,9 @@ from server.grading.loader import (
     load_assignment,
 )
 from server.runner.sandbox import Mode, SandboxStartError
+
+#: Grades one run: :func:`grade_run`'s arguments in, the run's columns out.
+GradeRun = Callable[[LoadedAssignment, str, str, str, Path, int, Mode], dict[str, object]]
 
 log = logging.getLogger("showlab.queue")
 #: Starts a run gets: the first, and one retry after an interrupted start.
@@ -137,10 +142,12 @@ def write_artefacts(data_dir: Path, run_id: int, graded: ScenarioRun) -> dict[st
 
 
 def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Path,
-            run_id: int, mode: Mode = "auto") -> RunStatus:
+            run_id: int, mode: Mode = "auto", grader: GradeRun | None = None) -> RunStatus:
     """Grade the claimed run ``run_id`` and store its result; returns its final status. The
     result is stored only if the run is still this grader's (``running``, the same attempt):
-    a run re-queued meanwhile (its grader looked dead) belongs to its next attempt."""
+    a run re-queued meanwhile (its grader looked dead) belongs to its next attempt.
+    ``grader`` grades it (:func:`grade_run`'s signature; default: :func:`grade_run` in this
+    process, e.g. ``GraderProcess.grade`` in a worker's own process)."""
     with transaction(sessions) as db:
         run = db.get(Run, run_id)
         assert run is not None and run.status == RunStatus.RUNNING
@@ -159,7 +166,8 @@ def execute(sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Pat
         fields = _failed(f"the assignment {slug!r} (scenario {scenario!r}) is not loaded on "
                          "the server; your instructor has to fix it and regrade")
     else:
-        fields = _grade(loaded, scenario, script, name, data_dir, run_id, mode)
+        fields = (grader or grade_run)(loaded, scenario, script, name, data_dir, run_id,
+                                       mode)
     with transaction(sessions) as db:
         run = db.get(Run, run_id, with_for_update=True)
         assert run is not None
@@ -199,8 +207,10 @@ def _failed(reason: str) -> dict[str, object]:
     return {"status": RunStatus.FAILED, "failure_reason": reason}
 
 
-def _grade(loaded, scenario: str, script: str, name: str, data_dir: Path, run_id: int,
-           mode: Mode) -> dict[str, object]:
+def grade_run(loaded: LoadedAssignment, scenario: str, script: str, name: str,
+              data_dir: Path, run_id: int, mode: Mode) -> dict[str, object]:
+    """Grade one run and write its artefacts: the run's columns (:func:`graded_fields`), or
+    ``failed`` with a reason when it could not be graded (never raises for a grading fault)."""
     try:
         graded = grade_scenario(loaded, scenario, script, name, mode)
         artefacts = write_artefacts(data_dir, run_id, graded)
@@ -230,7 +240,9 @@ def graded_fields(graded: ScenarioRun, artefacts: dict[str, str]) -> dict[str, o
 
 class WorkerPool:
     """``n`` daemon threads that claim and execute runs until :meth:`stop`. Each worker is
-    named ``host:pid:index`` (stored on the runs it holds)."""
+    named ``host:pid:index`` (stored on the runs it holds) and grades in a process of its own
+    (:class:`~server.grading.grader_process.GraderProcess`, started at its first run), so
+    the graders and the API do not share one interpreter lock."""
 
     def __init__(self, sessions: sessionmaker[Session], catalogue: Catalogue, data_dir: Path,
                  n: int, poll_s: float = 0.5, mode: Mode = "auto") -> None:
@@ -256,14 +268,19 @@ class WorkerPool:
 
     def _loop(self, worker: str) -> None:
         sessions, catalogue, data_dir = self._args
-        while not self._stop.is_set():
-            try:
-                run_id = claim(sessions, worker)
-                if run_id is None:
+        process = GraderProcess()
+        try:
+            while not self._stop.is_set():
+                try:
+                    run_id = claim(sessions, worker)
+                    if run_id is None:
+                        self._stop.wait(self._poll_s)
+                        continue
+                    status = execute(sessions, catalogue, data_dir, run_id, self._mode,
+                                     process.grade)
+                    log.info("run %d: %s (%s)", run_id, status.value, worker)
+                except Exception:  # noqa: BLE001 - e.g. the database away: wait and go on
+                    log.error("worker %s:\n%s", worker, traceback.format_exc())
                     self._stop.wait(self._poll_s)
-                    continue
-                status = execute(sessions, catalogue, data_dir, run_id, self._mode)
-                log.info("run %d: %s (%s)", run_id, status.value, worker)
-            except Exception:  # noqa: BLE001 - e.g. the database away: wait and go on
-                log.error("worker %s:\n%s", worker, traceback.format_exc())
-                self._stop.wait(self._poll_s)
+        finally:
+            process.close()

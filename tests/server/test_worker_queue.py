@@ -165,7 +165,7 @@ def test_a_grader_that_lost_its_run_stores_no_result(tmp_path: Path, monkeypatch
         assert queue.claim(sessions, "other:2", run_id) == run_id  # ...another takes it
         return {"status": RunStatus.DONE, "score": 1.0}
 
-    monkeypatch.setattr(queue, "_grade", taken_meanwhile)
+    monkeypatch.setattr(queue, "grade_run", taken_meanwhile)
     got = queue.execute(sessions, load_assignments(REPO_ASSIGNMENTS), tmp_path, run_id)
     assert got == RunStatus.RUNNING
     with transaction(sessions) as db:
