@@ -3,7 +3,8 @@
 The command is ``prlimit`` (memory, CPU, file size, open files, processes) → ``bwrap`` (every
 namespace, no capabilities, no new user namespaces, a new session, dies with its parent, a
 cleared environment, a size-bounded tmpfs ``/tmp`` holding the working folder, and read-only
-only ``/usr``, the project's ``client_api`` and ``planner`` and the venv's site-packages) →
+only ``/usr``, the project's ``client_api`` and ``planner`` (their compiled copy,
+:mod:`server.runner.guestlib`) and the venv's site-packages) →
 ``python3 -I -S -B guest.py script.py``. When the host runs as root the whole chain runs as an
 unprivileged account of the run's own (:mod:`server.runner.accounts`; root's uid would keep
 root-owned files readable and ignore RLIMIT_NPROC). The script's only channel out is the
@@ -36,10 +37,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-import client_api
-import planner
 from server.runner import guest, seccomp
 from server.runner.accounts import SandboxUnavailable, claim_account, popen_credentials
+from server.runner.guestlib import PACKAGES, guest_library
 
 __all__ = ["Isolation", "Limits", "Sandbox", "SandboxStartError", "SandboxUnavailable",
            "bubblewrap_problem", "guest_python", "isolation_of", "resolve_mode", "start"]
@@ -320,7 +320,7 @@ def _bubblewrap(fds: _Fds, script_text: str, limits: Limits, env: dict[str, str]
     script_fd = _memfd(fds, "script.py", script_text)
     guest_fd = _memfd(fds, "guest.py", Path(guest.__file__).read_text())
     info_r, info_w = fds.pipe()
-    lib = {"client_api": Path(client_api.__path__[0]), "planner": Path(planner.__path__[0])}
+    library = guest_library()
     env = {**env, "HOME": _JOB_DIR, "SHOWLAB_GUEST_PATH": f"{guest.LIB_DIR}:{guest.SITE_DIR}"}
     argv = [*_prlimit(limits), shutil.which("bwrap") or "bwrap", *_BWRAP_NAMESPACES,
             *_BWRAP_SYSTEM, "--info-fd", str(info_w),
@@ -328,8 +328,8 @@ def _bubblewrap(fds: _Fds, script_text: str, limits: Limits, env: dict[str, str]
             "--file", str(script_fd), f"{_JOB_DIR}/script.py",
             "--ro-bind-data", str(guest_fd), _GUEST_PATH,
             "--ro-bind", sysconfig.get_paths()["purelib"], guest.SITE_DIR]
-    for name, path in lib.items():
-        argv += ["--ro-bind", str(path), f"{guest.LIB_DIR}/{name}"]
+    for name in PACKAGES:
+        argv += ["--ro-bind", str(library / name), f"{guest.LIB_DIR}/{name}"]
     if filter_fd is not None:
         argv += ["--seccomp", str(filter_fd)]
     argv += ["--chdir", _JOB_DIR, "--clearenv"]
@@ -350,9 +350,8 @@ def _plain(stack: contextlib.ExitStack, script_text: str, limits: Limits, env: d
     if account is not None:
         for path in (job, job / "script.py"):
             os.chown(path, account.pw_uid, account.pw_gid)
-    root = Path(client_api.__path__[0]).parent
     env = {**env, "HOME": str(job),
-           "SHOWLAB_GUEST_PATH": f"{root}:{sysconfig.get_paths()['purelib']}"}
+           "SHOWLAB_GUEST_PATH": f"{guest_library()}:{sysconfig.get_paths()['purelib']}"}
     if filter_fd is not None:
         env["SHOWLAB_SECCOMP_FD"] = str(filter_fd)
     prefix = _prlimit(limits) if mode == "rlimits" else []
