@@ -8,7 +8,8 @@ Two measurements in one run, on the same machine load:
   (``bench/sandbox.py``'s ``workload``): the sandbox's cost per run in seconds, the
   start-up part of it, and the ratio to the unsandboxed baseline. Goal: under 0.3 s a run.
   Then the same scenario graded in this process (``grade_scenario``): the sandboxed run
-  next to the scoring that follows it, the one-run cost a grading worker pays.
+  next to the scoring that follows it, the one-run cost a grading worker pays; and the
+  ``cpu`` line: that run's CPU seconds by phase (docs/runner.md, "Cost of one graded run").
 * ``burst``: ``python -m server.cli serve`` on a free loopback port (a temporary data folder,
   the embedded SQLite default, demo data on, ``--workers`` grading threads), the demo
   students plus extra students from a Canvas roster (``showlab admin import-roster``) to make
@@ -22,9 +23,9 @@ Two measurements in one run, on the same machine load:
   machine's 1-minute load average: on a shared machine, other work slows the graders.
 
 Prints JSON lines: the sandbox lines (per mode, medians over ``--repeats``; then the ratio),
-the ``grade_scenario`` line, then one ``burst`` line. A run that is not graded ``done`` stops
-the benchmark with its reason instead of printing a figure. The server is stopped (SIGTERM to
-its PID) in every case.
+the ``grade_scenario`` line, the ``cpu`` line, then one ``burst`` line. A run that is not
+graded ``done`` stops the benchmark with its reason instead of printing a figure. The server
+is stopped (SIGTERM to its PID) in every case.
 
     .venv/bin/python bench/grading.py [--submissions 100] [--workers 2] [--repeats 5]
     .venv/bin/python bench/grading.py --quick      # 10 submissions, 1 repeat
@@ -38,6 +39,7 @@ import io
 import json
 import math
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -54,8 +56,11 @@ sys.path.insert(0, str(ROOT))  # this checkout's server and tests, not an instal
 
 from sandbox import workload  # noqa: E402
 
-from server.grading.grade import grade_scenario  # noqa: E402
+from server.grading.grade import ScenarioRun, grade_scenario, score_flight  # noqa: E402
 from server.grading.loader import LoadedAssignment, load_assignment  # noqa: E402
+from server.grading.queue import write_artefacts  # noqa: E402
+from server.runner.run import run_sandboxed  # noqa: E402
+from server.runner.sandbox import Limits  # noqa: E402
 from tests.server.live import LiveServer  # noqa: E402
 
 SLUG = "grid_to_ring"
@@ -241,6 +246,47 @@ def grade_line(loaded: LoadedAssignment, script: str, repeats: int) -> dict:
             "scoring_s": round(wall - run, 4)}
 
 
+def children_cpu_s() -> float:
+    """User + system CPU seconds of this process's finished (waited-for) children."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def cpu_line(loaded: LoadedAssignment, script: str, repeats: int) -> dict:
+    """CPU seconds of one graded run of the calm scenario by phase, medians over ``repeats``.
+    The grader's side, as thread CPU of this process: launching the sandbox, serving the
+    script (the pump, the requests' JSON and the engine stepping), tearing down and finishing
+    the show (the runner's ``*_cpu_s`` timings), scoring (report, formation checks, rubric),
+    writing the artefacts. The guest's side (interpreter, imports, the script) from the same
+    script run unsandboxed (``mode="none"``), whose interpreter is this process's child:
+    bubblewrap's pid namespace hides a sandboxed guest from ``getrusage``."""
+    calm = next(s for s in loaded.spec.scenarios if s.kind == "validation")
+    config = loaded.spec.engine_config(calm)
+    limits = Limits(wall_s=loaded.spec.constraints.wall_limit_s)
+    rows = []
+    for _ in range(repeats):
+        run = run_sandboxed(script, config, limits, "bubblewrap")
+        t0 = time.thread_time()
+        result, report = score_flight(loaded, calm.name, run.recording, run.outcome,
+                                      run.message, run.timings["total_s"])
+        t1 = time.thread_time()
+        with tempfile.TemporaryDirectory(prefix="showlab-bench-") as tmp:
+            write_artefacts(Path(tmp), 1, ScenarioRun(result, report, run.recording, "",
+                                                      run.stdout, run.stderr))
+        t2 = time.thread_time()
+        g0 = children_cpu_s()
+        run_sandboxed(script, config, limits, "none")
+        rows.append({"sandbox_start_cpu_s": run.timings["start_cpu_s"],
+                     "serve_cpu_s": run.timings["serve_cpu_s"],
+                     "finish_cpu_s": run.timings["finish_cpu_s"],
+                     "scoring_cpu_s": t1 - t0, "artefacts_cpu_s": t2 - t1,
+                     "guest_cpu_s": children_cpu_s() - g0})
+    line = {key: round(statistics.median(r[key] for r in rows), 4) for key in rows[0]}
+    line["grader_cpu_s"] = round(sum(v for k, v in line.items() if k != "guest_cpu_s"), 4)
+    line["run_cpu_s"] = round(line["grader_cpu_s"] + line["guest_cpu_s"], 4)
+    return {"bench": "grading", "workload": SLUG, "mode": "cpu", "repeats": repeats, **line}
+
+
 def burst(n: int, workers: int, script: str, timeout_s: float) -> dict:
     """Start a server, grade ``n`` students' submissions, stop it; the burst line."""
     with tempfile.TemporaryDirectory(prefix="showlab-bench-") as tmp:
@@ -290,6 +336,7 @@ def main(argv: list[str] | None = None) -> None:
     for line in sandbox_lines(loaded, script, args.repeats):
         print(json.dumps(line), flush=True)
     print(json.dumps(grade_line(loaded, script, args.repeats)), flush=True)
+    print(json.dumps(cpu_line(loaded, script, args.repeats)), flush=True)
     print(json.dumps(burst(args.submissions, args.workers, script, args.timeout)), flush=True)
 
 

@@ -37,7 +37,10 @@ class SandboxResult:
     returncode: int | None
     isolation: Isolation
     #: ``startup_s`` (start to first request), ``script_s`` (until the script ended),
-    #: ``finish_s`` (the host finishing the show), ``total_s``.
+    #: ``finish_s`` (the host finishing the show), ``total_s``; and the CPU seconds of the
+    #: host's thread (not the script's): ``start_cpu_s`` (launching the sandbox),
+    #: ``serve_cpu_s`` (the pump and the engine answering requests), ``finish_cpu_s``
+    #: (tearing the sandbox down, finishing the show).
     timings: dict[str, float] = field(default_factory=dict)
     #: Requests the host served, and those it refused as malformed.
     requests: int = 0
@@ -60,8 +63,9 @@ def run_sandboxed(script_text: str, engine_config, limits: Limits | None = None,
     """
     limits = limits or Limits()
     host = ShowHost(engine_config)
-    t0 = time.monotonic()
+    t0, cpu0 = time.monotonic(), time.thread_time()
     with start(script_text, limits, mode) as sandbox:
+        cpu_started = time.thread_time()
         deadline = t0 + limits.wall_s
         watchdog = threading.Timer(limits.wall_s, sandbox.kill)  # breaks a blocked reply write
         watchdog.start()
@@ -73,7 +77,7 @@ def run_sandboxed(script_text: str, engine_config, limits: Limits | None = None,
                           handle=host.handle, deadline=deadline, output_cap=limits.output_bytes)
         finally:
             watchdog.cancel()
-        t_script = time.monotonic()
+        t_script, cpu_served = time.monotonic(), time.thread_time()
         timed_out = pumped.timed_out or t_script >= deadline
     returncode = sandbox.process.returncode
     if pumped.first_request_at is None:  # the bootstrap's hello comes before any student code
@@ -86,7 +90,7 @@ def run_sandboxed(script_text: str, engine_config, limits: Limits | None = None,
                      time_limit_reached=host.engine.time_limit_reached)
     ok = verdict.outcome is Outcome.OK
     recording = host.finish(land_reason=None if ok else verdict.outcome.value)
-    t_end = time.monotonic()
+    t_end, cpu_end = time.monotonic(), time.thread_time()
     recording.meta["script"] = ScriptOutcome(script_name, verdict.outcome,
                                              None if ok else verdict.message).to_meta()
     startup = (pumped.first_request_at or t_script) - t0
@@ -96,5 +100,6 @@ def run_sandboxed(script_text: str, engine_config, limits: Limits | None = None,
         stderr=pumped.stderr.text(), stdout_bytes=pumped.stdout.total,
         stderr_bytes=pumped.stderr.total, returncode=returncode, isolation=sandbox.isolation,
         timings={"startup_s": startup, "script_s": t_script - t0, "finish_s": t_end - t_script,
-                 "total_s": t_end - t0},
+                 "total_s": t_end - t0, "start_cpu_s": cpu_started - cpu0,
+                 "serve_cpu_s": cpu_served - cpu_started, "finish_cpu_s": cpu_end - cpu_served},
         requests=host.requests, refused_requests=host.refused)

@@ -49,6 +49,12 @@ def test_quick_mode_grades_a_burst_and_stops_the_server(bench_grading, started, 
     assert ratio["goal_met"] == (ratio["overhead_s"] < 0.3)
     grade = next(x for x in lines if x.get("mode") == "grade_scenario")
     assert grade["total_s"] == pytest.approx(grade["sandbox_s"] + grade["scoring_s"], abs=1e-3)
+    cpu = next(x for x in lines if x.get("mode") == "cpu")
+    phases = ("sandbox_start", "serve", "finish", "scoring", "artefacts")
+    assert cpu["grader_cpu_s"] == pytest.approx(sum(cpu[f"{p}_cpu_s"] for p in phases),
+                                                abs=1e-3)
+    assert cpu["serve_cpu_s"] > 0 and cpu["guest_cpu_s"] > 0.1  # an interpreter with numpy
+    assert cpu["run_cpu_s"] == pytest.approx(cpu["grader_cpu_s"] + cpu["guest_cpu_s"], abs=1e-3)
     burst = lines[-1]
     assert (burst["workload"], burst["submissions"], burst["runs"]) == ("burst", 10, 20)
     assert 0 < burst["latency_p50_s"] <= burst["latency_p99_s"] <= burst["graded_s"]

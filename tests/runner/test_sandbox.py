@@ -41,6 +41,8 @@ def test_a_sandboxed_script_flies_exactly_as_the_embedded_run(tmp_path):
     assert_same_flight(result.recording, embedded_recording(FLY, config, tmp_path))
     assert result.recording.meta["script"]["outcome"] == "ok"
     assert result.timings["startup_s"] < result.timings["total_s"] < QUICK.wall_s
+    host_cpu = [result.timings[f"{phase}_cpu_s"] for phase in ("start", "serve", "finish")]
+    assert min(host_cpu) > 0 and sum(host_cpu) <= result.timings["total_s"]
 
 
 @needs_bwrap
