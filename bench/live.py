@@ -35,6 +35,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,7 +69,10 @@ with parallel():
         d.land()
 """
 
-#: Wraps FLIGHT: times the flight (and, on a course server, each request), prints one JSON line.
+#: Wraps FLIGHT: times the flight (and, on a course server, each request), prints one JSON line
+#: with the process's CPU seconds over the flight (``cpu_s``) and, on a course server, the CPU
+#: spent moving requests' bytes (``wire_cpu_s``: the WebSocket send and receive) and in the
+#: whole request calls (``call_cpu_s``: the wire plus encoding the request, decoding the reply).
 RUNNER = """
 import json, sys, time
 from collections import defaultdict
@@ -77,23 +81,33 @@ from client_api import current_show
 show = current_show()
 transport = show.transport
 rtt = defaultdict(list)
+cpu = {"wire_cpu_s": 0.0, "call_cpu_s": 0.0}
 if hasattr(transport, "_exchange"):
-    exchange = transport._exchange
+    exchange, call = transport._exchange, transport._call
 
     def timed(body):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         answer = exchange(body)
+        t1, c1 = time.perf_counter(), time.process_time()
         kind = json.loads(body)["type"]
-        rtt[kind].append(time.perf_counter() - t0)
+        rtt[kind].append(t1 - t0)
+        cpu["wire_cpu_s"] += c1 - c0
         return answer
 
-    transport._exchange = timed
-start = time.time()
+    def counted(request):
+        c0 = time.process_time()
+        try:
+            return call(request)
+        finally:
+            cpu["call_cpu_s"] += time.process_time() - c0
+
+    transport._exchange, transport._call = timed, counted
+start, cpu0 = time.time(), time.process_time()
 exec(compile(open(sys.argv[1]).read(), sys.argv[1], "exec"), {"__name__": "__main__"})
 show.finish()
 end = time.time()
 print(json.dumps({"start": start, "end": end, "show_s": show.time_s, "n": show.n_drones,
-                  "rtt": rtt}))
+                  "rtt": rtt, "cpu_s": time.process_time() - cpu0, **cpu}))
 """
 
 
@@ -114,6 +128,67 @@ def fly_all(folder: Path, env: dict[str, str], sessions: int) -> list[dict]:
             raise SystemExit(f"bench/live.py: a flight failed:\n{err}")
         lines.append(json.loads(out.strip().splitlines()[-1]))
     return lines
+
+
+def process_cpu_s(pid: int) -> tuple[float, float]:
+    """(own, reaped children's) CPU seconds of process ``pid`` (user + system, from
+    ``/proc/<pid>/stat``)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    utime, stime, cutime, cstime = (int(x) for x in fields[11:15])
+    tick = os.sysconf("SC_CLK_TCK")
+    return (utime + stime) / tick, (cutime + cstime) / tick
+
+
+def children(pid: int) -> list[int]:
+    """The child processes of ``pid``."""
+    found = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        found += [int(x) for x in (task / "children").read_text().split()]
+    return found
+
+
+def forkserver(pid: int) -> int:
+    """The server's forkserver (the parent of every session's worker process)."""
+    for child in children(pid):
+        if b"forkserver" in Path(f"/proc/{child}/cmdline").read_bytes():
+            return child
+    raise SystemExit("bench/live.py: the server started no forkserver (no live session ran)")
+
+
+def server_cpu(pid: int, before_s: float) -> dict[str, float]:
+    """CPU seconds of the server process since ``before_s`` and of the session worker
+    processes it ran (reaped by its forkserver, so building each session's engine counts:
+    the embedded flights build theirs before they start timing), once every session has
+    ended."""
+    fork = forkserver(pid)
+    deadline = time.monotonic() + 30.0
+    while children(fork) and time.monotonic() < deadline:  # sessions still closing
+        time.sleep(0.1)
+    own, _ = process_cpu_s(pid)
+    _, workers = process_cpu_s(fork)  # its own CPU is its preloading, before any session
+    return {"server_cpu_s": own - before_s, "workers_cpu_s": workers}
+
+
+def cpu_split(flights: list[dict], requests: int, server: dict[str, float] | None
+              ) -> dict[str, float]:
+    """CPU per request, microseconds: the client processes' (and, on the network, the part in
+    request calls, and of that the WebSocket's), the server process's, the workers'."""
+    per = 1e6 / requests
+    split = {"cpu_us_per_request_client": round(per * sum(f["cpu_s"] for f in flights), 1)}
+    if server is not None:
+        split.update({
+            "cpu_us_per_request_client_calls": round(
+                per * sum(f["call_cpu_s"] for f in flights), 1),
+            "cpu_us_per_request_client_websocket": round(
+                per * sum(f["wire_cpu_s"] for f in flights), 1),
+            "cpu_us_per_request_server": round(per * server["server_cpu_s"], 1),
+            "cpu_us_per_request_workers": round(per * server["workers_cpu_s"], 1)})
+        split["cpu_us_per_request_total"] = round(
+            split["cpu_us_per_request_client"] + split["cpu_us_per_request_server"]
+            + split["cpu_us_per_request_workers"], 1)
+    else:
+        split["cpu_us_per_request_total"] = split["cpu_us_per_request_client"]
+    return split
 
 
 def mode_line(mode: str, flights: list[dict]) -> dict:
@@ -154,18 +229,26 @@ def run(sessions: int, drones: int, fidelity: str) -> list[dict]:
             client = login(server, student, demo[student][1])
             token = client.post("/tokens", json={"name": "bench"}).json()["secret"]
             client.close()
+            assert server.proc is not None
+            before_s, _ = process_cpu_s(server.proc.pid)
             network = fly_all(folder, {**base, **show, "SHOWLAB_SERVER": server.url,
                                        "SHOWLAB_TOKEN": token, "SHOWLAB_SPEED": "0"}, sessions)
+            on_server = server_cpu(server.proc.pid, before_s)
         finally:
             server.stop()
         embedded = fly_all(folder, {**base, **show}, sessions)
     lines = [mode_line("network", network), mode_line("embedded", embedded)]
     net, emb = lines
+    # the same flights make the same requests: the network's count is the embedded one's too
+    net.update(cpu_split(network, net["requests"], on_server))
+    emb.update(cpu_split(embedded, net["requests"], None))
     ratio = emb["drone_s_per_wall_s"] / net["drone_s_per_wall_s"]
     lines.append({"bench": "live", "mode": "ratio", "embedded_over_network": round(ratio, 2),
                   "goal_ratio": GOAL_RATIO, "ratio_ok": ratio <= GOAL_RATIO,
                   "command_rtt_ms_p99": net["command_rtt_ms_p99"], "goal_p99_ms": GOAL_P99_MS,
                   "p99_ok": net["command_rtt_ms_p99"] < GOAL_P99_MS,
+                  "cpu_over_embedded": round(net["cpu_us_per_request_total"]
+                                             / emb["cpu_us_per_request_total"], 2),
                   "load_1min_before": round(load_before, 2),
                   "load_1min_after": round(os.getloadavg()[0], 2), "cpus": os.cpu_count()})
     return lines

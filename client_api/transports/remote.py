@@ -3,8 +3,10 @@
 The script sends one :class:`~client_api.protocol.OpenSession` (protocol version, the show's
 settings, the speed), then every call as a wire ``Request`` text message and blocks for its
 ``Reply``, exactly as over the grader's pipe: the script drives show time, the server paces it
-to the wall clock at the session's speed. Uses the ``websockets`` package's synchronous client
-(no event loop in the script; pure Python, no server dependencies).
+to the wall clock at the session's speed. The connection is
+:class:`~client_api.transports.websocket.WebSocket` (``websockets``' protocol driven in the
+script's own thread: no event loop, no thread hop per message; pure Python, no server
+dependencies).
 """
 
 from __future__ import annotations
@@ -16,10 +18,10 @@ from typing import Any
 from urllib.parse import urlsplit, urlunsplit
 
 from websockets.exceptions import ConnectionClosed, InvalidStatus, WebSocketException
-from websockets.sync.client import ClientConnection, connect
 
 from client_api.errors import TransportError
 from client_api.protocol import PROTOCOL_VERSION, OpenSession, SessionInfo
+from client_api.transports.websocket import WebSocket
 from client_api.transports.wire import RequestTransport
 
 #: The server's session endpoint, below its URL.
@@ -53,9 +55,8 @@ class RemoteTransport(RequestTransport):
                 "(POST /api/v1/tokens, or your account page) and set SHOWLAB_TOKEN to it")
         self.url = sessions_url(server)
         try:
-            self._ws: ClientConnection = connect(
-                self.url, additional_headers={"Authorization": f"Bearer {token}"},
-                compression=None, max_size=MAX_MESSAGE_BYTES, open_timeout=CONNECT_TIMEOUT_S)
+            self._ws = WebSocket(self.url, {"Authorization": f"Bearer {token}"},
+                                 max_size=MAX_MESSAGE_BYTES, timeout_s=CONNECT_TIMEOUT_S)
         except InvalidStatus as exc:
             raise TransportError(_refusal(self.url, exc)) from None
         except (OSError, TimeoutError, WebSocketException) as exc:
@@ -92,8 +93,7 @@ class RemoteTransport(RequestTransport):
 
     def _exchange(self, body: bytes) -> bytes:
         try:
-            self._ws.send(body.decode())
-            answer = self._ws.recv()
+            answer = self._ws.exchange(body.decode())
         except ConnectionClosed as exc:
             raise TransportError(_closed(exc)) from None
         except (OSError, WebSocketException) as exc:
