@@ -112,8 +112,14 @@ class LiveSession:
         show = self.show
         plan = FlightPlan(show.config, self.script_name, self.keep, self._folder,
                           show.assignment, show.scenario)
-        self.process = self._process_to_reap = ShowProcess(self.id, plan, self._on_frame)
-        info = await asyncio.wrap_future(self.process.started)
+        # starting a process waits for the forkserver to fork it (and, the first time, to
+        # preload the simulator: seconds): off the event loop, which serves every session
+        process = await asyncio.to_thread(ShowProcess, self.id, plan, self._on_frame)
+        if self._ended.is_set():  # ended while its process started
+            await asyncio.to_thread(process.close)
+            raise SessionCancelled(self.reason)
+        self.process = self._process_to_reap = process
+        info = await asyncio.wrap_future(process.started)
         self.status = SessionStatus.LIVE
         return info
 

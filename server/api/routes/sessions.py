@@ -221,11 +221,19 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
         return await _refuse(websocket, "protocol", exc.message)
     try:
         show_info = await session.start()
+    except SessionCancelled:  # ended (through the API, or the server stopping) while starting
+        await _close(websocket, CLOSE_POLICY, session.reason or "the session was ended")
+        return None
     except BaseException:
         await registry.close(session, SessionStatus.FAILED, "the show could not start")
         raise
-    await websocket.send_text(Reply(time_s=0.0, show=show_info, session=session.info)
-                              .model_dump_json())
+    try:
+        await websocket.send_text(Reply(time_s=0.0, show=show_info, session=session.info)
+                                  .model_dump_json())
+    except WebSocketDisconnect:  # the script went while its show started
+        await registry.close(session, SessionStatus.DISCONNECTED,
+                             "the script's connection closed")
+        return None
     return session
 
 
