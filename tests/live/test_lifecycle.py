@@ -45,7 +45,8 @@ def flying_session(server, owner: str):
     def flying():
         return [s for s in server.registry.live_sessions()
                 if s.owner_name == owner and s.time_s > 2.0]
-    wait_until(flying, what="the session to fly")
+    # the module's first session also waits for the forkserver to preload the simulator
+    wait_until(flying, timeout_s=120.0, what="the session to fly")
     return flying()[0]
 
 
