@@ -222,7 +222,7 @@ def run(sessions: int, drones: int, fidelity: str) -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="showlab-bench-live-") as tmp:
         folder = Path(tmp)
         server = LiveServer(folder / "data", **limits)
-        server.start()
+        server.start(timeout_s=300.0)  # a loaded machine starts it slowly
         try:
             demo = demo_logins(server.output)
             student = next(u for u, (role, _) in demo.items() if role == "student")

@@ -17,3 +17,9 @@ def test_the_live_benchmark_measures_both_modes_on_a_small_load():
     assert network["commands"] == 2 * 3 * 8  # takeoff, 3 x (led + goto), land per drone
     assert 0 < network["command_rtt_ms_p50"] <= network["command_rtt_ms_p99"]
     assert ratio["embedded_over_network"] > 0 and "load_1min_before" in ratio
+    # the CPU per request on each side, and the network's total against the embedded one's
+    for side in ("client", "client_calls", "client_websocket", "server", "workers"):
+        assert network[f"cpu_us_per_request_{side}"] > 0, side
+    assert network["cpu_us_per_request_client_websocket"] <= \
+        network["cpu_us_per_request_client_calls"] <= network["cpu_us_per_request_client"]
+    assert embedded["cpu_us_per_request_total"] > 0 and ratio["cpu_over_embedded"] > 0
