@@ -71,10 +71,13 @@ class WebSocket:
         self._keepalive.start()
 
     def exchange(self, text: str) -> str | bytes:
-        """Send ``text``, return the next message from the server."""
+        """Send ``text``, return the next message from the server. Once the server has
+        closed the connection (the keepalive thread may have read its close frame), raises
+        its ``ConnectionClosed``, with its code and reason."""
         with self._lock:
-            self._protocol.send_text(text.encode())
-            self._flush()
+            if self._protocol.state is State.OPEN:
+                self._protocol.send_text(text.encode())
+                self._flush()
             while not self._messages:
                 self._read()
             return self._messages.popleft()

@@ -28,14 +28,20 @@ ANSWER = Reply(time_s=1.0).model_dump_json()
 
 
 @contextmanager
-def fake_server(ping_interval: float | None = None) -> Iterator[int]:
-    """Serve on a free loopback port until the block ends; yields the port."""
+def fake_server(ping_interval: float | None = None, close_after_s: float | None = None
+                ) -> Iterator[int]:
+    """Serve on a free loopback port until the block ends; yields the port. With
+    ``close_after_s``, the server closes each connection that long after opening it."""
     ready, stop = threading.Event(), None
     port = 0
 
     async def session(connection) -> None:
         await connection.recv()  # the OpenSession
         await connection.send(OPENED)
+        if close_after_s is not None:
+            await asyncio.sleep(close_after_s)
+            await connection.close(1008, "the script sent nothing for 0.1 s")
+            return
         async for _ in connection:
             await connection.send(ANSWER)
 
@@ -106,3 +112,15 @@ def test_a_closed_connection_is_a_transport_error():
         remote = transport(port)
     with pytest.raises(TransportError, match="course server"):
         remote.sleep(1.0)
+
+
+def test_a_close_read_while_the_script_was_away_gives_the_servers_reason(monkeypatch):
+    """The keepalive thread read the server's close: the next call still says why."""
+    from client_api.errors import TransportError
+
+    monkeypatch.setattr(websocket_module, "KEEPALIVE_S", 0.05)
+    with fake_server(close_after_s=0.1) as port:
+        remote = transport(port)
+        time.sleep(0.6)
+        with pytest.raises(TransportError, match="the script sent nothing for 0.1 s"):
+            remote.sleep(1.0)
