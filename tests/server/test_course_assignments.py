@@ -1,5 +1,5 @@
 """Assignments in the server, in-process: the folders loaded at start (a bad one logged with
-its line and skipped, the server up all the same), the demo course's four assignments,
+its line and skipped, the server up all the same), the demo course's five assignments,
 instructors creating and editing them through the API (audit-logged), and the policy
 arithmetic (late days, the capped penalty, release and score visibility)."""
 
@@ -49,7 +49,7 @@ def test_a_bad_assignment_is_logged_and_skipped(tmp_path, caplog) -> None:
     assert TestClient(create_app(settings, state)).get("/api/v1/healthz").status_code == 200
 
 
-def test_demo_course_has_the_four_assignments(tmp_path) -> None:
+def test_demo_course_has_the_five_assignments(tmp_path) -> None:
     settings = fast_settings(tmp_path / "data")
     state, logins = open_state(settings)
     client = TestClient(create_app(settings, state))
@@ -58,7 +58,7 @@ def test_demo_course_has_the_four_assignments(tmp_path) -> None:
     course = client.get("/api/v1/courses").json()["items"][0]["id"]
     listed = client.get(f"/api/v1/courses/{course}/assignments").json()
     assert {a["slug"] for a in listed["items"]} == {
-        "lit_shape", "grid_to_ring", "crossing_swap", "link_dropouts"}
+        "lit_shape", "grid_to_ring", "crossing_swap", "link_dropouts", "follower_law"}
 
 
 def _login(client: TestClient, name: str) -> dict[str, str]:
