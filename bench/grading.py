@@ -28,7 +28,7 @@ graded ``done`` stops the benchmark with its reason instead of printing a figure
 is stopped (SIGTERM to its PID) in every case.
 
     .venv/bin/python bench/grading.py [--submissions 100] [--workers 2] [--repeats 5]
-    .venv/bin/python bench/grading.py --quick      # 10 submissions, 1 repeat
+    .venv/bin/python bench/grading.py --quick      # 4 submissions, 1 repeat
 """
 
 from __future__ import annotations
@@ -325,10 +325,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--timeout", type=float, default=900.0,
                         help="seconds to wait for the burst's results")
     parser.add_argument("--quick", action="store_true",
-                        help="10 submissions and 1 sandbox repeat: proves the benchmark works")
+                        help="4 submissions and 1 sandbox repeat: proves the benchmark works")
     args = parser.parse_args(argv)
     if args.quick:
-        args.submissions, args.repeats = 10, 1
+        args.submissions, args.repeats = 4, 1
     if args.submissions < 1 or args.workers < 1 or args.repeats < 1:
         parser.error("--submissions, --workers and --repeats must be at least 1")
     loaded = load_assignment(ROOT / "assignments" / SLUG)

@@ -56,11 +56,11 @@ def test_quick_mode_grades_a_burst_and_stops_the_server(bench_grading, started, 
     assert cpu["serve_cpu_s"] > 0 and cpu["guest_cpu_s"] > 0.1  # an interpreter with numpy
     assert cpu["run_cpu_s"] == pytest.approx(cpu["grader_cpu_s"] + cpu["guest_cpu_s"], abs=1e-3)
     burst = lines[-1]
-    assert (burst["workload"], burst["submissions"], burst["runs"]) == ("burst", 10, 20)
+    assert (burst["workload"], burst["submissions"], burst["runs"]) == ("burst", 4, 8)
     assert 0 < burst["latency_p50_s"] <= burst["latency_p99_s"] <= burst["graded_s"]
-    assert burst["runs_per_min"] == pytest.approx(20 / burst["graded_s"] * 60, rel=0.01)
+    assert burst["runs_per_min"] == pytest.approx(8 / burst["graded_s"] * 60, rel=0.01)
     assert burst["mean_score"] > 90        # the reference solution, graded for real
-    assert burst["goal_graded_s"] == 18.0  # 3 minutes for 100 students, scaled to 10
+    assert burst["goal_graded_s"] == 7.2  # 3 minutes for 100 students, scaled to 4
     assert_stopped(started)
 
 

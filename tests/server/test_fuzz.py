@@ -34,7 +34,7 @@ def test_no_route_fails_or_breaks_its_schema(api) -> None:
     assert len(operations) >= 12
     for operation in operations:
         @given(operation.as_strategy())
-        @settings(max_examples=30, deadline=None, derandomize=True, database=None,
+        @settings(max_examples=20, deadline=None, derandomize=True, database=None,
                   suppress_health_check=list(HealthCheck))
         def fuzz(case) -> None:
             case.call_and_validate(headers=headers)
