@@ -56,15 +56,23 @@ FrameSink = Callable[..., None]
 
 class Flight:
     def __init__(self, plan: FlightPlan, on_frame: FrameSink) -> None:
-        """Build the engine; every recorded frame (25 Hz of show time) goes to ``on_frame``."""
+        """Build the engine; every recorded frame (25 Hz of show time) goes to ``on_frame``
+        and becomes :attr:`latest`."""
         self.plan = plan
         leader = None if plan.assignment is None else plan.assignment.spec.leader
         self.host = ShowHost(plan.config, leader)  # an assignment's scripted leader flies too
         self.verdict: Verdict | None = None
+        #: The last recorded frame's fields (t_s, pos, vel, led, state), None before the first.
+        self.latest: tuple | None = None
         self._started = time.monotonic()
         engine = self.host.engine
-        engine.add_frame_listener(lambda f: on_frame(f.t_s, f.pos, engine.fleet.vel, f.led,
-                                                     f.state))
+
+        def frame(f) -> None:
+            # the recorder's rows stay as recorded; the fleet's velocities change in place
+            self.latest = (f.t_s, f.pos, engine.fleet.vel.copy(), f.led, f.state)
+            on_frame(*self.latest)
+
+        engine.add_frame_listener(frame)
 
     def show(self) -> ShowInfo:
         show = Reply.model_validate_json(self.host.handle(Hello().model_dump_json().encode()))

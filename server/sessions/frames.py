@@ -5,12 +5,18 @@ time): one copy of the sample, kept as the hub's latest frame, and at most one w
 watching event loop. Nothing waits on a watcher: a watcher that reads slower than frames come
 gets the newest one when it reads (``LiveFrame.index`` tells it how many it skipped), so a
 slow or stuck watcher costs the simulator nothing, and neither do a hundred fast ones.
+
+Frames cost something only while watched: the hub tells its ``on_watching`` callback when its
+first subscription opens (True) and when its last one closes (False), and the session's worker
+sends frames only in between (``server.sessions.process``). A subscription opened mid-show gets
+the hub's latest frame at once, then the current one as soon as the worker has sent it.
 """
 
 from __future__ import annotations
 
 import asyncio
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,10 +39,15 @@ class LiveFrame:
 class FrameHub:
     """The latest frame of one session and who is watching it. Thread-safe."""
 
-    def __init__(self) -> None:
+    def __init__(self, on_watching: Callable[[bool], None] | None = None) -> None:
+        """``on_watching(True)`` when the first subscription opens, ``(False)`` when the last
+        one closes (called under the hub's lock, so in order: it must not call the hub)."""
         self._cond = threading.Condition()
         self._latest: LiveFrame | None = None
         self._closed = False
+        self._on_watching = on_watching
+        #: Open subscriptions, blocking and async.
+        self._open = 0
         #: Event loops with async subscribers, and those subscribers.
         self._loops: dict[asyncio.AbstractEventLoop, set[Subscription]] = {}
 
@@ -77,12 +88,24 @@ class FrameHub:
         return Subscription(self)
 
     @property
+    def watching(self) -> bool:
+        """Whether any subscription is open."""
+        return self._open > 0
+
+    @property
     def subscribers(self) -> int:
         """Async watchers now (blocking ones are not registered: they cost nothing idle)."""
         with self._cond:
             return sum(len(s) for s in self._loops.values())
 
     # ------------------------------------------------------------- internals
+    def _count(self, change: int) -> None:
+        """A subscription opened (+1) or closed (-1); tell ``on_watching`` of 0 <-> 1."""
+        with self._cond:
+            before, self._open = self._open, self._open + change
+            if self._on_watching is not None and (before == 0) != (self._open == 0):
+                self._on_watching(self._open > 0)
+
     def _wake(self, loops: list[asyncio.AbstractEventLoop]) -> None:
         for loop in loops:
             try:
@@ -119,6 +142,8 @@ class Subscription:
         self._seen = -1
         self._event = asyncio.Event()
         self._loop: asyncio.AbstractEventLoop | None = None
+        self._open = True
+        hub._count(+1)
 
     def _take(self) -> LiveFrame | None:
         frame = self._hub._latest
@@ -148,7 +173,11 @@ class Subscription:
             await self._event.wait()
 
     def close(self) -> None:
+        """Stop watching (idempotent)."""
         self._hub._unregister(self)
+        if self._open:
+            self._open = False
+            self._hub._count(-1)
 
     def __enter__(self) -> Subscription:
         return self

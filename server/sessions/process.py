@@ -8,14 +8,21 @@ its kernels loaded, and inherits none of the server's threads, sockets or databa
 connections. One process per session rather than a pool: a session is a long conversation,
 its process holds only its engine, and ending it is a kill (nothing shared to clean).
 
-The pipe carries, parent to child, one request body at a time (``send_bytes``); child to
-parent, ``("frame", (t_s, pos, vel, led, state))`` at the record rate (sampled once in the
-child, fanned out by the session's hub in the parent) and one ``("reply", value)`` or
-``("error", traceback text)`` per request. A reader thread per session (``showlab-session-
-<id>``, blocked in ``recv`` without the interpreter lock) hands frames to the hub and replies
-to the waiting future. :meth:`ShowProcess.close` kills the process, reaps it and joins the
-reader: nothing is left. A process that dies on its own fails the waiting request with
-:class:`WorkerLost`, naming its exit code.
+The pipe carries, parent to child, one message at a time (``send_bytes``): a request body
+after the byte :data:`REQUEST`, or :data:`FRAME_NOW` alone (a watcher has just come: send the
+latest frame now, so it sees the show's state at once even while the script is idle); child to
+parent, one ``("reply", value)`` or ``("error", traceback text)`` per request and, only while
+someone watches, ``("frame", (t_s, pos, vel, led, state))`` at the record rate (sampled once
+in the child, fanned out by the session's hub in the parent). Two shared values need no
+message: whether anyone watches (:meth:`ShowProcess.watch` sets it; the child reads it at each
+recorded frame, so frames start within one record period of show time even mid-request), and
+the show time of the last recorded frame (:attr:`ShowProcess.time_s`), written by the child at
+every frame, watched or not. Nobody watching, a frame costs the child a float store, the
+server nothing. A reader thread per session (``showlab-session-<id>``, blocked in ``recv``
+without the interpreter lock) hands frames to the hub and replies to the waiting future.
+:meth:`ShowProcess.close` kills the process, reaps it and joins the reader: nothing is left. A
+process that dies on its own fails the waiting request with :class:`WorkerLost`, naming its
+exit code.
 """
 
 from __future__ import annotations
@@ -33,6 +40,8 @@ from server.sessions.flight import Flight, FlightPlan
 PREFIX = "showlab-session"
 #: What the forkserver imports once, so each session's process starts with the simulator.
 PRELOAD = ["server.sessions.warm"]
+#: First byte of a parent-to-child message: a request body follows / send the latest frame now.
+REQUEST, FRAME_NOW = b"r", b"f"
 _context_lock = threading.Lock()
 _context: multiprocessing.context.BaseContext | None = None
 
@@ -55,10 +64,13 @@ def _worker_context() -> multiprocessing.context.BaseContext:
         return _context
 
 
-def _serve(conn: Connection, plan: FlightPlan) -> None:
-    """The worker process: build the flight, answer requests until the pipe closes."""
+def _serve(conn: Connection, plan: FlightPlan, watched, time_s) -> None:
+    """The worker process: build the flight, answer requests until the pipe closes. Frames
+    go to the parent only while ``watched.value``; ``time_s.value`` follows every frame."""
     def on_frame(*frame) -> None:
-        conn.send(("frame", frame))
+        time_s.value = frame[0]
+        if watched.value:
+            conn.send(("frame", frame))
 
     try:
         flight = Flight(plan, on_frame)
@@ -68,11 +80,15 @@ def _serve(conn: Connection, plan: FlightPlan) -> None:
         return
     while True:
         try:
-            body = conn.recv_bytes()
+            message = conn.recv_bytes()
         except (EOFError, OSError):
             return
+        if message[:1] == FRAME_NOW:
+            if flight.latest is not None:
+                conn.send(("frame", flight.latest))
+            continue
         try:
-            conn.send(("reply", flight.handle(body)))
+            conn.send(("reply", flight.handle(message[1:])))
         except Exception:  # noqa: BLE001 - the session fails, the server logs it
             conn.send(("error", traceback.format_exc()))
 
@@ -86,7 +102,13 @@ class ShowProcess:
         ``on_frame`` is called (in the reader thread) with each frame's fields."""
         context = _worker_context()
         self._conn, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child, plan),
+        #: Whether anyone watches (1) or not (0); the child reads it at every frame.
+        self._watched = context.RawValue("b", 0)
+        self._time_s = context.RawValue("d", 0.0)
+        #: Requests (the event loop) and frame asks (a watcher's thread) share the pipe.
+        self._send_lock = threading.Lock()
+        self._process = context.Process(target=_serve,
+                                        args=(child, plan, self._watched, self._time_s),
                                         name=f"{PREFIX}-{session_id}", daemon=True)
         self._process.start()
         child.close()
@@ -99,14 +121,32 @@ class ShowProcess:
                                         daemon=True)
         self._reader.start()
 
+    @property
+    def time_s(self) -> float:
+        """Show time of the last recorded frame, s (watched or not)."""
+        return self._time_s.value
+
     def request(self, body: bytes) -> Future:
         """Send one request; the future resolves to ``Flight.handle``'s result."""
         future = self._pending = self._running()
-        try:
-            self._conn.send_bytes(body)
-        except OSError:
+        if not self._send(REQUEST + body):
             self._fail(future)
         return future
+
+    def watch(self, watched: bool) -> None:
+        """Start (and ask for the latest frame at once) or stop sending frames."""
+        self._watched.value = watched
+        if watched:
+            self._send(FRAME_NOW)
+
+    def _send(self, message: bytes) -> bool:
+        """Write one message to the child; False if its pipe is gone."""
+        try:
+            with self._send_lock:
+                self._conn.send_bytes(message)
+        except OSError:
+            return False
+        return True
 
     def close(self) -> None:
         """Kill the process (a request still stepping stops at once), reap it, join the

@@ -5,8 +5,9 @@ The session's simulator (:class:`server.sessions.flight.Flight`: the grader's
 process of its own (:class:`server.sessions.process.ShowProcess`), so the simulator never
 steps on the event loop nor holds the server's interpreter lock, and requests are served
 strictly in order, one at a time. The engine paces show time to the wall clock at the
-session's speed (``EngineConfig.realtime_factor``) and, at the record rate, sends each sample
-back over the pipe to the session's :class:`~server.sessions.frames.FrameHub`.
+session's speed (``EngineConfig.realtime_factor``) and, at the record rate while anyone watches
+(the hub's ``on_watching``), sends each sample back over the pipe to the session's
+:class:`~server.sessions.frames.FrameHub`.
 
 Ending a session (:meth:`LiveSession.end`) kills its process (a request still stepping stops
 at once, :class:`SessionCancelled`), reaps it and joins its reader thread. Only a session
@@ -80,7 +81,7 @@ class LiveSession:
         self.run_id: int | None = None
         self.script_name, self.source = script_name, source
         self._store = store
-        self.hub = FrameHub()
+        self.hub = FrameHub(on_watching=self._watching)
         self._folder = folder / self.id
         self._ended = asyncio.Event()
         #: The worker process (None before start and once ended and reaped).
@@ -99,7 +100,10 @@ class LiveSession:
 
     @property
     def time_s(self) -> float:
-        """Show time of the last frame, s."""
+        """Show time of the last recorded frame, s (watched or not; kept once ended)."""
+        process = self.process
+        if process is not None:
+            self._show_time_s = process.time_s
         return self._show_time_s
 
     def visible_to(self, who: Principal) -> bool:
@@ -119,6 +123,8 @@ class LiveSession:
             await asyncio.to_thread(process.close)
             raise SessionCancelled(self.reason)
         self.process = self._process_to_reap = process
+        if self.hub.watching:  # a watcher came while the process started
+            process.watch(True)
         info = await asyncio.wrap_future(process.started)
         self.status = SessionStatus.LIVE
         return info
@@ -155,6 +161,7 @@ class LiveSession:
         process, self._process_to_reap = self._process_to_reap, None
         if process is not None:
             await asyncio.to_thread(process.close)
+            self._show_time_s = process.time_s
             self.process = None
 
     def delete_files(self) -> None:
@@ -164,9 +171,14 @@ class LiveSession:
 
     # ------------------------------------------------------------ the worker's
     def _on_frame(self, t_s: float, pos, vel, led, state) -> None:
-        """A frame from the worker (in its reader thread)."""
-        self._show_time_s = t_s
+        """A frame from the worker (in its reader thread; only while someone watches)."""
         self.hub.publish(t_s, pos, vel, led, state)
+
+    def _watching(self, watched: bool) -> None:
+        """The hub's first watcher came (True) or its last one went (False)."""
+        process = self.process
+        if process is not None:
+            process.watch(watched)
 
     def _keep(self, kept: Kept) -> None:
         """Store what the finished show kept: a scenario's scored flight as a run of the
