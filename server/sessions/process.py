@@ -18,20 +18,20 @@ message: whether anyone watches (:meth:`ShowProcess.watch` sets it; the child re
 recorded frame, so frames start within one record period of show time even mid-request), and
 the show time of the last recorded frame (:attr:`ShowProcess.time_s`), written by the child at
 every frame, watched or not. Nobody watching, a frame costs the child a float store, the
-server nothing. A reader thread per session (``showlab-session-<id>``, blocked in ``recv``
-without the interpreter lock) hands frames to the hub and replies to the waiting future.
-:meth:`ShowProcess.close` kills the process, reaps it and joins the reader: nothing is left. A
-process that dies on its own fails the waiting request with :class:`WorkerLost`, naming its
-exit code.
+server nothing. The server's event loop reads the pipe itself (``loop.add_reader``: a reply
+wakes it once, no thread hop, no interpreter-lock handover) and hands frames to the hub and
+replies to the waiting future. :meth:`ShowProcess.close` kills the process and reaps it:
+nothing is left. A process that dies on its own fails the waiting request with
+:class:`WorkerLost`, naming its exit code.
 """
 
 from __future__ import annotations
 
+import asyncio
 import multiprocessing
 import threading
 import traceback
 from collections.abc import Callable
-from concurrent.futures import Future
 from multiprocessing.connection import Connection
 
 from server.sessions.flight import Flight, FlightPlan
@@ -94,12 +94,16 @@ def _serve(conn: Connection, plan: FlightPlan, watched, time_s) -> None:
 
 
 class ShowProcess:
-    """The server's handle on one session's worker process."""
+    """The server's handle on one session's worker process.
+
+    Built off the event loop (starting the process waits for the forkserver), then
+    :meth:`attach`\ ed to it: from there on the loop reads the pipe itself (``add_reader``),
+    so a reply wakes the loop once, with no thread in between. :meth:`request` and
+    :meth:`attach` run on that loop; :meth:`watch` in any thread."""
 
     def __init__(self, session_id: str, plan: FlightPlan,
                  on_frame: Callable[..., None]) -> None:
-        """Start the process; :attr:`started` resolves to the show's ``ShowInfo``.
-        ``on_frame`` is called (in the reader thread) with each frame's fields."""
+        """Start the process. ``on_frame`` is called (on the loop) with each frame's fields."""
         context = _worker_context()
         self._conn, child = context.Pipe()
         #: Whether anyone watches (1) or not (0); the child reads it at every frame.
@@ -114,23 +118,28 @@ class ShowProcess:
         child.close()
         self.pid = self._process.pid
         self._on_frame = on_frame
-        #: Resolves to the show's ShowInfo once the engine is built.
-        self.started: Future = self._running()
-        self._pending: Future | None = self.started
-        self._reader = threading.Thread(target=self._read, name=f"{PREFIX}-{session_id}",
-                                        daemon=True)
-        self._reader.start()
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._pending: asyncio.Future | None = None
+
+    def attach(self) -> asyncio.Future:
+        """Read the pipe on the running loop; the future resolves to the show's
+        ``ShowInfo`` once the engine is built."""
+        loop = self._loop = asyncio.get_running_loop()
+        self._pending = loop.create_future()
+        loop.add_reader(self._conn.fileno(), self._readable)
+        return self._pending
 
     @property
     def time_s(self) -> float:
         """Show time of the last recorded frame, s (watched or not)."""
         return self._time_s.value
 
-    def request(self, body: bytes) -> Future:
+    def request(self, body: bytes) -> asyncio.Future:
         """Send one request; the future resolves to ``Flight.handle``'s result."""
-        future = self._pending = self._running()
+        assert self._loop is not None, "attach() first"
+        future = self._pending = self._loop.create_future()
         if not self._send(REQUEST + body):
-            self._fail(future)
+            self._lost()
         return future
 
     def watch(self, watched: bool) -> None:
@@ -138,6 +147,26 @@ class ShowProcess:
         self._watched.value = watched
         if watched:
             self._send(FRAME_NOW)
+
+    def detach(self) -> None:
+        """Stop reading the pipe (on the loop, before :meth:`close`); a request still
+        waiting fails with :class:`WorkerLost`."""
+        self._stop_reading()
+        future, self._pending = self._pending, None
+        if future is not None and not future.done():
+            future.set_exception(WorkerLost("the session ended while its show was stepping"))
+
+    def _stop_reading(self) -> None:
+        if self._loop is not None and not self._conn.closed:
+            self._loop.remove_reader(self._conn.fileno())
+
+    def close(self) -> None:
+        """Kill the process (a request still stepping stops at once), reap it, close the
+        pipe. Blocks briefly: call it off the event loop, after :meth:`detach`."""
+        if self._process.is_alive():
+            self._process.kill()
+        self._process.join()
+        self._conn.close()
 
     def _send(self, message: bytes) -> bool:
         """Write one message to the child; False if its pipe is gone."""
@@ -148,45 +177,36 @@ class ShowProcess:
             return False
         return True
 
-    def close(self) -> None:
-        """Kill the process (a request still stepping stops at once), reap it, join the
-        reader. Blocks briefly: call it off the event loop."""
-        if self._process.is_alive():
-            self._process.kill()
-        self._process.join()
-        self._reader.join()
-        self._conn.close()
+    def _readable(self) -> None:
+        """The pipe has data (on the loop): every whole message it holds, or its end."""
+        conn = self._conn
+        try:
+            while conn.poll():
+                kind, value = conn.recv()
+                if kind == "frame":
+                    self._on_frame(*value)
+                    continue
+                future, self._pending = self._pending, None
+                if future is None or future.done():  # its waiter went (the session ends)
+                    continue
+                if kind == "reply":
+                    future.set_result(value)
+                else:
+                    future.set_exception(FlightFailed(value))
+        except (EOFError, OSError):
+            self._stop_reading()
+            self._lost()
 
-    def _read(self) -> None:
-        while True:
-            try:
-                kind, value = self._conn.recv()
-            except (EOFError, OSError):
-                break
-            if kind == "frame":
-                self._on_frame(*value)
-                continue
-            future, self._pending = self._pending, None
-            if future is None:
-                continue
-            if kind == "reply":
-                future.set_result(value)
-            else:
-                future.set_exception(FlightFailed(value))
-        self._process.join(timeout=5.0)
-        if self._pending is not None:
-            self._fail(self._pending)
+    def _lost(self) -> None:
+        """The child's end of the pipe closed: once it is reaped (off the loop), fail the
+        waiting request naming its exit code."""
+        assert self._loop is not None
+        reaped = self._loop.run_in_executor(None, self._process.join, 5.0)
+        reaped.add_done_callback(lambda _: self._fail())
 
-    def _fail(self, future: Future) -> None:
-        if not future.done():
+    def _fail(self) -> None:
+        future, self._pending = self._pending, None
+        if future is not None and not future.done():
             future.set_exception(WorkerLost(
                 f"the session's simulator process stopped unexpectedly (exit code "
                 f"{self._process.exitcode}); the session has ended"))
-
-    @staticmethod
-    def _running() -> Future:
-        """A future that cannot be cancelled (the reader resolves it whatever the waiter
-        does)."""
-        future: Future = Future()
-        future.set_running_or_notify_cancel()
-        return future

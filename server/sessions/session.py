@@ -125,7 +125,12 @@ class LiveSession:
         self.process = self._process_to_reap = process
         if self.hub.watching:  # a watcher came while the process started
             process.watch(True)
-        info = await asyncio.wrap_future(process.started)
+        try:
+            info = await process.attach()
+        except WorkerLost:
+            if self._ended.is_set():  # ended while its engine was built
+                raise SessionCancelled(self.reason) from None
+            raise
         self.status = SessionStatus.LIVE
         return info
 
@@ -137,7 +142,7 @@ class LiveSession:
             raise SessionCancelled(self.reason)
         self.messages += 1
         try:
-            reply, finished, kept = await asyncio.wrap_future(process.request(body))
+            reply, finished, kept = await process.request(body)
         except WorkerLost:
             if self._ended.is_set():
                 raise SessionCancelled(self.reason) from None
@@ -160,6 +165,7 @@ class LiveSession:
         self.hub.close()
         process, self._process_to_reap = self._process_to_reap, None
         if process is not None:
+            process.detach()
             await asyncio.to_thread(process.close)
             self._show_time_s = process.time_s
             self.process = None
