@@ -97,7 +97,7 @@ class ShowProcess:
     """The server's handle on one session's worker process.
 
     Built off the event loop (starting the process waits for the forkserver), then
-    :meth:`attach`\ ed to it: from there on the loop reads the pipe itself (``add_reader``),
+    attached to it (:meth:`attach`): from there on the loop reads the pipe itself (``add_reader``),
     so a reply wakes the loop once, with no thread in between. :meth:`request` and
     :meth:`attach` run on that loop; :meth:`watch` in any thread."""
 
