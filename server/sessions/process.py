@@ -36,7 +36,7 @@ from multiprocessing.connection import Connection
 
 from server.sessions.flight import Flight, FlightPlan
 
-#: Prefix of every session's worker process and reader thread name (tests look for them).
+#: Prefix of every session's worker process name (tests look for them).
 PREFIX = "showlab-session"
 #: What the forkserver imports once, so each session's process starts with the simulator.
 PRELOAD = ["server.sessions.warm"]

@@ -57,7 +57,7 @@ class SessionRegistry:
         """The registry of a server with ``settings`` and the database ``sessions`` (where
         kept scenario sessions become runs, :mod:`server.sessions.keep`); sets the
         interpreter's thread switch interval to ``settings.live_switch_interval_s``
-        (process-wide: the sessions' worker threads and the event loop take turns at the
+        (process-wide: the server's other threads and the event loop take turns at the
         interpreter lock that often)."""
         sys.setswitchinterval(settings.live_switch_interval_s)
         self.limits = LiveLimits.from_settings(settings)

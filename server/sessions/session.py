@@ -10,7 +10,7 @@ session's speed (``EngineConfig.realtime_factor``) and, at the record rate while
 :class:`~server.sessions.frames.FrameHub`.
 
 Ending a session (:meth:`LiveSession.end`) kills its process (a request still stepping stops
-at once, :class:`SessionCancelled`), reaps it and joins its reader thread. Only a session
+at once, :class:`SessionCancelled`) and reaps it. Only a session
 that finished with ``keep`` keeps anything: an assignment scenario's flight becomes a run of
 the owner's (:mod:`server.sessions.keep`, under ``<data_dir>/runs/<id>/``), a free show's
 recording and report go to ``<data_dir>/sessions/<id>/``.
@@ -177,7 +177,7 @@ class LiveSession:
 
     # ------------------------------------------------------------ the worker's
     def _on_frame(self, t_s: float, pos, vel, led, state) -> None:
-        """A frame from the worker (in its reader thread; only while someone watches)."""
+        """A frame from the worker (on the event loop; only while someone watches)."""
         self.hub.publish(t_s, pos, vel, led, state)
 
     def _watching(self, watched: bool) -> None:
