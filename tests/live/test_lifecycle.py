@@ -84,6 +84,18 @@ def test_a_client_killed_mid_show_ends_its_session_and_leaves_nothing_behind(ser
     assert not [t for t in threading.enumerate() if session.id in t.name]
 
 
+def test_a_flying_session_s_pipe_is_read_by_the_event_loop_not_a_thread_of_its_own(
+        server, tmp_path):
+    proc = start_long_flight(server, tmp_path)
+    try:
+        session = flying_session(server, "stu_a2")
+        assert process_alive(session.process.pid)
+        assert not [t for t in threading.enumerate() if session.id in t.name]
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+
+
 def test_a_worker_process_killed_mid_show_fails_its_session_only(server, tmp_path):
     proc = start_long_flight(server, tmp_path)
     try:
