@@ -8,31 +8,40 @@ its kernels loaded, and inherits none of the server's threads, sockets or databa
 connections. One process per session rather than a pool: a session is a long conversation,
 its process holds only its engine, and ending it is a kill (nothing shared to clean).
 
-The pipe carries, parent to child, one request body at a time (``send_bytes``); child to
-parent, ``("frame", (t_s, pos, vel, led, state))`` at the record rate (sampled once in the
-child, fanned out by the session's hub in the parent) and one ``("reply", value)`` or
-``("error", traceback text)`` per request. A reader thread per session (``showlab-session-
-<id>``, blocked in ``recv`` without the interpreter lock) hands frames to the hub and replies
-to the waiting future. :meth:`ShowProcess.close` kills the process, reaps it and joins the
-reader: nothing is left. A process that dies on its own fails the waiting request with
+The pipe carries, parent to child, one message at a time (``send_bytes``): a request body
+after the byte :data:`REQUEST`, or :data:`FRAME_NOW` alone (a watcher has just come: send the
+latest frame now, so it sees the show's state at once even while the script is idle); child to
+parent, one ``("reply", value)`` or ``("error", traceback text)`` per request and, only while
+someone watches, ``("frame", (t_s, pos, vel, led, state))`` at the record rate (sampled once
+in the child, fanned out by the session's hub in the parent). Two shared values need no
+message: whether anyone watches (:meth:`ShowProcess.watch` sets it; the child reads it at each
+recorded frame, so frames start within one record period of show time even mid-request), and
+the show time of the last recorded frame (:attr:`ShowProcess.time_s`), written by the child at
+every frame, watched or not. Nobody watching, a frame costs the child a float store, the
+server nothing. The server's event loop reads the pipe itself (``loop.add_reader``: a reply
+wakes it once, no thread hop, no interpreter-lock handover) and hands frames to the hub and
+replies to the waiting future. :meth:`ShowProcess.close` kills the process and reaps it:
+nothing is left. A process that dies on its own fails the waiting request with
 :class:`WorkerLost`, naming its exit code.
 """
 
 from __future__ import annotations
 
+import asyncio
 import multiprocessing
 import threading
 import traceback
 from collections.abc import Callable
-from concurrent.futures import Future
 from multiprocessing.connection import Connection
 
 from server.sessions.flight import Flight, FlightPlan
 
-#: Prefix of every session's worker process and reader thread name (tests look for them).
+#: Prefix of every session's worker process name (tests look for them).
 PREFIX = "showlab-session"
 #: What the forkserver imports once, so each session's process starts with the simulator.
 PRELOAD = ["server.sessions.warm"]
+#: First byte of a parent-to-child message: a request body follows / send the latest frame now.
+REQUEST, FRAME_NOW = b"r", b"f"
 _context_lock = threading.Lock()
 _context: multiprocessing.context.BaseContext | None = None
 
@@ -55,10 +64,13 @@ def _worker_context() -> multiprocessing.context.BaseContext:
         return _context
 
 
-def _serve(conn: Connection, plan: FlightPlan) -> None:
-    """The worker process: build the flight, answer requests until the pipe closes."""
+def _serve(conn: Connection, plan: FlightPlan, watched, time_s) -> None:
+    """The worker process: build the flight, answer requests until the pipe closes. Frames
+    go to the parent only while ``watched.value``; ``time_s.value`` follows every frame."""
     def on_frame(*frame) -> None:
-        conn.send(("frame", frame))
+        time_s.value = frame[0]
+        if watched.value:
+            conn.send(("frame", frame))
 
     try:
         flight = Flight(plan, on_frame)
@@ -68,85 +80,133 @@ def _serve(conn: Connection, plan: FlightPlan) -> None:
         return
     while True:
         try:
-            body = conn.recv_bytes()
+            message = conn.recv_bytes()
         except (EOFError, OSError):
             return
+        if message[:1] == FRAME_NOW:
+            if flight.latest is not None:
+                conn.send(("frame", flight.latest))
+            continue
         try:
-            conn.send(("reply", flight.handle(body)))
+            conn.send(("reply", flight.handle(message[1:])))
         except Exception:  # noqa: BLE001 - the session fails, the server logs it
             conn.send(("error", traceback.format_exc()))
 
 
 class ShowProcess:
-    """The server's handle on one session's worker process."""
+    """The server's handle on one session's worker process.
+
+    Built off the event loop (starting the process waits for the forkserver), then
+    attached to it (:meth:`attach`): from there on the loop reads the pipe itself (``add_reader``),
+    so a reply wakes the loop once, with no thread in between. :meth:`request` and
+    :meth:`attach` run on that loop; :meth:`watch` in any thread."""
 
     def __init__(self, session_id: str, plan: FlightPlan,
                  on_frame: Callable[..., None]) -> None:
-        """Start the process; :attr:`started` resolves to the show's ``ShowInfo``.
-        ``on_frame`` is called (in the reader thread) with each frame's fields."""
+        """Start the process. ``on_frame`` is called (on the loop) with each frame's fields."""
         context = _worker_context()
         self._conn, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child, plan),
+        #: Whether anyone watches (1) or not (0); the child reads it at every frame.
+        self._watched = context.RawValue("b", 0)
+        self._time_s = context.RawValue("d", 0.0)
+        #: Requests (the event loop) and frame asks (a watcher's thread) share the pipe.
+        self._send_lock = threading.Lock()
+        self._process = context.Process(target=_serve,
+                                        args=(child, plan, self._watched, self._time_s),
                                         name=f"{PREFIX}-{session_id}", daemon=True)
         self._process.start()
         child.close()
         self.pid = self._process.pid
         self._on_frame = on_frame
-        #: Resolves to the show's ShowInfo once the engine is built.
-        self.started: Future = self._running()
-        self._pending: Future | None = self.started
-        self._reader = threading.Thread(target=self._read, name=f"{PREFIX}-{session_id}",
-                                        daemon=True)
-        self._reader.start()
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._pending: asyncio.Future | None = None
 
-    def request(self, body: bytes) -> Future:
+    def attach(self) -> asyncio.Future:
+        """Read the pipe on the running loop; the future resolves to the show's
+        ``ShowInfo`` once the engine is built."""
+        loop = self._loop = asyncio.get_running_loop()
+        self._pending = loop.create_future()
+        loop.add_reader(self._conn.fileno(), self._readable)
+        return self._pending
+
+    @property
+    def time_s(self) -> float:
+        """Show time of the last recorded frame, s (watched or not)."""
+        return self._time_s.value
+
+    def request(self, body: bytes) -> asyncio.Future:
         """Send one request; the future resolves to ``Flight.handle``'s result."""
-        future = self._pending = self._running()
-        try:
-            self._conn.send_bytes(body)
-        except OSError:
-            self._fail(future)
+        assert self._loop is not None, "attach() first"
+        future = self._pending = self._loop.create_future()
+        if not self._send(REQUEST + body):
+            self._lost()
         return future
 
+    def watch(self, watched: bool) -> None:
+        """Start (and ask for the latest frame at once) or stop sending frames."""
+        self._watched.value = watched
+        if watched:
+            self._send(FRAME_NOW)
+
+    def detach(self) -> None:
+        """Stop reading the pipe (on the loop, before :meth:`close`); a request still
+        waiting fails with :class:`WorkerLost`."""
+        self._stop_reading()
+        future, self._pending = self._pending, None
+        if future is not None and not future.done():
+            future.set_exception(WorkerLost("the session ended while its show was stepping"))
+
+    def _stop_reading(self) -> None:
+        if self._loop is not None and not self._conn.closed:
+            self._loop.remove_reader(self._conn.fileno())
+
     def close(self) -> None:
-        """Kill the process (a request still stepping stops at once), reap it, join the
-        reader. Blocks briefly: call it off the event loop."""
+        """Kill the process (a request still stepping stops at once), reap it, close the
+        pipe. Blocks briefly: call it off the event loop, after :meth:`detach`."""
         if self._process.is_alive():
             self._process.kill()
         self._process.join()
-        self._reader.join()
         self._conn.close()
 
-    def _read(self) -> None:
-        while True:
-            try:
-                kind, value = self._conn.recv()
-            except (EOFError, OSError):
-                break
-            if kind == "frame":
-                self._on_frame(*value)
-                continue
-            future, self._pending = self._pending, None
-            if future is None:
-                continue
-            if kind == "reply":
-                future.set_result(value)
-            else:
-                future.set_exception(FlightFailed(value))
-        self._process.join(timeout=5.0)
-        if self._pending is not None:
-            self._fail(self._pending)
+    def _send(self, message: bytes) -> bool:
+        """Write one message to the child; False if its pipe is gone."""
+        try:
+            with self._send_lock:
+                self._conn.send_bytes(message)
+        except OSError:
+            return False
+        return True
 
-    def _fail(self, future: Future) -> None:
-        if not future.done():
+    def _readable(self) -> None:
+        """The pipe has data (on the loop): every whole message it holds, or its end."""
+        conn = self._conn
+        try:
+            while conn.poll():
+                kind, value = conn.recv()
+                if kind == "frame":
+                    self._on_frame(*value)
+                    continue
+                future, self._pending = self._pending, None
+                if future is None or future.done():  # its waiter went (the session ends)
+                    continue
+                if kind == "reply":
+                    future.set_result(value)
+                else:
+                    future.set_exception(FlightFailed(value))
+        except (EOFError, OSError):
+            self._stop_reading()
+            self._lost()
+
+    def _lost(self) -> None:
+        """The child's end of the pipe closed: once it is reaped (off the loop), fail the
+        waiting request naming its exit code."""
+        assert self._loop is not None
+        reaped = self._loop.run_in_executor(None, self._process.join, 5.0)
+        reaped.add_done_callback(lambda _: self._fail())
+
+    def _fail(self) -> None:
+        future, self._pending = self._pending, None
+        if future is not None and not future.done():
             future.set_exception(WorkerLost(
                 f"the session's simulator process stopped unexpectedly (exit code "
                 f"{self._process.exitcode}); the session has ended"))
-
-    @staticmethod
-    def _running() -> Future:
-        """A future that cannot be cancelled (the reader resolves it whatever the waiter
-        does)."""
-        future: Future = Future()
-        future.set_running_or_notify_cancel()
-        return future
