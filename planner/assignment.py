@@ -30,6 +30,12 @@ Above ``EXACT_LIMIT`` pairs (2000 x 2000) ``min_sum_squares`` therefore uses :fu
 by default (``exact=True`` forces the proven route, ``exact=False`` the auction): Bertsekas'
 epsilon-scaling auction with Jacobi bidding over all drones through a lifted KD-tree, within
 ``N * eps_final`` of the optimum (default: a relative gap of at most 1e-6), memory O(N + M).
+
+Start-up: small problems (up to ``NUMPY_LSAP_LIMIT`` pairs for the Hungarian, ``BRUTE_LIMIT``
+of planner.nearest for neighbour queries) run on numpy alone — the Hungarian as its numpy
+port :mod:`planner.lsap`, which gives scipy's result index for index — and scipy is imported
+inside the functions for larger ones: a 16-drone student script then starts without scipy's
+0.5-1 CPU-second import, which every graded run in the sandbox would pay again.
 """
 
 from __future__ import annotations
@@ -39,17 +45,18 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import maximum_bipartite_matching, min_weight_full_bipartite_matching
-from scipy.spatial import cKDTree
-from scipy.spatial.distance import cdist
+
+from planner import lsap
+from planner.nearest import nearest
 
 Extra = Literal["hold", "land"]
 EXTRA_CHOICES: tuple[str, ...] = ("hold", "land")
 
 #: Largest N * M solved with a dense cost matrix.
 DENSE_LIMIT = 4_000_000
+#: Largest N * M solved by the numpy Hungarian (planner.lsap, at most about 0.1 s) rather
+#: than scipy's, whose import alone costs about 0.5 s.
+NUMPY_LSAP_LIMIT = 40_000
 #: Nearest partners per drone and per goal in the first sparse candidate graph.
 CANDIDATES_K = 8
 #: Largest number of pairs the bottleneck search holds when it builds the full threshold
@@ -157,6 +164,8 @@ def _knn_edges(starts: np.ndarray, goals: np.ndarray, k: int) -> tuple[np.ndarra
     With equal counts the sum of squares does not change when all goals move together, so
     the goals are shifted onto the drones' centroid first: neighbours then reflect shape."""
     shifted = goals + (starts.mean(0) - goals.mean(0) if len(starts) == len(goals) else 0.0)
+    from scipy.spatial import cKDTree
+
     kg, ks = min(k, len(goals)), min(k, len(starts))
     _, gi = cKDTree(shifted).query(starts, k=kg)
     _, si = cKDTree(starts).query(shifted, k=ks)
@@ -174,6 +183,9 @@ def _match(shape: tuple[int, int], rows: np.ndarray, cols: np.ndarray,
            weight: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """Minimum-weight full matching on the given edges (weights >= 0), or None if none
     covers every goal. Returns (drone ids, goal ids)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+
     graph = csr_matrix((weight + 1.0, (rows, cols)), shape=shape)  # +1: no zero = no edge
     try:
         r, c = min_weight_full_bipartite_matching(graph)
@@ -232,6 +244,8 @@ def _price(starts: np.ndarray, goals: np.ndarray, u: np.ndarray, v: np.ndarray, 
     """Pairs with negative reduced cost c_ij - u_i - v_j, up to k per drone (most negative
     first). Lifting goal j to (g_j, sqrt(V - v_j)) makes |s_i - g_j|^2 + V - v_j a squared
     distance, so each drone's most negative pairs are its nearest lifted goals."""
+    from scipy.spatial import cKDTree
+
     top = float(v.max())
     lifted = np.column_stack([goals, np.sqrt(np.maximum(top - v, 0.0))])
     kk = min(k, len(goals))
@@ -305,6 +319,8 @@ def _lifted_min(starts: np.ndarray, goals: np.ndarray, price: np.ndarray, k: int
     """For every goal j, the k smallest of |s_i - g_j|^2 + price_i over ALL drones i
     (price >= 0, m^2), as (values (M, k), drones (M, k)): the nearest neighbours of (g_j, 0)
     among the lifted drones (s_i, sqrt(price_i)). No N x M matrix."""
+    from scipy.spatial import cKDTree
+
     lifted = np.column_stack([starts, np.sqrt(price)])
     tree = cKDTree(lifted, balanced_tree=False, compact_nodes=False)  # built every round
     d, i = tree.query(np.column_stack([goals, np.zeros(len(goals))]), k=k)
@@ -359,6 +375,8 @@ class _BestTwo:
         self._build()
 
     def _build(self) -> None:
+        from scipy.spatial import cKDTree
+
         lifted = np.column_stack([self.starts, np.sqrt(self.price)])
         self.tree = cKDTree(lifted, balanced_tree=False, compact_nodes=False)
         self.built_at = self.price.copy()
@@ -463,7 +481,7 @@ def min_sum_squares(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "ho
     if exact is False or (exact is None and len(s) * len(g) > EXACT_LIMIT):
         return replace(auction(s, g, extra=extra), method="min_sum_squares")
     if len(s) * len(g) <= dense_limit:
-        rows, cols = linear_sum_assignment(cdist(s, g, "sqeuclidean"))
+        rows, cols = _dense_min_sum_squares(s, g)
         proven = True
     else:
         rows, cols, proven = _sparse_min_sum_squares(s, g)
@@ -471,10 +489,24 @@ def min_sum_squares(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "ho
     return replace(out, optimality_gap_m2=0.0) if proven else out
 
 
+def _dense_min_sum_squares(s: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The exact Hungarian on the N x M squared distances (m^2): numpy's up to
+    ``NUMPY_LSAP_LIMIT`` pairs (the same result as scipy's, index for index), scipy's beyond."""
+    if len(s) * len(g) <= NUMPY_LSAP_LIMIT:
+        diff = s[:, None, :] - g[None, :, :]
+        return lsap.linear_sum_assignment(np.einsum("ijk,ijk->ij", diff, diff))
+    from scipy.optimize import linear_sum_assignment
+    from scipy.spatial.distance import cdist
+
+    return linear_sum_assignment(cdist(s, g, "sqeuclidean"))
+
+
 def _threshold_graph(s: np.ndarray, g: np.ndarray, radius: float, fallback: Assignment
                      ) -> tuple[np.ndarray, np.ndarray, bool]:
     """Every pair within ``radius`` if there are at most ``EDGE_BUDGET`` (complete: exact),
     else the k-nearest candidate graph plus the ``fallback`` assignment's pairs."""
+    from scipy.spatial import cKDTree
+
     ts, tg = cKDTree(s), cKDTree(g)
     if ts.count_neighbors(tg, radius) <= EDGE_BUDGET:
         pairs = ts.sparse_distance_matrix(tg, radius, output_type="ndarray")
@@ -489,6 +521,9 @@ def _threshold_graph(s: np.ndarray, g: np.ndarray, radius: float, fallback: Assi
 
 
 def _covers_goals(n: int, m: int, rows: np.ndarray, cols: np.ndarray) -> bool:
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import maximum_bipartite_matching
+
     graph = csr_matrix((np.ones(len(rows), dtype=np.int8), (cols, rows)), shape=(m, n))
     return bool(np.all(maximum_bipartite_matching(graph, perm_type="column") >= 0))
 
@@ -501,7 +536,12 @@ def _tie_break(n: int, m: int, rows: np.ndarray, cols: np.ndarray, cost: np.ndar
     if n * m <= DENSE_LIMIT:
         full = np.full((n, m), np.inf)
         full[rows, cols] = cost
-        r, c = linear_sum_assignment(full)
+        if n * m <= NUMPY_LSAP_LIMIT:
+            r, c = lsap.linear_sum_assignment(full)
+        else:
+            from scipy.optimize import linear_sum_assignment
+
+            r, c = linear_sum_assignment(full)
         return np.asarray(r, dtype=np.int64), np.asarray(c, dtype=np.int64)
     v = np.full(m, np.inf)
     np.minimum.at(v, cols, cost)
@@ -525,9 +565,9 @@ def bottleneck(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "hold") 
     base = min_sum_squares(s, g, extra=extra)
     rows, cols, complete = _threshold_graph(s, g, base.max_distance_m * (1 + 1e-12), base)
     dist = np.sqrt(_sq(s, g, rows, cols))
-    lower = float(cKDTree(s).query(g)[0].max())  # some goal is this far from every drone
+    lower = float(nearest(s, g)[0].max())  # some goal is this far from every drone
     if n == m:  # and, when every drone flies, some drone is this far from every goal
-        lower = max(lower, float(cKDTree(g).query(s)[0].max()))
+        lower = max(lower, float(nearest(g, s)[0].max()))
     levels = np.unique(dist[dist >= lower - 1e-12])
     lo, hi = -1, len(levels) - 1  # levels[hi] is feasible (the base assignment fits)
     while hi - lo > 1:
@@ -549,9 +589,8 @@ def _greedy_round(s: np.ndarray, g: np.ndarray, taken_s: np.ndarray, taken_g: np
     pair left out of the k-nearest candidate lists is decided, in increasing distance."""
     free_s, free_g = np.flatnonzero(~taken_s), np.flatnonzero(~taken_g)
     kg, ks = min(k, len(free_g)), min(k, len(free_s))
-    d_s, j = cKDTree(g[free_g]).query(s[free_s], k=kg)
-    d_g, _ = cKDTree(s[free_s]).query(g[free_g], k=ks)
-    d_s, j = d_s.reshape(len(free_s), kg), j.reshape(len(free_s), kg)
+    d_s, j = nearest(g[free_g], s[free_s], kg)
+    d_g, _ = nearest(s[free_s], g[free_g], ks)
     # a pair missing from drone i's list is at least its k-th distance away, and likewise
     # for goal j's list: pairs below the larger of the two smallest such bounds are all listed
     bound_s = d_s[:, -1].min() if kg < len(free_g) else np.inf

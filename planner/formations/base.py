@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+from planner.nearest import closest_pair
 
 
 @dataclass(frozen=True)
@@ -37,12 +38,7 @@ class Formation:
 
     def min_spacing(self) -> tuple[float, tuple[int, int]]:
         """The smallest distance between two points, metres, and that pair (i < j)."""
-        if len(self) < 2:
-            return float("inf"), (0, 0)
-        dist, idx = cKDTree(self.points).query(self.points, k=2)
-        i = int(np.argmin(dist[:, 1]))
-        j = int(idx[i, 1])
-        return float(dist[i, 1]), (min(i, j), max(i, j))
+        return closest_pair(self.points)
 
     def check_spacing(self, min_spacing_m: float) -> None:
         """Raise ValueError naming the offending pair if two points are closer than allowed."""

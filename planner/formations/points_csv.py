@@ -7,7 +7,6 @@ import csv
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from planner.formations.base import Formation
 from planner.formations.colors import RGB, WHITE, check_rgb
@@ -17,6 +16,7 @@ from planner.formations.spacing import (
     require_spacing,
     sample_evenly,
 )
+from planner.nearest import nearest
 
 
 def read_points(path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:
@@ -72,5 +72,5 @@ def from_csv(path: str | Path, spacing_m: float, n: int | None = None, *,
     if n > len(points):
         raise ValueError(f"{path} holds {len(points)} points, fewer than the {n} drones asked for")
     picked = sample_evenly(points, n, spacing_m, label)
-    _, idx = cKDTree(points).query(picked)
-    return Formation(label, picked, colors[idx])
+    _, idx = nearest(points, picked)
+    return Formation(label, picked, colors[idx[:, 0]])

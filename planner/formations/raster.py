@@ -12,10 +12,9 @@ from dataclasses import dataclass
 from typing import Literal, TypeVar
 
 import numpy as np
-from scipy import ndimage
-from scipy.spatial import cKDTree
 
 from planner.formations.spacing import SpacingError, check_count, check_spacing_value, sample_evenly
+from planner.nearest import nearest
 
 T = TypeVar("T")
 Fill = Literal["inside", "outline"]
@@ -58,8 +57,11 @@ class Candidates:
 
 
 def outline_of(mask: np.ndarray) -> np.ndarray:
-    """The mask's boundary pixels (ink pixels with a non-ink 4-neighbour)."""
-    return mask & ~ndimage.binary_erosion(mask, border_value=0)
+    """The mask's boundary pixels (ink pixels with a non-ink 4-neighbour; outside is no ink)."""
+    padded = np.pad(mask, 1, constant_values=False)
+    interior = (padded[1:-1, 1:-1] & padded[:-2, 1:-1] & padded[2:, 1:-1]
+                & padded[1:-1, :-2] & padded[1:-1, 2:])
+    return mask & ~interior
 
 
 def select(mask: np.ndarray, fill: Fill) -> np.ndarray:
@@ -113,5 +115,5 @@ def sample_shape(name: str, n: int, spacing_m: float, extent_m: float | None,
     points = np.column_stack([uv, np.zeros(len(uv))])
     if cand.colors is None:
         return points, None
-    _, idx = cKDTree(cand.uv).query(uv)  # every picked point is a candidate: exact match
-    return points, cand.colors[idx]
+    _, idx = nearest(cand.uv, uv)  # every picked point is a candidate: exact match
+    return points, cand.colors[idx[:, 0]]

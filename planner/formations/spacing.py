@@ -17,7 +17,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+from planner.nearest import closest_pair
 
 #: Lloyd relaxation steps applied after farthest-point sampling (each one a KD-tree query).
 RELAX_STEPS = 8
@@ -41,12 +42,7 @@ class SpacingError(ValueError):
 
 def min_spacing(points: np.ndarray) -> tuple[float, tuple[int, int]]:
     """The smallest distance between two of ``points`` (K, D), and that pair (i < j)."""
-    if len(points) < 2:
-        return float("inf"), (0, 0)
-    dist, idx = cKDTree(points).query(points, k=2)
-    i = int(np.argmin(dist[:, 1]))
-    j = int(idx[i, 1])
-    return float(dist[i, 1]), (min(i, j), max(i, j))
+    return closest_pair(points)
 
 
 def check_count(n: int) -> None:
@@ -130,6 +126,8 @@ def relax(points: np.ndarray, candidates: np.ndarray, spacing_m: float,
     """Discrete Lloyd relaxation: move each point to the centroid of the candidates nearest
     to it, snapped back onto a candidate (so points stay on the shape). A step is kept only
     while every pair stays at least ``spacing_m`` apart, so the result always keeps it."""
+    from scipy.spatial import cKDTree  # here, not at import: see planner.nearest
+
     cand_tree = cKDTree(candidates)
     current = points
     for _ in range(steps):

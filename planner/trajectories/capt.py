@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.limits import DroneLimits
+from planner.nearest import closest_pair
 from planner.trajectories.goals import assign_goals
 from planner.trajectories.plan import Plan, from_moves
 from planner.trajectories.shortfall import check_separation
@@ -31,7 +32,7 @@ def capt_clearance_m(starts: np.ndarray, goals: np.ndarray) -> float:
     Theorem 3.3 needs both sets spaced more than ``2*sqrt(2)*R``; the largest such ``R`` gives
     this bound (metres). ``inf`` for a single drone.
     """
-    spacing = min(_min_spacing(starts), _min_spacing(goals))
+    spacing = min(closest_pair(starts)[0], closest_pair(goals)[0])
     return spacing / np.sqrt(2.0)
 
 
@@ -39,15 +40,6 @@ def capt_spacing_m(d_safe_m: float) -> float:
     """The spacing of both sets (m, rounded up to the centimetre) for which CAPT keeps
     ``d_safe_m``: ``sqrt(2) * d_safe_m`` (Theorem 3.3)."""
     return float(np.ceil(np.sqrt(2.0) * d_safe_m * 100.0) / 100.0)
-
-
-def _min_spacing(points: np.ndarray) -> float:
-    from scipy.spatial import cKDTree
-
-    if points.shape[0] < 2:
-        return float("inf")
-    d, _ = cKDTree(points).query(points, k=2)
-    return float(d[:, 1].min())
 
 
 def straight_synchronized(starts: np.ndarray, goals: np.ndarray,
@@ -91,7 +83,7 @@ def spread_about_base(points: np.ndarray, spacing_m: float) -> tuple[np.ndarray,
     formation to its spread copy, or back, keeps every pair at least as far apart as in the
     formation.
     """
-    factor = max(1.0, spacing_m / _min_spacing(points)) if len(points) > 1 else 1.0
+    factor = max(1.0, spacing_m / closest_pair(points)[0]) if len(points) > 1 else 1.0
     centre = np.array([*points[:, :2].mean(axis=0), points[:, 2].min()])
     return centre + factor * (points - centre), float(factor)
 
