@@ -60,6 +60,20 @@ def evaluation(runs: Path) -> None:
             print(f"| {algo} | {sc} | " + " | ".join(cells) + " |")
 
 
+def per_seed(runs: Path) -> None:
+    """Each training run's evaluation, the three scenarios side by side (random / large
+    sparse / small dense)."""
+    shown = ("success_%", "collision_free_%", "completion_s", "formation_error_m",
+             "leader_clearance_m")
+    print("| run | " + " | ".join(shown) + " |")
+    print("|---|" + "---|" * len(shown))
+    for algo in ALGOS:
+        for seed in SEEDS:
+            by = {r["scenario"]: r for r in rows(runs / "eval" / f"{algo}-seed{seed}" / "eval.csv")}
+            cells = [" / ".join(f"{float(by[sc][m]):.1f}" for sc in SCENARIOS) for m in shown]
+            print(f"| {algo} seed {seed} | " + " | ".join(cells) + " |")
+
+
 def contact_by_leader_clearance(runs: Path) -> None:
     """Consensus followers' collision-free share by the leader's closest pass: every
     evaluated leader's episodes that reached the goal (so the leader itself did not crash)."""
@@ -82,5 +96,7 @@ if __name__ == "__main__":
     training(base)
     print()
     evaluation(base)
+    print()
+    per_seed(base)
     print()
     contact_by_leader_clearance(base)
