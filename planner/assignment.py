@@ -31,11 +31,12 @@ by default (``exact=True`` forces the proven route, ``exact=False`` the auction)
 epsilon-scaling auction with Jacobi bidding over all drones through a lifted KD-tree, within
 ``N * eps_final`` of the optimum (default: a relative gap of at most 1e-6), memory O(N + M).
 
-Start-up: small problems (up to ``NUMPY_LSAP_LIMIT`` pairs for the Hungarian, ``BRUTE_LIMIT``
-of planner.nearest for neighbour queries) run on numpy alone — the Hungarian as its numpy
-port :mod:`planner.lsap`, which gives scipy's result index for index — and scipy is imported
-inside the functions for larger ones: a 16-drone student script then starts without scipy's
-0.5-1 CPU-second import, which every graded run in the sandbox would pay again.
+Start-up: small problems run on numpy alone — the dense Hungarian through
+:func:`planner.lsap.solve` (a numpy port that gives scipy's result index for index, used while
+it is cheaper than importing scipy), neighbour queries through :mod:`planner.nearest` (brute
+force up to its ``BRUTE_LIMIT`` pairs) — and scipy is imported inside the functions for larger
+ones: a 16-drone student script then starts without scipy's 0.5-1 CPU-second import, which
+every graded run in the sandbox would pay again.
 """
 
 from __future__ import annotations
@@ -54,9 +55,6 @@ EXTRA_CHOICES: tuple[str, ...] = ("hold", "land")
 
 #: Largest N * M solved with a dense cost matrix.
 DENSE_LIMIT = 4_000_000
-#: Largest N * M solved by the numpy Hungarian (planner.lsap, at most about 0.1 s) rather
-#: than scipy's, whose import alone costs about 0.5 s.
-NUMPY_LSAP_LIMIT = 40_000
 #: Nearest partners per drone and per goal in the first sparse candidate graph.
 CANDIDATES_K = 8
 #: Largest number of pairs the bottleneck search holds when it builds the full threshold
@@ -490,15 +488,14 @@ def min_sum_squares(starts: np.ndarray, goals: np.ndarray, *, extra: Extra = "ho
 
 
 def _dense_min_sum_squares(s: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The exact Hungarian on the N x M squared distances (m^2): numpy's up to
-    ``NUMPY_LSAP_LIMIT`` pairs (the same result as scipy's, index for index), scipy's beyond."""
-    if len(s) * len(g) <= NUMPY_LSAP_LIMIT:
+    """The exact Hungarian on the N x M squared distances (m^2), by :func:`planner.lsap.solve`;
+    the distances by numpy for matrices the port may take, by scipy's ``cdist`` beyond."""
+    if len(s) * len(g) <= lsap.PORT_LIMIT:
         diff = s[:, None, :] - g[None, :, :]
-        return lsap.linear_sum_assignment(np.einsum("ijk,ijk->ij", diff, diff))
-    from scipy.optimize import linear_sum_assignment
+        return lsap.solve(np.einsum("ijk,ijk->ij", diff, diff))
     from scipy.spatial.distance import cdist
 
-    return linear_sum_assignment(cdist(s, g, "sqeuclidean"))
+    return lsap.solve(cdist(s, g, "sqeuclidean"))
 
 
 def _threshold_graph(s: np.ndarray, g: np.ndarray, radius: float, fallback: Assignment
@@ -536,12 +533,7 @@ def _tie_break(n: int, m: int, rows: np.ndarray, cols: np.ndarray, cost: np.ndar
     if n * m <= DENSE_LIMIT:
         full = np.full((n, m), np.inf)
         full[rows, cols] = cost
-        if n * m <= NUMPY_LSAP_LIMIT:
-            r, c = lsap.linear_sum_assignment(full)
-        else:
-            from scipy.optimize import linear_sum_assignment
-
-            r, c = linear_sum_assignment(full)
+        r, c = lsap.solve(full)
         return np.asarray(r, dtype=np.int64), np.asarray(c, dtype=np.int64)
     v = np.full(m, np.inf)
     np.minimum.at(v, cols, cost)

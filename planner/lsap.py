@@ -5,8 +5,11 @@ index for index (the same algorithm with the same tie-breaking: Crouse's shortes
 path, as scipy's ``rectangular_lsap.cpp`` implements it; each Dijkstra step is one numpy pass
 over the columns still unlabelled). It exists because importing ``scipy.optimize`` costs
 about 0.5 CPU-seconds, most of a 16-drone student script's start-up, paid again by every
-graded run in the sandbox. Its cost is O(N^2) numpy steps, so callers use it for small
-problems only (:data:`planner.assignment.NUMPY_LSAP_LIMIT`) and scipy's beyond.
+graded run in the sandbox. Its cost is O(N^2) numpy steps (16 x 16: 2 ms, 200 x 200: 0.1 s,
+against scipy's 0.02 and 3 ms), so :func:`solve` uses it only while that is cheaper than
+importing scipy: small matrices, scipy.optimize not loaded yet, and at most
+:data:`PORT_BUDGET_S` spent in it so far (a loop of many calls then moves to scipy). The result
+is the same either way.
 
 Reference: Crouse D. F., "On implementing 2D rectangular assignment algorithms", IEEE
 Transactions on Aerospace and Electronic Systems 52(4), 2016, pp. 1679-1696.
@@ -14,7 +17,37 @@ Transactions on Aerospace and Electronic Systems 52(4), 2016, pp. 1679-1696.
 
 from __future__ import annotations
 
+import sys
+import time
+
 import numpy as np
+
+#: Largest matrix (entries) the port solves: beyond it scipy is cheaper, import included.
+PORT_LIMIT = 40_000
+#: CPU seconds the port may spend in one process before scipy (whose import costs about as
+#: much) takes over.
+PORT_BUDGET_S = 0.5
+_port_spent_s = 0.0
+
+
+def _scipy_loaded() -> bool:
+    return "scipy.optimize" in sys.modules
+
+
+def solve(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The minimum-cost matching of ``cost`` as ``scipy.optimize.linear_sum_assignment``
+    returns it: by the numpy port while that is cheaper than importing scipy (see the module
+    docstring), else by scipy. The same rows and columns, and the same errors, either way."""
+    global _port_spent_s
+    if np.size(cost) <= PORT_LIMIT and _port_spent_s < PORT_BUDGET_S and not _scipy_loaded():
+        start = time.process_time()
+        try:
+            return linear_sum_assignment(cost)
+        finally:
+            _port_spent_s += time.process_time() - start
+    from scipy.optimize import linear_sum_assignment as scipy_solve
+
+    return scipy_solve(cost)
 
 
 def linear_sum_assignment(cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

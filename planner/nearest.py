@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Largest number of point pairs computed by brute force (8 MB of float64 distances).
-BRUTE_LIMIT = 1 << 20
+#: Largest number of point pairs computed by brute force (256 x 256; 0.5 MB of distances,
+#: a few ms: a tree is faster once scipy is loaded, so brute force stays small).
+BRUTE_LIMIT = 1 << 16
 
 
 def nearest(points: np.ndarray, queries: np.ndarray, k: int = 1

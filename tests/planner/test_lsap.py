@@ -60,3 +60,24 @@ def test_invalid_entries_are_refused(bad):
 def test_a_vector_is_refused():
     with pytest.raises(ValueError, match="2-D"):
         linear_sum_assignment(np.ones(3))
+
+
+def test_solve_moves_to_scipy_once_the_port_has_cost_as_much_as_its_import(monkeypatch):
+    """``solve`` gives the same answer by either route; it leaves the port once scipy is
+    loaded (here it is: this module imports it) or the port's budget is spent."""
+    import planner.lsap as lsap
+
+    m = np.random.default_rng(5).integers(0, 3, (9, 7)).astype(float)
+    calls = []
+    monkeypatch.setattr(lsap, "linear_sum_assignment",
+                        lambda cost: calls.append(1) or linear_sum_assignment(cost))
+    expected = scipy_lsap(m)
+    np.testing.assert_array_equal(lsap.solve(m)[1], expected[1])
+    assert calls == []  # scipy.optimize is loaded in this process: scipy solves it
+    monkeypatch.setattr(lsap, "_scipy_loaded", lambda: False)
+    monkeypatch.setattr(lsap, "_port_spent_s", 0.0)
+    np.testing.assert_array_equal(lsap.solve(m)[1], expected[1])
+    assert calls == [1]  # not loaded, budget left: the port
+    monkeypatch.setattr(lsap, "_port_spent_s", lsap.PORT_BUDGET_S)
+    np.testing.assert_array_equal(lsap.solve(m)[1], expected[1])
+    assert calls == [1]  # budget spent: scipy
