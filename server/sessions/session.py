@@ -134,15 +134,21 @@ class LiveSession:
         self.status = SessionStatus.LIVE
         return info
 
-    async def handle(self, body: bytes) -> tuple[bytes, bool]:
-        """Serve one request in the worker: its reply, and whether the show has finished
-        (SessionCancelled if the session has ended, WorkerLost if its process died)."""
+    def request(self, body: bytes) -> asyncio.Future:
+        """Send one request to the worker (SessionCancelled if the session has ended). The
+        future resolves once the worker answers: pass it to :meth:`answer`."""
         process = self.process
         if process is None or self._ended.is_set():
             raise SessionCancelled(self.reason)
         self.messages += 1
+        return process.request(body)
+
+    async def answer(self, pending: asyncio.Future) -> tuple[bytes, bool]:
+        """A finished :meth:`request`'s reply and whether the show has finished, once what
+        the show kept is stored (SessionCancelled if the session ended meanwhile, WorkerLost
+        if its process died)."""
         try:
-            reply, finished, kept = await process.request(body)
+            reply, finished, kept = pending.result()
         except WorkerLost:
             if self._ended.is_set():
                 raise SessionCancelled(self.reason) from None

@@ -249,18 +249,18 @@ def _live_show(state, who: Principal, opening: OpenSession, max_show_s: float) -
 async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveSession
                  ) -> tuple[SessionStatus, str]:
     """Answer requests until the show finishes, the connection ends or the session is ended
-    (through the API); why it ended."""
+    (through the API); why it ended. The socket is read all along, so a disconnect or a
+    request out of turn is noticed while the worker steps."""
     idle_s = registry.limits.idle_timeout_s
     receiving = asyncio.ensure_future(websocket.receive())
     ended = asyncio.ensure_future(session.ended())
     try:
         while True:
-            done, _ = await asyncio.wait({receiving, ended}, timeout=idle_s,
-                                         return_when=asyncio.FIRST_COMPLETED)
-            if not done:
+            first = await _first((receiving, ended), timeout_s=idle_s)
+            if first is None:
                 return SessionStatus.IDLE, (f"the script sent nothing for {idle_s:g} s (the "
                                             "server's idle timeout, SHOWLAB_LIVE_IDLE_TIMEOUT_S)")
-            if ended in done:
+            if first is ended:
                 return session.status, session.reason
             message = receiving.result()
             if message["type"] == "websocket.disconnect":
@@ -271,17 +271,15 @@ async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveS
             except SessionLimitReached as exc:
                 await _send_error(websocket, "limit", str(exc))
                 continue
-            handling = asyncio.ensure_future(session.handle(_body(message).encode()))
-            done, _ = await asyncio.wait({handling, receiving},
-                                         return_when=asyncio.FIRST_COMPLETED)
-            if handling not in done:  # the connection went (or spoke out of turn) first
-                handling.cancel()
-                if receiving.result()["type"] == "websocket.disconnect":
-                    return SessionStatus.DISCONNECTED, "the script's connection closed"
-                return SessionStatus.ENDED, ("the script sent a request before the reply to "
-                                             "its last one: one request at a time")
             try:
-                reply, finished = handling.result()
+                pending = session.request(_body(message).encode())
+                if await _first((pending, receiving)) is not pending:
+                    pending.cancel()  # the connection went (or spoke out of turn) first
+                    if receiving.result()["type"] == "websocket.disconnect":
+                        return SessionStatus.DISCONNECTED, "the script's connection closed"
+                    return SessionStatus.ENDED, ("the script sent a request before the reply "
+                                                 "to its last one: one request at a time")
+                reply, finished = await session.answer(pending)
             except SessionCancelled:
                 return session.status, session.reason or "the session was ended"
             except WorkerLost as exc:
@@ -296,6 +294,33 @@ async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveS
     finally:
         receiving.cancel()
         ended.cancel()
+
+
+async def _first(futures: tuple[asyncio.Future, ...], timeout_s: float | None = None
+                 ) -> asyncio.Future | None:
+    """The first of ``futures`` to finish, or None after ``timeout_s``: what
+    ``asyncio.wait(..., return_when=FIRST_COMPLETED)`` tells, without the sets, the waiter and
+    the bookkeeping it builds per call (this runs twice per request of every session)."""
+    for future in futures:
+        if future.done():
+            return future
+    loop = asyncio.get_running_loop()
+    race = loop.create_future()
+
+    def finished(future: asyncio.Future | None) -> None:
+        if not race.done():
+            race.set_result(future)
+
+    for future in futures:
+        future.add_done_callback(finished)
+    timer = None if timeout_s is None else loop.call_later(timeout_s, finished, None)
+    try:
+        return await race
+    finally:
+        for future in futures:
+            future.remove_done_callback(finished)
+        if timer is not None:
+            timer.cancel()
 
 
 def _body(message: dict) -> str:
