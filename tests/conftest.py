@@ -1,11 +1,14 @@
 """Suite-wide reporting: where the suite's time goes, per test file (setup, call and
-teardown summed), printed after the run so CI logs show what to trim."""
+teardown summed), printed after the run so CI logs show what to trim. Loads the suite's
+shared fixture plugins (tests/browser.py: headless Chromium)."""
 
 from __future__ import annotations
 
 from collections import defaultdict
 
 import pytest
+
+pytest_plugins = ["tests.browser"]
 
 #: Seconds per test file, summed over its tests' phases (filled as tests report).
 _FILE_SECONDS: defaultdict[str, float] = defaultdict(float)

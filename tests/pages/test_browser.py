@@ -15,7 +15,6 @@ from pathlib import Path
 import pytest
 
 from tests.server.live import LiveServer
-from tests.viewer.conftest import CHROMIUM_ARGS, browser_page  # noqa: F401 - the fixture
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parents[2]
@@ -83,7 +82,7 @@ def seek_field(page):  # noqa: ANN001
     return field
 
 
-def test_a_student_submits_watches_the_run_and_jumps_to_a_hotspot(demo, browser_page) -> None:  # noqa: F811
+def test_a_student_submits_watches_the_run_and_jumps_to_a_hotspot(demo, browser_page) -> None:
     server, logins = demo
     page = browser_page
     page.set_viewport_size(LAPTOP)
@@ -134,7 +133,7 @@ def test_a_student_submits_watches_the_run_and_jumps_to_a_hotspot(demo, browser_
     assert not refused, refused  # every script and style of the pages is allowed by their CSP
 
 
-def test_the_accessibility_check_finds_what_it_looks_for(browser_page) -> None:  # noqa: F811
+def test_the_accessibility_check_finds_what_it_looks_for(browser_page) -> None:
     """The axe check above can fail: an image without alt text and an unlabelled field."""
     page = browser_page
     page.set_content('<html lang="en"><head><title>t</title></head><body><main>'

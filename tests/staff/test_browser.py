@@ -34,7 +34,6 @@ from tests.pages.test_browser import LAPTOP, ROOT, no_serious_violations, shot
 from tests.server.live import LiveServer
 from tests.server.seed import PASSWORD
 from tests.staff.conftest import Staffed
-from tests.viewer.conftest import browser_page  # noqa: F401 - the fixture
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 SWAP = ROOT / "assignments" / "crossing_swap"
@@ -94,7 +93,7 @@ def visible_students(page) -> list[str]:  # noqa: ANN001
         "#gradebook tbody tr:not([hidden])", "rows => rows.map(r => r.dataset.student)")
 
 
-def test_an_instructor_grades_in_the_browser(classroom: Staffed, browser_page, tmp_path) -> None:  # noqa: F811
+def test_an_instructor_grades_in_the_browser(classroom: Staffed, browser_page, tmp_path) -> None:
     url, page = classroom.server.url, browser_page
     page.set_viewport_size(LAPTOP)
     refused = []

@@ -11,7 +11,6 @@ import pytest
 
 from tests.server.live import LiveServer, seeded_server
 from tests.server.seed import PASSWORD, World
-from tests.viewer.conftest import browser_page  # noqa: F401 - headless Chromium, as the viewer's
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,6 @@ import pytest
 
 from server.watch.host import LiveHost
 from server.watch.registry import WatchRegistry
-from tests.viewer.conftest import browser_page  # noqa: F401 - the browser tests' fixture
 from tests.watch.course import CourseServer, course_server
 from tests.watch.feeds import FrameFeed
 
