@@ -49,6 +49,10 @@ class LiveServer:
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}"
 
+    @property
+    def database_url(self) -> str:
+        return self.env["SHOWLAB_DATABASE_URL"]
+
     def start(self, timeout_s: float = 60.0) -> LiveServer:
         self.port = free_port()
         with open(self.log, "a") as log:
@@ -115,18 +119,20 @@ def wait_for(c: httpx.Client, path: str, ready: Callable[[dict], bool],
 
 
 @contextmanager
-def seeded_server(kind: str, root: Path, **env: str) -> Iterator[tuple[LiveServer, World]]:
-    """A started server with the seeded population (tests/server/seed.py) on a fresh
-    database of ``kind`` (``sqlite`` or ``postgresql``), stopped afterwards."""
+def seeded_server(kind: str, root: Path, submitters: tuple[str, ...] | None = None,
+                  **env: str) -> Iterator[tuple[LiveServer, World]]:
+    """A started server with the seeded population (tests/server/seed.py; starter submissions
+    by ``submitters``, by default seed.SUBMITTERS) on a fresh database of ``kind``
+    (``sqlite`` or ``postgresql``), stopped afterwards."""
     from tests.server.conftest import fresh_postgres_database
-    from tests.server.seed import seed_world
+    from tests.server.seed import SUBMITTERS, seed_world
 
     with ExitStack() as stack:
         if kind == "sqlite":
             url = f"sqlite:///{root / 'data' / 'showlab.db'}"
         else:
             url = stack.enter_context(fresh_postgres_database())
-        world = seed_world(url)
+        world = seed_world(url, submitters=SUBMITTERS if submitters is None else submitters)
         server = LiveServer(root / "data", url, **env).start()
         stack.callback(server.stop)
         yield server, world

@@ -2,7 +2,11 @@
 in no course; each user with a password (``PASSWORD``) and a formation. Each course has the
 published ``crossing_swap`` (quick: kinematic, two scenarios) and an unpublished
 ``lit_shape``; each course's first student has one submission of ``crossing_swap`` (the
-starter), its runs queued."""
+starter), its runs queued.
+
+A ``tag`` seeds a second, independent population into a database that has one: every
+username and course code ends in the tag (``World.username`` names a tagged user), so tests
+sharing one server can each have people and courses of their own."""
 
 from __future__ import annotations
 
@@ -51,20 +55,30 @@ class World:
     assignments: dict[tuple[str, str], int] = field(default_factory=dict)
     submissions: dict[str, int] = field(default_factory=dict)
     runs: dict[str, list[int]] = field(default_factory=dict)
+    #: What the seeded usernames and course codes end in ("" for the plain population).
+    tag: str = ""
+
+    def username(self, name: str) -> str:
+        """The seeded username of PEOPLE's ``name`` (``name`` plus the tag)."""
+        return f"{name}{self.tag}"
 
 
-def seed_world(database_url: str) -> World:
+def seed_world(database_url: str, tag: str = "",
+               submitters: tuple[str, ...] = SUBMITTERS) -> World:
+    """Seed PEOPLE, the courses and their assignments (names ending in ``tag``), and one
+    starter submission of QUICK by each of ``submitters``; the ids come back by plain
+    (untagged) name."""
     engine = make_engine(database_url)
     upgrade(engine)
     hasher = PasswordHasher(time_cost=1, memory_cost=64, parallelism=1)
-    world = World()
+    world = World(tag=tag)
     data = formation_to_json_dict(grid(4, spacing_m=2.0, name="seed"))
     with transaction(make_session_factory(engine)) as db:
-        courses = {code: create_course(db, code, code.upper()) for code in ("course-a",
-                                                                             "course-b")}
+        courses = {code: create_course(db, f"{code}{tag}", code.upper())
+                   for code in ("course-a", "course-b")}
         world.courses = {code: c.id for code, c in courses.items()}
         for name, (role, memberships) in PEOPLE.items():
-            user = create_user(db, hasher, name, role=role, password=PASSWORD)
+            user = create_user(db, hasher, world.username(name), role=role, password=PASSWORD)
             for code, course_role in memberships.items():
                 enrol(db, courses[code], user, course_role)
             row = Formation(owner_id=user.id, name=f"{name}'s", n_points=4, data=data)
@@ -77,8 +91,8 @@ def seed_world(database_url: str) -> World:
                 a = create_assignment(db, course, catalogue.assignments[slug],
                                       published=published)
                 world.assignments[code, slug] = a.id
-        for name in SUBMITTERS:
-            user = db.scalar(select(User).where(User.username == name))
+        for name in submitters:
+            user = db.scalar(select(User).where(User.username == world.username(name)))
             code = next(iter(PEOPLE[name][1]))
             a = db.get(Assignment, world.assignments[code, QUICK])
             sub = create_submission(db, a, user, catalogue.assignments[QUICK].read("starter.py"))

@@ -1,23 +1,28 @@
 """Submitting and grading through a real server with grading workers, on each database: log
 in, make a token, read the assignment, submit (multipart and JSON), watch the runs finish in
 the sandbox, fetch the report and the recording; the late penalty, the submission limit and
-hidden scores before and after publishing."""
+hidden scores before and after publishing.
+
+One server per database serves the whole module; each test seeds a population of its own
+(tagged names, tests/server/seed.py) and makes its submissions through the API, so no test
+sees another's users, courses, submissions or settings."""
 
 from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 import zipfile
+from collections.abc import Iterator
 from datetime import UTC, datetime, timedelta
-from pathlib import Path
 
 import httpx
 import pytest
 
 from server.settings import REPO_ASSIGNMENTS
-from tests.server.live import seeded_server, wait_for
-from tests.server.seed import PASSWORD, QUICK, UNPUBLISHED
+from tests.server.live import LiveServer, seeded_server, wait_for
+from tests.server.seed import PASSWORD, QUICK, UNPUBLISHED, World, seed_world
 
 SOLUTION = (REPO_ASSIGNMENTS / QUICK / "solution.py").read_text()
 STARTER = (REPO_ASSIGNMENTS / QUICK / "starter.py").read_text()
@@ -28,17 +33,33 @@ def wait_done(c: httpx.Client, submission_id: int, timeout_s: float = 120.0) -> 
                     timeout_s)
 
 
-@pytest.fixture(params=["sqlite", "postgresql"])
-def server(request, tmp_path: Path):
-    with seeded_server(request.param, tmp_path, SHOWLAB_WORKERS="2") as (live, world):
-        yield live, world
+#: Tags of the populations seeded into the module's servers, one per test.
+_TAGS = itertools.count(1)
+
+
+@pytest.fixture(scope="module", params=["sqlite", "postgresql"])
+def shared_server(request, tmp_path_factory) -> Iterator[LiveServer]:
+    """A server with two grading workers on a fresh database of each kind (its own seeded
+    population, without submissions, is left alone: the tests seed their own)."""
+    root = tmp_path_factory.mktemp(f"grading-{request.param}")
+    with seeded_server(request.param, root, submitters=(), SHOWLAB_WORKERS="2") as (live, _):
+        yield live
+
+
+@pytest.fixture
+def server(shared_server: LiveServer) -> tuple[LiveServer, World]:
+    """The module's server and a population of this test's own (no submissions yet)."""
+    world = seed_world(shared_server.database_url, tag=f"-t{next(_TAGS)}", submitters=())
+    return shared_server, world
 
 
 def test_submit_grade_and_fetch(server) -> None:
     live, world = server
     aid = world.assignments["course-a", QUICK]
-    with live.token_client("stu_a", PASSWORD) as stu, \
-            live.token_client("instr_a", PASSWORD) as instr:
+    with live.token_client(world.username("stu_a"), PASSWORD) as stu, \
+            live.token_client(world.username("instr_a"), PASSWORD) as instr:
+        starter_made = stu.post(f"/assignments/{aid}/submissions", json={"script": STARTER})
+        assert starter_made.status_code == 201, starter_made.text  # version 1, on time
         listed = stu.get(f"/courses/{world.courses['course-a']}/assignments").json()
         assert [a["slug"] for a in listed["items"]] == [QUICK]  # the unpublished one hidden
         assert listed["available"] is None
@@ -67,7 +88,7 @@ def test_submit_grade_and_fetch(server) -> None:
         assert sub["kind"] == "graded"
         assert len(sub["runs"]) == 2 and sub["status"] == "queued"
         second = stu.post(f"/assignments/{aid}/submissions", json={"script": SOLUTION})
-        assert second.status_code == 429, second.text  # the seeded one + this = the limit
+        assert second.status_code == 429, second.text  # the starter + this = the limit
         assert second.json()["error"]["code"] == "limit_reached"
         assert stu.get(f"/assignments/{aid}/submissions").json()["total"] == 2
 
@@ -101,16 +122,17 @@ def test_submit_grade_and_fetch(server) -> None:
         published = stu.get(f"/submissions/{sub['id']}").json()
         assert published["score"] == pytest.approx(staff_view["score"])
 
-        seeded = wait_done(instr, world.submissions["stu_a"])  # the starter, on time
+        seeded = wait_done(instr, starter_made.json()["id"])  # the starter, on time
         course = world.courses["course-a"]
+        me, other = world.username("stu_a"), world.username("stu_a2")
         assert stu.get(f"/courses/{course}/gradebook").status_code == 403
         for policy, counted in (("latest", staff_view), ("best", max(
                 (seeded, staff_view), key=lambda s: s["score"]))):
             book = instr.get(f"/courses/{course}/gradebook", params={"policy": policy}).json()
-            row = next(r for r in book["students"] if r["username"] == "stu_a")
+            row = next(r for r in book["students"] if r["username"] == me)
             assert row["scores"][str(aid)]["score"] == pytest.approx(counted["score"])
             assert row["scores"][str(aid)]["submission_id"] == counted["id"]
-            assert next(r for r in book["students"] if r["username"] == "stu_a2")[
+            assert next(r for r in book["students"] if r["username"] == other)[
                 "scores"][str(aid)] is None
         table = list(csv.reader(io.StringIO(instr.get(f"/courses/{course}/gradebook.csv").text)))
         column = f"{seen['title']} ({aid})"
@@ -119,13 +141,13 @@ def test_submit_grade_and_fetch(server) -> None:
         at = table[0].index(column)
         assert float(table[1][at]) == seen["max_score"]
         cells = {r[3]: r[at] for r in table[2:]}
-        assert float(cells["stu_a"]) == pytest.approx(counted["score"], abs=0.005)
-        assert cells["stu_a2"] == ""
+        assert float(cells[me]) == pytest.approx(counted["score"], abs=0.005)
+        assert cells[other] == ""
 
 def test_refused_uploads_leave_no_record(server) -> None:
     live, world = server
     aid = world.assignments["course-a", QUICK]
-    with live.token_client("stu_a2", PASSWORD) as stu:
+    with live.token_client(world.username("stu_a2"), PASSWORD) as stu:
         bad = {"syntax": stu.post(f"/assignments/{aid}/submissions",
                                   json={"script": "def broken(:\n"}),
                "bytes": stu.post(f"/assignments/{aid}/submissions",
@@ -144,13 +166,13 @@ def test_refused_uploads_leave_no_record(server) -> None:
 def test_showlab_submit_waits_and_prints(server, tmp_path, monkeypatch, capsys) -> None:
     from server.cli import main
 
-    live, _ = server
+    live, world = server
     script = tmp_path / "mine.py"
     script.write_text(f'print("hello from mine")\n{SOLUTION}')
     monkeypatch.delenv("SHOWLAB_TOKEN", raising=False)
     assert main(["submit", QUICK, str(script)]) == 2
     assert "set SHOWLAB_SERVER" in capsys.readouterr().err
-    with live.token_client("stu_a2", PASSWORD) as c:
+    with live.token_client(world.username("stu_a2"), PASSWORD) as c:
         token = c.headers["Authorization"].split()[1]
     monkeypatch.setenv("SHOWLAB_SERVER", live.url)
     monkeypatch.setenv("SHOWLAB_TOKEN", token)
@@ -171,7 +193,7 @@ def test_a_failing_script_is_graded_with_a_reason(server) -> None:
     why in words the student can act on."""
     live, world = server
     aid = world.assignments["course-b", QUICK]
-    with live.token_client("stu_b", PASSWORD) as stu:
+    with live.token_client(world.username("stu_b"), PASSWORD) as stu:
         made = stu.post(f"/assignments/{aid}/submissions",
                         json={"script": 'raise RuntimeError("my own mistake")\n'})
         assert made.status_code == 201, made.text
