@@ -1,4 +1,7 @@
-"""``showlab run`` on every example and on broken student scripts, as a real subprocess."""
+"""``showlab run`` on every example and on broken student scripts, as a real subprocess.
+
+Tests that check different things about the same command share its one run (module-scoped
+fixtures ``run_example`` and ``spinning``); each still runs it when selected alone."""
 
 from __future__ import annotations
 
@@ -6,6 +9,7 @@ import json
 import os
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -27,15 +31,35 @@ def showlab(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=600, env=python_env())
 
 
+#: A finished ``showlab run``: the process and its ``--out`` folder.
+Ran = tuple[subprocess.CompletedProcess, Path]
+
+
+@pytest.fixture(scope="module")
+def run_example(tmp_path_factory) -> Callable[..., Ran]:
+    """``run_example(name, *options)``: ``showlab run examples/name *options`` into a fresh
+    folder, run once per module for the same arguments."""
+    runs: dict[tuple[str, ...], Ran] = {}
+
+    def run(example: str, *options: str) -> Ran:
+        if (example, *options) not in runs:
+            here = tmp_path_factory.mktemp("example")
+            result = showlab("run", str(EXAMPLES / example), *options, "--out",
+                             str(here / "out"), cwd=here)
+            runs[example, *options] = result, here / "out"
+        return runs[example, *options]
+    return run
+
+
 @pytest.mark.parametrize(("example", "options", "drones"), [
     ("lit_square.py", [], 1),
     ("grid_to_ring.py", ["--drones", "16"], 16),
     ("collide.py", ["--drones", "2"], 2),
     ("lossy_link.py", ["--drones", "4", "--loss", "0.3", "--seed", "5"], 4),
 ])
-def test_each_example_writes_its_recording_report_and_summary(tmp_path, example, options, drones):
-    out = tmp_path / "out"
-    result = showlab("run", str(EXAMPLES / example), *options, "--out", str(out), cwd=tmp_path)
+def test_each_example_writes_its_recording_report_and_summary(run_example, example, options,
+                                                              drones):
+    result, out = run_example(example, *options)
     assert result.returncode == 0, result.stderr
     recording = Recording.load(out / "recording.npz")
     report = json.loads((out / "report.json").read_text())
@@ -129,9 +153,8 @@ def test_a_script_that_forgets_to_land_is_still_scored_hovering(tmp_path):
     assert EventKind.AUTO_LAND not in {e.kind for e in recording.events}  # ok: not landed
 
 
-def test_a_correct_flight_is_reported_within_the_drone_limits(tmp_path):
-    out = tmp_path / "out"
-    result = showlab("run", str(EXAMPLES / "lit_square.py"), "--out", str(out), cwd=tmp_path)
+def test_a_correct_flight_is_reported_within_the_drone_limits(run_example):
+    result, out = run_example("lit_square.py")
     assert result.returncode == 0, result.stderr
     report = json.loads((out / "report.json").read_text())
     assert report["speed_within_limits"] and report["accel_within_limits"]
@@ -160,24 +183,31 @@ def test_a_script_error_lands_the_other_drones_and_is_in_the_recordings_meta(tmp
 SPIN = "from client_api import connect\n\nd = connect(0)\nd.takeoff(2.0)\nwhile True:\n    pass\n"
 
 
-def test_the_wall_limit_stops_a_spinning_script_at_its_line_and_lands_the_drone(tmp_path):
-    script = tmp_path / "spin.py"
+@pytest.fixture(scope="module")
+def spinning(tmp_path_factory) -> Ran:
+    """One run of SPIN with a spin warning after 0.3 s and a wall limit of 2 s, shared by the
+    wall-limit and spin-warning tests: the process and the script's folder."""
+    here = tmp_path_factory.mktemp("spin")
+    script = here / "spin.py"
     script.write_text(SPIN)
-    result = showlab("run", str(script), "--fidelity", "kinematic", "--wall-limit", "1",
-                     "--out", str(tmp_path / "o"), cwd=tmp_path)
+    result = showlab("run", str(script), "--fidelity", "kinematic", "--spin-warning", "0.3",
+                     "--wall-limit", "2", "--out", str(here / "o"), cwd=here)
+    return result, here
+
+
+def test_the_wall_limit_stops_a_spinning_script_at_its_line_and_lands_the_drone(spinning):
+    result, here = spinning
     assert result.returncode == 1
-    assert "more than 1 s of wall-clock time" in result.stderr
+    assert "more than 2 s of wall-clock time" in result.stderr
     assert 'spin.py", line 5' in result.stderr or 'spin.py", line 6' in result.stderr
-    recording = Recording.load(tmp_path / "o" / "recording.npz")
+    recording = Recording.load(here / "o" / "recording.npz")
     assert recording.meta["script"]["outcome"] == "timeout"
     assert recording.state[-1, 0] == DroneState.LANDED
 
 
-def test_a_script_spinning_without_calls_is_told_its_line_and_to_sleep(tmp_path):
-    script = tmp_path / "spin.py"
-    script.write_text(SPIN)
-    result = showlab("run", str(script), "--fidelity", "kinematic", "--spin-warning", "0.3",
-                     "--wall-limit", "2", "--out", str(tmp_path / "o"), cwd=tmp_path)
+def test_a_script_spinning_without_calls_is_told_its_line_and_to_sleep(spinning):
+    result, here = spinning
+    script = here / "spin.py"
     warnings = [line for line in result.stderr.splitlines() if "without calling the show" in line]
     assert len(warnings) == 1  # once per spell, not every tick
     assert f"{script.resolve()}:5" in warnings[0] or f"{script.resolve()}:6" in warnings[0]
