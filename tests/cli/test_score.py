@@ -94,17 +94,31 @@ def program(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
                           text=True, cwd=cwd, timeout=120)
 
 
+#: The commands whose ``--help`` must read as plain text (no reST markup from docstrings).
+HELPED = ("run", "score", "view", "plan", "formation", "export")
+
+
+@pytest.mark.parametrize("command", HELPED)
+def test_each_commands_help_is_plain_text(command, capsys):
+    with pytest.raises(SystemExit) as done:
+        showlab([command, "--help"])
+    assert done.value.code == 0
+    text = capsys.readouterr().out
+    assert text.startswith("usage: showlab " + command)
+    assert "``" not in text and ":func:" not in text, (command, text)
+
+
 @pytest.mark.slow  # starts Python processes that import every showlab command
 def test_showlab_as_a_program_bare_version_help_and_score(tmp_path):
+    """As a program (``python -m server.cli``); every command's help text in-process above,
+    one here through the program."""
     bare = program()
     assert bare.returncode == 0 and "usage: showlab" in bare.stdout
     assert all(name in bare.stdout for name in ("run", "score", "view", "plan", "export"))
     version = program("--version")
     assert version.returncode == 0 and version.stdout.startswith("showlab 0.")
-    for command in ("run", "score", "view", "plan", "formation", "export"):
-        text = program(command, "--help").stdout
-        assert text.startswith("usage: showlab " + command)
-        assert "``" not in text and ":func:" not in text, (command, text)
+    helped = program("run", "--help")
+    assert helped.returncode == 0 and helped.stdout.startswith("usage: showlab run")
     scored = program("score", str(crossing_show().save(tmp_path / "show.npz")))
     assert scored.returncode == 1, scored.stderr
     assert "closest approach" in scored.stdout and (tmp_path / "report.json").is_file()
