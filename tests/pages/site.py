@@ -1,6 +1,7 @@
 """A course server app in this process for the page tests: the seeded population of
-tests/server/seed.py on a SQLite file, ``stu_a``'s crossing_swap runs graded for real
-(sandboxed, kinematic: a few seconds), driven with Starlette's httpx test client."""
+tests/server/seed.py on a SQLite file, with one submission: ``stu_a``'s crossing_swap
+starter, its runs graded for real (sandboxed, kinematic: a few seconds), driven with
+Starlette's httpx test client."""
 
 from __future__ import annotations
 
@@ -57,7 +58,7 @@ def form_token(page_html: str) -> str:
 def make_site(root: Path) -> Site:
     url = f"sqlite:///{root / 'data' / 'showlab.db'}"
     (root / "data").mkdir(parents=True, exist_ok=True)
-    world = seed_world(url)
+    world = seed_world(url, submitters=("stu_a",))  # the only runs the page tests read
     settings = Settings(data_dir=root / "data", database_url=url, demo=False, workers=0,
                         argon2_time_cost=1, argon2_memory_kib=64, argon2_parallelism=1,
                         max_script_bytes=MAX_SCRIPT_BYTES,
