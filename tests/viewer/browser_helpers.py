@@ -44,6 +44,20 @@ def screenshot(page) -> np.ndarray:  # noqa: ANN001 - a Playwright page
     return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
 
 
+def wait_until_still(page, what: str = "the picture to settle") -> np.ndarray:  # noqa: ANN001
+    """The scene region (SCENE_REGION) once two screenshots in a row are identical: the
+    camera logged where it should be is not yet proof that the frame on screen was drawn
+    from there (a preset's camera glides to it)."""
+    last: list[np.ndarray] = []
+
+    def still() -> np.ndarray | None:
+        now = in_region(screenshot(page))
+        same = bool(last) and np.array_equal(now, last[0])
+        last[:] = [now]
+        return now if same else None
+    return wait_for(still, what=what, page=page)
+
+
 def in_region(mask: np.ndarray, region: tuple[int, int, int, int] = SCENE_REGION) -> np.ndarray:
     x0, y0, x1, y1 = region
     out = np.zeros_like(mask)

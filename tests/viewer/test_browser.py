@@ -32,6 +32,7 @@ from tests.viewer.browser_helpers import (
     project,
     screenshot,
     wait_for,
+    wait_until_still,
 )
 from tests.viewer.shows import COOL_PALETTE, ring_show
 
@@ -95,7 +96,13 @@ def _ring_seen_from_overhead(page, rec: Recording | None = None):  # noqa: ANN00
         wait_for(lambda: int(in_region(lit(screenshot(page))).sum()) > 100,
                  page=page, what="the show to be drawn")
         session.camera_preset("Overhead")
-        wait_for_camera(page, cameras.overhead(session.scene.bounds).position, "overhead")
+        overhead = cameras.overhead(session.scene.bounds).position
+        wait_for_camera(page, overhead, "overhead")
+        # the picture drawn from there, and the server told of it (the projection reads the
+        # server's copy of the camera, which lags the browser's)
+        wait_until_still(page, "the overhead picture to settle")
+        wait_for(lambda: bool(np.allclose(client.camera.position, overhead, atol=0.05)),
+                 page=page, what="the server to hear of the overhead camera")
         yield session, project(client.camera, rec.pos[0])
     finally:
         session.close()
