@@ -21,11 +21,13 @@ import io
 import re
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from planner.atomic import write_atomic
-from server.grading.grade import Graded, grade
-from server.grading.loader import AssignmentFileError, LoadedAssignment, load_assignment
-from server.runner.sandbox import SandboxStartError, SandboxUnavailable
+
+if TYPE_CHECKING:  # the grader (simulator, scoring, sandbox) loads when a grade runs
+    from server.grading.grade import Graded
+    from server.grading.loader import LoadedAssignment
 
 EXIT_MACHINE = 1
 EXIT_BAD_INPUT = 2
@@ -55,6 +57,10 @@ def resolve_assignment(name: str) -> Path:
 
 
 def run_grade(args: argparse.Namespace) -> int:
+    from server.grading.grade import grade
+    from server.grading.loader import AssignmentFileError, load_assignment
+    from server.runner.sandbox import SandboxStartError, SandboxUnavailable
+
     try:
         loaded = load_assignment(resolve_assignment(args.assignment))
     except AssignmentFileError as exc:

@@ -19,7 +19,6 @@ from pydantic import ValidationError
 
 from planner.limits import ScoringParams
 from planner.recording import Recording
-from planner.report import build_report
 
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -105,6 +104,8 @@ def score(args: argparse.Namespace) -> int:
     if not out.parent.is_dir():
         print(f"showlab score: output folder does not exist: {out.parent}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    from planner.report import build_report  # here: scipy's import is not the parser's cost
+
     report = build_report(recording, params)
     report.write(out)
     for line in report.summary_lines():
