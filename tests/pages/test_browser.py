@@ -3,7 +3,7 @@ loopback, its demo data, one grading worker): log in with a demo login, submit t
 and then the solution of crossing_swap, watch each run finish without a reload, click a
 hotspot and see the 3D playback jump there; another student's run is a 404 page; axe-core
 finds no serious or critical violation on the main pages; screenshots go to
-docs/images/pages/.
+docs/images/pages/ when SHOWLAB_UPDATE_DOCS_IMAGES=1 (tests/docs_images.py).
 """
 
 from __future__ import annotations
@@ -14,12 +14,13 @@ from pathlib import Path
 
 import pytest
 
+from tests.docs_images import images_folder
 from tests.server.live import LiveServer
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parents[2]
 AXE = Path(__file__).parent / "vendor" / "axe-core-4.14.1" / "axe.min.js"
-SHOTS = ROOT / "docs" / "images" / "pages"
+SHOTS = images_folder("pages")  # docs/images/pages with SHOWLAB_UPDATE_DOCS_IMAGES=1
 SLUG = "crossing_swap"
 LAPTOP = {"width": 1280, "height": 860}
 RUN_TIMEOUT_MS = 180_000
@@ -60,7 +61,6 @@ def no_serious_violations(page) -> None:  # noqa: ANN001
 
 
 def shot(page, name: str) -> None:  # noqa: ANN001
-    SHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SHOTS / f"{name}.png"), full_page=True)
 
 

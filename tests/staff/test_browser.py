@@ -3,7 +3,8 @@ loopback, one grading worker): an instructor opens the course page and the grade
 filters and sorts it without a reload, exports the Canvas CSV and checks its rows, opens the
 grading report and prints it to PDF, adds an adjustment on a run and regrades it, watching
 the progress bar finish without a reload. axe-core finds no serious or critical violation on
-these pages; screenshots go to docs/images/pages/.
+these pages; screenshots go to docs/images/pages/ when
+SHOWLAB_UPDATE_DOCS_IMAGES=1 (tests/docs_images.py).
 
 The class: the seeded course-a (tests/server/seed.py) plus four students in two sections,
 with a solution, a copy of it, the starter, a late solution and a script that crashes, all
@@ -29,6 +30,7 @@ from server.db.base import utcnow
 from server.db.engine import transaction
 from server.db.models import Assignment, Course, CourseRole, User
 from server.grading.queue import claim, execute
+from tests.docs_images import images_folder
 from tests.pages.site import make_site
 from tests.pages.test_browser import LAPTOP, ROOT, no_serious_violations, shot
 from tests.server.live import LiveServer
@@ -148,7 +150,7 @@ def test_an_instructor_grades_in_the_browser(classroom: Staffed, browser_page, t
     data = pdf.read_bytes()
     assert data.startswith(b"%PDF") and len(data) > 20_000
     assert b"/Type /Page" in data
-    page.screenshot(path=str(ROOT / "docs" / "images" / "pages" / "staff-report-print.png"),
+    page.screenshot(path=str(images_folder("pages") / "staff-report-print.png"),
                     full_page=True)
     page.emulate_media(media="screen")
 

@@ -1,7 +1,8 @@
 """The studio and the show builder in a real browser (Playwright driving Debian's Chromium,
 flags as in tests/viewer) against the real server: a student makes a text formation and sees
 it in 3D, sees the drones at fault of one that cannot keep its spacing, saves two formations,
-builds a two-formation show, plans it and previews it. Screenshots go to docs/images/pages/.
+builds a two-formation show, plans it and previews it. Screenshots go to docs/images/pages/ when
+SHOWLAB_UPDATE_DOCS_IMAGES=1 (tests/docs_images.py).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.docs_images import images_folder
 from tests.pages.test_browser import no_serious_violations
 from tests.server.seed import PASSWORD
 from tests.studio import files
@@ -18,7 +20,7 @@ from tests.viewer.browser_helpers import screenshot
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parents[2]
-SHOTS = ROOT / "docs" / "images" / "pages"
+SHOTS = images_folder("pages")  # docs/images/pages with SHOWLAB_UPDATE_DOCS_IMAGES=1
 BACKGROUND = np.array([11, 16, 36])          # the 3D view's night sky (#0b1024)
 
 
@@ -59,7 +61,6 @@ def preview_shows(page, drones: int, faults: int = 0) -> None:
 
 
 def test_a_student_makes_formations_and_a_show(page, world) -> None:
-    SHOTS.mkdir(parents=True, exist_ok=True)
     page.goto(f"{world[0].url}/studio")
     page.select_option("#kind", "text")
     page.fill("#text", "HI")

@@ -6,7 +6,6 @@ Marked ``browser`` (needs /usr/bin/chromium) and ``slow`` (several seconds each)
 from __future__ import annotations
 
 import contextlib
-import os
 import re
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from server.viewer import cameras
 from server.viewer.export import export_show
 from server.viewer.playback import open_playback
 from server.viewer.session import ViewerSession
+from tests.docs_images import images_folder
 from tests.viewer.browser_helpers import (
     SCENE_REGION,
     connected_client,
@@ -39,10 +39,6 @@ from tests.viewer.shows import COOL_PALETTE, ring_show
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 PARAMS = ScoringParams()
-#: The README's screenshot is made by the near-miss test; it rewrites docs/images/hotspot.png
-#: only when asked (SHOWLAB_UPDATE_DOCS_IMAGES=1), so a test run leaves the tree clean.
-DOCS_IMAGES = Path(__file__).resolve().parents[2] / "docs" / "images"
-UPDATE_DOCS_IMAGES = os.environ.get("SHOWLAB_UPDATE_DOCS_IMAGES") == "1"
 
 
 def open_in_browser(page, session: ViewerSession, query: str = ""):  # noqa: ANN001, ANN201
@@ -190,7 +186,7 @@ def _hotspot_pixels(page, near_miss_m: float | None, save_to: Path | None = None
 
 
 def test_a_near_miss_shows_the_hotspot_colour_and_a_safe_show_does_not(browser_page, tmp_path):
-    shot = (DOCS_IMAGES if UPDATE_DOCS_IMAGES else tmp_path) / "hotspot.png"
+    shot = images_folder() / "hotspot.png"  # the README's screenshot (tests/docs_images.py)
     red_near = _hotspot_pixels(browser_page, 0.6, shot)
     assert shot.stat().st_size > 10_000
     red_safe = _hotspot_pixels(browser_page, None)

@@ -107,6 +107,7 @@ def _gold(img: np.ndarray) -> np.ndarray:
 def test_the_learn_view_draws_the_drones_and_the_obstacles_in_the_browser(browser_page, trace,
                                                                          tmp_path):
     from server.viewer import cameras
+    from tests.docs_images import images_folder
     from tests.viewer.browser_helpers import (
         in_region,
         near,
@@ -116,8 +117,6 @@ def test_the_learn_view_draws_the_drones_and_the_obstacles_in_the_browser(browse
         wait_for,
     )
     from tests.viewer.test_browser import (
-        DOCS_IMAGES,
-        UPDATE_DOCS_IMAGES,
         open_in_browser,
         wait_for_camera,
     )
@@ -149,7 +148,7 @@ def test_the_learn_view_draws_the_drones_and_the_obstacles_in_the_browser(browse
                  timeout_s=90.0, page=page, what="the leader drone to be drawn")
         pause(page, 2.0)
         img = screenshot(page)
-        out = DOCS_IMAGES / "learn-view.png" if UPDATE_DOCS_IMAGES else tmp_path / "learn.png"
+        out = images_folder() / "learn-view.png"
         Image.fromarray(img).save(out)
         assert near(in_region(_gold(img)), uv, radius_px=8).all(), f"no leader drone: {out}"
         c, r = trace.centers[k], trace.radii[k]

@@ -109,10 +109,9 @@ def _amber(img: np.ndarray) -> np.ndarray:
 @pytest.mark.slow
 def test_obstacles_and_their_clearance_appear_in_the_browser(browser_page, tmp_path):
     from server.viewer import cameras
+    from tests.docs_images import images_folder
     from tests.viewer.browser_helpers import in_region, lit, near, project, screenshot, wait_for
     from tests.viewer.test_browser import (
-        DOCS_IMAGES,
-        UPDATE_DOCS_IMAGES,
         open_in_browser,
         picture_from,
     )
@@ -127,7 +126,7 @@ def test_obstacles_and_their_clearance_appear_in_the_browser(browser_page, tmp_p
                  page=page, what="the show to be drawn")
         img = picture_from(page, session, cameras.CameraPose((5.0, -21.0, 15.0), (0.0, 0.0, 9.0)),
                            "side")
-        out = DOCS_IMAGES / "obstacles.png" if UPDATE_DOCS_IMAGES else tmp_path / "obstacles.png"
+        out = images_folder() / "obstacles.png"
         Image.fromarray(img).save(out)
         tower_axis = project(client.camera, np.array([[0.0, -1.5, z] for z in (2.0, 7.0, 12.0)]))
         assert near(in_region(_brown(img)), tower_axis, radius_px=6).all(), f"no tower: {out}"
