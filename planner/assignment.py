@@ -161,9 +161,9 @@ def _knn_edges(starts: np.ndarray, goals: np.ndarray, k: int) -> tuple[np.ndarra
 
     With equal counts the sum of squares does not change when all goals move together, so
     the goals are shifted onto the drones' centroid first: neighbours then reflect shape."""
-    shifted = goals + (starts.mean(0) - goals.mean(0) if len(starts) == len(goals) else 0.0)
     from scipy.spatial import cKDTree
 
+    shifted = goals + (starts.mean(0) - goals.mean(0) if len(starts) == len(goals) else 0.0)
     kg, ks = min(k, len(goals)), min(k, len(starts))
     _, gi = cKDTree(shifted).query(starts, k=kg)
     _, si = cKDTree(starts).query(shifted, k=ks)

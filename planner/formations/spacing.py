@@ -40,11 +40,6 @@ class SpacingError(ValueError):
             f"at this size (use fewer drones, a smaller spacing or a larger size)")
 
 
-def min_spacing(points: np.ndarray) -> tuple[float, tuple[int, int]]:
-    """The smallest distance between two of ``points`` (K, D), and that pair (i < j)."""
-    return closest_pair(points)
-
-
 def check_count(n: int) -> None:
     if int(n) != n or n < 1:
         raise ValueError(f"the number of drones must be a positive integer, got {n!r}")
@@ -62,7 +57,7 @@ SCALE_MARGIN = 1e-9
 def scale_to_spacing(unit_points: np.ndarray, spacing_m: float) -> np.ndarray:
     """Scale points (about the origin) so their closest pair is ``spacing_m`` apart (plus a
     relative ``SCALE_MARGIN`` against rounding)."""
-    d, _ = min_spacing(unit_points)
+    d, _ = closest_pair(unit_points)
     if not np.isfinite(d):
         return unit_points.copy()
     if d <= 0:
@@ -79,7 +74,7 @@ def largest_fitting_n(points_for: Callable[[int], np.ndarray], spacing_m: float,
     lo, hi = 0, n_max  # invariant: lo fits (0 trivially), hi does not
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if min_spacing(points_for(mid))[0] >= spacing_m:
+        if closest_pair(points_for(mid))[0] >= spacing_m:
             lo = mid
         else:
             hi = mid
@@ -92,7 +87,7 @@ def require_spacing(points: np.ndarray, spacing_m: float, name: str,
 
     ``largest_n`` is only called on failure (it may be expensive).
     """
-    d, pair = min_spacing(points)
+    d, pair = closest_pair(points)
     if d < spacing_m:
         raise SpacingError(name, spacing_m, pair, d, largest_n())
     return points
@@ -138,7 +133,7 @@ def relax(points: np.ndarray, candidates: np.ndarray, spacing_m: float,
         centroids = np.where(counts[:, None] > 0, sums / np.maximum(counts, 1)[:, None], current)
         _, snap = cand_tree.query(centroids)
         moved = candidates[snap]
-        if len(np.unique(snap)) < len(snap) or min_spacing(moved)[0] < spacing_m:
+        if len(np.unique(snap)) < len(snap) or closest_pair(moved)[0] < spacing_m:
             break
         current = moved
     return current
@@ -160,6 +155,6 @@ def sample_evenly(candidates: np.ndarray, n: int, spacing_m: float, name: str) -
     fits = int(np.count_nonzero(gap >= spacing_m))
     if len(order) < n or fits < n:
         picked = candidates[order]
-        d, pair = min_spacing(picked)
+        d, pair = closest_pair(picked)
         raise SpacingError(name, spacing_m, pair, d, fits)
     return relax(candidates[order], candidates, spacing_m)
