@@ -33,6 +33,7 @@ def headline(report: dict[str, Any]) -> list[Figure]:
     p = report["params"]
     eps, d_safe = p["epsilon"], p["d_safe_m"]
     sep = report.get("min_separation_m")
+    completed = report.get("completed")
     return [
         Figure("Max P(collision)", f"{report['max_p_coll']:.1e} (ε {eps:.0e})",
                report["max_p_coll"] < eps),
@@ -40,22 +41,11 @@ def headline(report: dict[str, Any]) -> list[Figure]:
                None if sep is None else sep >= d_safe),
         Figure("Makespan", f"{report['makespan_m']:.1f} m", None),
         Figure("Mission time", f"{report['mission_time_s']:.1f} s", None),
-        _completion(report),
+        Figure("Completion", "no targets" if completed is None else
+               ("every drone on target" if completed else
+                f"{len(report['not_completed'])} drone(s) off target"), completed),
         Figure("Collisions", str(report["collisions"]), report["collisions"] == 0),
     ]
-
-
-def _completion(report: dict[str, Any]) -> Figure:
-    """Every drone at its planned target at the end; a graded script's show has no planned
-    targets, so there it is the assignment's target formation: reached (and held how long)."""
-    completed, target = report.get("completed"), report.get("target")
-    if completed is None and target is not None:
-        reached = bool(target["reached"])
-        return Figure("Target formation", f"reached, held {target['hold_s']:.1f} s" if reached
-                      else "not reached", reached)
-    return Figure("Completion", "no targets" if completed is None else
-                  ("every drone on target" if completed else
-                   f"{len(report['not_completed'])} drone(s) off target"), completed)
 
 
 def charts(report: dict[str, Any], path_lengths: np.ndarray | None) -> list[Markup]:

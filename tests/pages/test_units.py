@@ -12,7 +12,7 @@ from server.pages.flash import COOKIE, flash, pop_flashes
 from server.pages.forms import FormErrors
 from server.pages.markdown import render_markdown
 from server.pages.plots import Mark, Series, bar_chart, line_chart
-from server.pages.run_view import OUTPUT_HEAD, OUTPUT_TAIL, clipped_output, headline
+from server.pages.run_view import OUTPUT_HEAD, OUTPUT_TAIL, clipped_output
 
 
 def test_markdown_passes_no_raw_html_or_script_links_and_highlights_code() -> None:
@@ -93,20 +93,3 @@ def test_a_flash_is_shown_once_and_a_forged_one_never() -> None:
     assert c.get("/show").text == "[]"  # cleared by the page that showed it
     c.cookies.set(COOKIE, "WyJlcnJvciIsICJwd25lZCJd.0000")
     assert c.get("/show").text == "[]"
-
-
-def test_the_completion_figure_of_a_graded_script_is_its_target_formation() -> None:
-    report = {"params": {"epsilon": 1e-9, "d_safe_m": 1.0}, "max_p_coll": 1e-18,
-              "min_separation_m": 1.9, "makespan_m": 14.7, "mission_time_s": 12.7,
-              "collisions": 0, "completed": None, "not_completed": []}
-    by_label = {f.label: f for f in headline(report)}
-    assert (by_label["Completion"].value, by_label["Completion"].ok) == ("no targets", None)
-    graded = {**report, "target": {"reached": True, "hold_s": 4.0}}
-    figure = {f.label: f for f in headline(graded)}["Target formation"]
-    assert (figure.value, figure.ok) == ("reached, held 4.0 s", True)
-    missed = {**report, "target": {"reached": False, "hold_s": 0.0}}
-    figure = {f.label: f for f in headline(missed)}["Target formation"]
-    assert (figure.value, figure.ok) == ("not reached", False)
-    planned = {**report, "completed": False, "not_completed": [3, 5]}
-    figure = {f.label: f for f in headline(planned)}["Completion"]
-    assert (figure.value, figure.ok) == ("2 drone(s) off target", False)
