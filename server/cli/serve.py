@@ -44,6 +44,7 @@ def serve(args: argparse.Namespace) -> int:
     from server.api.app import create_app
     from server.api.state import open_state
     from server.errors import ShowlabError
+    from server.sessions.socket_handoff import HandoffWebSocketProtocol
     from server.settings import Settings
 
     overrides = {k: v for k, v in (("host", args.host), ("port", args.port),
@@ -66,7 +67,7 @@ def serve(args: argparse.Namespace) -> int:
     stop = _start_workers(state)
     try:
         uvicorn.run(app, host=settings.host, port=settings.port, log_level="info",
-                    proxy_headers=True)
+                    proxy_headers=True, ws=HandoffWebSocketProtocol)
     finally:
         stop()
     return 0

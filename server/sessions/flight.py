@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from client_api.protocol import Hello, Reply, ShowInfo
+from client_api.protocol import Hello, Reply, ReplyError, ShowInfo
 from planner.findings import Outcome, ScriptOutcome
 from planner.report import build_report
 from server.runner.host import ShowHost
@@ -87,6 +87,12 @@ class Flight:
             self._judge()
         kept = self._keep() if host.finished and self.plan.keep else None
         return reply, host.finished, kept
+
+    def refusal(self, kind: str, message: str) -> bytes:
+        """A reply refusing a request without serving it (``ReplyError(kind, message)``; the
+        show time as it is)."""
+        return Reply(time_s=self.host.engine.time_s,
+                     error=ReplyError(kind=kind, message=message)).model_dump_json().encode()
 
     def _judge(self) -> None:
         """The script said how it ended: judge it as the grader does and, if it did not end

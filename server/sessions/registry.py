@@ -34,6 +34,7 @@ from server.errors import NotFound
 from server.sessions.keep import keep_as_run
 from server.sessions.limits import LiveLimits, MessageRate
 from server.sessions.people import Principal
+from server.sessions.process import worker_context
 from server.sessions.session import LiveSession, SessionStatus
 from server.sessions.shows import LiveShow
 
@@ -77,8 +78,13 @@ class SessionRegistry:
         with self._lock:
             self.limits.check_open(self._live.values(), owner.user_id, show.config.n_drones,
                                    show.config.time_limit_s)
+            rate = self._rates.get(owner.user_id)
+            if rate is None:  # the user's first live session: a bucket for all of them
+                rate = self._rates[owner.user_id] = MessageRate.shared(
+                    self.limits.max_messages_per_s, worker_context())
             session = LiveSession(owner, show, opening.speed, opening.keep, opening.assignment,
-                                  opening.script, opening.source, self.folder, self._store)
+                                  opening.script, opening.source, self.folder, self._store,
+                                  rate)
             self._live[session.id] = session
         for listener in self.listeners:
             listener.opened(session)
@@ -108,13 +114,6 @@ class SessionRegistry:
             old.delete_files()
             for listener in self.listeners:
                 listener.forgotten(old)
-
-    def count_message(self, user_id: int) -> None:
-        """One message of ``user_id`` (SessionLimitReached over the message rate)."""
-        rate = self._rates.get(user_id)
-        if rate is None:
-            rate = self._rates[user_id] = MessageRate(self.limits.max_messages_per_s)
-        rate.take()
 
     def find(self, session_id: str, who: Principal) -> LiveSession:
         """The session (live or recent) if ``who`` may see it; NotFound otherwise, exactly as

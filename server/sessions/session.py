@@ -3,8 +3,9 @@
 The session's simulator (:class:`server.sessions.flight.Flight`: the grader's
 :class:`~server.runner.host.ShowHost`, so the same recording for the same seed) runs in a
 process of its own (:class:`server.sessions.process.ShowProcess`), so the simulator never
-steps on the event loop nor holds the server's interpreter lock, and requests are served
-strictly in order, one at a time. The engine paces show time to the wall clock at the
+steps on the event loop nor holds the server's interpreter lock. Once the show is built, the
+script's socket is handed to that process (:meth:`LiveSession.fly`), which serves the
+requests strictly in order, one at a time, until the conversation ends. The engine paces show time to the wall clock at the
 session's speed (``EngineConfig.realtime_factor``) and, at the record rate while anyone watches
 (the hub's ``on_watching``), sends each sample back over the pipe to the session's
 :class:`~server.sessions.frames.FrameHub`.
@@ -28,11 +29,14 @@ from pathlib import Path
 
 from client_api.protocol import SessionInfo, ShowInfo
 from server.db.base import utcnow
+from server.sessions.conversation import Rules
 from server.sessions.flight import FlightPlan, Kept
 from server.sessions.frames import FrameHub
+from server.sessions.limits import MessageRate
 from server.sessions.people import Principal
 from server.sessions.process import ShowProcess, WorkerLost
 from server.sessions.shows import LiveShow
+from server.sessions.socket_handoff import HandedSocket
 
 
 class SessionCancelled(Exception):
@@ -54,9 +58,10 @@ class LiveSession:
 
     def __init__(self, owner: Principal, show: LiveShow, speed: float, keep: bool,
                  assignment_id: int | None, script_name: str, source: str, folder: Path,
-                 store: Callable[..., tuple[int, Path]]) -> None:
+                 store: Callable[..., tuple[int, Path]], rate: MessageRate) -> None:
         """``source``: the script's text (a kept scenario session's submission); ``store``:
-        :func:`server.sessions.keep.keep_as_run` bound to the database and data folder."""
+        :func:`server.sessions.keep.keep_as_run` bound to the database and data folder;
+        ``rate``: the owner's message bucket, shared by their sessions' processes."""
         self.id = secrets.token_urlsafe(9)
         self.owner_id = owner.user_id
         self.owner_name = owner.username
@@ -71,7 +76,8 @@ class LiveSession:
         self.ended_at: datetime | None = None
         self.status = SessionStatus.STARTING
         self.reason = ""
-        self.messages = 0
+        self._messages = 0
+        self._rate = rate
         #: Kept results (a finished session with ``keep``): file paths, score.
         self.recording_path: Path | None = None
         self.report_path: Path | None = None
@@ -99,6 +105,14 @@ class LiveSession:
         return self.status in (SessionStatus.STARTING, SessionStatus.LIVE)
 
     @property
+    def messages(self) -> int:
+        """Messages the script has sent since its OpenSession (kept once ended)."""
+        process = self.process
+        if process is not None:
+            self._messages = process.messages
+        return self._messages
+
+    @property
     def time_s(self) -> float:
         """Show time of the last recorded frame, s (watched or not; kept once ended)."""
         process = self.process
@@ -118,7 +132,8 @@ class LiveSession:
                           show.assignment, show.scenario)
         # starting a process waits for the forkserver to fork it (and, the first time, to
         # preload the simulator: seconds): off the event loop, which serves every session
-        process = await asyncio.to_thread(ShowProcess, self.id, plan, self._on_frame)
+        process = await asyncio.to_thread(ShowProcess, self.id, plan, self._on_frame,
+                                          self._rate)
         if self._ended.is_set():  # ended while its process started
             await asyncio.to_thread(process.close)
             raise SessionCancelled(self.reason)
@@ -134,28 +149,26 @@ class LiveSession:
         self.status = SessionStatus.LIVE
         return info
 
-    def request(self, body: bytes) -> asyncio.Future:
-        """Send one request to the worker (SessionCancelled if the session has ended). The
-        future resolves once the worker answers: pass it to :meth:`answer`."""
+    async def fly(self, handed: HandedSocket, idle_timeout_s: float
+                  ) -> tuple[SessionStatus, str, bytes | None]:
+        """Hand the script's socket to the worker, which serves its requests until the
+        conversation ends; how it ended, and the finishing request's reply (None unless the
+        show finished), once what the show kept is stored. SessionCancelled if the session was
+        ended meanwhile (its worker killed), WorkerLost if its process died."""
         process = self.process
         if process is None or self._ended.is_set():
             raise SessionCancelled(self.reason)
-        self.messages += 1
-        return process.request(body)
-
-    async def answer(self, pending: asyncio.Future) -> tuple[bytes, bool]:
-        """A finished :meth:`request`'s reply and whether the show has finished, once what
-        the show kept is stored (SessionCancelled if the session ended meanwhile, WorkerLost
-        if its process died)."""
+        rules = Rules(idle_timeout_s, handed.max_size, handed.ping_interval_s,
+                      handed.ping_timeout_s)
         try:
-            reply, finished, kept = pending.result()
+            end = await process.converse(handed.fd, handed.unparsed, rules)
         except WorkerLost:
             if self._ended.is_set():
                 raise SessionCancelled(self.reason) from None
             raise
-        if kept is not None:
-            await asyncio.to_thread(self._keep, kept)
-        return reply, finished
+        if end.kept is not None:
+            await asyncio.to_thread(self._keep, end.kept)
+        return SessionStatus(end.status), end.reason, end.reply
 
     async def ended(self) -> None:
         """Return once the session has ended."""
@@ -173,7 +186,7 @@ class LiveSession:
         if process is not None:
             process.detach()
             await asyncio.to_thread(process.close)
-            self._show_time_s = process.time_s
+            self._show_time_s, self._messages = process.time_s, process.messages
             self.process = None
 
     def delete_files(self) -> None:

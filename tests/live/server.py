@@ -19,6 +19,7 @@ import uvicorn
 from server.api.app import create_app
 from server.api.state import open_state
 from server.sessions.registry import SessionRegistry, registry_of
+from server.sessions.socket_handoff import HandoffWebSocketProtocol
 from tests.server.conftest import fast_settings
 from tests.server.live import free_port
 from tests.server.seed import PASSWORD, World, seed_world
@@ -69,7 +70,8 @@ def in_process_server(root: Path, **settings: object) -> Iterator[InProcessServe
     app = create_app(config, state)
     port = free_port()
     switch_interval = sys.getswitchinterval()  # the session registry sets the process's
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning",
+                                           ws=HandoffWebSocketProtocol))
     thread = threading.Thread(target=server.run, name="test-uvicorn", daemon=True)
     thread.start()
     deadline = time.monotonic() + 30

@@ -30,6 +30,7 @@ from server.api.state import open_state
 from server.db.engine import transaction
 from server.db.models import CourseRole, UserRole
 from server.watch.registry import WatchRegistry
+from server.sessions.socket_handoff import HandoffWebSocketProtocol
 from tests.server.conftest import fast_settings
 from tests.viewer.browser_helpers import wait_for
 
@@ -97,7 +98,7 @@ def course_server(data_dir: Path, registry: WatchRegistry | None = None
     if registry is not None:
         app.state.watch = registry
     config = uvicorn.Config(app, host="127.0.0.1", port=0, log_level="warning",
-                            lifespan="on")  # the WebSocket protocol of `showlab serve`
+                            lifespan="on", ws=HandoffWebSocketProtocol)  # as `showlab serve`
     server = uvicorn.Server(config)
     thread = threading.Thread(target=server.run, name="test-course-server", daemon=True)
     thread.start()

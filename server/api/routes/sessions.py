@@ -3,10 +3,13 @@
 
 The WebSocket speaks :mod:`client_api.protocol` (docs/live.md): the script's first message is
 an ``OpenSession``; the server answers with a ``Reply`` carrying the show and the session, then
-one ``Reply`` per ``Request``. The simulator runs in the session's worker process; this
-handler only moves messages, watches for the connection dropping (which ends the session:
-its process is stopped) and for the idle timeout. A session is visible to its owner, admins and
-its course's staff; to anyone else it does not exist (404).
+one ``Reply`` per ``Request``. This handler authenticates the script, opens its session and
+then hands the connection's socket to the session's worker process
+(:mod:`server.sessions.socket_handoff`), which serves the requests itself, so no request passes
+through the server's event loop; once the conversation ends (or the session is ended through
+the API, or the server stops) the handler ends the session and closes the connection with the
+reason. A session is visible to its owner, admins and its course's staff; to anyone else it
+does not exist (404).
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from server.sessions.process import WorkerLost
 from server.sessions.registry import SessionRegistry, registry_of
 from server.sessions.session import LiveSession, SessionCancelled, SessionStatus
 from server.sessions.shows import LiveShow, ShowRefused, live_show
+from server.sessions.socket_handoff import EXTENSION, HandedSocket, HandoffRefused, SocketHandoff
 
 router = APIRouter(prefix="/sessions", tags=["sessions"])
 log = logging.getLogger("showlab.sessions")
@@ -157,12 +161,19 @@ async def live_session(websocket: WebSocket) -> None:
     except NotAuthenticated as exc:
         await websocket.send_denial_response(error_response(exc.status, exc.code, exc.message))
         return
+    handoff: SocketHandoff | None = websocket.scope.get("extensions", {}).get(EXTENSION)
     await websocket.accept()
-    session = await _open(websocket, state, registry, who)
-    if session is None:
+    if handoff is None:
+        await _refuse(websocket, "protocol", "this course server cannot host live sessions: "
+                      "serve it with `showlab serve` (its uvicorn hands each session's "
+                      "connection to the session's simulator process)")
         return
+    opened = await _open(websocket, state, registry, who, handoff)
+    if opened is None:
+        return
+    session, handed = opened
     try:
-        end = await _serve(websocket, registry, session)
+        end = await _serve(websocket, registry, session, handed)
     except Exception:  # noqa: BLE001 - a server fault ends this session only
         log.exception("live session %s failed", session.id)
         end = (SessionStatus.FAILED, "the server failed running the session; the error is in "
@@ -180,10 +191,10 @@ def _authenticate(state, websocket: WebSocket) -> Principal:
         return principal(db, connection_user(db, websocket, state.settings.session_cookie))
 
 
-async def _open(websocket: WebSocket, state, registry: SessionRegistry,
-                who: Principal) -> LiveSession | None:
-    """Read the OpenSession, make the session and answer with its show; None (the socket
-    closed with the reason) if it cannot be opened."""
+async def _open(websocket: WebSocket, state, registry: SessionRegistry, who: Principal,
+                handoff: SocketHandoff) -> tuple[LiveSession, HandedSocket] | None:
+    """Read the OpenSession, make the session, take the connection's socket from uvicorn and
+    answer with the show; None (the socket closed with the reason) if it cannot be opened."""
     limits = registry.limits
     try:
         first = await asyncio.wait_for(websocket.receive(), limits.idle_timeout_s)
@@ -227,6 +238,18 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
     except BaseException:
         await registry.close(session, SessionStatus.FAILED, "the show could not start")
         raise
+    loop = asyncio.get_running_loop()
+
+    def server_stopping() -> None:
+        loop.create_task(registry.close(session, SessionStatus.ENDED,
+                                        "the course server is stopping"))
+
+    try:  # before the answer, so that nothing the script sends next is read here
+        handed = handoff.take(on_shutdown=server_stopping)
+    except HandoffRefused as exc:
+        await registry.close(session, SessionStatus.ENDED, str(exc))
+        await _close(websocket, CLOSE_POLICY, str(exc))
+        return None
     try:
         await websocket.send_text(Reply(time_s=0.0, show=show_info, session=session.info)
                                   .model_dump_json())
@@ -234,7 +257,7 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry,
         await registry.close(session, SessionStatus.DISCONNECTED,
                              "the script's connection closed")
         return None
-    return session
+    return session, handed
 
 
 def _live_show(state, who: Principal, opening: OpenSession, max_show_s: float) -> LiveShow:
@@ -246,81 +269,25 @@ def _live_show(state, who: Principal, opening: OpenSession, max_show_s: float) -
         return live_show(db, state.catalogue, user, opening, max_show_s)
 
 
-async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveSession
-                 ) -> tuple[SessionStatus, str]:
-    """Answer requests until the show finishes, the connection ends or the session is ended
-    (through the API); why it ended. The socket is read all along, so a disconnect or a
-    request out of turn is noticed while the worker steps."""
-    idle_s = registry.limits.idle_timeout_s
-    receiving = asyncio.ensure_future(websocket.receive())
-    ended = asyncio.ensure_future(session.ended())
+async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveSession,
+                 handed: HandedSocket) -> tuple[SessionStatus, str]:
+    """The session's worker answers the script on its socket until the show finishes, the
+    connection ends, the script idles or the session is ended (through the API, or the server
+    stopping); why it ended. A finishing request's reply is sent here, once what the show kept
+    is stored."""
     try:
-        while True:
-            first = await _first((receiving, ended), timeout_s=idle_s)
-            if first is None:
-                return SessionStatus.IDLE, (f"the script sent nothing for {idle_s:g} s (the "
-                                            "server's idle timeout, SHOWLAB_LIVE_IDLE_TIMEOUT_S)")
-            if first is ended:
-                return session.status, session.reason
-            message = receiving.result()
-            if message["type"] == "websocket.disconnect":
-                return SessionStatus.DISCONNECTED, "the script's connection closed"
-            receiving = asyncio.ensure_future(websocket.receive())
-            try:
-                registry.count_message(session.owner_id)
-            except SessionLimitReached as exc:
-                await _send_error(websocket, "limit", str(exc))
-                continue
-            try:
-                pending = session.request(_body(message).encode())
-                if await _first((pending, receiving)) is not pending:
-                    pending.cancel()  # the connection went (or spoke out of turn) first
-                    if receiving.result()["type"] == "websocket.disconnect":
-                        return SessionStatus.DISCONNECTED, "the script's connection closed"
-                    return SessionStatus.ENDED, ("the script sent a request before the reply "
-                                                 "to its last one: one request at a time")
-                reply, finished = await session.answer(pending)
-            except SessionCancelled:
-                return session.status, session.reason or "the session was ended"
-            except WorkerLost as exc:
-                log.error("live session %s: %s", session.id, exc)
-                return SessionStatus.FAILED, str(exc)
-            try:
-                await websocket.send_text(reply.decode())
-            except WebSocketDisconnect:
-                return SessionStatus.DISCONNECTED, "the script's connection closed"
-            if finished:
-                return SessionStatus.FINISHED, "the script finished its show"
-    finally:
-        receiving.cancel()
-        ended.cancel()
-
-
-async def _first(futures: tuple[asyncio.Future, ...], timeout_s: float | None = None
-                 ) -> asyncio.Future | None:
-    """The first of ``futures`` to finish, or None after ``timeout_s``: what
-    ``asyncio.wait(..., return_when=FIRST_COMPLETED)`` tells, without the sets, the waiter and
-    the bookkeeping it builds per call (this runs twice per request of every session)."""
-    for future in futures:
-        if future.done():
-            return future
-    loop = asyncio.get_running_loop()
-    race = loop.create_future()
-
-    def finished(future: asyncio.Future | None) -> None:
-        if not race.done():
-            race.set_result(future)
-
-    for future in futures:
-        future.add_done_callback(finished)
-    timer = None if timeout_s is None else loop.call_later(timeout_s, finished, None)
-    try:
-        return await race
-    finally:
-        for future in futures:
-            future.remove_done_callback(finished)
-        if timer is not None:
-            timer.cancel()
+        status_, reason, reply = await session.fly(handed, registry.limits.idle_timeout_s)
+    except SessionCancelled:
+        return session.status, session.reason or "the session was ended"
+    except WorkerLost as exc:
+        log.error("live session %s: %s", session.id, exc)
+        return SessionStatus.FAILED, str(exc)
+    if reply is not None:
+        try:
+            await websocket.send_text(reply.decode())
+        except WebSocketDisconnect:
+            return SessionStatus.DISCONNECTED, "the script's connection closed"
+    return status_, reason
 
 
 def _body(message: dict) -> str:
