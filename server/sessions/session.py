@@ -5,10 +5,10 @@ The session's simulator (:class:`server.sessions.flight.Flight`: the grader's
 process of its own (:class:`server.sessions.process.ShowProcess`), so the simulator never
 steps on the event loop nor holds the server's interpreter lock. Once the show is built, the
 script's socket is handed to that process (:meth:`LiveSession.fly`), which serves the
-requests strictly in order, one at a time, until the conversation ends. The engine paces show time to the wall clock at the
-session's speed (``EngineConfig.realtime_factor``) and, at the record rate while anyone watches
-(the hub's ``on_watching``), sends each sample back over the pipe to the session's
-:class:`~server.sessions.frames.FrameHub`.
+requests strictly in order, one at a time, until the conversation ends. The engine paces show
+time to the wall clock at the session's speed (``EngineConfig.realtime_factor``) and, at the
+record rate while anyone watches (the hub's ``on_watching``), sends each sample back over the
+pipe to the session's :class:`~server.sessions.frames.FrameHub`.
 
 Ending a session (:meth:`LiveSession.end`) kills its process (a request still stepping stops
 at once, :class:`SessionCancelled`) and reaps it. Only a session

@@ -61,8 +61,10 @@ class InProcessServer:
 
 
 @contextmanager
-def in_process_server(root: Path, **settings: object) -> Iterator[InProcessServer]:
-    """Seed a database under ``root``, serve it until the block ends."""
+def in_process_server(root: Path, handoff: bool = True, **settings: object
+                      ) -> Iterator[InProcessServer]:
+    """Seed a database under ``root``, serve it until the block ends (on uvicorn's plain
+    WebSocket protocol if not ``handoff``: live sessions are then refused)."""
     url = f"sqlite:///{root / 'data' / 'showlab.db'}"
     world = seed_world(url)
     config = fast_settings(root / "data", url, **settings)
@@ -71,7 +73,7 @@ def in_process_server(root: Path, **settings: object) -> Iterator[InProcessServe
     port = free_port()
     switch_interval = sys.getswitchinterval()  # the session registry sets the process's
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning",
-                                           ws=HandoffWebSocketProtocol))
+                                           ws=HandoffWebSocketProtocol if handoff else "auto"))
     thread = threading.Thread(target=server.run, name="test-uvicorn", daemon=True)
     thread.start()
     deadline = time.monotonic() + 30

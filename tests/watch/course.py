@@ -29,8 +29,8 @@ from server.api.app import create_app
 from server.api.state import open_state
 from server.db.engine import transaction
 from server.db.models import CourseRole, UserRole
-from server.watch.registry import WatchRegistry
 from server.sessions.socket_handoff import HandoffWebSocketProtocol
+from server.watch.registry import WatchRegistry
 from tests.server.conftest import fast_settings
 from tests.viewer.browser_helpers import wait_for
 
