@@ -18,8 +18,11 @@ def test_the_live_benchmark_measures_both_modes_on_a_small_load():
     assert 0 < network["command_rtt_ms_p50"] <= network["command_rtt_ms_p99"]
     assert ratio["embedded_over_network"] > 0 and "load_1min_before" in ratio
     # the CPU per request on each side, and the network's total against the embedded one's
-    for side in ("client", "client_calls", "client_websocket", "server", "workers"):
+    for side in ("client", "client_calls", "client_websocket", "workers"):
         assert network[f"cpu_us_per_request_{side}"] > 0, side
+    # the server only opens and closes the sessions (the workers hold the sockets): a few
+    # clock ticks, or none
+    assert network["cpu_us_per_request_server"] >= 0
     assert network["cpu_us_per_request_client_websocket"] <= \
         network["cpu_us_per_request_client_calls"] <= network["cpu_us_per_request_client"]
     assert embedded["cpu_us_per_request_total"] > 0 and ratio["cpu_over_embedded"] > 0
