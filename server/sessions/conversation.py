@@ -81,6 +81,8 @@ class Conversation:
         self._closed = False
         self._socket_poll = select.poll()
         self._socket_poll.register(sock.fileno(), _READABLE)
+        #: The socket and a pipe, by the pipe's fd (:meth:`next_message` waits on both).
+        self._waiting: dict[int, select.poll] = {}
         self._ping_sent_at: float | None = None
         if unparsed:
             self._protocol.receive_data(unparsed)
@@ -90,9 +92,11 @@ class Conversation:
         """Block for the script's next message (``on_pipe()`` whenever ``pipe_fd`` is
         readable meanwhile); Over on its close, EOF, the idle timeout or a missed pong."""
         rules = self._rules
-        waiting = select.poll()
-        waiting.register(self._sock.fileno(), _READABLE)
-        waiting.register(pipe_fd, _READABLE)
+        waiting = self._waiting.get(pipe_fd)
+        if waiting is None:
+            waiting = self._waiting[pipe_fd] = select.poll()
+            waiting.register(self._sock.fileno(), _READABLE)
+            waiting.register(pipe_fd, _READABLE)
         idle_at = time.monotonic() + rules.idle_timeout_s
         last_heard = time.monotonic()
         while not self._messages:
