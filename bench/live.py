@@ -4,10 +4,14 @@ the same flights on the embedded simulator, in the same run.
 ``python -m server.cli serve`` starts on a free loopback port (a temporary data folder, demo
 data, the live limits raised to fit the load); ``--sessions`` client processes (default 30)
 each fly ``FLIGHT`` with ``--drones`` drones (default 20) as fast as possible
-(``SHOWLAB_SPEED=0``) on a session of their own, all started together. Then the same
-processes fly the same flight embedded (``SHOWLAB_SERVER`` unset), all together again. Each
-process times its own flight (from its first call to the show's end) and, on the network,
-every request's round trip.
+(``SHOWLAB_SPEED=0``) on a session of their own, all started together; once every one has
+its show open, they fly together. Then the same processes fly the same flight embedded
+(``SHOWLAB_SERVER`` unset), together again once every one has built its engine. Each process
+times its own flight (from its first call to the show's end) and, on the network, every
+request's round trip. (The start barrier keeps the processes' starts out of the flights'
+span: importing the simulator costs an embedded process about as much CPU as its flight, and
+without the barrier the first flights shared the machine with the last processes' imports,
+which made the embedded span 1.5x longer than its flights and the ratio look ~1.7x better.)
 
 Figures:
 
@@ -102,6 +106,8 @@ if hasattr(transport, "_exchange"):
             cpu["call_cpu_s"] += time.process_time() - c0
 
     transport._exchange, transport._call = timed, counted
+print("ready", flush=True)  # the show is open: wait until every process's is
+sys.stdin.readline()
 start, cpu0 = time.time(), time.process_time()
 exec(compile(open(sys.argv[1]).read(), sys.argv[1], "exec"), {"__name__": "__main__"})
 show.finish()
@@ -112,22 +118,38 @@ print(json.dumps({"start": start, "end": end, "show_s": show.time_s, "n": show.n
 
 
 def fly_all(folder: Path, env: dict[str, str], sessions: int) -> list[dict]:
-    """Start ``sessions`` runner processes at once; their JSON lines."""
+    """Start ``sessions`` runner processes at once, let them fly together once every one has
+    its show open (so no flight shares the machine with another process's start: importing
+    the simulator, opening a session); their JSON lines."""
     flight, runner = folder / "flight.py", folder / "runner.py"
     flight.write_text(FLIGHT)
     runner.write_text(RUNNER)
     procs = [subprocess.Popen([sys.executable, str(runner), str(flight)], env=env, cwd=folder,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
              for _ in range(sessions)]
-    lines = []
-    for proc in procs:
-        out, err = proc.communicate(timeout=1800)
-        if proc.returncode != 0:
-            for other in procs:
-                other.kill()
-            raise SystemExit(f"bench/live.py: a flight failed:\n{err}")
-        lines.append(json.loads(out.strip().splitlines()[-1]))
-    return lines
+    try:
+        for proc in procs:
+            assert proc.stdout is not None
+            if proc.stdout.readline().strip() != "ready":
+                _, err = proc.communicate(timeout=60)
+                raise SystemExit(f"bench/live.py: a flight failed:\n{err}")
+        lines = []
+        for proc in procs:  # go
+            assert proc.stdin is not None
+            proc.stdin.write("go\n")
+            proc.stdin.flush()
+        for proc in procs:
+            out, err = proc.communicate(timeout=1800)
+            if proc.returncode != 0:
+                raise SystemExit(f"bench/live.py: a flight failed:\n{err}")
+            lines.append(json.loads(out.strip().splitlines()[-1]))
+        return lines
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
 
 
 def process_cpu_s(pid: int) -> tuple[float, float]:
