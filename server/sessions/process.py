@@ -36,6 +36,7 @@ future with :class:`WorkerLost`, naming its exit code.
 from __future__ import annotations
 
 import asyncio
+import gc
 import multiprocessing
 import pickle
 import socket
@@ -98,6 +99,9 @@ def _serve(conn: Connection, plan: FlightPlan, watched, time_s, messages,
     except Exception:  # noqa: BLE001 - reported to the server, which logs it
         conn.send(("error", traceback.format_exc()))
         return
+    # what exists now (the modules, the engine) lives as long as the process: keep the
+    # garbage collector from walking it at every collection of the requests' objects
+    gc.freeze()
 
     def on_pipe() -> None:
         try:
