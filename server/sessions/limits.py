@@ -8,7 +8,6 @@ change and an instructor what to raise.
 
 from __future__ import annotations
 
-import contextlib
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -74,36 +73,37 @@ def _refuse(message: str, setting: str) -> None:
 
 class MessageRate:
     """A token bucket: ``rate`` messages per second on average, bursts of up to one second's
-    worth. Made with :meth:`shared`, its state lives in shared memory behind a lock, so the
-    worker processes of one user's sessions draw from the one bucket; otherwise it is for one
+    worth. Made with :meth:`shared`, its state lives in shared memory, so the worker processes
+    of one user's sessions draw from the one bucket. Shared, it is updated without a lock (a
+    lock shared with the forkserver's processes would be a named semaphore, which a server
+    stopped by a signal leaves to the resource tracker to clean up, with a warning): two of
+    the user's sessions counting a message at the same instant may both read the same state,
+    which lets at most one message more through per such race. Not shared, it is for one
     thread."""
 
-    def __init__(self, rate: float, clock=time.monotonic, state=None, lock=None) -> None:
-        """``state``: a two-slot float array (tokens, when last counted) to keep the bucket
-        in; ``lock``: what guards it."""
+    def __init__(self, rate: float, clock=time.monotonic, state=None) -> None:
+        """``state``: a two-slot float array (tokens, when last counted, s) to keep the
+        bucket in (a new one if None)."""
         self.rate = rate
         self._clock = clock
         self._state = [rate, clock()] if state is None else state
-        self._lock = contextlib.nullcontext() if lock is None else lock
 
     @classmethod
     def shared(cls, rate: float, context) -> MessageRate:
         """A bucket in shared memory of the multiprocessing ``context`` (pass it to the
         processes when they start)."""
-        return cls(rate, state=context.RawArray("d", [rate, time.monotonic()]),
-                   lock=context.Lock())
+        return cls(rate, state=context.RawArray("d", [rate, time.monotonic()]))
 
     def take(self) -> None:
         """Count one message; SessionLimitReached when the rate is exceeded."""
-        with self._lock:
-            state = self._state
-            now = self._clock()
-            tokens = min(self.rate, state[0] + (now - state[1]) * self.rate)
-            state[1] = now
-            if tokens >= 1.0:
-                state[0] = tokens - 1.0
-                return
-            state[0] = tokens
+        state = self._state
+        now = self._clock()
+        tokens = min(self.rate, state[0] + (now - state[1]) * self.rate)
+        state[1] = now
+        if tokens >= 1.0:
+            state[0] = tokens - 1.0
+            return
+        state[0] = tokens
         _refuse(f"more than {self.rate:g} messages per second over your live sessions; "
                 "slow the script's polling loop down (sleep between reads)",
                 "live_max_messages_per_s")

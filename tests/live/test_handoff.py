@@ -17,6 +17,8 @@ from client_api.transports.websocket import WebSocket
 from server.sessions.conversation import OUT_OF_TURN
 from tests.live.server import in_process_server
 from tests.live.test_lifecycle import process_alive, wait_until
+from tests.server.live import LiveServer
+from tests.server.seed import PASSWORD, seed_world
 
 
 def open_raw(server, username: str, **opening) -> tuple[WebSocket, Reply]:
@@ -123,3 +125,22 @@ def test_a_server_that_cannot_hand_sockets_over_refuses_live_sessions(tmp_path):
 def live_session(server, session_id: str):
     """The server's live session ``session_id``."""
     return next(s for s in server.registry.live_sessions() if s.id == session_id)
+
+
+def test_showlab_serve_stopped_after_a_live_session_stops_cleanly(tmp_path):
+    """uvicorn ends a server stopped by SIGTERM with the signal itself (no atexit): nothing the
+    sessions shared with their workers may need cleaning then (a named semaphore did, and the
+    resource tracker warned of it)."""
+    url = f"sqlite:///{tmp_path / 'showlab.db'}"
+    seed_world(url)
+    served = LiveServer(tmp_path / "data", url).start(timeout_s=120.0)
+    try:
+        with served.token_client("stu_a2", PASSWORD) as c:
+            token = c.headers["Authorization"].removeprefix("Bearer ")
+        show = Show.remote(served.url, token, drones=2, speed=0)
+        show.connect(0).takeoff(1.0)
+        show.finish()
+    finally:
+        served.stop()
+    assert "Finished server process" in served.output
+    assert "leaked" not in served.output and "Traceback" not in served.output
