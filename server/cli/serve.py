@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 from collections.abc import Callable
 
 EXIT_BAD_INPUT = 2
@@ -42,6 +43,7 @@ def serve(args: argparse.Namespace) -> int:
 
     from server.accounts.demo import LOGINS_FILE, format_logins, save_logins
     from server.api.app import create_app
+    from server.api.lifespan import at_shutdown
     from server.api.state import open_state
     from server.errors import ShowlabError
     from server.sessions.socket_handoff import HandoffWebSocketProtocol
@@ -64,13 +66,26 @@ def serve(args: argparse.Namespace) -> int:
     print(f"Showlab is starting at {url} (pages; the API's documentation at {url}docs)",
           flush=True)
     app = create_app(settings, state)
-    stop = _start_workers(state)
+    stop = _once(_start_workers(state))
+    at_shutdown(app, stop)  # a SIGTERM ends the process inside uvicorn.run, after its shutdown
     try:
         uvicorn.run(app, host=settings.host, port=settings.port, log_level="info",
                     proxy_headers=True, ws=HandoffWebSocketProtocol)
     finally:
-        stop()
+        stop()  # uvicorn returned instead (Ctrl-C, or it could not start)
     return 0
+
+
+def _once(stop: Callable[[], None]) -> Callable[[], None]:
+    """``stop`` that does its work the first time it is called only."""
+    lock, done = threading.Lock(), []
+
+    def once() -> None:
+        with lock:
+            if not done:
+                done.append(True)
+                stop()
+    return once
 
 
 def _start_workers(state) -> Callable[[], None]:

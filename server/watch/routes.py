@@ -16,11 +16,8 @@ app and closes the registry when the app shuts down.
 
 from __future__ import annotations
 
-import contextlib
 import time
-from collections.abc import AsyncIterator
 from datetime import UTC, datetime
-from typing import Any
 
 from fastapi import APIRouter, FastAPI, Request, WebSocket, status
 from pydantic import BaseModel, ConfigDict, Field
@@ -30,6 +27,7 @@ from starlette.responses import RedirectResponse, Response
 
 from server.api.deps import CurrentUser, Db, State
 from server.api.errors import error_response
+from server.api.lifespan import at_shutdown
 from server.api.state import ServerState
 from server.errors import NotFound
 from server.watch.access import WATCH_COOKIE, WATCH_PARAM, may_connect, may_watch
@@ -176,15 +174,5 @@ def install(app: FastAPI, registry: WatchRegistry | None = None) -> WatchRegistr
     app.state.watch = registry or WatchRegistry()
     app.include_router(router)
     app.include_router(api_router)
-    inner = app.router.lifespan_context
-
-    @contextlib.asynccontextmanager
-    async def lifespan(a: Any) -> AsyncIterator[Any]:
-        async with inner(a) as value:
-            try:
-                yield value
-            finally:
-                await run_in_threadpool(a.state.watch.close)
-
-    app.router.lifespan_context = lifespan
+    at_shutdown(app, lambda: app.state.watch.close())
     return app.state.watch

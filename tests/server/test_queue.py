@@ -125,3 +125,22 @@ def test_killed_server_loses_nothing_and_retries(kind: str, tmp_path: Path) -> N
         assert set(after) == set(before)
         assert {r.status for r in after.values()} == {RunStatus.DONE}
         assert retried["attempts"] == 2 and retried["status"] == "done"
+
+
+def test_a_server_stopped_by_sigterm_finishes_the_run_it_grades(tmp_path: Path) -> None:
+    """SIGTERM (docker compose stop, systemd) while a run is graded: the server stops its
+    workers in its shutdown, so that run finishes (uvicorn ends the process with the signal
+    after its shutdown: code after uvicorn.run never runs then)."""
+    with seeded_server("sqlite", tmp_path, SHOWLAB_WORKERS="1") as (live, _):
+        url = live.env["SHOWLAB_DATABASE_URL"]
+        deadline = time.monotonic() + 60
+        while not (running := [r for r in _runs(url).values()
+                               if r.status == RunStatus.RUNNING]):
+            assert time.monotonic() < deadline, "no run started"
+            time.sleep(0.05)
+        live.stop()
+        assert "Finished server process" in live.output
+        after = _runs(url)
+    assert after[running[0].id].status == RunStatus.DONE
+    assert any(r.status == RunStatus.QUEUED for r in after.values())  # the rest wait
+
