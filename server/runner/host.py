@@ -95,7 +95,7 @@ class ShowHost:
         try:
             self._from_worker.put(("reply", self._handle_now(body)))
         except _ScriptGone:
-            self._from_worker.put(("reply", self._reply()))
+            self._from_worker.put(("reply", self.reply()))
         except BaseException as exc:  # noqa: BLE001 - re-raised in the serving thread
             self._from_worker.put(("raise", exc))
 
@@ -113,7 +113,7 @@ class ShowHost:
         """(On the worker) send ``tick`` as the reply and wait for the script's setpoints."""
         if threading.current_thread() is not self._worker:
             raise _ScriptGone  # no script to ask (the show is finishing)
-        self._from_worker.put(("tick", self._reply(onboard=tick)))
+        self._from_worker.put(("tick", self.reply(onboard=tick)))
         body = self._to_worker.get()
         if body is None:
             raise _ScriptGone
@@ -137,18 +137,18 @@ class ShowHost:
         except ValidationError as exc:
             self.refused += 1
             first = exc.errors()[0]
-            return self._reply(error=ReplyError(message=(
+            return self.reply(error=ReplyError(message=(
                 f"the grader refused a message it does not understand ({first['msg']} at "
                 f"{'.'.join(str(p) for p in first['loc']) or 'top level'}); only client_api's "
                 "calls reach the simulator")))
         try:
-            return self._reply(**self._serve(request))
+            return self.reply(**self._serve(request))
         except DroneError as exc:
-            return self._reply(error=ReplyError(code=exc.code, kind=type(exc).__name__,
+            return self.reply(error=ReplyError(code=exc.code, kind=type(exc).__name__,
                                                 message=str(exc)))
         except (ValueError, KeyError) as exc:
             kind = "ValueError" if isinstance(exc, ValueError) else "KeyError"
-            return self._reply(error=ReplyError(kind=kind, message=str(exc.args[0]) if exc.args
+            return self.reply(error=ReplyError(kind=kind, message=str(exc.args[0]) if exc.args
                                                 else kind))
 
     def finish(self, land_reason: str | None = None):
@@ -208,5 +208,6 @@ class ShowHost:
                 raise ValueError("on-board setpoints came with no on-board tick to answer")
         raise AssertionError(f"unhandled request {request!r}")  # the union is exhaustive
 
-    def _reply(self, **fields) -> bytes:
+    def reply(self, **fields) -> bytes:
+        """A reply's JSON with ``fields`` at the show's current time."""
         return Reply(time_s=self.engine.time_s, **fields).model_dump_json().encode()

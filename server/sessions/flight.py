@@ -91,8 +91,7 @@ class Flight:
     def refusal(self, kind: str, message: str) -> bytes:
         """A reply refusing a request without serving it (``ReplyError(kind, message)``; the
         show time as it is)."""
-        return Reply(time_s=self.host.engine.time_s,
-                     error=ReplyError(kind=kind, message=message)).model_dump_json().encode()
+        return self.host.reply(error=ReplyError(kind=kind, message=message))
 
     def _judge(self) -> None:
         """The script said how it ended: judge it as the grader does and, if it did not end
