@@ -71,8 +71,11 @@ class Over(Exception):
 class Conversation:
     """A server-side WebSocket over a handed socket: whole text messages in, replies out."""
 
-    def __init__(self, sock: socket.socket, unparsed: bytes, rules: Rules) -> None:
-        """``unparsed``: bytes the server had received on the socket but not parsed."""
+    def __init__(self, sock: socket.socket, unparsed: bytes, rules: Rules, pipe_fd: int,
+                 on_pipe: Callable[[], None]) -> None:
+        """``unparsed``: bytes the server had received on the socket but not parsed;
+        ``on_pipe()`` is called whenever ``pipe_fd`` (the server's pipe) is readable while
+        :meth:`next_message` waits."""
         self._sock = sock
         self._protocol = Protocol(Side.SERVER, max_size=rules.max_size)
         self._rules = rules
@@ -81,22 +84,20 @@ class Conversation:
         self._closed = False
         self._socket_poll = select.poll()
         self._socket_poll.register(sock.fileno(), _READABLE)
-        #: The socket and a pipe, by the pipe's fd (:meth:`next_message` waits on both).
-        self._waiting: dict[int, select.poll] = {}
+        #: The socket and the pipe (:meth:`next_message` waits on both).
+        self._waiting = select.poll()
+        self._waiting.register(sock.fileno(), _READABLE)
+        self._waiting.register(pipe_fd, _READABLE)
+        self._pipe_fd, self._on_pipe = pipe_fd, on_pipe
         self._ping_sent_at: float | None = None
         if unparsed:
             self._protocol.receive_data(unparsed)
             self._take()
 
-    def next_message(self, pipe_fd: int, on_pipe: Callable[[], None]) -> bytes:
-        """Block for the script's next message (``on_pipe()`` whenever ``pipe_fd`` is
-        readable meanwhile); Over on its close, EOF, the idle timeout or a missed pong."""
+    def next_message(self) -> bytes:
+        """Block for the script's next message (serving the pipe meanwhile); Over on its
+        close, EOF, the idle timeout or a missed pong."""
         rules = self._rules
-        waiting = self._waiting.get(pipe_fd)
-        if waiting is None:
-            waiting = self._waiting[pipe_fd] = select.poll()
-            waiting.register(self._sock.fileno(), _READABLE)
-            waiting.register(pipe_fd, _READABLE)
         idle_at = time.monotonic() + rules.idle_timeout_s
         last_heard = time.monotonic()
         while not self._messages:
@@ -119,9 +120,9 @@ class Conversation:
                         raise Over(End("disconnected", "the script's connection stopped "
                                        f"answering pings (none for {rules.ping_timeout_s:g} s)"))
                     wake_at = min(wake_at, late_at)
-            for fd, _ in waiting.poll(max(0.0, wake_at - now) * 1e3):
-                if fd == pipe_fd:
-                    on_pipe()
+            for fd, _ in self._waiting.poll(max(0.0, wake_at - now) * 1e3):
+                if fd == self._pipe_fd:
+                    self._on_pipe()
                 elif self._read():
                     last_heard = time.monotonic()
         return self._messages.popleft()
@@ -202,14 +203,14 @@ class Conversation:
                 raise Over(End("disconnected", DISCONNECTED)) from None
 
 
-def converse(conversation: Conversation, flight, rate: MessageRate, count: Callable[[], None],
-             pipe_fd: int, on_pipe: Callable[[], None]) -> End:
+def converse(conversation: Conversation, flight, rate: MessageRate, count: Callable[[], None]
+             ) -> End:
     """Answer the script's requests with ``flight`` (a :class:`~server.sessions.flight.Flight`)
     until the conversation ends; how it ended. ``count()`` counts each message; one over the
     user's ``rate`` gets a refusal and the session goes on."""
     try:
         while True:
-            body = conversation.next_message(pipe_fd, on_pipe)
+            body = conversation.next_message()
             count()
             try:
                 rate.take()

@@ -103,25 +103,28 @@ def _serve(conn: Connection, plan: FlightPlan, watched, time_s, messages,
     # garbage collector from walking it at every collection of the requests' objects
     gc.freeze()
 
+    def send_latest() -> None:  # FRAME_NOW: a watcher has just come
+        if flight.latest is not None:
+            conn.send(("frame", flight.latest))
+
     def on_pipe() -> None:
         try:
             message = conn.recv_bytes()
         except (EOFError, OSError):
             raise Over(End("failed", "the server went")) from None
-        if message[:1] == FRAME_NOW and flight.latest is not None:
-            conn.send(("frame", flight.latest))
+        if message[:1] == FRAME_NOW:
+            send_latest()
 
     try:
         while (message := conn.recv_bytes())[:1] != SOCKET:
-            if flight.latest is not None:  # FRAME_NOW
-                conn.send(("frame", flight.latest))
+            send_latest()
         unparsed, rules = pickle.loads(message[1:])
         sock = socket.socket(fileno=reduction.recv_handle(conn))
     except (EOFError, OSError):
         return
-    talk = Conversation(sock, unparsed, rules)
+    talk = Conversation(sock, unparsed, rules, conn.fileno(), on_pipe)
     try:
-        end = converse(talk, flight, rate, _counter(messages), conn.fileno(), on_pipe)
+        end = converse(talk, flight, rate, _counter(messages))
         conn.send(("end", end))
     except OSError:  # the server went
         return

@@ -9,6 +9,7 @@ import os
 import socket
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import pytest
@@ -64,6 +65,12 @@ class Pair:
     pipe: int               # the worker's pipe from the server: read end
     pipe_w: int             # and its write end
 
+    def talk(self, rules: Rules, unparsed: bytes = b"",
+             on_pipe: Callable[[], None] | None = None) -> Conversation:
+        """The worker's conversation on ``ours`` (the pipe must stay silent unless
+        ``on_pipe`` serves it)."""
+        return Conversation(self.ours, unparsed, rules, self.pipe, on_pipe or ignore)
+
 
 @pytest.fixture
 def pair():
@@ -82,49 +89,47 @@ def ignore() -> None:
 
 
 def test_messages_in_order_and_replies_out(pair):
-    ours, script, pipe = pair.ours, pair.script, pair.pipe
-    talk = Conversation(ours, b"", Rules(idle_timeout_s=5.0))
+    script = pair.script
+    talk = pair.talk(Rules(idle_timeout_s=5.0))
     script.send("one")
     script.send("two")
-    assert talk.next_message(pipe, ignore) == b"one"
-    assert talk.next_message(pipe, ignore) == b"two"
+    assert talk.next_message() == b"one"
+    assert talk.next_message() == b"two"
     talk.send(b"reply")
     assert [f.data for f in script.frames()] == [b"reply"]
 
 
 def test_bytes_the_server_had_read_come_first(pair):
-    ours, pipe = pair.ours, pair.pipe
     early = Protocol(Side.CLIENT)
     early.send_text(b"early")
-    talk = Conversation(ours, b"".join(early.data_to_send()), Rules(idle_timeout_s=5.0))
-    assert talk.next_message(pipe, ignore) == b"early"
+    talk = pair.talk(Rules(idle_timeout_s=5.0), b"".join(early.data_to_send()))
+    assert talk.next_message() == b"early"
 
 
 def test_silence_past_the_idle_timeout_ends_it(pair):
-    ours, pipe = pair.ours, pair.pipe
-    talk = Conversation(ours, b"", Rules(idle_timeout_s=0.3, ping_interval_s=None))
+    talk = pair.talk(Rules(idle_timeout_s=0.3, ping_interval_s=None))
     started = time.monotonic()
     with pytest.raises(Over) as over:
-        talk.next_message(pipe, ignore)
+        talk.next_message()
     assert 0.3 <= time.monotonic() - started < 2.0
     assert over.value.args[0].status == "idle"
     assert "sent nothing for 0.3 s (the server's idle timeout" in over.value.args[0].reason
 
 
 def test_a_silent_script_is_pinged_and_ended_if_it_does_not_answer(pair):
-    ours, script, pipe = pair.ours, pair.script, pair.pipe
-    talk = Conversation(ours, b"", Rules(idle_timeout_s=30.0, ping_interval_s=0.2,
+    script = pair.script
+    talk = pair.talk(Rules(idle_timeout_s=30.0, ping_interval_s=0.2,
                                          ping_timeout_s=0.3))
     with pytest.raises(Over) as over:
-        talk.next_message(pipe, ignore)
+        talk.next_message()
     assert over.value.args[0] == End("disconnected", "the script's connection stopped "
                                                      "answering pings (none for 0.3 s)")
     assert [f.opcode for f in script.frames()] == [Opcode.PING]
 
 
 def test_a_script_that_answers_pings_stays(pair):
-    ours, script, pipe = pair.ours, pair.script, pair.pipe
-    talk = Conversation(ours, b"", Rules(idle_timeout_s=1.5, ping_interval_s=0.2,
+    script = pair.script
+    talk = pair.talk(Rules(idle_timeout_s=1.5, ping_interval_s=0.2,
                                          ping_timeout_s=0.3))
     answered: list[Frame] = []
 
@@ -139,14 +144,13 @@ def test_a_script_that_answers_pings_stays(pair):
     answering = threading.Thread(target=answer, daemon=True)
     answering.start()
     with pytest.raises(Over) as over:  # ends by the idle timeout, not a missed pong
-        talk.next_message(pipe, ignore)
+        talk.next_message()
     assert over.value.args[0].status == "idle"
     assert len(answered) >= 3
 
 
 def test_the_pipe_is_served_while_waiting(pair):
-    ours, script, pipe = pair.ours, pair.script, pair.pipe
-    talk = Conversation(ours, b"", Rules(idle_timeout_s=5.0))
+    script, pipe = pair.script, pair.pipe
     os.write(pair.pipe_w, b"x")
     served = []
 
@@ -154,13 +158,14 @@ def test_the_pipe_is_served_while_waiting(pair):
         served.append(os.read(pipe, 1))
         script.send("after")
 
-    assert talk.next_message(pipe, on_pipe) == b"after"
+    talk = pair.talk(Rules(idle_timeout_s=5.0), on_pipe=on_pipe)
+    assert talk.next_message() == b"after"
     assert served == [b"x"]
 
 
 def test_a_message_mid_request_ends_it(pair):
-    ours, script = pair.ours, pair.script
-    talk = Conversation(ours, b"", Rules(idle_timeout_s=5.0))
+    script = pair.script
+    talk = pair.talk(Rules(idle_timeout_s=5.0))
     talk.check()  # nothing came: the request goes on
     script.send("too soon")
     time.sleep(0.05)
@@ -170,8 +175,8 @@ def test_a_message_mid_request_ends_it(pair):
 
 
 def test_the_script_going_mid_request_ends_it(pair):
-    ours, script = pair.ours, pair.script
-    talk = Conversation(ours, b"", Rules(idle_timeout_s=5.0))
+    script = pair.script
+    talk = pair.talk(Rules(idle_timeout_s=5.0))
     script.sock.close()
     time.sleep(0.05)
     with pytest.raises(Over) as over:
@@ -190,24 +195,24 @@ class EchoFlight:
 
 
 def test_converse_answers_until_the_show_finishes_and_leaves_its_reply_to_the_server(pair):
-    ours, script, pipe = pair.ours, pair.script, pair.pipe
+    script = pair.script
     count = []
     script.send("one")
     script.send("finish")
-    end = converse(Conversation(ours, b"", Rules(idle_timeout_s=5.0)), EchoFlight(),
-                   MessageRate(100.0), lambda: count.append(1), pipe, ignore)
+    end = converse(pair.talk(Rules(idle_timeout_s=5.0)), EchoFlight(),
+                   MessageRate(100.0), lambda: count.append(1))
     assert end == End("finished", "the script finished its show", b"FINISH", "kept")
     assert [f.data for f in script.frames()] == [b"ONE"]  # the last reply is the server's
     assert len(count) == 2
 
 
 def test_converse_refuses_a_message_over_the_rate_and_goes_on(pair):
-    ours, script, pipe = pair.ours, pair.script, pair.pipe
+    script = pair.script
     for text in ("one", "two", "three"):
         script.send(text)
     script.sock.shutdown(socket.SHUT_WR)
-    end = converse(Conversation(ours, b"", Rules(idle_timeout_s=5.0)), EchoFlight(),
-                   MessageRate(2.0, clock=lambda: 0.0), lambda: None, pipe, ignore)
+    end = converse(pair.talk(Rules(idle_timeout_s=5.0)), EchoFlight(),
+                   MessageRate(2.0, clock=lambda: 0.0), lambda: None)
     assert end == End("disconnected", DISCONNECTED)
     replies = []
     while len(replies) < 3:
