@@ -108,17 +108,13 @@ class LiveSession:
     def messages(self) -> int:
         """Messages the script has sent since its OpenSession (kept once ended)."""
         process = self.process
-        if process is not None:
-            self._messages = process.messages
-        return self._messages
+        return self._messages if process is None else process.messages
 
     @property
     def time_s(self) -> float:
         """Show time of the last recorded frame, s (watched or not; kept once ended)."""
         process = self.process
-        if process is not None:
-            self._show_time_s = process.time_s
-        return self._show_time_s
+        return self._show_time_s if process is None else process.time_s
 
     def visible_to(self, who: Principal) -> bool:
         """Its owner, admins and the staff of its courses see (and may end) it."""
@@ -169,10 +165,6 @@ class LiveSession:
         if end.kept is not None:
             await asyncio.to_thread(self._keep, end.kept)
         return SessionStatus(end.status), end.reason, end.reply
-
-    async def ended(self) -> None:
-        """Return once the session has ended."""
-        await self._ended.wait()
 
     async def end(self, status: SessionStatus, reason: str) -> None:
         """Stop the worker process (a request still stepping stops at once) and reap it,
