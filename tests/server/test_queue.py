@@ -86,6 +86,15 @@ def test_recover_retries_once_then_fails(db_factory, hasher) -> None:
     assert recover(db_factory) == (0, 0)
 
 
+def _running(url: str, timeout_s: float = 60.0) -> list[Run]:
+    """The runs being graded, once there is one."""
+    deadline = time.monotonic() + timeout_s
+    while not (running := [r for r in _runs(url).values() if r.status == RunStatus.RUNNING]):
+        assert time.monotonic() < deadline, "no run started"
+        time.sleep(0.05)
+    return running
+
+
 def _runs(url: str) -> dict[int, Run]:
     engine = make_engine(url)
     try:
@@ -101,11 +110,7 @@ def test_killed_server_loses_nothing_and_retries(kind: str, tmp_path: Path) -> N
     interrupted one is graded again (attempt 2), and every run finishes."""
     with seeded_server(kind, tmp_path, SHOWLAB_WORKERS="1") as (live, world):
         url = live.env["SHOWLAB_DATABASE_URL"]
-        deadline = time.monotonic() + 60
-        while not (running := [r for r in _runs(url).values()
-                               if r.status == RunStatus.RUNNING]):
-            assert time.monotonic() < deadline, "no run started"
-            time.sleep(0.05)
+        running = _running(url)
         live.kill()
         before = _runs(url)
         interrupted = running[0].id
@@ -133,11 +138,7 @@ def test_a_server_stopped_by_sigterm_finishes_the_run_it_grades(tmp_path: Path) 
     after its shutdown: code after uvicorn.run never runs then)."""
     with seeded_server("sqlite", tmp_path, SHOWLAB_WORKERS="1") as (live, _):
         url = live.env["SHOWLAB_DATABASE_URL"]
-        deadline = time.monotonic() + 60
-        while not (running := [r for r in _runs(url).values()
-                               if r.status == RunStatus.RUNNING]):
-            assert time.monotonic() < deadline, "no run started"
-            time.sleep(0.05)
+        running = _running(url)
         live.stop()
         assert "Finished server process" in live.output
         after = _runs(url)
