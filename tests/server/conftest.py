@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import os
 import secrets
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+from psycopg.errors import InsufficientPrivilege
 from sqlalchemy import Engine, create_engine, text
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import ProgrammingError
 
 from server.db.engine import make_engine
 from server.settings import Settings
@@ -38,9 +41,23 @@ def fresh_postgres_database() -> Iterator[str]:
     try:
         yield make_url(POSTGRES_URL).set(database=name).render_as_string(hide_password=False)
     finally:
-        with admin.connect() as conn:
-            conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+        _drop_database(admin, name)
         admin.dispose()
+
+
+def _drop_database(admin: Engine, name: str, attempts: int = 100) -> None:
+    """``DROP DATABASE ... WITH (FORCE)``. An autovacuum worker on the database runs as the
+    superuser, whose backend the test role may not terminate ("must be a member of the role
+    whose process is being terminated"); it ends within moments, so try again meanwhile."""
+    for attempt in range(attempts):
+        try:
+            with admin.connect() as conn:
+                conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+            return
+        except ProgrammingError as exc:
+            if not isinstance(exc.orig, InsufficientPrivilege) or attempt == attempts - 1:
+                raise
+            time.sleep(0.05)
 
 
 @pytest.fixture
