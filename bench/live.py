@@ -85,6 +85,7 @@ from client_api import current_show
 show = current_show()
 transport = show.transport
 rtt = defaultdict(list)
+timed_bodies = []
 cpu = {"wire_cpu_s": 0.0, "call_cpu_s": 0.0}
 if hasattr(transport, "_exchange"):
     exchange, call = transport._exchange, transport._call
@@ -93,8 +94,7 @@ if hasattr(transport, "_exchange"):
         t0, c0 = time.perf_counter(), time.process_time()
         answer = exchange(body)
         t1, c1 = time.perf_counter(), time.process_time()
-        kind = json.loads(body)["type"]
-        rtt[kind].append(t1 - t0)
+        timed_bodies.append((body, t1 - t0))  # sorted by kind after the flight
         cpu["wire_cpu_s"] += c1 - c0
         return answer
 
@@ -112,6 +112,8 @@ start, cpu0 = time.time(), time.process_time()
 exec(compile(open(sys.argv[1]).read(), sys.argv[1], "exec"), {"__name__": "__main__"})
 show.finish()
 end = time.time()
+for body, seconds in timed_bodies:
+    rtt[json.loads(body)["type"]].append(seconds)
 print(json.dumps({"start": start, "end": end, "show_s": show.time_s, "n": show.n_drones,
                   "rtt": rtt, "cpu_s": time.process_time() - cpu0, **cpu}))
 """

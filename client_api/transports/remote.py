@@ -93,12 +93,11 @@ class RemoteTransport(RequestTransport):
 
     def _exchange(self, body: bytes) -> bytes:
         try:
-            answer = self._ws.exchange(body.decode())
+            return self._ws.exchange(body)
         except ConnectionClosed as exc:
             raise TransportError(_closed(exc)) from None
         except (OSError, WebSocketException) as exc:
             raise TransportError(f"the connection to the course server broke: {exc}") from None
-        return answer.encode() if isinstance(answer, str) else answer
 
 
 def open_remote(server: str, token: str, **fields: Any) -> RemoteTransport:

@@ -5,7 +5,11 @@ message to the caller through a condition variable: every reply then costs two t
 wake-ups and an interpreter-lock hand-over in the script's process (about 0.3 ms of CPU per
 request, most of a live session's client cost). A live session is strictly one request, one
 reply, so :class:`WebSocket` drives ``websockets``' sans-I/O :class:`ClientProtocol` itself:
-:meth:`exchange` writes the request and reads until its reply, in the caller's thread.
+:meth:`exchange` writes the request and reads until its reply, in the caller's thread. The
+protocol does the handshake; after it, the requests and replies are framed by
+:class:`~client_api.transports.framing.Framing` (the server sends no frame before the
+script's first message, so the framing starts at a frame boundary) and the protocol sees only
+the rest (pings, the closing handshake).
 
 The course server pings every connection (uvicorn: every 20 s, closing it if no pong comes
 within 20 s), and a script may compute for longer between two calls. The protocol answers a
@@ -24,10 +28,11 @@ import time
 from collections import deque
 
 from websockets.client import ClientProtocol
-from websockets.frames import Frame, Opcode
 from websockets.http11 import USER_AGENT, Response
 from websockets.protocol import State
 from websockets.uri import parse_uri
+
+from client_api.transports.framing import Framing
 
 #: How often the keepalive thread looks for pings while no exchange is running, s (well
 #: inside the server's 20 s pong timeout).
@@ -56,9 +61,8 @@ class WebSocket:
                 sock = ssl.create_default_context().wrap_socket(sock, server_hostname=uri.host)
             self._sock = sock
             self._protocol = ClientProtocol(uri, max_size=max_size)
-            self._messages: deque[str | bytes] = deque()
-            self._fragments: list[bytes] = []
-            self._text = True  # the message being received is text (else binary)
+            self._messages: deque[bytes] = deque()
+            self._framing = Framing(self._protocol, max_size)
             self._handshake(headers, time.monotonic() + timeout_s)
             sock.settimeout(None)
         except BaseException:
@@ -70,14 +74,14 @@ class WebSocket:
                                            name="showlab-websocket-keepalive")
         self._keepalive.start()
 
-    def exchange(self, text: str) -> str | bytes:
-        """Send ``text``, return the next message from the server. Once the server has
+    def exchange(self, text: bytes) -> bytes:
+        """Send ``text`` (UTF-8) as a text message, return the next message from the server
+        (its payload: a text message's UTF-8, a binary one's bytes). Once the server has
         closed the connection (the keepalive thread may have read its close frame), raises
         its ``ConnectionClosed``, with its code and reason."""
         with self._lock:
-            if self._protocol.state is State.OPEN:
-                self._protocol.send_text(text.encode())
-                self._flush()
+            if self._framing.can_send():
+                self._sock.sendall(self._framing.encode_text(text))
             while not self._messages:
                 self._read()
             return self._messages.popleft()
@@ -121,7 +125,7 @@ class WebSocket:
                 raise protocol.handshake_exc
             if events:
                 assert isinstance(events[0], Response)
-                self._take(events[1:])
+                self._take(self._framing.messages(events[1:]))
                 return
             if not data:
                 raise ConnectionError("the server closed the connection during the handshake")
@@ -133,27 +137,13 @@ class WebSocket:
         if protocol.state is State.CLOSED:
             raise protocol.close_exc
         data = self._sock.recv(READ_BYTES)
-        if data:
-            protocol.receive_data(data)
-        else:
-            protocol.receive_eof()
-        self._take(protocol.events_received())
+        self._take(self._framing.receive(data) if data else self._framing.receive_eof())
         self._flush()
         if not data and not self._messages:
             raise protocol.close_exc
 
-    def _take(self, events: list) -> None:
-        for frame in events:
-            if not isinstance(frame, Frame):
-                continue
-            if frame.opcode in (Opcode.TEXT, Opcode.BINARY, Opcode.CONT):
-                if frame.opcode is not Opcode.CONT:
-                    self._text = frame.opcode is Opcode.TEXT
-                self._fragments.append(frame.data)
-                if frame.fin:
-                    data = b"".join(self._fragments)
-                    self._fragments.clear()
-                    self._messages.append(data.decode() if self._text else data)
+    def _take(self, received: list) -> None:
+        self._messages.extend(event for event in received if isinstance(event, bytes))
 
     def _flush(self) -> None:
         for data in self._protocol.data_to_send():

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from websockets.frames import Frame, Opcode
 from websockets.protocol import Protocol, Side
 
+from client_api.transports.framing import Framing
 from server.sessions.limits import MessageRate, SessionLimitReached
 
 #: Bytes read from the socket at a time.
@@ -78,9 +79,9 @@ class Conversation:
         :meth:`next_message` waits."""
         self._sock = sock
         self._protocol = Protocol(Side.SERVER, max_size=rules.max_size)
+        self._framing = Framing(self._protocol, rules.max_size)
         self._rules = rules
         self._messages: deque[bytes] = deque()
-        self._fragments: list[bytes] = []
         self._closed = False
         self._socket_poll = select.poll()
         self._socket_poll.register(sock.fileno(), _READABLE)
@@ -91,8 +92,7 @@ class Conversation:
         self._pipe_fd, self._on_pipe = pipe_fd, on_pipe
         self._ping_sent_at: float | None = None
         if unparsed:
-            self._protocol.receive_data(unparsed)
-            self._take()
+            self._take(self._framing.receive(unparsed))
 
     def next_message(self) -> bytes:
         """Block for the script's next message (serving the pipe meanwhile); Over on its
@@ -139,8 +139,9 @@ class Conversation:
 
     def send(self, text: bytes) -> None:
         """One text message to the script (Over if the connection has gone)."""
-        self._protocol.send_text(text)
-        self._flush()
+        if not self._framing.can_send():
+            raise Over(End("disconnected", DISCONNECTED))
+        self._write(self._framing.encode_text(text))
 
     # -------------------------------------------------------------------- the wire
     def _read(self) -> bool:
@@ -153,23 +154,18 @@ class Conversation:
         except OSError:
             data = b""
         if data:
-            self._protocol.receive_data(data)
+            frames = self._framing.receive(data)
         else:
-            self._protocol.receive_eof()
+            frames = self._framing.receive_eof()
             self._closed = True
-        self._take()
+        self._take(frames)
         self._flush()
         return True
 
-    def _take(self) -> None:
-        for event in self._protocol.events_received():
-            if not isinstance(event, Frame):
-                continue
-            if event.opcode in (Opcode.TEXT, Opcode.BINARY, Opcode.CONT):
-                self._fragments.append(event.data)
-                if event.fin:
-                    self._messages.append(b"".join(self._fragments))
-                    self._fragments.clear()
+    def _take(self, received: list[bytes | Frame]) -> None:
+        for event in received:
+            if isinstance(event, bytes):
+                self._messages.append(event)
             elif event.opcode is Opcode.CLOSE:
                 self._closed = True
             elif event.opcode is Opcode.PONG:

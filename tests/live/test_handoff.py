@@ -27,7 +27,7 @@ def open_raw(server, username: str, **opening) -> tuple[WebSocket, Reply]:
                    {"Authorization": f"Bearer {server.token(username)[0]}"},
                    max_size=MAX_MESSAGE_BYTES, timeout_s=30.0)
     first = OpenSession(version=PROTOCOL_VERSION, speed=1.0, **opening)
-    return ws, Reply.model_validate_json(ws.exchange(first.model_dump_json()))
+    return ws, Reply.model_validate_json(ws.exchange(first.model_dump_json().encode()))
 
 
 def send_raw(ws: WebSocket, text: str) -> None:
