@@ -24,14 +24,19 @@ from dataclasses import dataclass
 
 from uvicorn.protocols.websockets.websockets_sansio_impl import WebSocketsSansIOProtocol
 
-from server.sessions.conversation import OUT_OF_TURN
+from server.sessions.conversation import DISCONNECTED, OUT_OF_TURN
 
 #: The scope's ``extensions`` key of the :class:`SocketHandoff`.
 EXTENSION = "showlab.socket_handoff"
 
 
 class HandoffRefused(Exception):
-    """The connection cannot be handed over (it is closing, or a message is waiting)."""
+    """The connection cannot be handed over: it is closing (``status`` "disconnected") or a
+    message is waiting (the script spoke out of turn: "ended"); ``reason`` says which."""
+
+    def __init__(self, status: str, reason: str) -> None:
+        super().__init__(reason)
+        self.status, self.reason = status, reason
 
 
 @dataclass(frozen=True)
@@ -75,9 +80,9 @@ class HandoffWebSocketProtocol(WebSocketsSansIOProtocol):
     def hand_off(self, on_shutdown: Callable[[], None]) -> HandedSocket:
         if (not self.handshake_complete or self.close_sent or self.disconnected
                 or self.transport.is_closing()):
-            raise HandoffRefused("the script's connection closed")
+            raise HandoffRefused("disconnected", DISCONNECTED)
         if not self.queue.empty() or self.frames:
-            raise HandoffRefused(OUT_OF_TURN)
+            raise HandoffRefused("ended", OUT_OF_TURN)
         self.stop_keepalive()
         if not self.read_paused:
             self.read_paused = True

@@ -14,7 +14,7 @@ from client_api import Show, TransportError
 from client_api.protocol import PROTOCOL_VERSION, OpenSession, Reply, SleepRequest, TelemetryRequest
 from client_api.transports.remote import MAX_MESSAGE_BYTES, sessions_url
 from client_api.transports.websocket import WebSocket
-from server.sessions.conversation import OUT_OF_TURN
+from server.sessions.conversation import DISCONNECTED, OUT_OF_TURN
 from tests.live.server import in_process_server
 from tests.live.test_lifecycle import process_alive, wait_until
 from tests.server.live import LiveServer
@@ -86,6 +86,25 @@ def test_a_request_sent_before_the_session_s_first_reply_ends_it(server):
     send_raw(ws, TelemetryRequest(drone=0).model_dump_json())  # while the show starts
     assert close_reason(ws) == OUT_OF_TURN[:123]
     ws._sock.close()
+
+
+def test_a_script_gone_before_the_session_s_first_reply_leaves_it_disconnected(server):
+    with server.bearer("stu_a2") as api:
+        before = {s["id"] for s in api.get("/sessions").json()["items"]}
+        ws = WebSocket(sessions_url(server.url),
+                       {"Authorization": api.headers["Authorization"]},
+                       max_size=MAX_MESSAGE_BYTES, timeout_s=30.0)
+        opening = OpenSession(version=PROTOCOL_VERSION, speed=0.0, settings={"n_drones": 1})
+        send_raw(ws, opening.model_dump_json())
+        ws._sock.close()  # gone while the show starts, before its socket is handed over
+
+        def ended() -> list[dict]:
+            found = [s for s in api.get("/sessions").json()["items"] if s["id"] not in before]
+            return [s for s in found if s["ended_at"] is not None]
+
+        wait_until(ended, what="the session to end")
+        (session,) = ended()
+    assert (session["status"], session["reason"]) == ("disconnected", DISCONNECTED)
 
 
 def test_a_stopping_server_ends_its_handed_sessions_and_tells_the_script(tmp_path):

@@ -32,6 +32,7 @@ from server.api.errors import error_response
 from server.api.schemas import Page as PageOut
 from server.db.engine import transaction
 from server.errors import NotAuthenticated, NotFound, ShowlabError
+from server.sessions.conversation import DISCONNECTED
 from server.sessions.limits import SessionLimitReached
 from server.sessions.people import Principal, connection_user, principal
 from server.sessions.process import WorkerLost
@@ -247,15 +248,14 @@ async def _open(websocket: WebSocket, state, registry: SessionRegistry, who: Pri
     try:  # before the answer, so that nothing the script sends next is read here
         handed = handoff.take(on_shutdown=server_stopping)
     except HandoffRefused as exc:
-        await registry.close(session, SessionStatus.ENDED, str(exc))
-        await _close(websocket, CLOSE_POLICY, str(exc))
+        await registry.close(session, SessionStatus(exc.status), exc.reason)
+        await _close(websocket, CLOSE_POLICY, exc.reason)
         return None
     try:
         await websocket.send_text(Reply(time_s=0.0, show=show_info, session=session.info)
                                   .model_dump_json())
     except WebSocketDisconnect:  # the script went while its show started
-        await registry.close(session, SessionStatus.DISCONNECTED,
-                             "the script's connection closed")
+        await registry.close(session, SessionStatus.DISCONNECTED, DISCONNECTED)
         return None
     return session, handed
 
@@ -286,7 +286,7 @@ async def _serve(websocket: WebSocket, registry: SessionRegistry, session: LiveS
         try:
             await websocket.send_text(reply.decode())
         except WebSocketDisconnect:
-            return SessionStatus.DISCONNECTED, "the script's connection closed"
+            return SessionStatus.DISCONNECTED, DISCONNECTED
     return status_, reason
 
 
