@@ -13,6 +13,11 @@ span: importing the simulator costs an embedded process about as much CPU as its
 without the barrier the first flights shared the machine with the last processes' imports,
 which made the embedded span 1.5x longer than its flights and the ratio look ~1.7x better.)
 
+This repeats ``--rounds`` times (default 3), network then embedded each time, on the same
+server: the machine's speed drifts over minutes (the same embedded half took 5.4-9.9 s in
+runs minutes apart), so each round's ratio compares two halves seconds apart and the run
+reports their median.
+
 Figures:
 
 * ``round_trip``: per-command round trip (a ``submit``: the command to the ground station and
@@ -21,14 +26,16 @@ Figures:
   step the show include the simulation's compute). Goal: command p99 under 50 ms.
 * ``throughput``: aggregate simulated drone-seconds per wall second (the sum over sessions of
   drones x show duration, over the span from the first flight's start to the last one's end),
-  network and embedded, and their ratio. Goal: the network within 2x of embedded.
+  network and embedded, and their ratio (each round's, and their median). Goal: the network
+  within 2x of embedded.
 
-Prints JSON lines (one per mode, then the comparison); the last line has the machine's 1-minute
-load average before and after: on a shared machine other work slows both modes. The server is
+Prints JSON lines (one per mode and round, then the comparison: the p99 over every round's
+commands, the median ratios); the last line has the machine's 1-minute load average before
+and after: on a shared machine other work slows both modes. The server is
 stopped by its PID in every case.
 
-    .venv/bin/python bench/live.py [--sessions 30] [--drones 20] [--fidelity dynamic]
-    .venv/bin/python bench/live.py --quick      # 4 sessions of 5 drones
+    .venv/bin/python bench/live.py [--sessions 30] [--drones 20] [--fidelity dynamic] [--rounds 3]
+    .venv/bin/python bench/live.py --quick      # 4 sessions of 5 drones, one round
 """
 
 from __future__ import annotations
@@ -36,6 +43,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -179,18 +187,17 @@ def forkserver(pid: int) -> int:
     raise SystemExit("bench/live.py: the server started no forkserver (no live session ran)")
 
 
-def server_cpu(pid: int, before_s: float) -> dict[str, float]:
-    """CPU seconds of the server process since ``before_s`` and of the session worker
-    processes it ran (reaped by its forkserver, so building each session's engine counts:
-    the embedded flights build theirs before they start timing), once every session has
-    ended."""
+def server_cpu(pid: int) -> dict[str, float]:
+    """CPU seconds so far of the server process and of the session worker processes it ran
+    (reaped by its forkserver, so building each session's engine counts: the embedded
+    flights build theirs before they start timing), once every session has ended."""
     fork = forkserver(pid)
     deadline = time.monotonic() + 30.0
     while children(fork) and time.monotonic() < deadline:  # sessions still closing
         time.sleep(0.1)
     own, _ = process_cpu_s(pid)
     _, workers = process_cpu_s(fork)  # its own CPU is its preloading, before any session
-    return {"server_cpu_s": own - before_s, "workers_cpu_s": workers}
+    return {"server_cpu_s": own, "workers_cpu_s": workers}
 
 
 def cpu_split(flights: list[dict], requests: int, server: dict[str, float] | None
@@ -233,7 +240,10 @@ def mode_line(mode: str, flights: list[dict]) -> dict:
     return line
 
 
-def run(sessions: int, drones: int, fidelity: str) -> list[dict]:
+def run(sessions: int, drones: int, fidelity: str, rounds: int = 1) -> list[dict]:
+    """``rounds`` times the network flights then the embedded ones: a line per mode and
+    round, then the comparison (the median of the rounds' ratios: the machine's speed drifts
+    over minutes, and each round compares two halves a few seconds apart)."""
     load_before = os.getloadavg()[0]
     base = {k: v for k, v in os.environ.items() if not k.startswith("SHOWLAB_")}
     show = {"SHOWLAB_DRONES": str(drones), "SHOWLAB_FIDELITY": fidelity, "SHOWLAB_SEED": "1",
@@ -243,6 +253,7 @@ def run(sessions: int, drones: int, fidelity: str) -> list[dict]:
               "SHOWLAB_LIVE_MAX_DRONES": str(sessions * drones + 1),
               "SHOWLAB_LIVE_MAX_DRONES_PER_USER": str(sessions * drones + 1),
               "SHOWLAB_LIVE_MAX_MESSAGES_PER_S": "1000000", "SHOWLAB_DEMO": "1"}
+    lines, ratios, cpus, submits = [], [], [], []
     with tempfile.TemporaryDirectory(prefix="showlab-bench-live-") as tmp:
         folder = Path(tmp)
         server = LiveServer(folder / "data", **limits)
@@ -254,25 +265,33 @@ def run(sessions: int, drones: int, fidelity: str) -> list[dict]:
             token = client.post("/tokens", json={"name": "bench"}).json()["secret"]
             client.close()
             assert server.proc is not None
-            before_s, _ = process_cpu_s(server.proc.pid)
-            network = fly_all(folder, {**base, **show, "SHOWLAB_SERVER": server.url,
-                                       "SHOWLAB_TOKEN": token, "SHOWLAB_SPEED": "0"}, sessions)
-            on_server = server_cpu(server.proc.pid, before_s)
+            remote = {**base, **show, "SHOWLAB_SERVER": server.url, "SHOWLAB_TOKEN": token,
+                      "SHOWLAB_SPEED": "0"}
+            before = {"server_cpu_s": process_cpu_s(server.proc.pid)[0], "workers_cpu_s": 0.0}
+            for round_ in range(1, rounds + 1):
+                network = fly_all(folder, remote, sessions)
+                after = server_cpu(server.proc.pid)
+                on_server = {k: after[k] - before[k] for k in after}
+                before = after
+                embedded = fly_all(folder, {**base, **show}, sessions)
+                net, emb = mode_line("network", network), mode_line("embedded", embedded)
+                # the same flights make the same requests: the network's count is embedded's
+                net.update(cpu_split(network, net["requests"], on_server), round=round_)
+                emb.update(cpu_split(embedded, net["requests"], None), round=round_)
+                lines += [net, emb]
+                ratios.append(emb["drone_s_per_wall_s"] / net["drone_s_per_wall_s"])
+                cpus.append(net["cpu_us_per_request_total"] / emb["cpu_us_per_request_total"])
+                submits += [x for f in network for x in f["rtt"].get("submit", [])]
         finally:
             server.stop()
-        embedded = fly_all(folder, {**base, **show}, sessions)
-    lines = [mode_line("network", network), mode_line("embedded", embedded)]
-    net, emb = lines
-    # the same flights make the same requests: the network's count is the embedded one's too
-    net.update(cpu_split(network, net["requests"], on_server))
-    emb.update(cpu_split(embedded, net["requests"], None))
-    ratio = emb["drone_s_per_wall_s"] / net["drone_s_per_wall_s"]
-    lines.append({"bench": "live", "mode": "ratio", "embedded_over_network": round(ratio, 2),
+    ratio, p99 = statistics.median(ratios), round(1e3 * percentile(submits, 99), 2)
+    lines.append({"bench": "live", "mode": "ratio", "rounds": rounds,
+                  "embedded_over_network": round(ratio, 2),
+                  "embedded_over_network_rounds": [round(r, 2) for r in ratios],
                   "goal_ratio": GOAL_RATIO, "ratio_ok": ratio <= GOAL_RATIO,
-                  "command_rtt_ms_p99": net["command_rtt_ms_p99"], "goal_p99_ms": GOAL_P99_MS,
-                  "p99_ok": net["command_rtt_ms_p99"] < GOAL_P99_MS,
-                  "cpu_over_embedded": round(net["cpu_us_per_request_total"]
-                                             / emb["cpu_us_per_request_total"], 2),
+                  "command_rtt_ms_p99": p99, "goal_p99_ms": GOAL_P99_MS,
+                  "p99_ok": p99 < GOAL_P99_MS,
+                  "cpu_over_embedded": round(statistics.median(cpus), 2),
                   "load_1min_before": round(load_before, 2),
                   "load_1min_after": round(os.getloadavg()[0], 2), "cpus": os.cpu_count()})
     return lines
@@ -283,13 +302,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--sessions", type=int, default=30, help="client processes (30)")
     parser.add_argument("--drones", type=int, default=20, help="drones per session (20)")
     parser.add_argument("--fidelity", default="dynamic", choices=("dynamic", "kinematic"))
-    parser.add_argument("--quick", action="store_true", help="4 sessions of 5 drones")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="network-then-embedded rounds; the ratio is their median (3)")
+    parser.add_argument("--quick", action="store_true", help="4 sessions of 5 drones, 1 round")
     args = parser.parse_args(argv)
     if args.quick:
-        args.sessions, args.drones = 4, 5
-    if args.sessions < 1 or args.drones < 1:
-        parser.error("--sessions and --drones must be at least 1")
-    for line in run(args.sessions, args.drones, args.fidelity):
+        args.sessions, args.drones, args.rounds = 4, 5, 1
+    if min(args.sessions, args.drones, args.rounds) < 1:
+        parser.error("--sessions, --drones and --rounds must be at least 1")
+    for line in run(args.sessions, args.drones, args.fidelity, args.rounds):
         print(json.dumps(line), flush=True)
 
 

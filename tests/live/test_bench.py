@@ -11,8 +11,11 @@ pytestmark = pytest.mark.slow
 
 def test_the_live_benchmark_measures_both_modes_on_a_small_load():
     with bench_module("live") as live:
-        network, embedded, ratio = live.run(sessions=2, drones=3, fidelity="kinematic")
-    assert network["mode"] == "network" and embedded["mode"] == "embedded"
+        *modes, ratio = live.run(sessions=2, drones=3, fidelity="kinematic", rounds=2)
+    assert [(m["mode"], m["round"]) for m in modes] == [
+        ("network", 1), ("embedded", 1), ("network", 2), ("embedded", 2)]
+    network, embedded = modes[2:]  # the second round: its CPU counts only its own sessions
+    assert len(ratio["embedded_over_network_rounds"]) == 2
     assert network["show_s"] == embedded["show_s"] > 5.0  # the same flights
     assert network["commands"] == 2 * 3 * 8  # takeoff, 3 x (led + goto), land per drone
     assert 0 < network["command_rtt_ms_p50"] <= network["command_rtt_ms_p99"]
