@@ -329,6 +329,10 @@ class RunOut(Out):
     max_score: float | None
     criteria: list[CriterionOut] | None = Field(description="null while hidden or not graded")
     report: dict[str, Any] | None = Field(description="planner.report JSON; null while hidden")
+    target: dict[str, Any] | None = Field(
+        None, description="how the show met the assignment's target formation (reached, "
+                          "first_s, hold_s, visited, worst_gap_m, after_start); null while "
+                          "hidden, not graded, or graded before runs kept it")
     failure_reason: str | None = Field(description="why the script or the run failed")
     hidden: bool = Field(description="a test scenario whose details you may not see")
 

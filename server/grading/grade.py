@@ -47,26 +47,26 @@ class Graded:
 
 
 def rubric_results(loaded: LoadedAssignment, report: Report, recording: Recording
-                   ) -> list[CriterionResult]:
-    """The rubric evaluated on one scored show."""
+                   ) -> tuple[list[CriterionResult], TargetResult]:
+    """The rubric evaluated on one scored show, and how it met the target formation."""
     spec = loaded.spec
     tol = spec.constraints.completion_tolerance_m
     start = check_formation(recording, loaded.start_points, tol) \
         if loaded.start_points is not None else _landed_start(recording)
-    target = check_formation(recording, loaded.target_points, tol)
-    after = target.reached and start.reached and target.first_s >= start.first_s
+    met = check_formation(recording, loaded.target_points, tol)
+    after = met.reached and start.reached and met.first_s >= start.first_s
     lead = spec.leader
     formation = None if lead is None else check_following(
         recording, lead, recording.pos[0, lead.drone].astype(float), tol)  # at home at 0 s
-    ns = namespace(report, start, TargetResult(**target.model_dump(), after_start=after),
-                   formation)
+    target = TargetResult(**met.model_dump(), after_start=after)
+    ns = namespace(report, start, target, formation)
     names = spec.names()
     out = []
     for c in spec.rubric:
         v = evaluate(c.parsed, ns, names, c.partial_operand, c.scale)
         out.append(CriterionResult(name=c.name, points=c.weight * v.credit, max_points=c.weight,
                                    passed=v.passed, value=v.value, message=v.message))
-    return out
+    return out, target
 
 
 def _landed_start(recording: Recording) -> FormationResult:
@@ -98,11 +98,11 @@ def score_flight(loaded: LoadedAssignment, scenario_name: str, recording: Record
     recording.meta["assignment"] = loaded.slug
     recording.meta["scenario"] = scenario.name
     report = build_report(recording, spec.scoring_params(), limits=spec.drone_limits())
-    criteria = rubric_results(loaded, report, recording)
+    criteria, target = rubric_results(loaded, report, recording)
     result = ScenarioResult(
         name=scenario.name, kind=scenario.kind, seed=scenario.seed, outcome=outcome,
         message=message, points=sum(c.points for c in criteria), max_points=spec.max_points,
-        criteria=criteria, run_s=run_s)
+        criteria=criteria, run_s=run_s, target=target)
     return result, report
 
 

@@ -231,13 +231,15 @@ def grade_run(loaded: LoadedAssignment, scenario: str, script: str, name: str,
 
 def graded_fields(graded: ScenarioRun, artefacts: dict[str, str]) -> dict[str, object]:
     """A graded scenario as its run's columns: ``done`` (whatever the score) or ``timed_out``,
-    the score, criteria, report, artefacts and, unless the script ended ok, why."""
+    the score, criteria, target formation, report, artefacts and, unless the script ended
+    ok, why."""
     result = graded.result
     ok = result.outcome == Outcome.OK
     return {"status": RunStatus.TIMED_OUT if result.outcome == Outcome.TIMEOUT
             else RunStatus.DONE,
             "score": result.points, "max_score": result.max_points,
             "criteria": [c.model_dump(mode="json") for c in result.criteria],
+            "target": None if result.target is None else result.target.model_dump(mode="json"),
             "report": graded.report.model_dump(mode="json"), "artefacts": artefacts,
             "failure_reason": None if ok else result.message}
 

@@ -13,6 +13,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, Field
 
 from planner.findings import Outcome
+from server.grading.namespace import TargetResult
 
 
 class CriterionResult(BaseModel):
@@ -38,6 +39,9 @@ class ScenarioResult(BaseModel):
     max_points: float
     criteria: list[CriterionResult]
     run_s: float = Field(description="wall-clock seconds of the sandboxed run")
+    target: TargetResult | None = Field(
+        None, description="how the show met the assignment's target formation (any drone on "
+                          "any point, within the completion tolerance)")
 
 
 class CriterionSummary(BaseModel):

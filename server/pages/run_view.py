@@ -27,13 +27,13 @@ class Figure:
     ok: bool | None  # None: no verdict, just a number
 
 
-def headline(report: dict[str, Any]) -> list[Figure]:
+def headline(report: dict[str, Any], target: dict[str, Any] | None = None) -> list[Figure]:
     """Max P_coll against epsilon, min separation against d_safe, makespan, mission time,
-    completion."""
+    completion: of the assignment's ``target`` formation when the run was graded against one
+    (its stored ``TargetResult``), else of the recording's own per-drone targets."""
     p = report["params"]
     eps, d_safe = p["epsilon"], p["d_safe_m"]
     sep = report.get("min_separation_m")
-    completed = report.get("completed")
     return [
         Figure("Max P(collision)", f"{report['max_p_coll']:.1e} (ε {eps:.0e})",
                report["max_p_coll"] < eps),
@@ -41,11 +41,29 @@ def headline(report: dict[str, Any]) -> list[Figure]:
                None if sep is None else sep >= d_safe),
         Figure("Makespan", f"{report['makespan_m']:.1f} m", None),
         Figure("Mission time", f"{report['mission_time_s']:.1f} s", None),
-        Figure("Completion", "no targets" if completed is None else
-               ("every drone on target" if completed else
-                f"{len(report['not_completed'])} drone(s) off target"), completed),
+        completion(report) if target is None else formation_completion(target),
         Figure("Collisions", str(report["collisions"]), report["collisions"] == 0),
     ]
+
+
+def completion(report: dict[str, Any]) -> Figure:
+    """Every drone within the completion tolerance of its own target at the end."""
+    completed = report.get("completed")
+    return Figure("Completion", "no targets" if completed is None else
+                  ("every drone on target" if completed else
+                   f"{len(report['not_completed'])} drone(s) off target"), completed)
+
+
+def formation_completion(target: dict[str, Any]) -> Figure:
+    """The target formation: when every point was first occupied and how long it held, or
+    how much of it the show reached (a ``TargetResult``'s fields; times s, gaps m)."""
+    if target["reached"]:
+        return Figure("Completion", f"target formation reached at {target['first_s']:.1f} s, "
+                                    f"held {target['hold_s']:.1f} s", True)
+    gap = target["worst_gap_m"]
+    return Figure("Completion", f"target formation not reached: {100 * target['visited']:.0f} % "
+                  "of its points visited" + ("" if gap is None else
+                                             f", worst gap {gap:.2f} m"), False)
 
 
 def charts(report: dict[str, Any], path_lengths: np.ndarray | None) -> list[Markup]:

@@ -12,7 +12,7 @@ from datetime import timedelta
 from sqlalchemy import func, select
 
 from server.db.base import utcnow
-from server.db.models import Assignment, Submission
+from server.db.models import Assignment, Run, Submission
 from server.grading.downloads import SKYBRUSH_FILE
 from server.viewer.export import SCENE_FILE
 from tests.pages.site import MAX_SCRIPT_BYTES, Site, form_token
@@ -130,6 +130,11 @@ def test_a_finished_run_shows_its_result_plots_and_downloads(site: Site) -> None
                  "Mission time", "Completion", "Hotspots", "Script output"):
         assert text in page, text
     assert page.count('<tr data-t="') >= 1  # hotspot rows, each with its time
+    with site.app.state.showlab.sessions() as db:
+        target = db.get(Run, run_id).target  # the grader's check of the target formation
+    assert target is not None and target["reached"]
+    assert f"target formation reached at {target['first_s']:.1f} s" in page
+    assert "no targets" not in page
     assert page.count('<figure class="chart"><svg') == 3
     assert "Minimum separation over time" in page and "d_safe 1 m" in page
     assert f'src="/viewer/client?playbackPath=/runs/{run_id}/show.viser&amp;darkMode"' in page

@@ -102,6 +102,7 @@ def test_submit_grade_and_fetch(server) -> None:
         assert run["status"] == "done" and run["attempts"] == 1 and not run["hidden"]
         assert all(c["passed"] for c in run["criteria"]) and run["failure_reason"] is None
         assert run["report"]["collisions"] == 0
+        assert run["target"]["reached"] and run["target"]["after_start"]  # the solution's
         report = stu.get(f"/runs/{run['id']}/report")
         assert report.status_code == 200 and json.loads(report.content) == run["report"]
         recording = stu.get(f"/runs/{run['id']}/recording")
@@ -111,6 +112,7 @@ def test_submit_grade_and_fetch(server) -> None:
         hidden_id = by_kind["test"]["id"]
         hidden = stu.get(f"/runs/{hidden_id}").json()
         assert hidden["hidden"] and hidden["criteria"] is None and hidden["report"] is None
+        assert hidden["target"] is None
         assert stu.get(f"/runs/{hidden_id}/recording").status_code == 403
         assert instr.get(f"/runs/{hidden_id}").json()["criteria"]  # staff see everything
         staff_view = instr.get(f"/submissions/{sub['id']}").json()

@@ -27,7 +27,8 @@ ARTEFACTS = {"recording": ("application/octet-stream", "recording.npz"),
 
 @router.get("/{run_id}", response_model=RunOut, responses={401: {}, 404: {}})
 def get_run(run_id: ObjectId, user: CurrentUser, db: Db) -> RunOut:
-    """Status, score, criteria, the report and why it failed (hidden runs: status only)."""
+    """Status, score, criteria, the report, the target formation's check and why it failed
+    (hidden runs: status only)."""
     run, row, staff = visible_run(db, user, run_id)
     hidden = hidden_from(staff, run)
     show_score = run_score_visible(row, staff, run)
@@ -37,6 +38,7 @@ def get_run(run_id: ObjectId, user: CurrentUser, db: Db) -> RunOut:
                   finished_at=run.finished_at, score=run.score if show_score else None,
                   max_score=run.max_score, criteria=None if hidden else run.criteria,
                   report=None if hidden else run.report,
+                  target=None if hidden else run.target,
                   failure_reason=None if hidden else run.failure_reason, hidden=hidden)
 
 

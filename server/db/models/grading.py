@@ -152,6 +152,8 @@ class Run(Base):
     """One scenario of one submission through the sandbox and the simulator.
 
     ``criteria`` is the rubric result (a list of {name, points, max_points, message});
+    ``target`` how the show met the assignment's target formation (the grader's
+    ``TargetResult``: reached, first_s, hold_s, visited, worst_gap_m, after_start);
     ``artefacts`` maps names (recording, report, skybrush, playback, stdout) to paths relative
     to the data folder. ``attempts`` counts starts (a run interrupted by a crash is retried
     once). ``worker`` names who holds a running run, then who graded it.
@@ -178,6 +180,7 @@ class Run(Base):
     score: Mapped[float | None]
     max_score: Mapped[float | None]
     criteria: Mapped[list[dict[str, Any]] | None] = mapped_column(JSONDoc)
+    target: Mapped[dict[str, Any] | None] = mapped_column(JSONDoc)
     artefacts: Mapped[dict[str, str] | None] = mapped_column(JSONDoc)
     spec_sha256: Mapped[str | None] = mapped_column(String(64))
 

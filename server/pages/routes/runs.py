@@ -45,7 +45,7 @@ def run_context(state: ServerState, db: DbSession, user: User, run_id: int) -> d
         recording = (run.artefacts or {}).get("recording")
         lengths = run_view.path_lengths(state.settings.data_dir / recording) \
             if recording else None
-        ctx.update(report=report, figures=run_view.headline(report),
+        ctx.update(report=report, figures=run_view.headline(report, run.target),
                    charts=run_view.charts(report, lengths), hotspots=report["hotspots"][:50])
     if finished and not hidden:
         output = (run.artefacts or {}).get("output")
