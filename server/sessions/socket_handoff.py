@@ -30,9 +30,16 @@ from server.sessions.conversation import DISCONNECTED, OUT_OF_TURN
 EXTENSION = "showlab.socket_handoff"
 
 
+#: Why a connection that negotiated an extension (uvicorn accepts permessage-deflate when a
+#: client offers it) is not handed over: the worker's framing takes plain frames only.
+COMPRESSED = ("the connection negotiated compression (permessage-deflate); live sessions take "
+              "plain frames: connect without it")
+
+
 class HandoffRefused(Exception):
-    """The connection cannot be handed over: it is closing (``status`` "disconnected") or a
-    message is waiting (the script spoke out of turn: "ended"); ``reason`` says which."""
+    """The connection cannot be handed over: it is closing (``status`` "disconnected"), a
+    message is waiting (the script spoke out of turn: "ended") or it negotiated compression
+    ("ended"); ``reason`` says which."""
 
     def __init__(self, status: str, reason: str) -> None:
         super().__init__(reason)
@@ -61,8 +68,8 @@ class SocketHandoff:
     def take(self, on_shutdown: Callable[[], None]) -> HandedSocket:
         """Stop reading and pinging the connection and give its socket; ``on_shutdown`` is
         called (on the loop) if the server stops while the socket is taken. HandoffRefused if
-        the connection is closing or a whole message is waiting to be received (a peer
-        speaking out of turn)."""
+        the connection is closing, a whole message is waiting to be received (a peer
+        speaking out of turn) or it negotiated an extension (compression)."""
         return self._protocol.hand_off(on_shutdown)
 
 
@@ -83,6 +90,8 @@ class HandoffWebSocketProtocol(WebSocketsSansIOProtocol):
             raise HandoffRefused("disconnected", DISCONNECTED)
         if not self.queue.empty() or self.frames:
             raise HandoffRefused("ended", OUT_OF_TURN)
+        if self.conn.extensions:  # uvicorn offers permessage-deflate; the worker frames plain
+            raise HandoffRefused("ended", COMPRESSED)
         self.stop_keepalive()
         if not self.read_paused:
             self.read_paused = True

@@ -15,6 +15,7 @@ from client_api.protocol import PROTOCOL_VERSION, OpenSession, Reply, SleepReque
 from client_api.transports.remote import MAX_MESSAGE_BYTES, sessions_url
 from client_api.transports.websocket import WebSocket
 from server.sessions.conversation import DISCONNECTED, OUT_OF_TURN
+from server.sessions.socket_handoff import COMPRESSED
 from tests.live.server import in_process_server
 from tests.live.test_lifecycle import process_alive, wait_until
 from tests.server.live import LiveServer
@@ -105,6 +106,20 @@ def test_a_script_gone_before_the_session_s_first_reply_leaves_it_disconnected(s
         wait_until(ended, what="the session to end")
         (session,) = ended()
     assert (session["status"], session["reason"]) == ("disconnected", DISCONNECTED)
+
+
+def test_a_connection_that_negotiated_compression_is_refused_with_the_reason(server):
+    from websockets.sync.client import connect  # offers permessage-deflate, as browsers do
+
+    with server.bearer("stu_a2") as api, connect(
+            sessions_url(server.url), compression="deflate",
+            additional_headers={"Authorization": api.headers["Authorization"]}) as ws:
+        assert ws.protocol.extensions  # uvicorn accepted it
+        ws.send(OpenSession(version=PROTOCOL_VERSION, speed=0.0,
+                            settings={"n_drones": 1}).model_dump_json())
+        with pytest.raises(ConnectionClosed) as closed:
+            ws.recv(timeout=60)
+    assert closed.value.rcvd.reason == COMPRESSED
 
 
 def test_a_stopping_server_ends_its_handed_sessions_and_tells_the_script(tmp_path):
