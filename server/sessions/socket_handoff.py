@@ -30,16 +30,9 @@ from server.sessions.conversation import DISCONNECTED, OUT_OF_TURN
 EXTENSION = "showlab.socket_handoff"
 
 
-#: Why a connection that negotiated an extension (uvicorn accepts permessage-deflate when a
-#: client offers it) is not handed over: the worker's framing takes plain frames only.
-COMPRESSED = ("the connection negotiated compression (permessage-deflate); live sessions take "
-              "plain frames: connect without it")
-
-
 class HandoffRefused(Exception):
-    """The connection cannot be handed over: it is closing (``status`` "disconnected"), a
-    message is waiting (the script spoke out of turn: "ended") or it negotiated compression
-    ("ended"); ``reason`` says which."""
+    """The connection cannot be handed over: it is closing (``status`` "disconnected") or a
+    message is waiting (the script spoke out of turn: "ended"); ``reason`` says which."""
 
     def __init__(self, status: str, reason: str) -> None:
         super().__init__(reason)
@@ -65,11 +58,17 @@ class SocketHandoff:
     def __init__(self, protocol: HandoffWebSocketProtocol) -> None:
         self._protocol = protocol
 
+    def plain(self) -> None:
+        """Call before accepting the connection: it takes no extension. uvicorn agrees to
+        permessage-deflate when a client offers it (browsers and ``websockets`` do), but the
+        worker that takes the socket frames plain messages."""
+        self._protocol.decline_extensions()
+
     def take(self, on_shutdown: Callable[[], None]) -> HandedSocket:
         """Stop reading and pinging the connection and give its socket; ``on_shutdown`` is
         called (on the loop) if the server stops while the socket is taken. HandoffRefused if
-        the connection is closing, a whole message is waiting to be received (a peer
-        speaking out of turn) or it negotiated an extension (compression)."""
+        the connection is closing or a whole message is waiting to be received (a peer
+        speaking out of turn)."""
         return self._protocol.hand_off(on_shutdown)
 
 
@@ -84,14 +83,20 @@ class HandoffWebSocketProtocol(WebSocketsSansIOProtocol):
         if scope is not None:
             scope["extensions"][EXTENSION] = SocketHandoff(self)
 
+    def decline_extensions(self) -> None:
+        """Before the handshake's response goes out: take back the extensions uvicorn agreed
+        to when the request came (``handle_connect``), so the client uses none."""
+        headers = self.response.headers
+        if "Sec-WebSocket-Extensions" in headers:
+            del headers["Sec-WebSocket-Extensions"]
+        self.conn.extensions = []
+
     def hand_off(self, on_shutdown: Callable[[], None]) -> HandedSocket:
         if (not self.handshake_complete or self.close_sent or self.disconnected
                 or self.transport.is_closing()):
             raise HandoffRefused("disconnected", DISCONNECTED)
         if not self.queue.empty() or self.frames:
             raise HandoffRefused("ended", OUT_OF_TURN)
-        if self.conn.extensions:  # uvicorn offers permessage-deflate; the worker frames plain
-            raise HandoffRefused("ended", COMPRESSED)
         self.stop_keepalive()
         if not self.read_paused:
             self.read_paused = True

@@ -15,7 +15,6 @@ from client_api.protocol import PROTOCOL_VERSION, OpenSession, Reply, SleepReque
 from client_api.transports.remote import MAX_MESSAGE_BYTES, sessions_url
 from client_api.transports.websocket import WebSocket
 from server.sessions.conversation import DISCONNECTED, OUT_OF_TURN
-from server.sessions.socket_handoff import COMPRESSED
 from tests.live.server import in_process_server
 from tests.live.test_lifecycle import process_alive, wait_until
 from tests.server.live import LiveServer
@@ -108,18 +107,18 @@ def test_a_script_gone_before_the_session_s_first_reply_leaves_it_disconnected(s
     assert (session["status"], session["reason"]) == ("disconnected", DISCONNECTED)
 
 
-def test_a_connection_that_negotiated_compression_is_refused_with_the_reason(server):
+def test_a_client_offering_compression_gets_a_plain_connection_its_worker_serves(server):
     from websockets.sync.client import connect  # offers permessage-deflate, as browsers do
 
     with server.bearer("stu_a2") as api, connect(
             sessions_url(server.url), compression="deflate",
             additional_headers={"Authorization": api.headers["Authorization"]}) as ws:
-        assert ws.protocol.extensions  # uvicorn accepted it
+        assert ws.protocol.extensions == []  # declined: the worker frames plain messages
         ws.send(OpenSession(version=PROTOCOL_VERSION, speed=0.0,
                             settings={"n_drones": 1}).model_dump_json())
-        with pytest.raises(ConnectionClosed) as closed:
-            ws.recv(timeout=60)
-    assert closed.value.rcvd.reason == COMPRESSED
+        assert Reply.model_validate_json(ws.recv(timeout=60)).show.n_drones == 1
+        ws.send(TelemetryRequest(drone=0).model_dump_json())  # served by the worker
+        assert Reply.model_validate_json(ws.recv(timeout=60)).telemetry.drone == 0
 
 
 def test_a_stopping_server_ends_its_handed_sessions_and_tells_the_script(tmp_path):

@@ -163,6 +163,8 @@ async def live_session(websocket: WebSocket) -> None:
         await websocket.send_denial_response(error_response(exc.status, exc.code, exc.message))
         return
     handoff: SocketHandoff | None = websocket.scope.get("extensions", {}).get(EXTENSION)
+    if handoff is not None:
+        handoff.plain()  # the worker that takes the socket frames plain messages
     await websocket.accept()
     if handoff is None:
         await _refuse(websocket, "protocol", "this course server cannot host live sessions: "
