@@ -58,12 +58,13 @@ class Framing:
         """One whole text message as a frame to write (the connection must be open: see
         :meth:`can_send`)."""
         size = len(payload)
+        masked = _MASKED if self._client else 0
         if size < 126:
-            head = struct.pack("!BB", _TEXT_HEAD, size | (_MASKED if self._client else 0))
+            head = struct.pack("!BB", _TEXT_HEAD, masked | size)
         elif size < 65536:
-            head = struct.pack("!BBH", _TEXT_HEAD, 126 | (_MASKED if self._client else 0), size)
+            head = struct.pack("!BBH", _TEXT_HEAD, masked | 126, size)
         else:
-            head = struct.pack("!BBQ", _TEXT_HEAD, 127 | (_MASKED if self._client else 0), size)
+            head = struct.pack("!BBQ", _TEXT_HEAD, masked | 127, size)
         if not self._client:
             return head + payload
         mask = os.urandom(4)
@@ -86,9 +87,10 @@ class Framing:
         buffer += data
         received: list[bytes | Frame] = []
         while True:
-            size = self._frame_size()
-            if size is None or size > len(buffer):
+            header = self._header()
+            if header is None or header[1] > len(buffer):
                 return received  # the frame is not whole yet
+            head, size = header
             if size < 0:  # bigger than the limit: the protocol refuses it as it arrives
                 self._direct = False
                 received += self._to_protocol(bytes(buffer))
@@ -96,7 +98,7 @@ class Framing:
                 return received
             frame = bytes(buffer[:size])
             del buffer[:size]
-            payload = self._payload(frame)
+            payload = self._payload(frame, head)
             if payload is None:
                 received += self._to_protocol(frame)
             else:
@@ -123,9 +125,10 @@ class Framing:
         return received
 
     # ------------------------------------------------------------------ parsing
-    def _frame_size(self) -> int | None:
-        """The whole size of the frame the buffer starts with, bytes (None: its header is not
-        whole yet; -1: its payload is over the size limit)."""
+    def _header(self) -> tuple[int, int] | None:
+        """The frame the buffer starts with: the bytes of its header before the mask (2, 4 or
+        10) and its whole size, bytes (-1: its payload is over the size limit); None while the
+        header is not whole."""
         buffer = self._buffer
         if len(buffer) < 2:
             return None
@@ -142,20 +145,18 @@ class Framing:
                 return None
             length = int.from_bytes(buffer[2:10], "big")
         if self._max_size is not None and length > self._max_size:
-            return -1
-        return head + (4 if buffer[1] & _MASKED else 0) + length
+            return head, -1
+        return head, head + (4 if buffer[1] & _MASKED else 0) + length
 
-    def _payload(self, frame: bytes) -> bytes | None:
-        """The payload of a frame that is a whole data message, or None if the protocol must
-        take it (a control frame, a fragment, a reserved bit, the wrong masking for its
-        side)."""
+    def _payload(self, frame: bytes, head: int) -> bytes | None:
+        """The payload of a frame (``head``: its header's bytes before the mask) that is a
+        whole data message, or None if the protocol must take it (a control frame, a
+        fragment, a reserved bit, the wrong masking for its side)."""
         first, second = frame[0], frame[1]
         if (first & (_FIN | _RESERVED) != _FIN or first & _OPCODE not in _DATA_OPCODES
                 or bool(second & _MASKED) == self._client
                 or self.protocol.current_size is not None or self.protocol.state is not State.OPEN):
             return None
-        length = second & _LENGTH
-        head = 2 if length < 126 else 4 if length == 126 else 10
         if self._client:
             return frame[head:]
         return apply_mask(frame[head + 4:], frame[head:head + 4])
