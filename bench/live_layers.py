@@ -31,7 +31,6 @@ import json
 import os
 import socket
 import statistics
-import struct
 import subprocess
 import sys
 import threading
@@ -41,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's server and client, not an installed copy
 
 from live import FLIGHT  # noqa: E402
+from live_layers_client import read_message, write_message  # noqa: E402
 
 import server.sessions.warm  # noqa: E402, F401 - the kernels loaded once, before the forks
 from client_api.protocol import Reply  # noqa: E402
@@ -51,91 +51,15 @@ from server.sessions.limits import MessageRate  # noqa: E402
 from server.sim.config import EngineConfig  # noqa: E402
 
 MODES = ("bare", "websocket", "threads")
+#: The client process (it loads no simulator).
+CLIENT = Path(__file__).with_name("live_layers_client.py")
 CONFIG = EngineConfig(n_drones=20, seed=1, fidelity="dynamic")
-_LENGTH = struct.Struct("!I")
-
-#: The client process: its transport on the socket to ``argv[1]``, the flight once told to go.
-CLIENT = r"""
-import json, socket, struct, sys, threading, time
-from collections import deque
-from websockets.protocol import Protocol, Side
-from client_api import use_show
-from client_api.protocol import Hello, Reply
-from client_api.show import Show
-from client_api.transports.framing import Framing
-from client_api.transports.websocket import WebSocket
-from client_api.transports.wire import RequestTransport
-LENGTH = struct.Struct("!I")
-
-def exactly(sock, n):
-    data = b""
-    while len(data) < n:
-        part = sock.recv(n - len(data))
-        if not part:
-            raise EOFError
-        data += part
-    return data
-
-class Bare(RequestTransport):
-    requests = 0
-    def __init__(self, sock):
-        super().__init__()
-        self.sock = sock
-        self._describe(self._call(Hello()).show)
-    def _exchange(self, body):
-        self.requests += 1
-        self.sock.sendall(LENGTH.pack(len(body)) + body)
-        return exactly(self.sock, LENGTH.unpack(exactly(self.sock, 4))[0])
-
-class Socket(RequestTransport):
-    # the live client's WebSocket on an open connection (its handshake left out)
-    requests = 0
-    def __init__(self, sock):
-        super().__init__()
-        ws = self.ws = object.__new__(WebSocket)
-        ws._sock, ws._protocol = sock, Protocol(Side.CLIENT, max_size=2 ** 24)
-        ws._framing, ws._messages = Framing(ws._protocol, 2 ** 24), deque()
-        ws._lock = threading.Lock()
-        while not ws._messages:  # the worker speaks first: the show
-            ws._read()
-        self._describe(Reply.model_validate_json(ws._messages.popleft()).show)
-    def _exchange(self, body):
-        self.requests += 1
-        return self.ws.exchange(body)
-
-sock = socket.create_connection(("127.0.0.1", int(sys.argv[1])))
-sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, True)
-transport = (Socket if sys.argv[2] == "websocket" else Bare)(sock)
-show = Show(transport)
-use_show(show)
-print("ready", flush=True)
-sys.stdin.readline()
-start, cpu = time.time(), time.process_time()
-exec(compile(sys.argv[3], "flight", "exec"), {"__name__": "__main__"})
-show.finish()
-print(json.dumps({"start": start, "end": time.time(), "cpu_s": time.process_time() - cpu,
-                  "requests": transport.requests}))
-"""
-
-
-def _exactly(sock: socket.socket, n: int) -> bytes:
-    data = b""
-    while len(data) < n:
-        part = sock.recv(n - len(data))
-        if not part:
-            raise EOFError
-        data += part
-    return data
-
-
 def serve_bare(sock: socket.socket) -> None:
     """One session on the bare wire until the client goes."""
     host = ShowHost(CONFIG)
     try:
         while True:
-            body = _exactly(sock, _LENGTH.unpack(_exactly(sock, 4))[0])
-            reply = host.handle(body)
-            sock.sendall(_LENGTH.pack(len(reply)) + reply)
+            write_message(sock, host.handle(read_message(sock)))
     except EOFError:
         pass
 
@@ -196,7 +120,7 @@ def fly(mode: str, sessions: int, processes: int) -> dict:
     port = listener.getsockname()[1]
     pids = start_servers(listener, mode, sessions, processes)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    clients = [subprocess.Popen([sys.executable, "-c", CLIENT, str(port), mode, FLIGHT], env=env,
+    clients = [subprocess.Popen([sys.executable, str(CLIENT), str(port), mode, FLIGHT], env=env,
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
                for _ in range(sessions)]
     try:
