@@ -22,7 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 #: 3: on-board sensing and velocity control (``SenseRequest``, ``SetVelocityRequest``,
 #: ``OnboardRequest``, ``OnboardSetpoints``; ``Reply.reading`` and ``Reply.onboard``).
 #: 4: ``SensorReading`` carries its neighbours as flat columns (``neighbour_ids``, ...).
-PROTOCOL_VERSION = 4
+PROTOCOL_VERSION = 5
 
 
 class _Message(BaseModel):
@@ -405,9 +405,15 @@ class ReplyError(_Message):
 
 
 class Reply(_Message):
-    """The host's answer; ``time_s`` is show time after the request, the rest per request."""
+    """The host's answer; ``time_s`` is show time after the request, the rest per request.
+
+    ``changed`` is the status of every command of the script's whose status changed since the
+    previous reply (a status changes only while show time runs), so the script's side keeps
+    each command's status current and reading one needs no round trip.
+    """
 
     time_s: float
+    changed: tuple[CommandStatus, ...] = ()
     show: ShowInfo | None = None
     status: CommandStatus | None = None
     finished: bool | None = None

@@ -4,6 +4,11 @@ The grader's pipe and the course server's WebSocket differ only in how a message
 travel; :class:`RequestTransport` maps each :class:`~client_api.transports.base.Transport`
 call to its request and each refusal in a reply back to the exception the embedded simulator
 would have raised, so a script behaves the same on all of them.
+
+Every reply carries the statuses that changed while the host served the request, so the
+transport keeps the status of each command the script submitted and answers
+:meth:`~RequestTransport.status` without a round trip: a polling loop's ``handle.done()``
+costs the one request that lets show time run (its ``poll``), not two.
 """
 
 from __future__ import annotations
@@ -48,6 +53,8 @@ class RequestTransport(Transport):
         self._time_s = 0.0
         self.n_drones = 0
         self._home = np.zeros((0, 3))
+        # seq -> the command's status as of the last reply (every command this script sent)
+        self._statuses: dict[int, CommandStatus] = {}
 
     def _describe(self, info: ShowInfo | None) -> None:
         """Take the show's size and home grid from the first reply."""
@@ -72,10 +79,14 @@ class RequestTransport(Transport):
         return self._home.copy()
 
     def submit(self, command: Command) -> CommandStatus:
-        return self._call(SubmitRequest(command=command)).status
+        status = self._call(SubmitRequest(command=command)).status
+        self._statuses[status.seq] = status
+        return status
 
     def status(self, seq: int) -> CommandStatus:
-        return self._call(StatusRequest(seq=seq)).status
+        """The status the last reply left (a command of this script's), else the host's."""
+        known = self._statuses.get(seq)
+        return known if known is not None else self._call(StatusRequest(seq=seq)).status
 
     def poll(self, seq: int) -> CommandStatus:
         return self._call(PollRequest(seq=seq)).status
@@ -129,6 +140,8 @@ class RequestTransport(Transport):
     def _round_trip(self, request) -> Reply:
         reply = Reply.model_validate_json(self._exchange(request.model_dump_json().encode()))
         self._time_s = reply.time_s
+        for status in reply.changed:
+            self._statuses[status.seq] = status
         return reply
 
 

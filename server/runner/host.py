@@ -68,6 +68,7 @@ class ShowHost:
         self.requests = 0
         self.refused = 0
         self.transport.onboard_handler = self._ask_script
+        self.engine.track_status_changes()  # every reply carries the statuses that changed
         #: The assignment's scripted leader (None: every drone is the script's).
         self.pilot = None if leader is None else LeaderPilot(leader, self.engine)
         if self.pilot is not None:
@@ -209,5 +210,11 @@ class ShowHost:
         raise AssertionError(f"unhandled request {request!r}")  # the union is exhaustive
 
     def reply(self, **fields) -> bytes:
-        """A reply's JSON with ``fields`` at the show's current time."""
-        return Reply(time_s=self.engine.time_s, **fields).model_dump_json().encode()
+        """A reply's JSON with ``fields`` at the show's current time, carrying the statuses of
+        the script's commands that changed since the previous reply (not the leader's: the
+        script did not send those)."""
+        changed = self.engine.status_changes()
+        if self.pilot is not None:
+            changed = [s for s in changed if s.drone != self.pilot.path.drone]
+        reply = Reply(time_s=self.engine.time_s, changed=changed, **fields)
+        return reply.model_dump_json().encode()

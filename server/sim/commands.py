@@ -11,6 +11,10 @@ acknowledges it, at most ``1 + max_retries`` times, after which it fails with ``
 (and so do the commands queued behind it, which were planned on top of it). Acknowledged
 movement commands are ``DELIVERED`` until the drone's telemetry reports them completed
 (``DONE``); ``set_led`` is ``DONE`` once acknowledged (it takes effect on delivery).
+
+A host serving a script in another process can ask for the statuses that changed
+(:meth:`GroundStation.track_changes`, then :meth:`GroundStation.take_changes` with each
+reply), so the script's side keeps every status current without asking for each one.
 """
 
 from __future__ import annotations
@@ -158,6 +162,8 @@ class GroundStation:
         self.ready = np.zeros(n, dtype=bool)
         self._head_seq = np.full(n, _NO_SEQ, dtype=np.int64)
         self._done_seq = np.full(n, -1, dtype=np.int64)
+        # records whose phase moved since the last take_changes (None: nobody is tracking)
+        self._moved: list[CommandRecord] | None = None
 
     # ----------------------------------------------------------------- queries
     def status(self, seq: int) -> CommandStatus:
@@ -166,6 +172,24 @@ class GroundStation:
                            f"{len(self._statuses)} (seq 0..{len(self._statuses) - 1})")
         entry = self._statuses[seq]
         return entry if isinstance(entry, CommandStatus) else entry.current_status()
+
+    def track_changes(self) -> None:
+        """From now on, remember every command whose status changes (for take_changes)."""
+        self._moved = []
+
+    def take_changes(self) -> list[CommandStatus]:
+        """The current status of every command whose status changed since the last call (or
+        since :meth:`track_changes`), each once, in the order they first changed. A status
+        changes only while show time runs (acknowledged, done, failed), never at submit."""
+        moved = self._moved
+        if not moved:
+            return []
+        self._moved = []
+        return [record.current_status() for record in {r.seq: r for r in moved}.values()]
+
+    def _moved_on(self, record: CommandRecord) -> None:
+        if self._moved is not None:
+            self._moved.append(record)
 
     @property
     def has_queued(self) -> bool:
@@ -345,6 +369,7 @@ class GroundStation:
         queue = self._queues[drone]
         record = queue.popleft()
         self._acked_plan.apply(record.command)
+        self._moved_on(record)
         if record.kind == "set_led":
             record.delivered(done_at_s=t_s)  # it took effect on arrival
         else:
@@ -361,6 +386,7 @@ class GroundStation:
         while running and running[0].seq <= completed_seq:
             record = running.popleft()
             record.done(t_s)
+            self._moved_on(record)
         if not running:
             self._running.pop(drone, None)
 
@@ -373,6 +399,7 @@ class GroundStation:
 
     def _fail(self, record: CommandRecord, t_s: float, code: ErrorCode, message: str) -> None:
         record.failed(CommandError(code=code, message=message))
+        self._moved_on(record)
         self._events.append(Event(EventKind.COMMAND_FAILED, t_s, (record.drone,),
                                   {"seq": record.seq, "type": record.kind, "code": str(code),
                                    "message": message}))

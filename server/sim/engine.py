@@ -222,6 +222,15 @@ class Engine:
     def status(self, seq: int) -> CommandStatus:
         return self.station.status(seq)
 
+    def track_status_changes(self) -> None:
+        """Remember from now on which commands' statuses change, for :meth:`status_changes`."""
+        self.station.track_changes()
+
+    def status_changes(self) -> list[CommandStatus]:
+        """The current status of each command whose status changed since the last call (after
+        :meth:`track_status_changes`; statuses change only while show time runs)."""
+        return self.station.take_changes()
+
     def telemetry(self, drone: int) -> Telemetry:
         """The last report the ground station heard from ``drone`` (``age_s`` old)."""
         if not (isinstance(drone, int | np.integer) and 0 <= drone < self.n_drones):

@@ -90,12 +90,11 @@ def test_show_duration(tight, tokens):
 def test_message_rate(tight, tokens):
     show = fly(tight, tokens, "stu_a", drones=1, time_limit_s=30)
     d = show.connect(0)
-    handle = d.set_led(1, 2, 3)
     try:
         with pytest.raises(SessionLimitError, match="more than 50 messages per second over "
                            "your live sessions"):
             for _ in range(200):
-                handle.status  # noqa: B018 - each read is one message
+                d.sense()  # each reading is one message (and no show time)
         time.sleep(0.2)  # the bucket refills: the session goes on
         d.takeoff(1.0)
     finally:
