@@ -275,7 +275,8 @@ def run(sessions: int, drones: int, fidelity: str, rounds: int = 1) -> list[dict
                 before = after
                 embedded = fly_all(folder, {**base, **show}, sessions)
                 net, emb = mode_line("network", network), mode_line("embedded", embedded)
-                # the same flights make the same requests: the network's count is embedded's
+                # both per network request (embedded makes no requests): their ratio is the
+                # CPU ratio of the same flights
                 net.update(cpu_split(network, net["requests"], on_server), round=round_)
                 emb.update(cpu_split(embedded, net["requests"], None), round=round_)
                 lines += [net, emb]
