@@ -22,6 +22,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 #: 3: on-board sensing and velocity control (``SenseRequest``, ``SetVelocityRequest``,
 #: ``OnboardRequest``, ``OnboardSetpoints``; ``Reply.reading`` and ``Reply.onboard``).
 #: 4: ``SensorReading`` carries its neighbours as flat columns (``neighbour_ids``, ...).
+#: 5: ``Reply.changed``, the statuses that changed since the previous reply (clients read
+#: their commands' statuses from it instead of sending ``StatusRequest``).
 PROTOCOL_VERSION = 5
 
 
