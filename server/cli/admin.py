@@ -27,9 +27,7 @@ from pathlib import Path
 EXIT_BAD_INPUT = 2
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("admin", help="manage users, courses and enrolments",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     actions = p.add_subparsers(dest="action", metavar="ACTION", required=True)
 
     a = actions.add_parser("create-user", help="add a user", description="Add a user.")

@@ -17,11 +17,9 @@ from pathlib import Path
 EXIT_BAD_INPUT = 2
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(p: argparse.ArgumentParser) -> None:
     from planner.io import EXPORT_FORMATS
 
-    p = sub.add_parser("export", help="export a recording or plan (Skybrush CSV ZIP, JSON)",
-                       description=__doc__)
     p.add_argument("input", type=Path, metavar="RECORDING_OR_PLAN",
                    help="recording .npz/.json or plan .json")
     p.add_argument("--format", choices=EXPORT_FORMATS, required=True, help="output format")

@@ -52,9 +52,7 @@ def _gradient(text: str) -> tuple[str, tuple[int, ...], tuple[int, ...]]:
     return parts[0], rgb(parts[1]), rgb(parts[2])
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("formation", help="make a formation (shape, text, image, mesh, CSV)",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("kind", choices=KINDS, help="what to make")
     p.add_argument("source", nargs="?", help="text (text) or file (image, mesh, csv)")
     p.add_argument("--drones", type=int, help="number of drones N (csv: default all rows)")

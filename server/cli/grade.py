@@ -35,9 +35,7 @@ ASSIGNMENTS_DIR = Path("assignments")
 CSV_NAME = "grades.csv"
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("grade", help="grade scripts against an assignment: reports and a CSV",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("assignment", help="an assignment folder, or a slug under ./assignments")
     p.add_argument("scripts", nargs="+", type=Path, metavar="SCRIPT", help="student scripts")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",

@@ -23,8 +23,7 @@ MISSING = ("showlab learn needs the learning extra: pip install torch==2.13.0 &&
            "pip install -e '.[learn]'  ({error})")
 
 
-def register(sub) -> None:
-    learn = sub.add_parser("learn", help="train and evaluate the obstacle-field leader")
+def register(learn: argparse.ArgumentParser) -> None:
     cmds = learn.add_subparsers(dest="learn_command", metavar="ACTION", required=True)
     train = cmds.add_parser("train", help="train a leader policy")
     train.add_argument("role", choices=["leader"], help="what to train (the leader)")

@@ -34,11 +34,9 @@ OUTPUTS = ("plan.json", "recording.npz", "report.json", "show.py")
 DEFAULT_HOLD_S = 2.0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(p: argparse.ArgumentParser) -> None:
     from planner.trajectories.methods import METHODS
 
-    p = sub.add_parser("plan", help="plan a flight through formations (or a show) and its script",
-                       description=__doc__)
     p.add_argument("files", type=Path, nargs="+", metavar="FILE",
                    help="START.json TARGET.json (formations), or one SHOW.json")
     p.add_argument("--method", choices=METHODS, help="method of the START -> TARGET move "

@@ -23,9 +23,7 @@ EXIT_SCRIPT_FAILED = 1
 EXIT_BAD_USAGE = 2
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("run", help="fly a script on the embedded simulator and score it",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("script", type=Path, help="the student's Python script")
     p.add_argument("--drones", type=int, help="number of drones (default: SHOWLAB_DRONES or 1)")
     p.add_argument("--seed", type=int, help="random seed (same seed, same recording)")

@@ -36,9 +36,7 @@ _PARAM_OPTIONS = {
 }
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("score", help="score a recording: P_coll, makespan, report.json",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("recording", type=Path, help="a recording saved by showlab (.npz)")
     p.add_argument("--d-safe", type=float, metavar="M", help="safe distance d_safe, m (1.0)")
     p.add_argument("--sigma", type=float, metavar="M", help="seed-model sigma, m (0.1)")

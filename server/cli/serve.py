@@ -26,9 +26,7 @@ EXIT_BAD_INPUT = 2
 STOP_TIMEOUT_S = 5.0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("serve", help="run the course server (API and grading workers; later pages)",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("--host", default=None, help="address to listen on (default 127.0.0.1; "
                    "0.0.0.0 for every interface)")
     p.add_argument("--port", type=int, default=None, help="port (default 8000; 0: any free)")

@@ -31,9 +31,7 @@ class SubmitError(Exception):
         self.status = status
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("submit", help="submit a script to the course server and wait",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("assignment", metavar="ASSIGNMENT", help="assignment id or folder name")
     p.add_argument("script", metavar="SCRIPT", type=Path, help="your Python script")
     p.add_argument("--no-wait", action="store_true", help="submit and return at once")

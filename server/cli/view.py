@@ -20,9 +20,7 @@ if TYPE_CHECKING:
 EXIT_BAD_INPUT = 2
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("view", help="open a recording, plan or formation in the 3D viewer",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("show", type=Path, help="RECORDING.npz, PLAN.json or FORMATION.json")
     add_viewer_options(p)
     p.add_argument("--fps", type=float, default=None,

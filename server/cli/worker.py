@@ -19,9 +19,7 @@ import sys
 EXIT_BAD_INPUT = 2
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("worker", help="grade runs from the PostgreSQL job queue (any machine)",
-                       description=__doc__)
+def register(p: argparse.ArgumentParser) -> None:
     p.add_argument("--concurrency", type=int, default=1, metavar="N",
                    help="runs graded at a time (default 1; about one per core)")
     p.add_argument("--mode", choices=("auto", "bubblewrap", "rlimits"), default="auto",

@@ -108,7 +108,7 @@ def test_each_commands_help_is_plain_text(command, capsys):
     assert "``" not in text and ":func:" not in text, (command, text)
 
 
-@pytest.mark.slow  # starts Python processes that import every showlab command
+@pytest.mark.slow  # starts showlab as a program, four times
 def test_showlab_as_a_program_bare_version_help_and_score(tmp_path):
     """As a program (``python -m server.cli``); every command's help text in-process above,
     one here through the program."""
@@ -124,7 +124,7 @@ def test_showlab_as_a_program_bare_version_help_and_score(tmp_path):
     assert "closest approach" in scored.stdout and (tmp_path / "report.json").is_file()
 
 
-@pytest.mark.slow  # starts a Python process that imports every showlab command
+@pytest.mark.slow  # starts showlab as a program, which imports the scorer
 def test_a_reader_that_goes_away_stops_showlab_quietly(tmp_path):
     path = crossing_show().save(tmp_path / "show.npz")
     process = subprocess.Popen([sys.executable, "-m", "server.cli", "score", str(path)],
