@@ -40,8 +40,8 @@ def loaded(*args: str) -> set[str]:
 def test_help_version_and_submit_start_without_the_heavy_packages(args):
     found = loaded(*args)
     assert not HEAVY & found, sorted(HEAVY & found)
-    commands = {m.removeprefix("server.cli.") for m in found if m.startswith("server.cli.")}
-    assert commands <= {"help_text", *args[:1]} - {"--help", "--version"}, commands
+    modules = {m.removeprefix("server.cli.") for m in found if m.startswith("server.cli.")}
+    assert modules <= {"help_text", *(a for a in args if a in COMMANDS)}, modules
 
 
 def test_a_command_loads_its_own_module_only():
@@ -55,7 +55,7 @@ def test_every_command_is_listed_with_what_it_does_and_takes_its_options(capsys)
         build_parser([]).parse_args(["--help"])
     listed = capsys.readouterr().out
     for name, summary in COMMANDS.items():
-        assert f"{name}" in listed and summary in " ".join(listed.split()), name
+        assert name in listed and summary in " ".join(listed.split()), name
     full = build_parser()
     assert full.parse_args(["submit", "3", "my.py", "--no-wait"]).no_wait
     assert full.parse_args(["plan", "show.json", "--out", "o", "--method", "astar"]).method == \

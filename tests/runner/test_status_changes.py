@@ -13,12 +13,13 @@ from client_api.protocol import ErrorCode, Goto, Hello, Phase, SetLed, Takeoff
 from client_api.transports.wire import RequestTransport
 from server.runner.host import ShowHost
 from server.sim.config import EngineConfig, LinkConfig
+from server.sim.engine import Engine
 from tests.runner.test_leader import PATH
 
 
 class InProcess(RequestTransport):
-    """The wire's client side talking to a ShowHost in this process; counts the requests
-    by type and, after every reply, checks each kept status against the host's."""
+    """The wire's client side talking to a ShowHost in this process; counts the requests by
+    type, and :meth:`check` compares each kept status with the host's."""
 
     def __init__(self, host: ShowHost) -> None:
         super().__init__()
@@ -105,8 +106,6 @@ def test_a_command_the_script_did_not_send_is_asked_of_the_host_and_the_leaders_
 
 
 def test_the_station_gives_each_changed_status_once_and_only_once_tracking():
-    from server.sim.engine import Engine
-
     e = Engine(EngineConfig(n_drones=2, seed=7, fidelity="kinematic"))
     up = e.submit(Takeoff(drone=0, altitude_m=2.0))
     e.run_until(lambda: e.status(up.seq).phase is Phase.DONE, timeout_s=10.0)
