@@ -72,8 +72,8 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
     assert lit_pixels(page, "#scene") > 200                      # the drones are drawn
     no_serious_violations(page)
     page.fill("#save-name", "HI")
-    page.click("#save-button")
-    page.wait_for_url("**/studio?saved=*")
+    with page.expect_navigation(url="**/studio?saved=*"):  # this save's page, not the last's
+        page.click("#save-button")
     assert page.locator("#my-formations input[value='HI']").count() == 1
 
     page.select_option("#kind", "ring")          # the page came back with its defaults
@@ -88,8 +88,8 @@ def test_a_student_makes_formations_and_a_show(page, world) -> None:
     page.fill("#color", "#3fa9ff")
     preview_shows(page, 60)
     page.fill("#save-name", "ring")
-    page.click("#save-button")
-    page.wait_for_url("**/studio?saved=*")
+    with page.expect_navigation(url="**/studio?saved=*"):  # this save's page, not the last's
+        page.click("#save-button")
 
     page.fill("#drones", "0")
     page.wait_for_selector("#err-drones:not([hidden])")
